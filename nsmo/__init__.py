@@ -1,0 +1,38 @@
+"""nsmo: sensorless protective control of robot manipulators.
+
+A sliding mode observer on a descriptor-form model estimates joint velocities
+and disturbance torques from joint encoders alone; a sliding mode controller
+tracks a trajectory; a protective layer bounds the torque or bends the
+trajectory when the disturbance is strong. Dynamics come from Pinocchio, for
+any fixed-base manipulator described by a URDF.
+
+Reference: "Protective Control for Robot Manipulator by Sliding Mode Based
+Disturbance Reconstruction Approach" (equation numbers in docstrings refer to it).
+"""
+
+from .errors import (
+    ConfigError,
+    DesignError,
+    InputError,
+    MissingMeshWarning,
+    NsmoError,
+    UnknownNameError,
+    UrdfError,
+)
+from .robot import Robot
+from .robots import available_robots, load_robot
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ConfigError",
+    "DesignError",
+    "InputError",
+    "MissingMeshWarning",
+    "NsmoError",
+    "Robot",
+    "UnknownNameError",
+    "UrdfError",
+    "available_robots",
+    "load_robot",
+]

@@ -1,0 +1,108 @@
+r"""The sliding mode trajectory-tracking controller of the paper, eqs. (24)–(30), for n joints.
+
+With the tracking error on the *estimated* state :math:`\varsigma = x_d - \hat x`
+(eq. 23) the switching function is (eq. 24)
+
+.. math::
+
+    \hat s = G\varsigma - G\int_0^t (A + K)\varsigma\,d\tau,
+
+and the torque is (eqs. 28–29)
+
+.. math::
+
+    u = M(\hat q)B^+\hat{\mathscr U}_\kappa + C(\hat q,\dot{\hat q})\dot{\hat q} + G(\hat q) + F(\dot{\hat q}),
+    \qquad
+    \hat{\mathscr U}_\kappa = -Ax_d + \dot x_d - \bar L_1(y - C\hat x) - K\varsigma + \hat{\mathscr U}_s,
+
+with :math:`\hat{\mathscr U}_s = \sigma_{30}\,\rho\,\sigma(\hat s)` (eq. 30). Since
+:math:`B^+ = [0\; I_n]` keeps only the last n rows, the torque is one RNEA call,
+``u = rnea(q̂, q̂̇, a) + F(q̂̇)`` with :math:`a = B^+\hat{\mathscr U}_\kappa`.
+
+Sign of eq. (30): the paper prints :math:`\hat{\mathscr U}_s = (-\|\cdot\| - \|\cdot\| - \vartheta)\operatorname{sgn}(\hat s)`,
+but its proof (31)–(32) needs :math:`-\hat{\mathscr U}_s` to be :math:`-\rho\operatorname{sgn}(\hat s)`
+for :math:`\dot V \le -\vartheta\,\hat s^T G\operatorname{sgn}(\hat s)`. nsmo uses the sign the
+proof needs (:math:`\sigma_{30} = +1`, the term then pushes ŝ towards 0);
+``ControllerGains.sign30 = -1`` reproduces the printed sign.
+
+The integral in (24) is accumulated with the rectangle rule at the control period.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ._checks import as_vector, positive_scalar
+from .descriptor import state_space
+from .design import ControllerGains
+from .observer import Estimate
+from .switching import switching_function
+
+__all__ = ["SlidingModeController"]
+
+
+class SlidingModeController:
+    """Sliding mode tracking controller on the observer's estimate (eqs. 24–30).
+
+    Args:
+        robot: The :class:`nsmo.Robot`.
+        gains: :class:`nsmo.design.ControllerGains` (``ControllerGains.paper()`` or
+            ``nsmo.design_controller(robot, observer_gains)``).
+        dt: Control period, s.
+    """
+
+    def __init__(self, robot, gains: ControllerGains, dt: float):
+        n = robot.n
+        self.robot = robot
+        self.gains = gains.validate(n)
+        self.dt = positive_scalar(dt, "dt")
+        self.n = n
+        A, _, _ = state_space(n)
+        self._AK_dt = (A + gains.K) * self.dt
+        self._G = gains.G
+        self._K_low = gains.K[n:]            # B⁺K: the rows that reach the torque
+        self._L1_low = gains.L1[n:]          # B⁺L̄₁
+        self._rho = gains.sign30 * np.asarray(gains.rho, dtype=float)
+        self._sigma = switching_function(gains.switching, gains.boundary_layer)
+        self._model, self._data = robot.model, robot.model.createData()
+        self._integral = np.zeros(2 * n)
+        self.s = np.zeros(2 * n)
+
+    def reset(self) -> None:
+        """Zero the integral of eq. (24) (call when a new trajectory starts)."""
+        self._integral[:] = 0.0
+        self.s = np.zeros(2 * self.n)
+
+    def update(self, t: float, x_d, xdot_d, estimate: Estimate, q_measured) -> np.ndarray:
+        """Torque u of eq. (28) for the desired state x_d = [q_d; q̇_d] and its derivative [q̇_d; q̈_d].
+
+        Args:
+            t: Time, s (for the record; the law is time-invariant).
+            x_d: Desired state (2n,).
+            xdot_d: Its time derivative (2n,).
+            estimate: The observer's :class:`Estimate` at this sample.
+            q_measured: The measured joint positions y (n,).
+
+        Raises:
+            InputError: Wrong sizes or non-finite values (the integral is left as it was).
+        """
+        n = self.n
+        xd = as_vector(x_d, 2 * n, "x_d")
+        xdd = as_vector(xdot_d, 2 * n, "xdot_d")
+        y = as_vector(q_measured, n, "q_measured")
+        qh = as_vector(estimate.q, n, "estimate.q")
+        vh = as_vector(estimate.v, n, "estimate.v")
+        return self._update(xd, xdd, qh, vh, y, estimate.tau_d)
+
+    def _update(self, xd, xdd, qh, vh, y, tau_d) -> np.ndarray:
+        n = self.n
+        sig = xd - np.concatenate([qh, vh])                          # ς = x_d − x̂ (eq. 23)
+        self.s = self._G @ sig - self._G @ self._integral           # eq. (24)
+        self._integral += self._AK_dt @ sig
+        us = self._rho * self._sigma(self.s[n:])                    # B⁺ Û_s (eq. 30)
+        a = xdd[n:] - self._L1_low @ (y - qh) - self._K_low @ sig + us   # B⁺ Û_κ (eq. 29)
+        u = pin.rnea(self._model, self._data, qh, vh, a) + self.robot._friction(vh)  # eq. (28)
+        if self.gains.compensate_disturbance:
+            u = u - tau_d
+        return u

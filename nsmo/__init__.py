@@ -19,6 +19,9 @@ from .errors import (
     UnknownNameError,
     UrdfError,
 )
+from .controller import SlidingModeController
+from .design import ControllerGains, ObserverGains, design_controller, design_observer
+from .observer import Estimate, SlidingModeObserver
 from .robot import Robot
 from .robots import available_robots, load_robot
 
@@ -26,7 +29,12 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ConfigError",
+    "ControllerGains",
     "DesignError",
+    "Estimate",
+    "ObserverGains",
+    "SlidingModeController",
+    "SlidingModeObserver",
     "InputError",
     "MissingMeshWarning",
     "NsmoError",
@@ -34,5 +42,7 @@ __all__ = [
     "UnknownNameError",
     "UrdfError",
     "available_robots",
+    "design_controller",
+    "design_observer",
     "load_robot",
 ]

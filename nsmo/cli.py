@@ -50,6 +50,56 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fmt_eig(pairs) -> str:
+    return ", ".join(f"{re:.4g}" if abs(im) < 1e-6 * max(1, abs(re)) else f"{re:.4g}{im:+.4g}j" for re, im in pairs)
+
+
+def _cmd_design(args: argparse.Namespace) -> int:
+    import json
+
+    import numpy as np
+
+    from .design import ControllerGains, ObserverGains, design_controller, design_observer, design_report
+    from .robots import load_robot
+
+    robot = load_robot(args.robot)
+    if args.preset == "paper":
+        og = ObserverGains.paper(robot.n)
+        cg = ControllerGains.paper(og) if robot.n == 2 else design_controller(robot, og)
+    else:
+        og = design_observer(robot, args.dt, bandwidth=args.bandwidth, encoder_resolution=2 * np.pi / args.counts)
+        cg = design_controller(robot, og)
+    rep = design_report(robot, og, cg, lipschitz_samples=args.lipschitz_samples)
+    if args.json:
+        print(json.dumps(rep, indent=2))
+        return 0
+    np.set_printoptions(precision=5, suppress=False, linewidth=120)
+    o, c = rep["observer"], rep["controller"]
+    n = robot.n
+    L = np.array(o["L"])
+    print(f"{robot.name} (n = {n}), observer '{o['name']}', controller '{c['name']}', dt = {args.dt:g} s")
+    print(f"  Phi = diag{np.diag(np.array(o['Phi'])).round(5).tolist()}")
+    blocks = [[round(float(L[k * n + i, i]), 4) for k in range(3)] for i in range(min(n, 3))]
+    print(f"  L (per joint: L1, L2, L3) = {blocks}"
+          + (" ..." if n > 3 else ""))
+    print(f"  H = diag{np.diag(np.array(o['H'])).tolist()}, rho = {np.round(o['rho'], 4).tolist()}, "
+          f"switching '{o['switching']}' (layer {o['boundary_layer']:g})")
+    print(f"  eig E^-1(A - L C) = {_fmt_eig(o['eigenvalues'])}  ({'Hurwitz' if o['hurwitz'] else 'NOT Hurwitz'})")
+    lip = rep["lipschitz"]
+    print(f"  Lipschitz constant of g (estimate, {lip['samples']} samples): {lip['gamma_estimate']:.4g}")
+    if "theorem1" in rep:
+        t1 = rep["theorem1"]
+        print(f"  Theorem 1 certified for gamma < {t1['gamma_certified']:.4g}"
+              f" ({'covers' if t1['holds_for_estimate'] else 'does NOT cover'} the estimate)")
+    if "appendix1_lmi" in rep:
+        a = rep["appendix1_lmi"]
+        print(f"  Appendix I LMI: eta = {a['eta']:.3e}, H = diag{np.round(np.diag(np.array(a['H'])), 6).tolist()},"
+              f" relative residual of (16) {a['relative_residual']:.2e}, min eig P33 {a['p33_min']:.2e} ({a['status']})")
+    print(f"  K rows {n + 1}..{2 * n} (the ones reaching u): {np.array(c['K'])[n:].round(3).tolist()}")
+    print(f"  eig A + K = {_fmt_eig(c['eigenvalues_A_plus_K'])}; controller rho = {np.round(c['rho'], 4).tolist()}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nsmo", description="Sensorless protective control of manipulators (sliding mode observer).")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -59,6 +109,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("info", help="print a robot's joints, limits, parameters and M, G at q = 0")
     p.add_argument("robot", help="catalog name or URDF path")
     p.set_defaults(func=_cmd_info)
+    p = sub.add_parser("design", help="design observer and controller gains and print eigenvalues, LMI, certified gamma")
+    p.add_argument("robot", help="catalog name or URDF path")
+    p.add_argument("--preset", choices=["recommended", "paper"], default="recommended",
+                   help="recommended design (default) or the paper's Section IV gains")
+    p.add_argument("--dt", type=float, default=1e-3, help="control period, s (default 0.001)")
+    p.add_argument("--bandwidth", type=float, default=None, help="observer bandwidth, rad/s (default from the encoder)")
+    p.add_argument("--counts", type=float, default=2**16, help="encoder counts per revolution (default 65536)")
+    p.add_argument("--lipschitz-samples", type=int, default=1000, help="samples for the Lipschitz estimate")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_design)
     return parser
 
 
@@ -70,6 +130,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except NsmoError as exc:
         print(f"nsmo: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into e.g. `head`
+        sys.stderr.close()
+        return 0
     except KeyboardInterrupt:
         print("nsmo: interrupted", file=sys.stderr)
         return 130

@@ -44,6 +44,7 @@ __all__ = [
     "controller_injection_gain",
     "design_controller",
     "design_observer",
+    "design_report",
     "lemma1_gain",
     "lipschitz_constant",
     "observer_poles",
@@ -782,3 +783,53 @@ def design_controller(robot, observer: ObserverGains, *, poles: Sequence[float] 
     r = _diag(rho, n, "rho")
     return ControllerGains(K=K, G=np.eye(2 * n), L1=controller_injection_gain(observer, injection), rho=r,
                            switching=switching, boundary_layer=boundary_layer, name="recommended").validate(n)
+
+
+# ---------------------------------------------------------------------------- report
+
+
+def design_report(robot, observer: ObserverGains, controller: ControllerGains, *, lipschitz_samples: int = 1000,
+                  lmi: bool = True) -> dict:
+    """Everything ``nsmo design`` prints: gains, eigenvalues, the Appendix I LMI, γ certified and estimated.
+
+    Returns a JSON-serializable dict (complex eigenvalues as [re, im] pairs).
+    """
+    n = robot.n
+    desc = descriptor_form(n, observer.Phi, require_positive=False)
+    poles = observer_poles(desc, observer.L)
+    A, _, _ = state_space(n)
+    hurwitz = bool(np.max(poles.real) < 0)
+    out = {
+        "robot": robot.name,
+        "n": n,
+        "observer": {
+            "name": observer.name,
+            "Phi": observer.Phi.tolist(),
+            "L": observer.L.tolist(),
+            "H": observer.H.tolist(),
+            "rho": np.asarray(observer.rho).tolist(),
+            "switching": observer.switching,
+            "boundary_layer": observer.boundary_layer,
+            "eigenvalues": [[float(z.real), float(z.imag)] for z in poles],
+            "hurwitz": hurwitz,
+        },
+        "controller": {
+            "name": controller.name,
+            "K": controller.K.tolist(),
+            "rho": np.asarray(controller.rho).tolist(),
+            "switching": controller.switching,
+            "eigenvalues_A_plus_K": [[float(z.real), float(z.imag)] for z in np.linalg.eigvals(A + controller.K)],
+        },
+    }
+    est = lipschitz_constant(robot, samples=lipschitz_samples)
+    out["lipschitz"] = {"gamma_estimate": est.gamma, "samples": est.samples, "at_q": est.q.tolist(),
+                        "at_v": est.v.tolist(), "at_u": est.u.tolist()}
+    if hurwitz:
+        out["theorem1"] = {"gamma_certified": certify_gamma(desc, observer.L)}
+        out["theorem1"]["holds_for_estimate"] = bool(out["theorem1"]["gamma_certified"] > est.gamma)
+        if lmi:
+            r = appendix1_lmi(desc, observer.L)
+            out["appendix1_lmi"] = {"eta": r.eta, "H": r.H.tolist(), "residual": r.residual,
+                                    "relative_residual": r.relative_residual, "p33_min": r.p33_min,
+                                    "status": r.status}
+    return out

@@ -15,7 +15,7 @@ import numpy as np
 from ._checks import as_vector, positive_scalar
 from .errors import InputError
 
-__all__ = ["Plant", "quantize"]
+__all__ = ["Plant", "drive_open_loop", "quantize"]
 
 
 def quantize(q: np.ndarray, counts_per_rev: float | None) -> np.ndarray:
@@ -69,3 +69,43 @@ class Plant:
             v = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
             t += h
         self.q, self.v, self.t = q, v, t
+
+
+def drive_open_loop(robot, observer, disturbance: Callable[[float], np.ndarray], duration: float, *,
+                    reference: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = None,
+                    counts_per_rev: float | None = 2**16, noise_std: float = 0.0, kp: float = 100.0,
+                    kd: float = 20.0, substeps: int = 5, seed: int = 0) -> dict[str, np.ndarray]:
+    """Run an observer on an arm driven by known torques, the observer not in the loop.
+
+    The torque is a computed-torque PD law on the *true* state towards ``reference``
+    (default: hold the neutral pose), so the arm moves without running away while a
+    known joint-space ``disturbance(t)`` acts. The observer sees only the encoder
+    reading (quantized, plus optional Gaussian noise ``noise_std`` rad) and u.
+
+    Returns:
+        Arrays ``t``, ``q``, ``v`` (truth), ``d`` (true τ_d), ``qh``, ``vh``, ``dh`` (estimates).
+    """
+    n = robot.n
+    dt = observer.dt
+    q0 = robot.neutral() if reference is None else reference(0.0)[0]
+    plant = Plant(robot, dt, substeps=substeps, q0=q0)
+    rng = np.random.default_rng(seed)
+    steps = int(round(duration / dt))
+    out = {k: np.zeros((steps, n)) for k in ("q", "v", "d", "qh", "vh", "dh")}
+    out["t"] = np.arange(steps) * dt
+    u = np.zeros(n)
+    hold = (q0, np.zeros(n))
+    for k in range(steps):
+        t = out["t"][k]
+        y = quantize(plant.q, counts_per_rev)
+        if noise_std > 0:
+            y = y + rng.normal(0.0, noise_std, n)
+        est = observer.update(y, u)
+        qd, vd = hold if reference is None else reference(t)
+        e, ed = qd - plant.q, vd - plant.v
+        u = robot._mass_matrix(plant.q) @ (kp * e + kd * ed) + robot.nonlinear_effects(plant.q, plant.v)
+        d = disturbance(t)
+        for key, val in (("q", plant.q), ("v", plant.v), ("d", d), ("qh", est.q), ("vh", est.v), ("dh", est.tau_d)):
+            out[key][k] = val
+        plant.step(u, lambda tt, qq, vv: disturbance(tt))
+    return out

@@ -25,3 +25,21 @@ def test_error_exit_status_two_without_traceback():
     assert proc.returncode == 2
     assert "nsmo: error: unknown robot 'no_such_robot'" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_design_json_paper_preset(capsys):
+    import json
+
+    assert main(["design", "paper_2dof", "--preset", "paper", "--json", "--lipschitz-samples", "50"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    ev = sorted(re for re, im in rep["observer"]["eigenvalues"])
+    assert abs(ev[0] + 72.23) < 0.01 and abs(ev[-1] + 36.2) < 0.01
+    assert abs(rep["theorem1"]["gamma_certified"] - 36.25) < 0.01
+    assert rep["appendix1_lmi"]["eta"] < 1e-8
+    assert rep["controller"]["rho"] == [40.01, 40.01]
+
+
+def test_design_text_recommended(capsys):
+    assert main(["design", "ur5", "--lipschitz-samples", "50"]) == 0
+    out = capsys.readouterr().out
+    assert "Hurwitz" in out and "Theorem 1 certified for gamma <" in out

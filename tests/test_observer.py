@@ -6,7 +6,7 @@ import pytest
 import nsmo
 from nsmo.design import ObserverGains, design_observer
 from nsmo.observer import SlidingModeObserver, discretize_foh
-from sim_helpers import run_open_loop
+from nsmo.simulation import drive_open_loop
 
 DT = 1e-3
 
@@ -29,7 +29,7 @@ def step_and_pulse(t):
 def recommended_log():
     robot = nsmo.load_robot("paper_2dof")
     obs = SlidingModeObserver(robot, design_observer(robot, DT), DT)
-    return run_open_loop(robot, obs, step_and_pulse, 5.6, q_ref=paper_reference)
+    return drive_open_loop(robot, obs, step_and_pulse, 5.6, reference=paper_reference)
 
 
 def test_recommended_meets_accuracy_targets(recommended_log):
@@ -71,7 +71,7 @@ def test_constant_disturbance_steady_state_matches_theory(gains):
     robot = nsmo.load_robot("paper_2dof")
     obs = SlidingModeObserver(robot, gains, DT)
     dist = lambda t: np.array([0.8, -0.5]) * (t >= 0.3)  # noqa: E731
-    L = run_open_loop(robot, obs, dist, 2.0, counts=None)
+    L = drive_open_loop(robot, obs, dist, 2.0, counts_per_rev=None)
     late = L["t"] > 1.5
     frac = [steady_state_fraction(gains, i) for i in range(2)]
     np.testing.assert_allclose(L["dh"][late].mean(0), np.array([0.8, -0.5]) * frac, rtol=2e-3)
@@ -83,7 +83,7 @@ def test_n_joint_observer_on_ur5():
     obs = SlidingModeObserver(robot, design_observer(robot, DT), DT)
     tau = np.array([0.0, 4.0, -3.0, 1.0, 0.0, 0.5])
     q0 = np.array([0.0, -1.2, 1.0, -1.0, 0.5, 0.3])
-    L = run_open_loop(robot, obs, lambda t: tau * (t >= 0.5), 2.0, q_ref=lambda t: (q0, np.zeros(6)))
+    L = drive_open_loop(robot, obs, lambda t: tau * (t >= 0.5), 2.0, reference=lambda t: (q0, np.zeros(6)))
     late = L["t"] > 1.5
     err = np.abs(L["dh"][late].mean(0) - tau)
     assert np.all(err <= 0.02 * np.abs(tau) + 0.02)

@@ -8,14 +8,15 @@ see :func:`quantize`-d joint positions, like an encoder.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
 from ._checks import as_vector, positive_scalar
-from .errors import InputError
+from .errors import InputError, NsmoError
 
-__all__ = ["Plant", "drive_open_loop", "quantize"]
+__all__ = ["Plant", "RunLog", "drive_open_loop", "quantize", "run_scenario"]
 
 
 def quantize(q: np.ndarray, counts_per_rev: float | None) -> np.ndarray:
@@ -48,27 +49,63 @@ class Plant:
         self.v = np.zeros(robot.n) if v0 is None else as_vector(v0, robot.n, "v0")
         self.t = 0.0
 
-    def step(self, u: np.ndarray, tau_ext: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | None = None) -> None:
-        """Advance one control period with torque u held and an external torque τ_d(t, q, v)."""
+    def step(self, u: np.ndarray, env=None) -> None:
+        """Advance one control period with torque u held.
+
+        Args:
+            u: Commanded torque (held over the period).
+            env: An :class:`nsmo.environment.Environment` (or anything with ``z`` and
+                ``evaluate(t, q, v, z) -> (tau, zdot)``), whose continuous state z (the balls)
+                is integrated together with the robot's; ``None`` for no external torque.
+        """
         fd = self.robot._forward_dynamics
         h, q, v, t = self.h, self.q, self.v, self.t
-        zero = None if tau_ext is not None else u
+        if env is None:
+            for _ in range(self.substeps):
+                a1 = fd(q, v, u)
+                v2 = v + 0.5 * h * a1
+                a2 = fd(q + 0.5 * h * v, v2, u)
+                v3 = v + 0.5 * h * a2
+                a3 = fd(q + 0.5 * h * v2, v3, u)
+                v4 = v + h * a3
+                a4 = fd(q + h * v3, v4, u)
+                q = q + h / 6 * (v + 2 * v2 + 2 * v3 + v4)
+                v = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+                t += h
+            self.q, self.v, self.t = q, v, t
+            return
+        z = env.z
 
-        def acc(tt, qq, vv):
-            return fd(qq, vv, zero if zero is not None else u + tau_ext(tt, qq, vv))
+        def f(tt, qq, vv, zz):
+            tau, zdot = env.evaluate(tt, qq, vv, zz)
+            return fd(qq, vv, u + tau), zdot
 
         for _ in range(self.substeps):
-            a1 = acc(t, q, v)
+            a1, z1 = f(t, q, v, z)
             v2 = v + 0.5 * h * a1
-            a2 = acc(t + 0.5 * h, q + 0.5 * h * v, v2)
+            a2, z2 = f(t + 0.5 * h, q + 0.5 * h * v, v2, z + 0.5 * h * z1)
             v3 = v + 0.5 * h * a2
-            a3 = acc(t + 0.5 * h, q + 0.5 * h * v2, v3)
+            a3, z3 = f(t + 0.5 * h, q + 0.5 * h * v2, v3, z + 0.5 * h * z2)
             v4 = v + h * a3
-            a4 = acc(t + h, q + h * v3, v4)
+            a4, z4 = f(t + h, q + h * v3, v4, z + h * z3)
             q = q + h / 6 * (v + 2 * v2 + 2 * v3 + v4)
             v = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+            z = z + h / 6 * (z1 + 2 * z2 + 2 * z3 + z4)
             t += h
         self.q, self.v, self.t = q, v, t
+        env.z = z
+
+
+class _TimeTorque:
+    """Adapter: a joint torque that depends on time only, as an environment."""
+
+    z = np.zeros(0)
+
+    def __init__(self, fn: Callable[[float], np.ndarray]):
+        self.fn = fn
+
+    def evaluate(self, t, q, v, z):
+        return self.fn(t), z
 
 
 def drive_open_loop(robot, observer, disturbance: Callable[[float], np.ndarray], duration: float, *,
@@ -95,6 +132,7 @@ def drive_open_loop(robot, observer, disturbance: Callable[[float], np.ndarray],
     out["t"] = np.arange(steps) * dt
     u = np.zeros(n)
     hold = (q0, np.zeros(n))
+    env = _TimeTorque(disturbance)
     for k in range(steps):
         t = out["t"][k]
         y = quantize(plant.q, counts_per_rev)
@@ -107,5 +145,101 @@ def drive_open_loop(robot, observer, disturbance: Callable[[float], np.ndarray],
         d = disturbance(t)
         for key, val in (("q", plant.q), ("v", plant.v), ("d", d), ("qh", est.q), ("vh", est.v), ("dh", est.tau_d)):
             out[key][k] = val
-        plant.step(u, lambda tt, qq, vv: disturbance(tt))
+        plant.step(u, env)
     return out
+
+
+# ---------------------------------------------------------------------------- scenario runs
+
+
+@dataclass
+class RunLog:
+    """Every signal of a run against time (what Figs. 3–7 plot), as arrays of shape (steps, ...).
+
+    Keys of :attr:`signals`: ``t``; ``q``, ``v`` (truth); ``q_hat``, ``v_hat``, ``tau_d_hat``;
+    ``tau_d`` (the true disturbance: environment plus unmodelled friction); ``flags``;
+    ``u`` (torque applied), ``u_ctrl`` (before the bounds), ``u_bound``; ``q_ref``, ``v_ref``
+    (nominal reference), ``q_cmd``, ``v_cmd`` (the reference after protection);
+    ``mode`` (0 track, 1 react, 2 return); ``force`` (one column per event, N or N m).
+    """
+
+    scenario: str
+    protected: bool
+    event_names: list
+    event_kinds: list
+    signals: dict
+    labels: list  # per step: Table I label of the most loaded flagged joint, or None
+    wall_time_s: float
+
+
+def run_scenario(scenario, *, protected: bool = True) -> RunLog:
+    """Run a :class:`nsmo.scenario.Scenario` once, with or without the protective reaction.
+
+    Both runs use the same gains, events and friction; without protection the flags are
+    still computed (for the metrics) but nothing reacts to them.
+    """
+    import time
+
+    from .controller import SlidingModeController
+    from .environment import Ball, Environment, PlantFriction, Rope, TorqueEvent
+    from .observer import SlidingModeObserver
+    from .protection import Protection, ProtectionParams
+
+    sc = scenario
+    robot, dt, n = sc.robot, sc.dt, sc.robot.n
+    obs = SlidingModeObserver(robot, sc.observer, dt)
+    ctl = SlidingModeController(robot, sc.controller, dt)
+    pp = dict(sc.protection)
+    if not protected:
+        pp["strategy"] = 0
+    prot = Protection(ProtectionParams(n=n, **pp), dt)
+    events = []
+    for e in sc.events:
+        e = dict(e)
+        kind = e.pop("kind")
+        events.append({"rope": Rope, "ball": Ball, "torque": TorqueEvent}[kind](**e))
+    friction = PlantFriction(**sc.friction) if sc.friction else None
+    env = Environment(robot, events, friction)
+    plant = Plant(robot, dt, substeps=sc.substeps, q0=sc.q0)
+    steps = int(round(sc.duration / dt))
+    m = len(events)
+    S = {k: np.zeros((steps, n)) for k in ("q", "v", "q_hat", "v_hat", "tau_d_hat", "tau_d", "u", "u_ctrl",
+                                            "u_bound", "q_ref", "v_ref", "q_cmd", "v_cmd")}
+    S["t"] = np.arange(steps) * dt
+    S["flags"] = np.zeros((steps, n), dtype=bool)
+    S["mode"] = np.zeros(steps, dtype=np.int8)
+    S["force"] = np.zeros((steps, m))
+    labels = [None] * steps
+    modes = {"track": 0, "react": 1, "return": 2}
+    u = np.zeros(n)
+    counts = sc.encoder_counts
+    t0 = time.perf_counter()
+    for k in range(steps):
+        t = S["t"][k]
+        env.discrete_update(t, dt, plant.q, plant.v)
+        tau_true, _ = env.evaluate(t, plant.q, plant.v, env.z, record=True)
+        y = quantize(plant.q, counts)
+        est = obs.update(y, u)
+        qd, vd, ad = sc.reference(t)
+        ref = prot.reference(t, qd, vd, ad, y, est)
+        if prot.released:
+            ctl.reset()  # no integral wind-up carried out of the reaction
+        u_ctrl = ctl._update(np.concatenate([ref.q_d, ref.v_d]), np.concatenate([ref.v_d, ref.a_d]), est.q, est.v,
+                             y, est.tau_d)
+        u = prot.limit(u_ctrl, est, ref.flags)
+        row = (("q", plant.q), ("v", plant.v), ("q_hat", est.q), ("v_hat", est.v), ("tau_d_hat", est.tau_d),
+               ("tau_d", tau_true), ("u", u), ("u_ctrl", u_ctrl), ("u_bound", prot.bound), ("q_ref", qd),
+               ("v_ref", vd), ("q_cmd", ref.q_d), ("v_cmd", ref.v_d), ("flags", ref.flags))
+        for key, val in row:
+            S[key][k] = val
+        S["mode"][k] = modes[ref.mode]
+        S["force"][k] = env.forces
+        if ref.flags.any():
+            ratio = np.where(ref.flags, np.abs(est.tau_d) / prot.p.tau_s, -1.0)
+            labels[k] = ref.labels[int(np.argmax(ratio))] if protected else None
+        plant.step(u, env)
+        if not (np.isfinite(plant.q).all() and np.isfinite(plant.v).all()):
+            raise NsmoError(f"scenario '{sc.name}': the simulated plant diverged at t = {t:.3f} s "
+                            "(contact too stiff for the plant step? raise 'substeps')")
+    wall = time.perf_counter() - t0
+    return RunLog(sc.name, protected, [e.name for e in events], [e.kind for e in events], S, labels, wall)

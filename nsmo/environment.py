@@ -1,0 +1,366 @@
+r"""Environment models coupled to the robot's motion.
+
+Each element applies a Cartesian force at a point of a named link; the joint
+torque is :math:`\tau = J_p(q)^T f`, with :math:`J_p` the point's translational
+Jacobian. Elements react to the robot state, so a protective reaction that moves
+the arm changes the force it feels:
+
+* :class:`Rope` — tied to a link point and held at an anchor that a person may pull
+  back by ``pull`` metres within ``rise`` seconds; pulls only when taut, tension
+  :math:`T = k(\ell - \ell_0) + c\,\dot\ell`, clipped at 0.
+* :class:`Ball` — a sphere of mass m launched at a link; contact by the Hunt–Crossley
+  law :math:`F = k\delta^{3/2}(1 + \alpha\dot\delta)` along the normal, pushing only.
+  The link is a capsule (segment + radius) in its frame.
+* :class:`TorqueEvent` — a prescribed joint-torque profile (constant, half-sine pulse or ramp).
+* :class:`PlantFriction` — friction of the *true* plant that the observer's model does not
+  contain: Coulomb friction plus static friction after the joint has rested (the
+  paper's start-up flag comes from it).
+
+:class:`Environment` gathers the elements; the plant integrates its continuous state
+(the balls) together with the robot's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import ConfigError, UnknownNameError
+
+__all__ = ["Ball", "Environment", "PlantFriction", "Rope", "TorqueEvent"]
+
+
+def _pos(name: str, val: float, source="environment") -> float:
+    if not isinstance(val, (int, float)) or isinstance(val, bool) or not np.isfinite(val) or val < 0:
+        raise ConfigError(source, name, val, "a finite non-negative number")
+    return float(val)
+
+
+class _Kinematics:
+    """Frame placements and point Jacobians at a state, computed once per evaluation and shared."""
+
+    def __init__(self, robot):
+        self.model = robot.model
+        self.data = robot.model.createData()
+        self.q = None
+
+    def at(self, q: np.ndarray) -> None:
+        if self.q is None or not np.array_equal(q, self.q):
+            pin.computeJointJacobians(self.model, self.data, q)
+            pin.updateFramePlacements(self.model, self.data)
+            self.q = q.copy()
+
+    def point(self, fid: int, offset: np.ndarray, v: np.ndarray):
+        """World position, velocity and Jacobian (3 x n) of a point fixed in frame fid."""
+        oMf = self.data.oMf[fid]
+        r = oMf.rotation @ offset
+        J6 = pin.getFrameJacobian(self.model, self.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        J = J6[:3] - np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]]) @ J6[3:]
+        return oMf.translation + r, J @ v, J
+
+
+@dataclass
+class Rope:
+    """A rope tied to a link point, held by someone (or something) at an anchor during [start, end].
+
+    Attributes:
+        name: Event name.
+        frame: Link frame the rope is tied to; ``offset`` is the point in that frame.
+        anchor: World anchor point, or ``None`` to place it at start time ``length`` metres
+            behind the tie point, against its velocity (the rope is then just taut and the
+            arm's motion stretches it).
+        length: Rest length ℓ₀, m.
+        stiffness, damping: k (N/m) and c (N s/m) of the tension law.
+        pull, rise: The anchor moves ``pull`` metres away from the tie point (along the rope
+            at start time) over ``rise`` seconds after ``start`` (smoothstep), then stays.
+        start, end: When the rope is held, s.
+    """
+
+    name: str
+    frame: str
+    start: float
+    end: float
+    stiffness: float
+    damping: float = 0.0
+    length: float = 0.3
+    anchor: np.ndarray | None = None
+    offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    pull: float = 0.0
+    rise: float = 0.05
+    kind: str = "rope"
+
+    def bind(self, robot) -> None:
+        self.fid = _frame_id(robot, self.frame, self.name)
+        for key in ("stiffness", "damping", "length", "start", "end", "pull", "rise"):
+            _pos(key, getattr(self, key), self.name)
+        if not self.end > self.start:
+            raise ConfigError(self.name, "end", self.end, f"a time after start = {self.start}")
+        self._anchor = None if self.anchor is None else np.asarray(self.anchor, dtype=float)
+        self._pull_dir = None
+
+    def active(self, t: float) -> bool:
+        return self.start <= t <= self.end
+
+    def prepare(self, t: float, kin: _Kinematics, q, v) -> None:
+        """Fix the anchor at start time when it is given as 'behind'."""
+        if self._anchor is None and t >= self.start:
+            kin.at(q)
+            p, pdot, _ = kin.point(self.fid, self.offset, v)
+            speed = np.linalg.norm(pdot)
+            direction = pdot / speed if speed > 1e-6 else np.array([1.0, 0.0, 0.0])
+            self._anchor = p - self.length * direction
+        if self._pull_dir is None and t >= self.start:
+            kin.at(q)
+            p, _, _ = kin.point(self.fid, self.offset, v)
+            d = self._anchor - p
+            self._pull_dir = d / max(float(np.linalg.norm(d)), 1e-12)
+
+    def anchor_at(self, t: float) -> np.ndarray:
+        s = min(max((t - self.start) / self.rise, 0.0), 1.0) if self.rise > 0 else 1.0
+        return self._anchor + self.pull * (3 * s**2 - 2 * s**3) * self._pull_dir
+
+    def force(self, t, kin, q, v):
+        """(joint torque, tension in N)."""
+        if not self.active(t) or self._pull_dir is None:
+            return None, 0.0
+        kin.at(q)
+        p, pdot, J = kin.point(self.fid, self.offset, v)
+        d = self.anchor_at(t) - p
+        ell = float(np.linalg.norm(d))
+        if ell <= self.length or ell == 0.0:
+            return None, 0.0
+        u = d / ell
+        tension = max(self.stiffness * (ell - self.length) - self.damping * float(pdot @ u), 0.0)
+        return J.T @ (tension * u), tension
+
+
+@dataclass
+class Ball:
+    """A ball launched at a link at time ``start`` (Hunt–Crossley contact, no gravity).
+
+    Attributes:
+        name: Event name.
+        frame: Link frame hit; the link is the capsule from ``segment[0]`` to ``segment[1]``
+            (points in the frame) with radius ``link_radius``.
+        at: Where along the segment the ball aims (0: first point, 1: second).
+        direction: Direction of the ball's velocity in the hit link's frame at launch
+            (e.g. [0, 1, 0] hits the link from its −y side), converted to world axes then.
+        speed: Ball speed, m/s.
+        mass, radius: Ball mass (kg) and radius (m).
+        gap: Distance between the ball's surface and the link's at launch, m.
+        stiffness: Hunt–Crossley k, N/m^1.5; damping: α, s/m.
+        start: Launch time, s.
+    """
+
+    name: str
+    frame: str
+    start: float
+    direction: np.ndarray
+    segment: tuple
+    speed: float = 1.0
+    mass: float = 0.5
+    radius: float = 0.04
+    link_radius: float = 0.02
+    at: float = 0.8
+    gap: float = 0.005
+    stiffness: float = 2000.0
+    damping: float = 1.0
+    end: float = 0.0  # filled by the simulation: time contact ended
+    kind: str = "ball"
+
+    def bind(self, robot) -> None:
+        self.fid = _frame_id(robot, self.frame, self.name)
+        for key in ("speed", "mass", "radius", "link_radius", "gap", "stiffness", "damping", "start"):
+            _pos(key, getattr(self, key), self.name)
+        if self.mass <= 0:
+            raise ConfigError(self.name, "mass", self.mass, "a positive mass in kg")
+        if not 0 <= self.at <= 1:
+            raise ConfigError(self.name, "at", self.at, "a fraction in [0, 1] along the link")
+        d = np.asarray(self.direction, dtype=float)
+        if d.shape != (3,) or not np.isfinite(d).all() or np.linalg.norm(d) == 0:
+            raise ConfigError(self.name, "direction", self.direction, "a non-zero 3-vector")
+        self._dir = d / np.linalg.norm(d)
+        self._a, self._b = (np.asarray(s_, dtype=float) for s_ in self.segment)
+        self.launched = False
+
+    def active(self, t: float) -> bool:
+        return self.launched
+
+    def prepare(self, t, kin, q, v) -> np.ndarray | None:
+        """At launch time, place the ball ``gap`` before the link's aim point; returns its state."""
+        if self.launched or t < self.start:
+            return None
+        kin.at(q)
+        aim = self._a + self.at * (self._b - self._a)
+        p, _, _ = kin.point(self.fid, aim, v)
+        direction = kin.data.oMf[self.fid].rotation @ self._dir
+        c = p - direction * (self.radius + self.link_radius + self.gap)
+        self.launched = True
+        return np.concatenate([c, self.speed * direction])
+
+    def force(self, t, kin, q, v, z):
+        """(joint torque, contact force in N, ball acceleration) for ball state z = [c, ċ]."""
+        c, cdot = z[:3], z[3:]
+        kin.at(q)
+        # Nearest point of the link's axis segment to the ball centre.
+        oMf = kin.data.oMf[self.fid]
+        a, b = oMf.act(self._a), oMf.act(self._b)
+        ab = b - a
+        s = float(np.clip((c - a) @ ab / max(ab @ ab, 1e-12), 0.0, 1.0))
+        p = a + s * ab
+        d = c - p
+        dist = float(np.linalg.norm(d))
+        pen = self.radius + self.link_radius - dist
+        if pen <= 0 or dist == 0.0:
+            return None, 0.0, np.zeros(3)
+        nrm = d / dist
+        offset = oMf.rotation.T @ (p - oMf.translation)
+        _, pdot, J = kin.point(self.fid, offset, v)
+        pen_rate = -float((cdot - pdot) @ nrm)
+        F = max(self.stiffness * pen**1.5 * (1.0 + self.damping * pen_rate), 0.0)
+        return J.T @ (-F * nrm), F, F * nrm / self.mass
+
+
+@dataclass
+class TorqueEvent:
+    """A prescribed joint torque during [start, end]: ``constant``, half-sine ``pulse`` or ``ramp`` (0 → torque)."""
+
+    name: str
+    start: float
+    end: float
+    torque: np.ndarray
+    shape: str = "constant"
+    kind: str = "torque"
+
+    def bind(self, robot) -> None:
+        tq = np.asarray(self.torque, dtype=float)
+        if tq.shape != (robot.n,) or not np.isfinite(tq).all():
+            raise ConfigError(self.name, "torque", self.torque, f"a list of {robot.n} finite joint torques (N m)")
+        if self.shape not in ("constant", "pulse", "ramp"):
+            raise ConfigError(self.name, "shape", self.shape, "'constant', 'pulse' or 'ramp'")
+        if not self.end > self.start:
+            raise ConfigError(self.name, "end", self.end, f"a time after start = {self.start}")
+        self._tq = tq
+
+    def active(self, t: float) -> bool:
+        return self.start <= t < self.end
+
+    def value(self, t: float) -> np.ndarray | None:
+        if not self.active(t):
+            return None
+        s = (t - self.start) / (self.end - self.start)
+        scale = 1.0 if self.shape == "constant" else np.sin(np.pi * s) if self.shape == "pulse" else s
+        return scale * self._tq
+
+
+@dataclass
+class PlantFriction:
+    """Friction of the true plant beyond the robot model's: Coulomb F_c plus static F_s after rest.
+
+    The level is F_s while the joint has stayed below ``stick_velocity`` for at least
+    ``stick_time`` (it starts at rest, so the arm starts stuck), F_c otherwise; the
+    torque is −level · tanh(q̇ / v_eps).
+    """
+
+    coulomb: np.ndarray
+    static: np.ndarray
+    v_eps: float = 0.02
+    stick_velocity: float = 0.01
+    stick_time: float = 0.2
+
+    def bind(self, robot) -> None:
+        n = robot.n
+        for key in ("coulomb", "static"):
+            arr = np.asarray(getattr(self, key), dtype=float)
+            if arr.ndim == 0:
+                arr = np.full(n, float(arr))
+            if arr.shape != (n,) or not np.isfinite(arr).all() or np.any(arr < 0):
+                raise ConfigError("friction", key, getattr(self, key), f"a non-negative number or {n} of them (N m)")
+            setattr(self, key, arr)
+        for key in ("v_eps", "stick_velocity", "stick_time"):
+            _pos(key, getattr(self, key), "friction")
+        if self.v_eps <= 0:
+            raise ConfigError("friction", "v_eps", self.v_eps, "a positive velocity (rad/s)")
+        self._rest = np.full(n, self.stick_time)
+        self.level = np.maximum(self.static, self.coulomb)
+
+    def update(self, dt: float, v: np.ndarray) -> None:
+        self._rest = np.where(np.abs(v) < self.stick_velocity, self._rest + dt, 0.0)
+        self.level = np.where(self._rest >= self.stick_time, np.maximum(self.static, self.coulomb), self.coulomb)
+
+    def torque(self, v: np.ndarray) -> np.ndarray:
+        return -self.level * np.tanh(v / self.v_eps)
+
+
+def _frame_id(robot, frame: str, event: str) -> int:
+    if not robot.model.existFrame(frame):
+        raise UnknownNameError("frame", f"{frame}' in event '{event}", [f.name for f in robot.model.frames])
+    return robot.model.getFrameId(frame)
+
+
+class Environment:
+    """All environment elements of a run, evaluated together at each integration stage.
+
+    Args:
+        robot: The robot (for kinematics).
+        events: Ropes, balls and torque events.
+        friction: Plant friction beyond the model's, or ``None``.
+    """
+
+    def __init__(self, robot, events=(), friction: PlantFriction | None = None):
+        self.robot = robot
+        self.events = list(events)
+        self.friction = friction
+        for e in self.events:
+            e.bind(robot)
+        if friction is not None:
+            friction.bind(robot)
+        self.balls = [e for e in self.events if isinstance(e, Ball)]
+        self.kin = _Kinematics(robot)
+        self.z = np.zeros(6 * len(self.balls))
+        self.forces = np.zeros(len(self.events))
+
+    def discrete_update(self, t: float, dt: float, q: np.ndarray, v: np.ndarray) -> None:
+        """Once per control period: launch balls, fix rope anchors, update the friction state."""
+        for i, b in enumerate(self.balls):
+            z0 = b.prepare(t, self.kin, q, v)
+            if z0 is not None:
+                self.z[6 * i:6 * i + 6] = z0
+        for e in self.events:
+            if isinstance(e, Rope):
+                e.prepare(t, self.kin, q, v)
+        if self.friction is not None:
+            self.friction.update(dt, v)
+
+    def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray, record: bool = False):
+        """Joint torque of every element and the balls' state derivative at (t, q, v, z)."""
+        tau = np.zeros(self.robot.n)
+        zdot = np.zeros_like(z)
+        bi = 0
+        for k, e in enumerate(self.events):
+            f = 0.0
+            if isinstance(e, Ball):
+                if e.launched:
+                    zb = z[6 * bi:6 * bi + 6]
+                    tq, f, acc = e.force(t, self.kin, q, v, zb)
+                    zdot[6 * bi:6 * bi + 3] = zb[3:]
+                    zdot[6 * bi + 3:6 * bi + 6] = acc
+                    if tq is not None:
+                        tau += tq
+                bi += 1
+            elif isinstance(e, Rope):
+                tq, f = e.force(t, self.kin, q, v)
+                if tq is not None:
+                    tau += tq
+            else:
+                tq = e.value(t)
+                if tq is not None:
+                    tau += tq
+                    f = float(np.max(np.abs(tq)))
+            if record:
+                self.forces[k] = f
+        if self.friction is not None:
+            tau += self.friction.torque(v)
+        return tau, zdot

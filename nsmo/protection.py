@@ -1,0 +1,311 @@
+r"""Protective reaction to strong disturbances (paper Section III.C, eqs. 33–39, Table I, Fig. 5).
+
+Three pieces, used once per control period after the observer:
+
+* :class:`DisturbanceFlag` — per joint, *strong* when :math:`|\hat\tau_{d,i}| > \tau_{s,i}`
+  (Fig. 5's flag), with a debounce time before it rises and a hysteresis band and
+  hold time before it falls.
+* **Strategy 1** (eqs. 35–36, :func:`strategy1_bounds`, :func:`saturate`): the torque is
+  saturated at :math:`u_{\delta,i} = \delta_i e^{-|k_i\hat\tau_{d,i}|}`.
+* **Strategy 2** (eqs. 37–39 and Table I, :func:`table1`, :func:`yield_velocity`): when
+  the obstacle's side :math:`\varphi_{p,i}` is known, the desired trajectory is replaced
+  by :math:`\tilde q_d = q + \int_t^{t+\Delta t}\dot{\tilde q}_d\,dt` with
+  :math:`\dot{\tilde q}_{d,i} = l_{s,i}\dot{\hat q}_i e^{k_{s,i}(|\hat\tau_{d,i}| - \tau_{s,i})}`
+  on strong joints, and the torque is bounded as in Strategy 1. Remark 1: a joint
+  whose estimated velocity is (nearly) zero falls back to Strategy 1.
+
+:class:`Protection` combines them and also returns the robot to the original
+trajectory after the disturbance ends: the reference is a cubic Hermite blend from
+the state at release to the nominal trajectory over ``return_time`` (position and
+velocity continuous, so no step in the reference), with the torque bounds kept
+during the blend (so no torque spike beyond them).
+
+Choices the paper leaves open are parameters of :class:`ProtectionParams`, each
+with a default and the reason for it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ConfigError
+
+__all__ = [
+    "DisturbanceFlag",
+    "Protection",
+    "ProtectionParams",
+    "ProtectionOutput",
+    "saturate",
+    "strategy1_bounds",
+    "table1",
+    "yield_velocity",
+]
+
+PUSH, PULL = "ball pushing", "rope pulling"
+
+
+def strategy1_bounds(tau_hat: np.ndarray, delta: np.ndarray, k: np.ndarray) -> np.ndarray:
+    r"""Saturation bounds of eq. (36): :math:`u_{\delta,i} = \delta_i e^{-|k_i\hat\tau_{d,i}|}`."""
+    return delta * np.exp(-np.abs(k * tau_hat))
+
+
+def saturate(u: np.ndarray, bound: np.ndarray) -> np.ndarray:
+    r"""The saturated input ũ of eq. (35): u clipped to :math:`[-u_{\delta,i}, u_{\delta,i}]`."""
+    return np.clip(u, -bound, bound)
+
+
+def table1(phi_p: np.ndarray, tau_hat: np.ndarray, v_hat: np.ndarray, k_s: np.ndarray):
+    r"""Table I: the scaling factors :math:`l_{s,i}`, :math:`k_{s,i}` and the contact label per joint.
+
+    Read row by row, the table says :math:`l_{s,i} = \operatorname{sgn}(\hat\tau_{d,i})\operatorname{sgn}(\dot{\hat q}_i)`
+    and :math:`k_{s,i} = l_{s,i}|k_{s,i}|`, whatever the sign of :math:`\varphi_{p,i}`; the
+    label is "ball pushing" when :math:`\varphi_{p,i}` and :math:`\hat\tau_{d,i}` have the same sign,
+    "rope pulling" otherwise. So :math:`l_{s,i}\dot{\hat q}_i` always points along the
+    disturbance: the arm yields to it, faster the stronger the disturbance when it already
+    moves that way, slower when it moves against it.
+
+    Args:
+        phi_p: Obstacle side per joint (only its sign is used).
+        tau_hat: Reconstructed disturbance torque.
+        v_hat: Estimated joint velocity.
+        k_s: The magnitudes |k_s,i|.
+
+    Returns:
+        (l_s, k_s_signed, labels) with labels a list of "ball pushing"/"rope pulling"
+        (``None`` where a sign is zero).
+    """
+    st, sv, sp = np.sign(tau_hat), np.sign(v_hat), np.sign(phi_p)
+    l_s = st * sv
+    k_signed = l_s * np.abs(k_s)
+    labels = [None if sp[i] == 0 or st[i] == 0 else (PUSH if sp[i] == st[i] else PULL) for i in range(len(st))]
+    return l_s, k_signed, labels
+
+
+def yield_velocity(tau_hat, v_hat, l_s, k_s_signed, tau_s) -> np.ndarray:
+    r"""Eq. (39) on a strong joint: :math:`l_{s,i}\dot{\hat q}_i e^{k_{s,i}(|\hat\tau_{d,i}| - \tau_{s,i})}`.
+
+    The exponent is clipped at 5 (a 150-fold speed-up) so that a huge τ̂ cannot ask for
+    an unbounded velocity.
+    """
+    return l_s * v_hat * np.exp(np.minimum(k_s_signed * (np.abs(tau_hat) - tau_s), 5.0))
+
+
+# ---------------------------------------------------------------------------- parameters
+
+
+def _vec(name, value, n):
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,) or not np.isfinite(arr).all() or np.any(arr < 0):
+        raise ConfigError("protection", name, value, f"a non-negative number or a list of {n} non-negative numbers")
+    return arr
+
+
+@dataclass
+class ProtectionParams:
+    """Parameters of the protective reaction (defaults: the paper's Section IV for 2 joints).
+
+    Attributes:
+        strategy: 0 (off: flags only), 1 (torque bounds, eqs. 35–36) or 2 (trajectory
+            change of eqs. 37–39 plus the bounds).
+        tau_s: Thresholds τ_s,i of Fig. 5 / eq. (39), N m.
+        delta, k: δ_i and k_i of eq. (36).
+        k_s: |k_s,i| of eq. (39) and Table I.
+        delta_t: Δt of eq. (38), s: how far ahead the yielding reference is placed. The paper
+            does not give it; 0.05 s (50 control periods) keeps the reference within a few
+            degrees of the arm at the velocities of Section IV.
+        debounce: Time |τ̂_d,i| must stay above τ_s,i before the flag rises, s (0: at once,
+            as Fig. 5 does).
+        hysteresis: The flag falls only when |τ̂_d,i| < (1 − hysteresis)·τ_s,i ...
+        hold: ... and at least ``hold`` seconds after it rose (no chattering flag).
+        bounds: When the bounds of eq. (36) act: ``"any"`` (on every joint while any joint
+            is strong, since a contact loads several joints at once), ``"flagged"`` (only
+            on strong joints), or ``"always"``. The paper does not say; default ``"any"``.
+        return_time: Duration of the smooth return to the original trajectory after the
+            last flag falls, s; the bounds stay active during it.
+        v_zero: |q̂̇_i| below which Remark 1 applies (Strategy 1 on that joint), rad/s.
+        phi_p: Obstacle side φ_p,i per joint (only the sign is used). The paper's experiment
+            assumes φ_p,i > 0 for all joints, which is the default. Table I uses it only for
+            the label: the reaction (l_s, k_s) depends on the signs of τ̂ and q̂̇ alone.
+    """
+
+    n: int
+    strategy: int = 2
+    tau_s: np.ndarray = None
+    delta: np.ndarray = None
+    k: np.ndarray = None
+    k_s: np.ndarray = None
+    delta_t: float = 0.05
+    debounce: float = 0.0
+    hysteresis: float = 0.2
+    hold: float = 0.05
+    bounds: str = "any"
+    return_time: float = 1.0
+    v_zero: float = 0.01
+    phi_p: np.ndarray | None = field(default=None)
+
+    def __post_init__(self):
+        n = self.n
+        self.tau_s = _vec("tau_s", [0.9, 1.9] if self.tau_s is None and n == 2 else 1.0 if self.tau_s is None else self.tau_s, n)
+        self.delta = _vec("delta", [2.0, 4.0] if self.delta is None and n == 2 else 5.0 if self.delta is None else self.delta, n)
+        self.k = _vec("k", [2.0, 1.1] if self.k is None and n == 2 else 1.0 if self.k is None else self.k, n)
+        self.k_s = _vec("k_s", 1.0 if self.k_s is None else self.k_s, n)
+        if self.strategy not in (0, 1, 2):
+            raise ConfigError("protection", "strategy", self.strategy, "0 (off), 1 (torque bounds) or 2 (trajectory change)")
+        if self.bounds not in ("any", "flagged", "always"):
+            raise ConfigError("protection", "bounds", self.bounds, "'any', 'flagged' or 'always'")
+        for name in ("delta_t", "debounce", "hold", "return_time", "v_zero"):
+            val = getattr(self, name)
+            if not isinstance(val, (int, float)) or not np.isfinite(val) or val < 0:
+                raise ConfigError("protection", name, val, "a finite non-negative number (seconds or rad/s)")
+        if not 0 <= self.hysteresis < 1:
+            raise ConfigError("protection", "hysteresis", self.hysteresis, "a fraction in [0, 1)")
+        if self.phi_p is not None:
+            self.phi_p = np.sign(np.broadcast_to(np.asarray(self.phi_p, dtype=float), (n,))).copy()
+        else:
+            self.phi_p = np.ones(n)
+        if np.any(self.tau_s <= 0):
+            raise ConfigError("protection", "tau_s", self.tau_s.tolist(), "positive thresholds")
+
+
+# ---------------------------------------------------------------------------- flag
+
+
+class DisturbanceFlag:
+    """Fig. 5's strong/weak flag per joint, with debounce, hysteresis and hold time."""
+
+    def __init__(self, tau_s: np.ndarray, dt: float, *, debounce: float = 0.0, hysteresis: float = 0.2,
+                 hold: float = 0.05):
+        self.tau_s = np.asarray(tau_s, dtype=float)
+        self.release = (1.0 - hysteresis) * self.tau_s
+        self.dt = dt
+        self._on_steps = int(round(debounce / dt))
+        self._hold_steps = int(round(hold / dt))
+        n = len(self.tau_s)
+        self.flags = np.zeros(n, dtype=bool)
+        self._above = np.zeros(n, dtype=int)
+        self._age = np.zeros(n, dtype=int)
+
+    def update(self, tau_hat: np.ndarray) -> np.ndarray:
+        """Advance one sample; returns the boolean flags (a view: copy it to keep it)."""
+        mag = np.abs(tau_hat)
+        self._above = np.where(mag > self.tau_s, self._above + 1, 0)
+        rise = ~self.flags & (self._above > self._on_steps)
+        self._age = np.where(self.flags, self._age + 1, 0)
+        fall = self.flags & (mag < self.release) & (self._age >= self._hold_steps)
+        self.flags = (self.flags | rise) & ~fall
+        return self.flags
+
+
+# ---------------------------------------------------------------------------- combined reaction
+
+
+@dataclass
+class ProtectionOutput:
+    """What :meth:`Protection.reference` returns for one control period."""
+
+    q_d: np.ndarray
+    v_d: np.ndarray
+    a_d: np.ndarray
+    flags: np.ndarray
+    mode: str           # "track", "react" or "return"
+    labels: list
+
+
+def _hermite(dq, dv, s, T):
+    """Cubic Hermite offset from (dq, dv) at s = 0 to (0, 0) at s = 1, with its 1st and 2nd time derivatives."""
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    d00, d10 = (6 * s**2 - 6 * s) / T, (3 * s**2 - 4 * s + 1) / T
+    dd00, dd10 = (12 * s - 6) / T**2, (6 * s - 4) / T**2
+    return dq * h00 + dv * T * h10, dq * d00 + dv * T * d10, dq * dd00 + dv * T * dd10
+
+
+class Protection:
+    """The protective reaction of Section III.C for n joints.
+
+    Per control period: :meth:`reference` (after the observer, before the controller)
+    gives the reference the controller should track and the flags; :meth:`limit`
+    (after the controller) bounds the torque.
+    """
+
+    def __init__(self, params: ProtectionParams, dt: float):
+        self.p = params
+        self.dt = dt
+        self.flagger = DisturbanceFlag(params.tau_s, dt, debounce=params.debounce, hysteresis=params.hysteresis,
+                                       hold=params.hold)
+        self.mode = "track"
+        self._return_t = 0.0
+        self._return_from = None
+        self.bound = np.full(params.n, np.inf)
+        self.released = False
+
+    def reference(self, t: float, q_d, v_d, a_d, q_meas, estimate, phi_p=None) -> ProtectionOutput:
+        """The reference to track at time t, given the nominal one and the observer's estimate.
+
+        Args:
+            t: Time, s.
+            q_d, v_d, a_d: Nominal reference position, velocity, acceleration.
+            q_meas: Measured joint positions (the q of eq. 38).
+            estimate: The observer's :class:`nsmo.Estimate`.
+            phi_p: Obstacle side per joint if known now (overrides ``params.phi_p``).
+        """
+        p = self.p
+        flags = self.flagger.update(estimate.tau_d).copy()
+        strong = flags.any()
+        side = p.phi_p if phi_p is None else np.sign(phi_p)
+        labels = [None] * p.n
+        if strong and side is not None:
+            l_s, k_signed, labels = table1(side, estimate.tau_d, estimate.v, p.k_s)
+            labels = [lab if flags[i] else None for i, lab in enumerate(labels)]
+        self.released = False
+        if p.strategy == 0:
+            return ProtectionOutput(q_d, v_d, a_d, flags, "track", labels)
+        if strong:
+            self.mode = "react"
+            qr, vr, ar = q_d, v_d, a_d
+            if p.strategy == 2 and side is not None:
+                moving = np.abs(estimate.v) > p.v_zero               # Remark 1
+                react = flags & moving
+                # Eq. (38) with q̇̃_d held over [t, t + Δt]. Joints not reacting (weak, or at rest: Remark 1)
+                # hold their measured position with bounded torque, so they do not keep driving into the
+                # contact along the nominal path.
+                vr = np.where(react, yield_velocity(estimate.tau_d, estimate.v, l_s, k_signed, p.tau_s), 0.0)
+                qr = q_meas + p.delta_t * vr
+                ar = np.zeros(p.n)
+            self._last = (qr, vr)
+            return ProtectionOutput(qr, vr, ar, flags, "react", labels)
+        if self.mode == "react":                                     # the last flag just fell
+            self.mode = "return"
+            self.released = True
+            self._return_t = 0.0
+            last_q, last_v = (estimate.q, estimate.v) if p.strategy == 1 else self._last
+            self._return_from = (last_q - q_d, last_v - v_d)
+        if self.mode == "return":
+            self._return_t += self.dt
+            s = min(self._return_t / p.return_time, 1.0) if p.return_time > 0 else 1.0
+            if s >= 1.0:
+                self.mode = "track"
+            else:
+                oq, ov, oa = _hermite(*self._return_from, s, p.return_time)
+                return ProtectionOutput(q_d + oq, v_d + ov, a_d + oa, flags, "return", labels)
+        return ProtectionOutput(q_d, v_d, a_d, flags, "track", labels)
+
+    def limit(self, u: np.ndarray, estimate, flags: np.ndarray) -> np.ndarray:
+        """Apply eqs. (35)–(36) where ``params.bounds`` says; records the bounds in :attr:`bound`."""
+        p = self.p
+        if p.strategy == 0:
+            self.bound = np.full(p.n, np.inf)
+            return u
+        active = self.mode in ("react", "return")
+        if p.bounds == "always":
+            mask = np.ones(p.n, dtype=bool)
+        elif p.bounds == "any":
+            mask = np.full(p.n, active)
+        else:
+            mask = flags | (self.mode == "return")
+        b = strategy1_bounds(estimate.tau_d, p.delta, p.k)
+        self.bound = np.where(mask, b, np.inf)
+        return saturate(u, self.bound)

@@ -100,6 +100,38 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .experiment import run_experiment, summary_table
+    from .scenario import load_scenario
+
+    if args.scenario_file and args.scenario:
+        raise NsmoError("give either a bundled scenario name or --scenario FILE, not both")
+    source = args.scenario_file or args.scenario
+    if source is None:
+        raise NsmoError("no scenario: give a bundled name (see `nsmo scenarios`) or --scenario FILE")
+    sc = load_scenario(source, robot=args.robot)
+    if args.duration is not None:
+        if args.duration <= 0:
+            raise NsmoError(f"--duration {args.duration}: expected a positive number of seconds")
+        sc.duration = args.duration
+    out = args.out or f"nsmo-run-{sc.name}"
+    print(f"running '{sc.name}' on {sc.robot.name} ({sc.robot.n} joints), {sc.duration:g} s, protected and unprotected ...",
+          flush=True)
+    metrics, _ = run_experiment(sc, out)
+    print(summary_table(metrics))
+    print(f"\nwrote {out}/: metrics.json, log.npz, fig3_state.png ... fig7_trajectory.png")
+    return 0
+
+
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from .scenario import bundled_scenarios, load_scenario
+
+    for name, path in bundled_scenarios().items():
+        sc = load_scenario(path)
+        print(f"{name:18s} {sc.robot.name:12s} {sc.duration:5g} s  {sc.description}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nsmo", description="Sensorless protective control of manipulators (sliding mode observer).")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -119,6 +151,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lipschitz-samples", type=int, default=1000, help="samples for the Lipschitz estimate")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_design)
+    p = sub.add_parser("run", help="run a scenario with and without protection; write metrics, log and figures")
+    p.add_argument("scenario", nargs="?", help="bundled scenario name (e.g. paper-2dof; see `nsmo scenarios`)")
+    p.add_argument("--scenario", dest="scenario_file", help="a scenario TOML file")
+    p.add_argument("--robot", help="run the scenario on another robot (catalog name or URDF path)")
+    p.add_argument("--out", help="output folder (default nsmo-run-<scenario>)")
+    p.add_argument("--duration", type=float, help="override the scenario's duration, s")
+    p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("scenarios", help="list the bundled scenarios")
+    p.set_defaults(func=_cmd_scenarios)
     return parser
 
 

@@ -322,8 +322,50 @@ class Environment:
         self.z = np.zeros(6 * len(self.balls))
         self.forces = np.zeros(len(self.events))
 
+    def obstacle_side(self, q: np.ndarray) -> np.ndarray | None:
+        r"""φ_p per joint for the nearest known obstacle (``None`` if no rope is held and no ball flies).
+
+        The obstacles' positions are what Strategy 2 assumes known: a held rope's anchor, a
+        flying ball's centre. The nearest one (rope: stretch beyond its rest length; ball: gap
+        to the link's capsule) gives
+
+        :math:`\varphi_{p,i} = (p - p_O)\cdot J_i/\|J_i\|`: the robot's point p (tie point of the
+        rope, nearest link point to the ball) relative to the obstacle p_O, along the direction p
+        moves for q̇_i > 0. This is eq. (33) with the opposite sign: with (33)'s φ_O − q, Table I
+        would call a ball a rope (a ball on the positive side of a link can only push it negative);
+        with this sign its labels describe the contact (docs/reproduction.md).
+        """
+        best, best_gap = None, np.inf
+        self.kin.at(q)
+        zero = np.zeros(self.robot.n)
+        for e in self.events:
+            if isinstance(e, Rope) and e.active(self._t) and e._pull_dir is not None:
+                p, _, J = self.kin.point(e.fid, e.offset, zero)
+                obs = e.anchor_at(self._t)
+                gap = e.length - float(np.linalg.norm(obs - p))
+            elif isinstance(e, Ball) and e.launched:
+                i = self.balls.index(e)
+                obs = self.z[6 * i:6 * i + 3]
+                oMf = self.kin.data.oMf[e.fid]
+                a, b = oMf.act(e._a), oMf.act(e._b)
+                ab = b - a
+                s = float(np.clip((obs - a) @ ab / max(ab @ ab, 1e-12), 0.0, 1.0))
+                near = a + s * ab
+                gap = float(np.linalg.norm(obs - near)) - e.radius - e.link_radius
+                p, _, J = self.kin.point(e.fid, oMf.rotation.T @ (near - oMf.translation), zero)
+            else:
+                continue
+            if gap < best_gap:
+                best_gap, best = gap, (p, obs, J)
+        if best is None:
+            return None
+        p, obs, J = best
+        norms = np.linalg.norm(J, axis=0)
+        return np.where(norms > 1e-9, (p - obs) @ J / np.maximum(norms, 1e-12), 0.0)
+
     def discrete_update(self, t: float, dt: float, q: np.ndarray, v: np.ndarray) -> None:
         """Once per control period: launch balls, fix rope anchors, update the friction state."""
+        self._t = t
         for i, b in enumerate(self.balls):
             z0 = b.prepare(t, self.kin, q, v)
             if z0 is not None:

@@ -125,7 +125,7 @@ class ProtectionParams:
             is strong, since a contact loads several joints at once), ``"flagged"`` (only
             on strong joints), or ``"always"``. The paper does not say; default ``"any"``.
         return_time: Duration of the smooth return to the original trajectory after the
-            last flag falls, s; the bounds stay active during it.
+            last flag falls, s; the bounds rise smoothly to the effort limits during it.
         v_zero: |q̂̇_i| below which Remark 1 applies (Strategy 1 on that joint), rad/s.
         phi_p: Obstacle side φ_p,i per joint (only the sign is used). The paper's experiment
             assumes φ_p,i > 0 for all joints, which is the default. Table I uses it only for
@@ -231,8 +231,11 @@ class Protection:
     (after the controller) bounds the torque.
     """
 
-    def __init__(self, params: ProtectionParams, dt: float):
+    def __init__(self, params: ProtectionParams, dt: float, tau_max: np.ndarray | None = None):
         self.p = params
+        # Where the bounds end up at the end of a return: the effort limits (or 10 δ where none).
+        lim = np.full(params.n, np.inf) if tau_max is None else np.asarray(tau_max, dtype=float)
+        self.tau_max = np.where(np.isfinite(lim), np.maximum(lim, params.delta), 10 * params.delta)
         self.dt = dt
         self.flagger = DisturbanceFlag(params.tau_s, dt, debounce=params.debounce, hysteresis=params.hysteresis,
                                        hold=params.hold)
@@ -275,14 +278,14 @@ class Protection:
                 vr = np.where(react, yield_velocity(estimate.tau_d, estimate.v, l_s, k_signed, p.tau_s), 0.0)
                 qr = q_meas + p.delta_t * vr
                 ar = np.zeros(p.n)
-            self._last = (qr, vr)
             return ProtectionOutput(qr, vr, ar, flags, "react", labels)
         if self.mode == "react":                                     # the last flag just fell
             self.mode = "return"
             self.released = True
             self._return_t = 0.0
-            last_q, last_v = (estimate.q, estimate.v) if p.strategy == 1 else self._last
-            self._return_from = (last_q - q_d, last_v - v_d)
+            # Blend from where the arm is (its estimated state), not from the last reaction
+            # reference, which may point away at the yield speed.
+            self._return_from = (estimate.q - q_d, estimate.v - v_d)
         if self.mode == "return":
             self._return_t += self.dt
             s = min(self._return_t / p.return_time, 1.0) if p.return_time > 0 else 1.0
@@ -293,8 +296,18 @@ class Protection:
                 return ProtectionOutput(q_d + oq, v_d + ov, a_d + oa, flags, "return", labels)
         return ProtectionOutput(q_d, v_d, a_d, flags, "track", labels)
 
-    def limit(self, u: np.ndarray, estimate, flags: np.ndarray) -> np.ndarray:
-        """Apply eqs. (35)–(36) where ``params.bounds`` says; records the bounds in :attr:`bound`."""
+    def limit(self, u: np.ndarray, estimate, flags: np.ndarray, bias: np.ndarray | None = None) -> np.ndarray:
+        """Apply eqs. (35)–(36) where ``params.bounds`` says; records the bounds in :attr:`bound`.
+
+        Args:
+            u: The controller's torque (eq. 28).
+            estimate: The observer's estimate (its τ̂_d sets the bounds).
+            flags: This period's flags.
+            bias: Torque the bounds are centred on, normally the gravity torque G(q̂): on an
+                arm that carries its own weight, saturating the *total* torque at a few N m
+                would drop the arm. The paper's arm has G = 0, where ũ = sat(u) exactly as
+                eq. (35); with a bias, ũ = bias + sat(u − bias).
+        """
         p = self.p
         if p.strategy == 0:
             self.bound = np.full(p.n, np.inf)
@@ -307,5 +320,12 @@ class Protection:
         else:
             mask = flags | (self.mode == "return")
         b = strategy1_bounds(estimate.tau_d, p.delta, p.k)
+        if self.mode == "return":
+            # Hand authority back continuously: the bound rises from u_δ to the effort limit over
+            # the return (smoothstep), so the torque never jumps past the bound in force.
+            s = min(self._return_t / p.return_time, 1.0) if p.return_time > 0 else 1.0
+            b = b + (self.tau_max - b) * (3 * s**2 - 2 * s**3)
         self.bound = np.where(mask, b, np.inf)
-        return saturate(u, self.bound)
+        if bias is None:
+            return saturate(u, self.bound)
+        return bias + saturate(u - bias, self.bound)

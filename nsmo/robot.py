@@ -463,6 +463,15 @@ class Robot:
             out.append(bodies[0] if bodies else self.model.names[jid])
         return tuple(out)
 
+    @property
+    def gravity_loaded(self) -> bool:
+        """Whether gravity loads any joint (G(q) ≠ 0 somewhere); False for the paper's horizontal arm."""
+        if not hasattr(self, "_gravity_loaded"):
+            rng = np.random.default_rng(0)
+            qs = [self.neutral()] + [self.random_configuration(rng) for _ in range(8)]
+            self._gravity_loaded = any(np.abs(self.gravity(q)).max() > 1e-9 for q in qs)
+        return self._gravity_loaded
+
     def neutral(self) -> np.ndarray:
         """Zero configuration, clipped into the position limits."""
         return np.clip(np.zeros(self.n), self.q_min, self.q_max)

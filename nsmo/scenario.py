@@ -319,7 +319,14 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None) -> Scen
     if pr.has("bounds"):
         prot["bounds"] = pr.string("bounds", choices=("any", "flagged", "always"))
     if pr.has("phi_p"):
-        prot["phi_p"] = pr.vector("phi_p", n)
+        if pr.t["phi_p"] == "geometry":
+            prot["phi_p"] = "geometry"
+        else:
+            try:
+                prot["phi_p"] = pr.vector("phi_p", n)
+            except ConfigError:
+                raise ConfigError(src, "protection.phi_p", pr.t["phi_p"],
+                                  f"'geometry' or the obstacle side per joint (a number or {n} numbers)") from None
     if "hysteresis" in prot and not prot["hysteresis"] < 1:
         raise ConfigError(src, "protection.hysteresis", prot["hysteresis"], "a fraction in [0, 1)")
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+import pinocchio as pin
 
 from ._checks import as_vector, positive_scalar
 from .errors import InputError, NsmoError
@@ -190,9 +191,12 @@ def run_scenario(scenario, *, protected: bool = True) -> RunLog:
     obs = SlidingModeObserver(robot, sc.observer, dt)
     ctl = SlidingModeController(robot, sc.controller, dt)
     pp = dict(sc.protection)
+    geometric = isinstance(pp.get("phi_p"), str)   # "geometry": φ_p from the obstacle's known position
+    if geometric:
+        pp.pop("phi_p")
     if not protected:
         pp["strategy"] = 0
-    prot = Protection(ProtectionParams(n=n, **pp), dt)
+    prot = Protection(ProtectionParams(n=n, **pp), dt, tau_max=robot.tau_max)
     events = []
     for e in sc.events:
         e = dict(e)
@@ -213,6 +217,8 @@ def run_scenario(scenario, *, protected: bool = True) -> RunLog:
     modes = {"track": 0, "react": 1, "return": 2}
     u = np.zeros(n)
     counts = sc.encoder_counts
+    loaded = robot.gravity_loaded
+    gdata = robot.model.createData()
     t0 = time.perf_counter()
     for k in range(steps):
         t = S["t"][k]
@@ -221,12 +227,14 @@ def run_scenario(scenario, *, protected: bool = True) -> RunLog:
         y = quantize(plant.q, counts)
         est = obs.update(y, u)
         qd, vd, ad = sc.reference(t)
-        ref = prot.reference(t, qd, vd, ad, y, est)
+        side = env.obstacle_side(y) if geometric else None
+        ref = prot.reference(t, qd, vd, ad, y, est, phi_p=side)
         if prot.released:
             ctl.reset()  # no integral wind-up carried out of the reaction
         u_ctrl = ctl._update(np.concatenate([ref.q_d, ref.v_d]), np.concatenate([ref.v_d, ref.a_d]), est.q, est.v,
                              y, est.tau_d)
-        u = prot.limit(u_ctrl, est, ref.flags)
+        bias = pin.computeGeneralizedGravity(robot.model, gdata, est.q) if loaded else None
+        u = prot.limit(u_ctrl, est, ref.flags, bias)
         row = (("q", plant.q), ("v", plant.v), ("q_hat", est.q), ("v_hat", est.v), ("tau_d_hat", est.tau_d),
                ("tau_d", tau_true), ("u", u), ("u_ctrl", u_ctrl), ("u_bound", prot.bound), ("q_ref", qd),
                ("v_ref", vd), ("q_cmd", ref.q_d), ("v_cmd", ref.v_d), ("flags", ref.flags))

@@ -1,0 +1,125 @@
+"""The paper's Figs. 3–7 from a protected and an unprotected run (matplotlib, no display needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["FIGURES", "plot_all"]
+
+FIGURES = ("fig3_state.png", "fig4_disturbance.png", "fig5_flags.png", "fig6_control.png", "fig7_trajectory.png")
+_EVENT_COLORS = {"rope": "#f4c27a", "ball": "#9ecae1", "torque": "#c7e9c0"}
+
+
+def _shade(ax, windows):
+    for (a, b, kind) in windows:
+        ax.axvspan(a, b, color=_EVENT_COLORS.get(kind, "#dddddd"), alpha=0.45, lw=0)
+
+
+def _windows(metrics_run):
+    return [(e["start"], e["end"] + 0.02, e["kind"]) for e in metrics_run["events"] if e["start"] is not None]
+
+
+def _fig(n, ncols=1, height=1.9):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(n, ncols, figsize=(11, max(2.6, height * n)), sharex=True, squeeze=False)
+    return fig, axes
+
+
+def plot_all(protected, unprotected, metrics: dict, out_dir: Path, joint_names) -> list[Path]:
+    """Write the five figures into ``out_dir``; returns their paths."""
+    import matplotlib.pyplot as plt
+
+    P, U = protected.signals, unprotected.signals
+    t = P["t"]
+    n = P["q"].shape[1]
+    win = _windows(metrics["runs"]["protected"])
+    tau_s = np.asarray(metrics["tau_s"])
+    paths = []
+
+    def save(fig, name, title):
+        fig.suptitle(title, fontsize=11)
+        fig.supxlabel("t [s]")
+        fig.tight_layout()
+        path = out_dir / name
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        paths.append(path)
+
+    # Fig. 3: state and its estimate.
+    fig, ax = _fig(n, 2)
+    for i in range(n):
+        for c, (key, unit) in enumerate((("q", "rad"), ("v", "rad/s"))):
+            a = ax[i, c]
+            _shade(a, win)
+            a.plot(t, P[key][:, i], color="k", lw=1.0, label=f"{key} (true)")
+            a.plot(t, P[key + "_hat"][:, i], color="tab:red", lw=0.8, ls="--", label=f"{key} estimate")
+            a.set_ylabel(f"{joint_names[i]}\n{key} [{unit}]", fontsize=8)
+    ax[0, 0].legend(fontsize=7, loc="upper right")
+    ax[0, 1].legend(fontsize=7, loc="upper right")
+    save(fig, FIGURES[0], "Fig. 3 — state x and its estimate x̂ (protected run)")
+
+    # Fig. 4: disturbance and its reconstruction.
+    fig, ax = _fig(n)
+    for i in range(n):
+        a = ax[i, 0]
+        _shade(a, win)
+        a.plot(t, U["tau_d"][:, i], color="0.6", lw=0.8, label="τ_d, unprotected run")
+        a.plot(t, P["tau_d"][:, i], color="k", lw=1.0, label="τ_d (true), protected run")
+        a.plot(t, P["tau_d_hat"][:, i], color="tab:red", lw=0.8, label="τ̂_d (estimate)")
+        a.set_ylabel(f"{joint_names[i]}\n[N m]", fontsize=8)
+    ax[0, 0].legend(fontsize=7, loc="upper right", ncol=3)
+    save(fig, FIGURES[1], "Fig. 4 — disturbance τ_d and its reconstruction τ̂_d")
+
+    # Fig. 5: reconstructed disturbance with thresholds, and flags.
+    fig, ax = _fig(2 * n, height=1.3)
+    for i in range(n):
+        a = ax[2 * i, 0]
+        _shade(a, win)
+        a.plot(t, P["tau_d_hat"][:, i], color="tab:red", lw=0.8, label="τ̂_d")
+        for s in (-1, 1):
+            a.axhline(s * tau_s[i], color="tab:purple", lw=0.8, ls=":")
+        a.set_ylabel(f"{joint_names[i]}\nτ̂_d [N m]", fontsize=8)
+        b = ax[2 * i + 1, 0]
+        _shade(b, win)
+        b.step(t, P["flags"][:, i].astype(float), where="post", color="tab:red", lw=1.0, label="flag, protected")
+        b.step(t, U["flags"][:, i].astype(float) * 0.9, where="post", color="0.5", lw=0.8, label="flag, unprotected (×0.9)")
+        b.set_ylim(-0.1, 1.15)
+        b.set_ylabel("flag", fontsize=8)
+    ax[1, 0].legend(fontsize=7, loc="upper right", ncol=2)
+    save(fig, FIGURES[2], f"Fig. 5 — τ̂_d against τ_s = {tau_s.round(3).tolist()} N m, and the strong-disturbance flags")
+
+    # Fig. 6: control input and its bounds.
+    fig, ax = _fig(n)
+    for i in range(n):
+        a = ax[i, 0]
+        _shade(a, win)
+        a.plot(t, U["u"][:, i], color="0.6", lw=0.8, label="u, unprotected")
+        a.plot(t, P["u"][:, i], color="k", lw=1.0, label="u, protected")
+        b = np.where(np.isfinite(P["u_bound"][:, i]), P["u_bound"][:, i], np.nan)
+        a.plot(t, b, color="tab:purple", lw=0.8, ls="--", label="± u_δ (eq. 36)")
+        a.plot(t, -b, color="tab:purple", lw=0.8, ls="--")
+        lim = max(np.percentile(np.abs(U["u"][:, i]), 99.5), np.percentile(np.abs(P["u"][:, i]), 99.5)) * 1.3 + 1e-3
+        a.set_ylim(-lim, lim)
+        a.set_ylabel(f"{joint_names[i]}\n[N m]", fontsize=8)
+    ax[0, 0].legend(fontsize=7, loc="upper right", ncol=3)
+    save(fig, FIGURES[3], "Fig. 6 — control input u and its bounds")
+
+    # Fig. 7: desired and modified desired trajectory.
+    fig, ax = _fig(n)
+    for i in range(n):
+        a = ax[i, 0]
+        _shade(a, win)
+        a.plot(t, P["q_ref"][:, i], color="tab:blue", lw=1.0, label="q_d (desired)")
+        a.plot(t, P["q_cmd"][:, i], color="tab:orange", lw=1.0, ls="--", label="q̃_d (modified, eq. 38)")
+        a.plot(t, P["q"][:, i], color="k", lw=0.8, label="q, protected")
+        a.plot(t, U["q"][:, i], color="0.6", lw=0.8, ls=":", label="q, unprotected")
+        a.set_ylabel(f"{joint_names[i]}\n[rad]", fontsize=8)
+    ax[0, 0].legend(fontsize=7, loc="upper right", ncol=4)
+    save(fig, FIGURES[4], "Fig. 7 — desired trajectory and the modified desired trajectory")
+    return paths

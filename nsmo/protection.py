@@ -130,6 +130,8 @@ class ProtectionParams:
         phi_p: Obstacle side φ_p,i per joint (only the sign is used). The paper's experiment
             assumes φ_p,i > 0 for all joints, which is the default. Table I uses it only for
             the label: the reaction (l_s, k_s) depends on the signs of τ̂ and q̂̇ alone.
+            ``"geometry"``: the simulation computes φ_p from the known obstacle positions
+            (:meth:`nsmo.environment.Environment.obstacle_side`); +1 where none is known.
     """
 
     n: int
@@ -163,10 +165,13 @@ class ProtectionParams:
                 raise ConfigError("protection", name, val, "a finite non-negative number (seconds or rad/s)")
         if not 0 <= self.hysteresis < 1:
             raise ConfigError("protection", "hysteresis", self.hysteresis, "a fraction in [0, 1)")
-        if self.phi_p is not None:
-            self.phi_p = np.sign(np.broadcast_to(np.asarray(self.phi_p, dtype=float), (n,))).copy()
-        else:
+        self.geometric = isinstance(self.phi_p, str)
+        if self.geometric and self.phi_p != "geometry":
+            raise ConfigError("protection", "phi_p", self.phi_p, "'geometry' or the obstacle side per joint")
+        if self.phi_p is None or self.geometric:
             self.phi_p = np.ones(n)
+        else:
+            self.phi_p = np.sign(np.broadcast_to(np.asarray(self.phi_p, dtype=float), (n,))).copy()
         if np.any(self.tau_s <= 0):
             raise ConfigError("protection", "tau_s", self.tau_s.tolist(), "positive thresholds")
 

@@ -191,12 +191,10 @@ def run_scenario(scenario, *, protected: bool = True) -> RunLog:
     obs = SlidingModeObserver(robot, sc.observer, dt)
     ctl = SlidingModeController(robot, sc.controller, dt)
     pp = dict(sc.protection)
-    geometric = isinstance(pp.get("phi_p"), str)   # "geometry": φ_p from the obstacle's known position
-    if geometric:
-        pp.pop("phi_p")
     if not protected:
         pp["strategy"] = 0
     prot = Protection(ProtectionParams(n=n, **pp), dt, tau_max=robot.tau_max)
+    geometric = prot.p.geometric   # φ_p from the obstacles' known positions
     events = []
     for e in sc.events:
         e = dict(e)

@@ -184,12 +184,29 @@ class Ball:
         self._dir = d / np.linalg.norm(d)
         self._a, self._b = (np.asarray(s_, dtype=float) for s_ in self.segment)
         self.launched = False
+        self.done = False        # set once the ball has left the link for good (no more evaluation)
+        self._touched = False
+        self._apart = 0
 
     def active(self, t: float) -> bool:
-        return self.launched
+        return self.launched and not self.done
 
-    def prepare(self, t, kin, q, v) -> np.ndarray | None:
-        """At launch time, place the ball ``gap`` before the link's aim point; returns its state."""
+    def prepare(self, t, kin, q, v, z=None) -> np.ndarray | None:
+        """At launch time, place the ball ``gap`` before the link's aim point; returns its state.
+
+        After the contact, the ball is retired once it has been apart from the link for 50
+        control periods while moving away (it then only flies off).
+        """
+        if self.launched and not self.done and self._touched and z is not None:
+            kin.at(q)
+            oMf = kin.data.oMf[self.fid]
+            a, b = oMf.act(self._a), oMf.act(self._b)
+            ab = b - a
+            c = z[:3]
+            s = float(np.clip((c - a) @ ab / max(ab @ ab, 1e-12), 0.0, 1.0))
+            gap = float(np.linalg.norm(c - (a + s * ab))) - self.radius - self.link_radius
+            self._apart = self._apart + 1 if gap > 0.01 else 0
+            self.done = self._apart >= 50
         if self.launched or t < self.start:
             return None
         kin.at(q)
@@ -215,6 +232,7 @@ class Ball:
         pen = self.radius + self.link_radius - dist
         if pen <= 0 or dist == 0.0:
             return None, 0.0, np.zeros(3)
+        self._touched = True
         nrm = d / dist
         offset = oMf.rotation.T @ (p - oMf.translation)
         _, pdot, J = kin.point(self.fid, offset, v)
@@ -318,9 +336,14 @@ class Environment:
         if friction is not None:
             friction.bind(robot)
         self.balls = [e for e in self.events if isinstance(e, Ball)]
+        self._ball_index = {id(b): i for i, b in enumerate(self.balls)}
         self.kin = _Kinematics(robot)
         self.z = np.zeros(6 * len(self.balls))
+        self._zdot = np.zeros_like(self.z)
+        self._zero_tau = np.zeros(robot.n)
         self.forces = np.zeros(len(self.events))
+        self._live: list[tuple[int, object]] = []
+        self._t = 0.0
 
     def obstacle_side(self, q: np.ndarray) -> np.ndarray | None:
         r"""φ_p per joint for the nearest known obstacle (``None`` if no rope is held and no ball flies).
@@ -343,7 +366,7 @@ class Environment:
                 p, _, J = self.kin.point(e.fid, e.offset, zero)
                 obs = e.anchor_at(self._t)
                 gap = e.length - float(np.linalg.norm(obs - p))
-            elif isinstance(e, Ball) and e.launched:
+            elif isinstance(e, Ball) and e.active(self._t):
                 i = self.balls.index(e)
                 obs = self.z[6 * i:6 * i + 3]
                 oMf = self.kin.data.oMf[e.fid]
@@ -367,7 +390,7 @@ class Environment:
         """Once per control period: launch balls, fix rope anchors, update the friction state."""
         self._t = t
         for i, b in enumerate(self.balls):
-            z0 = b.prepare(t, self.kin, q, v)
+            z0 = b.prepare(t, self.kin, q, v, self.z[6 * i:6 * i + 6])
             if z0 is not None:
                 self.z[6 * i:6 * i + 6] = z0
         for e in self.events:
@@ -375,34 +398,38 @@ class Environment:
                 e.prepare(t, self.kin, q, v)
         if self.friction is not None:
             self.friction.update(dt, v)
+        # Only the elements that can act during [t, t + dt] are evaluated at the integration stages.
+        self._live = [(k, e) for k, e in enumerate(self.events)
+                      if (e.active(t) if isinstance(e, Ball) else e.start <= t + dt and t <= e.end)]
 
     def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray, record: bool = False):
         """Joint torque of every element and the balls' state derivative at (t, q, v, z)."""
-        tau = np.zeros(self.robot.n)
+        fr = self.friction
+        tau = fr.torque(v) if fr is not None else self._zero_tau
+        if not self._live:
+            if record:
+                self.forces[:] = 0.0
+            return tau, self._zdot
+        tau = tau.copy()
         zdot = np.zeros_like(z)
-        bi = 0
-        for k, e in enumerate(self.events):
+        if record:
+            self.forces[:] = 0.0
+        for k, e in self._live:
             f = 0.0
             if isinstance(e, Ball):
-                if e.launched:
-                    zb = z[6 * bi:6 * bi + 6]
-                    tq, f, acc = e.force(t, self.kin, q, v, zb)
-                    zdot[6 * bi:6 * bi + 3] = zb[3:]
-                    zdot[6 * bi + 3:6 * bi + 6] = acc
-                    if tq is not None:
-                        tau += tq
-                bi += 1
+                bi = 6 * self._ball_index[id(e)]
+                zb = z[bi:bi + 6]
+                tq, f, acc = e.force(t, self.kin, q, v, zb)
+                zdot[bi:bi + 3] = zb[3:]
+                zdot[bi + 3:bi + 6] = acc
             elif isinstance(e, Rope):
                 tq, f = e.force(t, self.kin, q, v)
-                if tq is not None:
-                    tau += tq
             else:
                 tq = e.value(t)
                 if tq is not None:
-                    tau += tq
                     f = float(np.max(np.abs(tq)))
+            if tq is not None:
+                tau += tq
             if record:
                 self.forces[k] = f
-        if self.friction is not None:
-            tau += self.friction.torque(v)
         return tau, zdot

@@ -169,15 +169,15 @@ class SlidingModeObserver:
             return self.reset(y)
         n, x = self.n, self._x
         y0 = self._y
-        u = np.clip(u, -self._u_guard, self._u_guard)
+        u = np.minimum(np.maximum(u, -self._u_guard), self._u_guard)
         dy = (y - y0) / self._sub
         s = np.zeros(n)
         for k in range(self._sub):
             ya = y0 + k * dy
             qh = x[:n]
-            vh = np.clip(x[n:2 * n], -self._v_guard, self._v_guard)
+            vh = np.minimum(np.maximum(x[n:2 * n], -self._v_guard), self._v_guard)
             g = pin.aba(self._model, self._data, qh, vh, u - self.robot._friction(vh))
-            g = np.clip(g, -G_GUARD, G_GUARD)
+            g = np.minimum(np.maximum(g, -G_GUARD), G_GUARD)
             s = self._H @ (qh - ya)                                 # eq. (15): s = H C̄ ē
             us = -self._rho * self._sigma(s)                        # eq. (14)
             x = self._Ad @ x + self._G0y @ ya + self._G1y @ dy + self._Gg @ g + self._Gs @ us
@@ -190,6 +190,5 @@ class SlidingModeObserver:
     def _estimate(self, y: np.ndarray, s: np.ndarray) -> Estimate:
         n, x = self.n, self._x
         f = x[2 * n:].copy()
-        M = pin.crba(self._model, self._data, y)
-        M = np.triu(M) + np.triu(M, 1).T
+        M = self.robot._mass_matrix(y, self._data)
         return Estimate(q=x[:n].copy(), v=x[n:2 * n].copy(), tau_d=M @ f, f_d=f, s=s)  # eq. (18): τ̂_d = M(q) f̂_d

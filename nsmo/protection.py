@@ -258,14 +258,19 @@ class Protection:
             q_d, v_d, a_d: Nominal reference position, velocity, acceleration.
             q_meas: Measured joint positions (the q of eq. 38).
             estimate: The observer's :class:`nsmo.Estimate`.
-            phi_p: Obstacle side per joint if known now (overrides ``params.phi_p``).
+            phi_p: Obstacle side per joint if known now (overrides ``params.phi_p``), or a
+                callable returning it (or ``None``), evaluated only when a flag is up.
         """
         p = self.p
         flags = self.flagger.update(estimate.tau_d).copy()
         strong = flags.any()
-        side = p.phi_p if phi_p is None else np.sign(phi_p)
         labels = [None] * p.n
-        if strong and side is not None:
+        side = p.phi_p
+        if strong and phi_p is not None:
+            known = phi_p() if callable(phi_p) else phi_p
+            if known is not None:
+                side = np.sign(known)
+        if strong:
             l_s, k_signed, labels = table1(side, estimate.tau_d, estimate.v, p.k_s)
             labels = [lab if flags[i] else None for i, lab in enumerate(labels)]
         self.released = False

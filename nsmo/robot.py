@@ -263,6 +263,7 @@ class Robot:
         model.armature[:] = _per_joint(armature, self.joint_names, "armature", origin, np.array(model.armature))
         self.viscous = _per_joint(viscous, self.joint_names, "viscous", origin, np.array(model.damping))
         self.coulomb = _per_joint(coulomb, self.joint_names, "coulomb", origin, np.array(model.friction))
+        self._has_coulomb = bool(self.coulomb.any())  # hot-path shortcut; coulomb is fixed after construction
         self.coulomb_velocity = _nonneg(coulomb_velocity, "coulomb_velocity", origin)
         if self.coulomb_velocity == 0:
             raise ConfigError(origin, "coulomb_velocity", coulomb_velocity, "a positive number")
@@ -288,6 +289,7 @@ class Robot:
         self.v_max = np.where(np.array(model.velocityLimit) > 0, model.velocityLimit, np.inf)
         self.tau_max = np.where(np.array(model.effortLimit) > 0, model.effortLimit, np.inf)
         self.data = model.createData()
+        self._lower = np.tril_indices(self.n, -1)
         self._urdf = _urdf
         self._package_dirs = tuple(Path(p) for p in _package_dirs)
         self._locked = _locked
@@ -487,9 +489,10 @@ class Robot:
         """Joint-space inertia M(q) of eq. (1), rotor inertia included (symmetric, n x n)."""
         return self._mass_matrix(self._q(q))
 
-    def _mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        M = pin.crba(self.model, self.data, q)
-        return np.triu(M) + np.triu(M, 1).T
+    def _mass_matrix(self, q: np.ndarray, data=None) -> np.ndarray:
+        M = pin.crba(self.model, self.data if data is None else data, q).copy()
+        M[self._lower] = M.T[self._lower]   # CRBA fills the upper triangle
+        return M
 
     def coriolis_matrix(self, q, v) -> np.ndarray:
         """C(q, q̇) of eq. (1) in the Christoffel form, so Ṁ − 2C is skew-symmetric."""
@@ -504,7 +507,9 @@ class Robot:
         return self._friction(self._q(v, "v"))
 
     def _friction(self, v: np.ndarray) -> np.ndarray:
-        return self.viscous * v + self.coulomb * np.tanh(v / self.coulomb_velocity)
+        if self._has_coulomb:
+            return self.viscous * v + self.coulomb * np.tanh(v / self.coulomb_velocity)
+        return self.viscous * v
 
     def nonlinear_effects(self, q, v) -> np.ndarray:
         """h(q, q̇) = C(q, q̇)q̇ + G(q) + F(q̇), the non-inertial part of eq. (1)."""

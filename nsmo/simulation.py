@@ -225,8 +225,7 @@ def run_scenario(scenario, *, protected: bool = True) -> RunLog:
         y = quantize(plant.q, counts)
         est = obs.update(y, u)
         qd, vd, ad = sc.reference(t)
-        side = env.obstacle_side(y) if geometric else None
-        ref = prot.reference(t, qd, vd, ad, y, est, phi_p=side)
+        ref = prot.reference(t, qd, vd, ad, y, est, phi_p=(lambda: env.obstacle_side(y)) if geometric else None)
         if prot.released:
             ctl.reset()  # no integral wind-up carried out of the reaction
         u_ctrl = ctl._update(np.concatenate([ref.q_d, ref.v_d]), np.concatenate([ref.v_d, ref.a_d]), est.q, est.v,

@@ -35,5 +35,5 @@ def switching_function(kind: str, boundary_layer: float) -> Callable[[np.ndarray
         raise ConfigError("gains", "boundary_layer", boundary_layer, f"a positive width for switching '{kind}'")
     inv = 1.0 / boundary_layer
     if kind == "sat":
-        return lambda s: np.clip(s * inv, -1.0, 1.0)
+        return lambda s: np.minimum(np.maximum(s * inv, -1.0), 1.0)
     return lambda s: np.tanh(s * inv)

@@ -79,8 +79,8 @@ CATALOG: dict[str, RobotEntry] = {
 def bundled_urdf_dir() -> Path:
     """Folder of the URDFs shipped with nsmo (works from a wheel and from a checkout)."""
     try:
-        pkg = resources.files("nsmo.urdf")
-        path = Path(str(pkg))
+        # nsmo.urdf is a namespace package: files() may give a MultiplexedPath, whose children are paths.
+        path = Path(str(resources.files("nsmo.urdf").joinpath("paper_2dof.urdf"))).parent
         if (path / "paper_2dof.urdf").is_file():
             return path
     except ModuleNotFoundError:

@@ -101,8 +101,11 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
     from .experiment import run_experiment, summary_table
     from .scenario import load_scenario
+    from .viz import write_replay_html
 
     if args.scenario_file and args.scenario:
         raise NsmoError("give either a bundled scenario name or --scenario FILE, not both")
@@ -114,12 +117,29 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if args.duration <= 0:
             raise NsmoError(f"--duration {args.duration}: expected a positive number of seconds")
         sc.duration = args.duration
-    out = args.out or f"nsmo-run-{sc.name}"
+    out = Path(args.out or f"nsmo-run-{sc.name}")
+    if args.speed <= 0:
+        raise NsmoError(f"--speed {args.speed}: expected a positive playback speed")
+    html_path = None if args.no_html else Path(args.html) if args.html else out / "replay.html"
+    radii = [e["radius"] for e in sc.events if e["kind"] == "ball"]
+
+    def write_html(tmp, protected, unprotected, metrics):
+        if html_path is not None and html_path.parent.resolve() == out.resolve():
+            write_replay_html(sc.robot, protected, tmp / html_path.name, ball_radii=radii)
+
     print(f"running '{sc.name}' on {sc.robot.name} ({sc.robot.n} joints), {sc.duration:g} s, protected and unprotected ...",
           flush=True)
-    metrics, _ = run_experiment(sc, out)
+    metrics, (protected, _) = run_experiment(sc, out, extra_outputs=write_html)
+    if html_path is not None and html_path.parent.resolve() != out.resolve():
+        html_path.parent.mkdir(parents=True, exist_ok=True)
+        write_replay_html(sc.robot, protected, html_path, ball_radii=radii)
     print(summary_table(metrics))
-    print(f"\nwrote {out}/: metrics.json, log.npz, fig3_state.png ... fig7_trajectory.png")
+    print(f"\nwrote {out}/: metrics.json, log.npz, fig3_state.png ... fig7_trajectory.png"
+          + (f"; replay {html_path}" if html_path is not None else ""))
+    if args.meshcat:
+        from .viz import live_replay
+
+        live_replay(sc.robot, protected, speed=args.speed, ball_radii=radii)
     return 0
 
 
@@ -157,6 +177,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--robot", help="run the scenario on another robot (catalog name or URDF path)")
     p.add_argument("--out", help="output folder (default nsmo-run-<scenario>)")
     p.add_argument("--duration", type=float, help="override the scenario's duration, s")
+    p.add_argument("--html", help="write the meshcat replay of the protected run here (default OUT/replay.html)")
+    p.add_argument("--no-html", action="store_true", help="do not write the HTML replay")
+    p.add_argument("--meshcat", action="store_true", help="stream the protected run to a live meshcat viewer (prints its URL)")
+    p.add_argument("--speed", type=float, default=1.0, help="playback speed of --meshcat (1 = real time)")
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("scenarios", help="list the bundled scenarios")
     p.set_defaults(func=_cmd_scenarios)

@@ -386,6 +386,23 @@ class Environment:
         norms = np.linalg.norm(J, axis=0)
         return np.where(norms > 1e-9, (p - obs) @ J / np.maximum(norms, 1e-12), 0.0)
 
+    def geometry(self, q: np.ndarray, a: np.ndarray, b: np.ndarray) -> None:
+        """Fill a, b (m x 3) with each element's points for drawing: a rope's tie point and anchor
+        while it is held, a ball's centre (twice) once launched; NaN otherwise."""
+        a[:] = np.nan
+        b[:] = np.nan
+        if not self._live:
+            return
+        self.kin.at(q)
+        zero = np.zeros(self.robot.n)
+        for k, e in self._live:
+            if isinstance(e, Rope) and e._pull_dir is not None:
+                a[k] = self.kin.point(e.fid, e.offset, zero)[0]
+                b[k] = e.anchor_at(self._t)
+            elif isinstance(e, Ball):
+                i = 6 * self._ball_index[id(e)]
+                a[k] = b[k] = self.z[i:i + 3]
+
     def discrete_update(self, t: float, dt: float, q: np.ndarray, v: np.ndarray) -> None:
         """Once per control period: launch balls, fix rope anchors, update the friction state."""
         self._t = t

@@ -161,7 +161,9 @@ class RunLog:
     ``tau_d`` (the true disturbance: environment plus unmodelled friction); ``flags``;
     ``u`` (torque applied), ``u_ctrl`` (before the bounds), ``u_bound``; ``q_ref``, ``v_ref``
     (nominal reference), ``q_cmd``, ``v_cmd`` (the reference after protection);
-    ``mode`` (0 track, 1 react, 2 return); ``force`` (one column per event, N or N m).
+    ``mode`` (0 track, 1 react, 2 return); ``force`` (one column per event, N or N m);
+    ``event_a``, ``event_b`` (steps x events x 3: a rope's tie point and anchor while held,
+    a ball's centre once launched, NaN otherwise).
     """
 
     scenario: str
@@ -211,6 +213,8 @@ def run_scenario(scenario, *, protected: bool = True) -> RunLog:
     S["flags"] = np.zeros((steps, n), dtype=bool)
     S["mode"] = np.zeros(steps, dtype=np.int8)
     S["force"] = np.zeros((steps, m))
+    S["event_a"] = np.full((steps, m, 3), np.nan)   # drawing points: rope tie point / ball centre
+    S["event_b"] = np.full((steps, m, 3), np.nan)   # rope anchor / ball centre
     labels = [None] * steps
     modes = {"track": 0, "react": 1, "return": 2}
     u = np.zeros(n)
@@ -239,6 +243,7 @@ def run_scenario(scenario, *, protected: bool = True) -> RunLog:
             S[key][k] = val
         S["mode"][k] = modes[ref.mode]
         S["force"][k] = env.forces
+        env.geometry(plant.q, S["event_a"][k], S["event_b"][k])
         if ref.flags.any():
             ratio = np.where(ref.flags, np.abs(est.tau_d) / prot.p.tau_s, -1.0)
             labels[k] = ref.labels[int(np.argmax(ratio))] if protected else None

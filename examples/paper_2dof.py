@@ -1,0 +1,33 @@
+"""Run the paper's 2-DoF experiment from Python and show its figures.
+
+    python examples/paper_2dof.py            # writes paper-2dof-run/ and opens the figures
+    python examples/paper_2dof.py --no-show  # headless
+"""
+
+import sys
+
+import matplotlib.pyplot as plt
+import matplotlib.image as mpimg
+
+from nsmo.experiment import run_experiment, summary_table
+from nsmo.plots import FIGURES
+from nsmo.scenario import load_scenario
+from nsmo.viz import write_replay_html
+
+scenario = load_scenario("paper-2dof")          # or load_scenario("my_scenario.toml")
+metrics, (protected, unprotected) = run_experiment(scenario, "paper-2dof-run")
+print(summary_table(metrics))
+
+# Numbers straight from the metrics (schema: docs/scenarios.md).
+for event in metrics["runs"]["protected"]["events"]:
+    print(f"{event['name']:14s} detected after {event['latency_s'] * 1e3:.0f} ms as '{event['label']}'")
+
+write_replay_html(scenario.robot, protected, "paper-2dof-run/replay.html")
+print("replay: paper-2dof-run/replay.html (opens in any browser, no server needed)")
+
+if "--no-show" not in sys.argv:
+    for name in FIGURES:
+        plt.figure(figsize=(11, 5))
+        plt.imshow(mpimg.imread(f"paper-2dof-run/{name}"))
+        plt.axis("off")
+    plt.show()

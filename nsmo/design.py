@@ -328,6 +328,24 @@ def _phi_diagonal(desc: Descriptor) -> np.ndarray:
     return np.diag(Phi).copy()
 
 
+def _characteristic_polynomials(poles, n: int, order: int, what: str) -> np.ndarray:
+    """Real monic characteristic polynomials (n, order + 1) from ``order`` poles per joint (or for all)."""
+    P = np.asarray(poles, dtype=complex)
+    if P.shape == (order,):
+        P = np.tile(P, (n, 1))
+    if P.shape != (n, order):
+        raise InputError("poles", f"expected {order} poles or an ({n}, {order}) array, got shape {P.shape}")
+    if np.max(P.real) >= 0:
+        raise DesignError(f"requested {what} poles are not all in the open left half-plane", eigenvalues=P.ravel())
+    out = np.zeros((n, order + 1))
+    for i in range(n):
+        c = np.poly(P[i])
+        if np.max(np.abs(c.imag)) > 1e-9 * np.max(np.abs(c)):
+            raise DesignError(f"complex {what} poles must come in conjugate pairs", eigenvalues=P[i])
+        out[i] = c.real
+    return out
+
+
 def place_observer(desc: Descriptor, poles) -> np.ndarray:
     r"""Observer gain :math:`\bar L` placing the poles of :math:`\bar E^{-1}(\bar A - \bar L\bar C)`.
 
@@ -348,19 +366,8 @@ def place_observer(desc: Descriptor, poles) -> np.ndarray:
     """
     phi = _phi_diagonal(desc)
     n = desc.n
-    P = np.asarray(poles, dtype=complex)
-    if P.shape == (3,):
-        P = np.tile(P, (n, 1))
-    if P.shape != (n, 3):
-        raise InputError("poles", f"expected 3 poles or an ({n}, 3) array, got shape {P.shape}")
-    if np.max(P.real) >= 0:
-        raise DesignError("requested observer poles are not all in the open left half-plane", eigenvalues=P.ravel())
     L = np.zeros((3 * n, n))
-    for i in range(n):
-        c = np.poly(P[i])
-        if np.max(np.abs(c.imag)) > 1e-9 * np.max(np.abs(c)):
-            raise DesignError("complex observer poles must come in conjugate pairs", eigenvalues=P[i])
-        _, a2, a1, a0 = c.real
+    for i, (_, a2, a1, a0) in enumerate(_characteristic_polynomials(poles, n, 3, "observer")):
         L1 = a2 - phi[i]
         L2p = a1 - L1 * phi[i]
         L3 = a0 - L2p * phi[i]
@@ -684,24 +691,10 @@ def place_controller(n: int, poles) -> np.ndarray:
         n: Number of joints.
         poles: Two poles for every joint, or an (n, 2) array; conjugate pairs allowed.
     """
-    A, _, _ = state_space(n)
-    P = np.asarray(poles, dtype=complex)
-    if P.shape == (2,):
-        P = np.tile(P, (n, 1))
-    if P.shape != (n, 2):
-        raise InputError("poles", f"expected 2 poles or an ({n}, 2) array, got shape {P.shape}")
-    if np.max(P.real) >= 0:
-        raise DesignError("requested controller poles are not all in the open left half-plane", eigenvalues=P.ravel())
     K = np.zeros((2 * n, 2 * n))
-    for i in range(n):
-        c = np.poly(P[i])
-        if np.max(np.abs(c.imag)) > 1e-9 * np.max(np.abs(c)):
-            raise DesignError("complex controller poles must come in conjugate pairs", eigenvalues=P[i])
-        _, a1, a0 = c.real  # s² + a1 s + a0 = s² − K22 s − K21
+    for i, (_, a1, a0) in enumerate(_characteristic_polynomials(poles, n, 2, "controller")):
+        # s² + a1 s + a0 = s² − K22 s − K21
         K[n + i, i], K[n + i, n + i] = -a0, -a1
-    eig = np.linalg.eigvals(A + K)
-    if np.max(eig.real) >= 0:  # pragma: no cover - guarded by the pole check above
-        raise DesignError("A + K is not Hurwitz", eigenvalues=eig)
     return K
 
 

@@ -21,6 +21,7 @@ from .errors import (
 )
 from .controller import SlidingModeController
 from .design import ControllerGains, ObserverGains, design_controller, design_observer
+from .momentum import MomentumObserver
 from .observer import Estimate, SlidingModeObserver
 from .robot import Robot
 from .robots import available_robots, load_robot
@@ -37,6 +38,7 @@ __all__ = [
     "SlidingModeObserver",
     "InputError",
     "MissingMeshWarning",
+    "MomentumObserver",
     "NsmoError",
     "Robot",
     "UnknownNameError",

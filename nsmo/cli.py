@@ -152,6 +152,51 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    import json
+
+    import numpy as np
+    import platform
+    from pathlib import Path
+
+    from . import bench
+
+    print("speed (median of many repetitions, microseconds) ...", flush=True)
+    sp = bench.speed(repeats=2000 if args.quick else 5000)
+    print(f"{'robot':12s} {'n':>2s} {'observer':>9s} {'controller':>10s} {'cycle':>8s} {'pinocchio':>9s} {'ratio':>6s} {'momentum obs.':>13s}")
+    for name, r in sp.items():
+        print(f"{name:12s} {r['n']:2d} {r['observer_us']:9.1f} {r['controller_us']:10.1f} {r['cycle_us']:8.1f} "
+              f"{r['pinocchio_us']:9.2f} {r['ratio']:6.1f} {r['momentum_observer_us']:13.1f}")
+    rtf = bench.realtime_factor()
+    sp.setdefault("paper_2dof", {})["realtime_factor"] = rtf
+    print(f"real-time factor of `nsmo run paper-2dof` (one protected run): {rtf:.1f}\n")
+    rows = []
+    if not args.no_quality:
+        print("detection quality on paper-2dof (same encoder readings for every observer) ...", flush=True)
+        rows = bench.quality(encoders=(2**16,) if args.quick else (2**16, 2**20))
+        configs = sorted({(r["encoder_counts"], r["noise_std_rad"]) for r in rows})
+        for counts, noise in configs:
+            sel = [r for r in rows if r["encoder_counts"] == counts and r["noise_std_rad"] == noise]
+            observers = list(dict.fromkeys(r["observer"] for r in sel))
+            metrics = list(dict.fromkeys(r["metric"] for r in sel))
+            print(f"\nencoder 2^{int(round(np.log2(counts)))} counts/rev, noise {noise:g} rad")
+            print(f"{'metric':28s} " + " ".join(f"{o[:22]:>22s}" for o in observers))
+            for m in metrics:
+                vals = [next(r["value"] for r in sel if r["observer"] == o and r["metric"] == m) for o in observers]
+                print(f"{m[:28]:28s} " + " ".join(f"{'-' if v is None else f'{v:.3g}':>22s}" for v in vals))
+    if args.json:
+        doc = {"machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine(),
+                           "system": platform.platform()},
+               "speed": sp, "quality": rows}
+        path = Path(args.json)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(json.dumps(doc, indent=2))
+        tmp.replace(path)
+        print(f"\nwrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nsmo", description="Sensorless protective control of manipulators (sliding mode observer).")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -182,6 +227,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--meshcat", action="store_true", help="stream the protected run to a live meshcat viewer (prints its URL)")
     p.add_argument("--speed", type=float, default=1.0, help="playback speed of --meshcat (1 = real time)")
     p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("bench", help="speed of the control cycle and detection quality against the momentum observer")
+    p.add_argument("--json", help="write the figures to this JSON file")
+    p.add_argument("--quick", action="store_true", help="fewer repetitions, 2^16 encoders only")
+    p.add_argument("--no-quality", action="store_true", help="speed only")
+    p.set_defaults(func=_cmd_bench)
     p = sub.add_parser("scenarios", help="list the bundled scenarios")
     p.set_defaults(func=_cmd_scenarios)
     return parser

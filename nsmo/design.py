@@ -704,7 +704,7 @@ def place_controller(n: int, poles) -> np.ndarray:
 def design_observer(robot, dt: float, *, bandwidth: float | None = None, phi_ratio: float = 0.002,
                     f_M: float = 20.0, f_m: float = 100.0, zeta: float = 0.1, switching: str = "sat",
                     boundary_layer: float | None = None, substeps: int = 1,
-                    encoder_resolution: float = 2 * np.pi / 2**16) -> ObserverGains:
+                    encoder_resolution: float = 2 * np.pi / 2**16, noise_std: float = 0.0) -> ObserverGains:
     r"""A recommended sliding mode observer for any robot, needing no control theory from the caller.
 
     The design (docs/reproduction.md has the measurements behind each choice):
@@ -734,6 +734,8 @@ def design_observer(robot, dt: float, *, bandwidth: float | None = None, phi_rat
         f_M, f_m, zeta: Bounds of eq. (7) on |f_d| (rad/s²) and |ḟ_d| (rad/s³), and ζ of eq. (14).
         switching, boundary_layer, substeps: See :class:`ObserverGains`.
         encoder_resolution: Δ, rad per count (default 2¹⁶ counts per revolution).
+        noise_std: Standard deviation of any other position noise, rad. The design uses the
+            effective step max(Δ, √12 σ): the step whose quantization noise has that σ.
 
     Raises:
         DesignError: ω·dt > 0.5 (the sample rate cannot carry the bandwidth), or a bad bound.
@@ -743,6 +745,9 @@ def design_observer(robot, dt: float, *, bandwidth: float | None = None, phi_rat
         raise InputError("dt", f"expected a positive control period, got {dt!r}")
     if not encoder_resolution > 0:
         raise InputError("encoder_resolution", f"expected a positive step in rad, got {encoder_resolution!r}")
+    if not np.isfinite(noise_std) or noise_std < 0:
+        raise InputError("noise_std", f"expected a non-negative noise level in rad, got {noise_std!r}")
+    encoder_resolution = max(float(encoder_resolution), np.sqrt(12.0) * float(noise_std))
     if bandwidth is None:
         bandwidth = float(np.clip(110.0 * (encoder_resolution / (2 * np.pi / 2**16)) ** -0.4, 60.0, 400.0))
     w = float(bandwidth)

@@ -157,7 +157,7 @@ def drive_open_loop(robot, observer, disturbance: Callable[[float], np.ndarray],
 class RunLog:
     """Every signal of a run against time (what Figs. 3–7 plot), as arrays of shape (steps, ...).
 
-    Keys of :attr:`signals`: ``t``; ``q``, ``v`` (truth); ``q_hat``, ``v_hat``, ``tau_d_hat``;
+    Keys of :attr:`signals`: ``t``; ``q``, ``v`` (truth); ``y`` (encoder reading); ``q_hat``, ``v_hat``, ``tau_d_hat``;
     ``tau_d`` (the true disturbance: environment plus unmodelled friction); ``flags``;
     ``u`` (torque applied), ``u_ctrl`` (before the bounds), ``u_bound``; ``q_ref``, ``v_ref``
     (nominal reference), ``q_cmd``, ``v_cmd`` (the reference after protection);
@@ -175,11 +175,12 @@ class RunLog:
     wall_time_s: float
 
 
-def run_scenario(scenario, *, protected: bool = True) -> RunLog:
+def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0, seed: int = 0) -> RunLog:
     """Run a :class:`nsmo.scenario.Scenario` once, with or without the protective reaction.
 
     Both runs use the same gains, events and friction; without protection the flags are
-    still computed (for the metrics) but nothing reacts to them.
+    still computed (for the metrics) but nothing reacts to them. ``encoder_noise`` adds
+    Gaussian noise of that standard deviation (rad) to the quantized readings.
     """
     import time
 
@@ -207,7 +208,7 @@ def run_scenario(scenario, *, protected: bool = True) -> RunLog:
     plant = Plant(robot, dt, substeps=sc.substeps, q0=sc.q0)
     steps = int(round(sc.duration / dt))
     m = len(events)
-    S = {k: np.zeros((steps, n)) for k in ("q", "v", "q_hat", "v_hat", "tau_d_hat", "tau_d", "u", "u_ctrl",
+    S = {k: np.zeros((steps, n)) for k in ("q", "v", "y", "q_hat", "v_hat", "tau_d_hat", "tau_d", "u", "u_ctrl",
                                             "u_bound", "q_ref", "v_ref", "q_cmd", "v_cmd")}
     S["t"] = np.arange(steps) * dt
     S["flags"] = np.zeros((steps, n), dtype=bool)
@@ -219,6 +220,7 @@ def run_scenario(scenario, *, protected: bool = True) -> RunLog:
     modes = {"track": 0, "react": 1, "return": 2}
     u = np.zeros(n)
     counts = sc.encoder_counts
+    rng = np.random.default_rng(seed)
     loaded = robot.gravity_loaded
     gdata = robot.model.createData()
     t0 = time.perf_counter()
@@ -227,6 +229,8 @@ def run_scenario(scenario, *, protected: bool = True) -> RunLog:
         env.discrete_update(t, dt, plant.q, plant.v)
         tau_true, _ = env.evaluate(t, plant.q, plant.v, env.z, record=True)
         y = quantize(plant.q, counts)
+        if encoder_noise > 0:
+            y = y + rng.normal(0.0, encoder_noise, n)
         est = obs.update(y, u)
         qd, vd, ad = sc.reference(t)
         ref = prot.reference(t, qd, vd, ad, y, est, phi_p=(lambda: env.obstacle_side(y)) if geometric else None)
@@ -236,7 +240,7 @@ def run_scenario(scenario, *, protected: bool = True) -> RunLog:
                              y, est.tau_d)
         bias = pin.computeGeneralizedGravity(robot.model, gdata, est.q) if loaded else None
         u = prot.limit(u_ctrl, est, ref.flags, bias)
-        row = (("q", plant.q), ("v", plant.v), ("q_hat", est.q), ("v_hat", est.v), ("tau_d_hat", est.tau_d),
+        row = (("q", plant.q), ("v", plant.v), ("y", y), ("q_hat", est.q), ("v_hat", est.v), ("tau_d_hat", est.tau_d),
                ("tau_d", tau_true), ("u", u), ("u_ctrl", u_ctrl), ("u_bound", prot.bound), ("q_ref", qd),
                ("v_ref", vd), ("q_cmd", ref.q_d), ("v_cmd", ref.v_d), ("flags", ref.flags))
         for key, val in row:

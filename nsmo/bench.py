@@ -3,7 +3,8 @@
 Speed (wall-clock, so machine-dependent; medians of many repetitions):
 
 * one observer update, one controller update, one whole control cycle (observer +
-  protection + controller + torque bounds), in microseconds;
+  protection + controller + torque bounds) through the public API, in microseconds: while
+  no flag is up (``cycle_us``) and while the protection reacts (``cycle_reacting_us``);
 * in the same process, the Pinocchio calls such a cycle cannot avoid (forward dynamics,
   mass matrix, nonlinear effects), and the ratio cycle / unavoidable;
 * the real-time factor of ``nsmo run paper-2dof`` (one protected run, simulated seconds
@@ -56,7 +57,10 @@ def speed(robots=("paper_2dof", "ur5", "panda"), repeats: int = 5000) -> dict:
         og = design_observer(robot, dt)
         obs = SlidingModeObserver(robot, og, dt)
         ctl = SlidingModeController(robot, design_controller(robot, og), dt)
-        prot = Protection(ProtectionParams(n=n), dt, tau_max=robot.tau_max)
+        # Two protections: one whose thresholds are never reached (the everyday cycle), one that
+        # reacts at every step (Strategy 2 with Table I and the bounds: the worst case).
+        quiet = Protection(ProtectionParams(n=n, tau_s=1e9), dt, tau_max=robot.tau_max)
+        react = Protection(ProtectionParams(n=n, tau_s=1e-9, hold=1e9), dt, tau_max=robot.tau_max)
         mom = MomentumObserver(robot, 50.0, dt)
         rng = np.random.default_rng(0)
         q = robot.random_configuration(rng, margin=0.1)
@@ -67,7 +71,7 @@ def speed(robots=("paper_2dof", "ur5", "panda"), repeats: int = 5000) -> dict:
         xd, xdd = np.concatenate([q, np.zeros(n)]), np.zeros(2 * n)
         zeros = np.zeros(n)
 
-        def cycle():
+        def cycle(prot):
             e = obs.update(q, u)
             ref = prot.reference(0.0, q, zeros, zeros, q, e)
             uu = ctl.update(0.0, np.concatenate([ref.q_d, ref.v_d]), np.concatenate([ref.v_d, ref.a_d]), e, q)
@@ -86,7 +90,8 @@ def speed(robots=("paper_2dof", "ur5", "panda"), repeats: int = 5000) -> dict:
             "observer_us": _median_us(lambda: obs.update(q, u), repeats),
             "controller_us": _median_us(lambda: ctl.update(0.0, xd, xdd, est, q), repeats),
             "momentum_observer_us": _median_us(lambda: mom.update(q, u), repeats),
-            "cycle_us": _median_us(cycle, repeats),
+            "cycle_us": _median_us(lambda: cycle(quiet), repeats),
+            "cycle_reacting_us": _median_us(lambda: cycle(react), repeats),
             "pinocchio_us": _median_us(unavoidable, repeats),
         }
         row["ratio"] = row["cycle_us"] / row["pinocchio_us"]

@@ -163,10 +163,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     print("speed (median of many repetitions, microseconds) ...", flush=True)
     sp = bench.speed(repeats=2000 if args.quick else 5000)
-    print(f"{'robot':12s} {'n':>2s} {'observer':>9s} {'controller':>10s} {'cycle':>8s} {'pinocchio':>9s} {'ratio':>6s} {'momentum obs.':>13s}")
+    print(f"{'robot':12s} {'n':>2s} {'observer':>9s} {'controller':>10s} {'cycle':>8s} {'reacting':>9s} "
+          f"{'pinocchio':>9s} {'ratio':>6s} {'momentum obs.':>13s}")
     for name, r in sp.items():
         print(f"{name:12s} {r['n']:2d} {r['observer_us']:9.1f} {r['controller_us']:10.1f} {r['cycle_us']:8.1f} "
-              f"{r['pinocchio_us']:9.2f} {r['ratio']:6.1f} {r['momentum_observer_us']:13.1f}")
+              f"{r['cycle_reacting_us']:9.1f} {r['pinocchio_us']:9.2f} {r['ratio']:6.1f} {r['momentum_observer_us']:13.1f}")
     rtf = bench.realtime_factor()
     sp.setdefault("paper_2dof", {})["realtime_factor"] = rtf
     print(f"real-time factor of `nsmo run paper-2dof` (one protected run): {rtf:.1f}\n")

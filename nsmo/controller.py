@@ -33,7 +33,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ._checks import as_vector, positive_scalar
+from . import _kernels
+from ._checks import as_vector, fast_vector, positive_scalar
+from ._kernels import SWITCH_CODE
 from .descriptor import state_space
 from .design import ControllerGains
 from .observer import Estimate
@@ -59,15 +61,21 @@ class SlidingModeController:
         self.dt = positive_scalar(dt, "dt")
         self.n = n
         A, _, _ = state_space(n)
-        self._AK_dt = (A + gains.K) * self.dt
-        self._G = gains.G
-        self._K_low = gains.K[n:]            # B⁺K: the rows that reach the torque
-        self._L1_low = gains.L1[n:]          # B⁺L̄₁
+        self._AK_dt = np.ascontiguousarray((A + gains.K) * self.dt)
+        self._G = np.ascontiguousarray(gains.G, dtype=float)
+        self._K_low = np.ascontiguousarray(gains.K[n:])           # B⁺K: the rows that reach the torque
+        self._L1_low = np.ascontiguousarray(gains.L1[n:])         # B⁺L̄₁
         self._rho = gains.sign30 * np.asarray(gains.rho, dtype=float)
-        self._sigma = switching_function(gains.switching, gains.boundary_layer)
+        switching_function(gains.switching, gains.boundary_layer)  # validates the choice
+        self._kind = SWITCH_CODE[gains.switching]
+        self._inv_eps = 1.0 if gains.switching == "sign" else 1.0 / gains.boundary_layer
+        self._viscous, self._coulomb = robot.viscous.copy(), robot.coulomb.copy()
+        self._inv_cv = 1.0 / robot.coulomb_velocity
         self._model, self._data = robot.model, robot.model.createData()
         self._integral = np.zeros(2 * n)
         self.s = np.zeros(2 * n)
+        self._a, self._fric, self._sig = np.zeros(n), np.zeros(n), np.zeros(2 * n)
+        _kernels.warm_up()
 
     def reset(self) -> None:
         """Zero the integral of eq. (24) (call when a new trajectory starts)."""
@@ -88,21 +96,25 @@ class SlidingModeController:
             InputError: Wrong sizes or non-finite values (the integral is left as it was).
         """
         n = self.n
-        xd = as_vector(x_d, 2 * n, "x_d")
-        xdd = as_vector(xdot_d, 2 * n, "xdot_d")
-        y = as_vector(q_measured, n, "q_measured")
-        qh = as_vector(estimate.q, n, "estimate.q")
-        vh = as_vector(estimate.v, n, "estimate.v")
+        xd = fast_vector(x_d, 2 * n, "x_d")
+        xdd = fast_vector(xdot_d, 2 * n, "xdot_d")
+        y = fast_vector(q_measured, n, "q_measured")
+        qh = fast_vector(estimate.q, n, "estimate.q")
+        vh = fast_vector(estimate.v, n, "estimate.v")
+        if not (_kernels.all_finite(xd, xdd) and _kernels.all_finite(y, qh) and _kernels.all_finite(vh, vh)):
+            for val, size, name in ((x_d, 2 * n, "x_d"), (xdot_d, 2 * n, "xdot_d"), (q_measured, n, "q_measured"),
+                                    (estimate.q, n, "estimate.q"), (estimate.v, n, "estimate.v")):
+                as_vector(val, size, name)                          # raises with the index
         return self._update(xd, xdd, qh, vh, y, estimate.tau_d)
 
     def _update(self, xd, xdd, qh, vh, y, tau_d) -> np.ndarray:
-        n = self.n
-        sig = xd - np.concatenate([qh, vh])                          # ς = x_d − x̂ (eq. 23)
-        self.s = self._G @ sig - self._G @ self._integral           # eq. (24)
-        self._integral += self._AK_dt @ sig
-        us = self._rho * self._sigma(self.s[n:])                    # B⁺ Û_s (eq. 30)
-        a = xdd[n:] - self._L1_low @ (y - qh) - self._K_low @ sig + us   # B⁺ Û_κ (eq. 29)
-        u = pin.rnea(self._model, self._data, qh, vh, a) + self.robot._friction(vh)  # eq. (28)
+        s = np.empty(2 * self.n)
+        # ς = x_d − x̂ (eq. 23), ŝ (eq. 24), a = B⁺Û_κ (eqs. 29–30) and F(q̂̇), in one compiled step.
+        _kernels.smc_step(xd, xdd, qh, vh, y, self._G, self._AK_dt, self._K_low, self._L1_low, self._rho,
+                          self._kind, self._inv_eps, self._viscous, self._coulomb, self._inv_cv,
+                          self._integral, s, self._a, self._fric, self._sig)
+        self.s = s
+        u = pin.rnea(self._model, self._data, qh, vh, self._a) + self._fric   # eq. (28)
         if self.gains.compensate_disturbance:
-            u = u - tau_d
+            u -= tau_d
         return u

@@ -33,13 +33,15 @@ and g itself to ±1e6; with a Hurwitz A_e the estimate then stays bounded.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 import scipy.linalg as sla
 
-from ._checks import as_vector, positive_scalar
+from . import _kernels
+from ._checks import as_vector, fast_vector, positive_scalar
+from ._kernels import SWITCH_CODE
 from .descriptor import descriptor_form
 from .design import ObserverGains, check_observer
 from .errors import InputError, NsmoError
@@ -50,9 +52,9 @@ __all__ = ["Estimate", "SlidingModeObserver", "discretize_foh"]
 G_GUARD = 1e6
 
 
-@dataclass(frozen=True)
-class Estimate:
-    """What an observer returns at each sample.
+class Estimate(NamedTuple):
+    """What an observer returns at each sample (an immutable record; a NamedTuple because it is
+    made 1000 times a second).
 
     Attributes:
         q: Estimated joint positions q̂.
@@ -124,18 +126,28 @@ class SlidingModeObserver:
         Bw = Einv @ np.hstack([desc.B_bar, desc.Bf_bar])  # [g, u_s] injection (Ē⁻¹B̄ = B̄)
         Ad, G0y, G1y = discretize_foh(Ae, Bl, h)
         _, G0w, _ = discretize_foh(Ae, Bw, h)
-        self._Ad = Ad
-        self._G0y, self._G1y = G0y, G1y
-        self._Gg, self._Gs = G0w[:, :n], G0w[:, n:]
+        # One matrix for the whole step: x⁺ = W [x; y_a; Δy; g; u_s] (see the module docstring).
+        self._W = np.ascontiguousarray(np.hstack([Ad, G0y, G1y, G0w]))
         self._sub = gains.substeps
-        self._sigma = switching_function(gains.switching, gains.boundary_layer)
-        self._H = gains.H
-        self._rho = np.asarray(gains.rho, dtype=float)
-        self._v_guard = np.where(np.isfinite(robot.v_max), 10 * robot.v_max, 100.0) if v_guard is None else v_guard
-        self._u_guard = np.where(np.isfinite(robot.tau_max), 10 * robot.tau_max, 1e4) if u_guard is None else u_guard
+        switching_function(gains.switching, gains.boundary_layer)  # validates the choice
+        self._kind = SWITCH_CODE[gains.switching]
+        self._inv_eps = 1.0 if gains.switching == "sign" else 1.0 / gains.boundary_layer
+        self._H = np.ascontiguousarray(gains.H, dtype=float)
+        self._rho = np.asarray(gains.rho, dtype=float).copy()
+        vg = np.where(np.isfinite(robot.v_max), 10 * robot.v_max, 100.0) if v_guard is None else v_guard
+        ug = np.where(np.isfinite(robot.tau_max), 10 * robot.tau_max, 1e4) if u_guard is None else u_guard
+        self._v_guard = np.broadcast_to(np.asarray(vg, dtype=float), (n,)).copy()
+        self._u_guard = np.broadcast_to(np.asarray(ug, dtype=float), (n,)).copy()
+        self._viscous, self._coulomb = robot.viscous.copy(), robot.coulomb.copy()
+        self._inv_cv = 1.0 / robot.coulomb_velocity
         self._model, self._data = robot.model, robot.model.createData()
+        # Work buffers, reused every step (no allocation in the loop).
+        self._w = np.zeros(7 * n)
+        self._vh, self._tau, self._s = np.zeros(n), np.zeros(n), np.zeros(n)
         self._x = None
+        self._x_next = np.zeros(3 * n)
         self._y = None
+        _kernels.warm_up()
 
     # ------------------------------------------------------------------ state
     @property
@@ -146,6 +158,7 @@ class SlidingModeObserver:
         """Restart the estimate at x̂ = [q0; 0; 0] (f̂_d = 0)."""
         q0 = as_vector(q0, self.n, "q0")
         self._x = np.concatenate([q0, np.zeros(2 * self.n)])
+        self._x_next = np.zeros(3 * self.n)
         self._y = q0
         return self._estimate(q0, np.zeros(self.n))
 
@@ -163,32 +176,32 @@ class SlidingModeObserver:
         Raises:
             InputError: q or u_prev of the wrong size or not finite (the state is left as it was).
         """
-        y = as_vector(q, self.n, "q")
-        u = as_vector(u_prev, self.n, "u_prev")
+        n = self.n
+        y = fast_vector(q, n, "q")
+        u = fast_vector(u_prev, n, "u_prev")
+        if not _kernels.all_finite(y, u):
+            as_vector(q, n, "q"), as_vector(u_prev, n, "u_prev")   # raises with the index
+        y = y.copy()                                               # kept as the next step's y0
         if self._x is None:
             return self.reset(y)
-        n, x = self.n, self._x
-        y0 = self._y
-        u = np.minimum(np.maximum(u, -self._u_guard), self._u_guard)
-        dy = (y - y0) / self._sub
-        s = np.zeros(n)
+        x, xn, y0 = self._x, self._x_next, self._y
+        vh, tau, model, data = self._vh, self._tau, self._model, self._data
         for k in range(self._sub):
-            ya = y0 + k * dy
-            qh = x[:n]
-            vh = np.minimum(np.maximum(x[n:2 * n], -self._v_guard), self._v_guard)
-            g = pin.aba(self._model, self._data, qh, vh, u - self.robot._friction(vh))
-            g = np.minimum(np.maximum(g, -G_GUARD), G_GUARD)
-            s = self._H @ (qh - ya)                                 # eq. (15): s = H C̄ ē
-            us = -self._rho * self._sigma(s)                        # eq. (14)
-            x = self._Ad @ x + self._G0y @ ya + self._G1y @ dy + self._Gg @ g + self._Gs @ us
-        if not np.isfinite(x).all():  # only reachable with allow_unstable=True
+            _kernels.smo_prepare(x, u, n, self._v_guard, self._u_guard, self._viscous, self._coulomb,
+                                 self._inv_cv, vh, tau)
+            g = pin.aba(model, data, x[:n], vh, tau)              # g(x̂, u) of eq. (12)
+            _kernels.smo_update(x, y0, y, k, self._sub, g, self._W, self._H, self._rho, self._kind,
+                                self._inv_eps, G_GUARD, n, self._w, self._s, xn)
+            x, xn = xn, x
+        if not _kernels.all_finite(x, self._s):  # only reachable with allow_unstable=True
             raise NsmoError("observer diverged (non-finite estimate; only possible with allow_unstable=True); "
                             "state left at the last finite value")
-        self._x, self._y = x, y
-        return self._estimate(y, s)
+        self._x, self._x_next, self._y = x, xn, y
+        return self._estimate(y, self._s.copy())
 
     def _estimate(self, y: np.ndarray, s: np.ndarray) -> Estimate:
-        n, x = self.n, self._x
-        f = x[2 * n:].copy()
-        M = self.robot._mass_matrix(y, self._data)
-        return Estimate(q=x[:n].copy(), v=x[n:2 * n].copy(), tau_d=M @ f, f_d=f, s=s)  # eq. (18): τ̂_d = M(q) f̂_d
+        n = self.n
+        M = pin.crba(self._model, self._data, y)                   # upper triangle of M(q)
+        q, v, f, tau = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        _kernels.smo_output(self._x, M, n, q, v, f, tau)            # eq. (18): τ̂_d = M(q) f̂_d
+        return Estimate(q=q, v=v, tau_d=tau, f_d=f, s=s)

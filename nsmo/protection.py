@@ -27,9 +27,11 @@ with a default and the reason for it.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
+from . import _kernels
 from .errors import ConfigError
 
 __all__ = [
@@ -191,25 +193,21 @@ class DisturbanceFlag:
         self._hold_steps = int(round(hold / dt))
         n = len(self.tau_s)
         self.flags = np.zeros(n, dtype=bool)
-        self._above = np.zeros(n, dtype=int)
-        self._age = np.zeros(n, dtype=int)
+        self.any = False
+        self._above = np.zeros(n, dtype=np.int64)
+        self._age = np.zeros(n, dtype=np.int64)
 
     def update(self, tau_hat: np.ndarray) -> np.ndarray:
         """Advance one sample; returns the boolean flags (a view: copy it to keep it)."""
-        mag = np.abs(tau_hat)
-        self._above = np.where(mag > self.tau_s, self._above + 1, 0)
-        rise = ~self.flags & (self._above > self._on_steps)
-        self._age = np.where(self.flags, self._age + 1, 0)
-        fall = self.flags & (mag < self.release) & (self._age >= self._hold_steps)
-        self.flags = (self.flags | rise) & ~fall
+        self.any = _kernels.flag_step(np.asarray(tau_hat, dtype=float), self.tau_s, self.release, self.flags,
+                                      self._above, self._age, self._on_steps, self._hold_steps)
         return self.flags
 
 
 # ---------------------------------------------------------------------------- combined reaction
 
 
-@dataclass
-class ProtectionOutput:
+class ProtectionOutput(NamedTuple):
     """What :meth:`Protection.reference` returns for one control period."""
 
     q_d: np.ndarray
@@ -247,7 +245,9 @@ class Protection:
         self.mode = "track"
         self._return_t = 0.0
         self._return_from = None
-        self.bound = np.full(params.n, np.inf)
+        self._no_bound = np.full(params.n, np.inf)
+        self._no_bound.flags.writeable = False
+        self.bound = self._no_bound
         self.released = False
 
     def reference(self, t: float, q_d, v_d, a_d, q_meas, estimate, phi_p=None) -> ProtectionOutput:
@@ -263,7 +263,7 @@ class Protection:
         """
         p = self.p
         flags = self.flagger.update(estimate.tau_d).copy()
-        strong = flags.any()
+        strong = self.flagger.any
         labels = [None] * p.n
         side = p.phi_p
         if strong and phi_p is not None:
@@ -319,10 +319,10 @@ class Protection:
                 eq. (35); with a bias, ũ = bias + sat(u − bias).
         """
         p = self.p
-        if p.strategy == 0:
-            self.bound = np.full(p.n, np.inf)
-            return u
         active = self.mode in ("react", "return")
+        if p.strategy == 0 or (not active and p.bounds == "any"):
+            self.bound = self._no_bound
+            return u
         if p.bounds == "always":
             mask = np.ones(p.n, dtype=bool)
         elif p.bounds == "any":

@@ -4,7 +4,7 @@ Each kernel does, in one call, the small-vector arithmetic of one step that NumP
 spread over a dozen calls of 0.3–1 µs each. The maths is documented where it is used
 (:mod:`nsmo.observer`, :mod:`nsmo.controller`, :mod:`nsmo.protection`); these functions
 only evaluate it. They write into preallocated output arrays and allocate nothing.
-Switching functions are selected by code: 0 sign, 1 sat, 2 tanh (:mod:`nsmo.switching`).
+Switching functions are selected by code: 0 sign, 1 sat, 2 tanh (:func:`nsmo.switching.switching_code`).
 """
 
 from __future__ import annotations
@@ -13,9 +13,6 @@ import math
 
 import numpy as np
 from numba import njit
-
-SWITCH_CODE = {"sign": 0, "sat": 1, "tanh": 2}
-
 
 @njit(cache=True)
 def _sigma(kind, z):

@@ -109,16 +109,6 @@ def realtime_factor() -> float:
     return sc.duration / log.wall_time_s
 
 
-def _windows(log, margin_steps):
-    F = log.signals["force"]
-    wins = []
-    for j in range(F.shape[1]):
-        idx = np.nonzero(F[:, j] > 0)[0]
-        if len(idx):
-            wins.append((int(idx[0]), int(idx[-1]), min(int(idx[-1]) + margin_steps, F.shape[0] - 1)))
-    return wins
-
-
 def _replay(observer, y, u):
     n = y.shape[1]
     out = np.zeros_like(y)
@@ -133,7 +123,7 @@ def quality(*, encoders=(2**16, 2**20), noise_std: float = 1e-4, momentum_gains=
             duration: float | None = None) -> list[dict]:
     """Rows ``{observer, encoder_counts, noise_std_rad, metric, value}`` (see the module docstring)."""
     from .design import ObserverGains, design_observer
-    from .metrics import EVENT_MARGIN_S, WARMUP_S
+    from .metrics import EVENT_MARGIN_S, WARMUP_S, event_windows
     from .momentum import MomentumObserver
     from .observer import SlidingModeObserver
     from .protection import DisturbanceFlag, ProtectionParams
@@ -154,9 +144,11 @@ def quality(*, encoders=(2**16, 2**20), noise_std: float = 1e-4, momentum_gains=
             S = log.signals
             y, u, tau, t = S["y"], S["u"], S["tau_d"], S["t"]
             pp = ProtectionParams(n=n, **sc.protection)
-            wins = _windows(log, int(round(EVENT_MARGIN_S / dt)))
+            margin = int(round(EVENT_MARGIN_S / dt))
+            wins = [(name, w[0], min(w[1] + margin, len(t) - 1))
+                    for name, w in zip(log.event_names, event_windows(log)) if w is not None]
             inside = np.zeros(len(t), dtype=bool)
-            for a, _, c in wins:
+            for _, a, c in wins:
                 inside[a:c + 1] = True
             quiet = ~inside & (t >= WARMUP_S)
             candidates = [
@@ -169,9 +161,9 @@ def quality(*, encoders=(2**16, 2**20), noise_std: float = 1e-4, momentum_gains=
                 flag = DisturbanceFlag(pp.tau_s, dt, debounce=pp.debounce, hysteresis=pp.hysteresis, hold=pp.hold)
                 flags = np.array([flag.update(e).any() for e in est])
                 base = {"observer": name, "encoder_counts": int(counts), "noise_std_rad": noise}
-                for j, (a, b, c) in enumerate(wins):
+                for event, a, c in wins:
                     hit = np.nonzero(flags[a:c + 1])[0]
-                    rows.append({**base, "metric": f"latency_ms:{log.event_names[j]}",
+                    rows.append({**base, "metric": f"latency_ms:{event}",
                                  "value": float(hit[0] * dt * 1e3) if len(hit) else None})
                 rows.append({**base, "metric": "false_alarm_s", "value": float((flags & quiet).sum() * dt)})
                 rows.append({**base, "metric": "tau_d_rms_Nm", "value": float(np.sqrt(((est - tau)[t >= WARMUP_S] ** 2).mean()))})

@@ -35,11 +35,10 @@ import pinocchio as pin
 
 from . import _kernels
 from ._checks import as_vector, fast_vector, positive_scalar
-from ._kernels import SWITCH_CODE
 from .descriptor import state_space
 from .design import ControllerGains
 from .observer import Estimate
-from .switching import switching_function
+from .switching import switching_code
 
 __all__ = ["SlidingModeController"]
 
@@ -66,9 +65,7 @@ class SlidingModeController:
         self._K_low = np.ascontiguousarray(gains.K[n:])           # B⁺K: the rows that reach the torque
         self._L1_low = np.ascontiguousarray(gains.L1[n:])         # B⁺L̄₁
         self._rho = gains.sign30 * np.asarray(gains.rho, dtype=float)
-        switching_function(gains.switching, gains.boundary_layer)  # validates the choice
-        self._kind = SWITCH_CODE[gains.switching]
-        self._inv_eps = 1.0 if gains.switching == "sign" else 1.0 / gains.boundary_layer
+        self._kind, self._inv_eps = switching_code(gains.switching, gains.boundary_layer)
         self._viscous, self._coulomb = robot.viscous.copy(), robot.coulomb.copy()
         self._inv_cv = 1.0 / robot.coulomb_velocity
         self._model, self._data = robot.model, robot.model.createData()

@@ -24,15 +24,15 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["EVENT_MARGIN_S", "WARMUP_S", "run_metrics", "scenario_metrics"]
+__all__ = ["EVENT_MARGIN_S", "WARMUP_S", "event_windows", "run_metrics", "scenario_metrics"]
 
 WARMUP_S = 1.0        # flags in the first second (start-up, static friction) are not false alarms
 EVENT_MARGIN_S = 0.5  # an event's window is [start, end + 0.5 s]
 
 
-def _event_windows(log):
-    """Actual contact windows per event: first and last sample with a non-zero force."""
-    t, F = log.signals["t"], log.signals["force"]
+def event_windows(log):
+    """Actual contact windows per event: (first, last) sample with a non-zero force, or ``None``."""
+    F = log.signals["force"]
     out = []
     for j in range(F.shape[1]):
         idx = np.nonzero(F[:, j] > 0)[0]
@@ -46,7 +46,7 @@ def run_metrics(log, tau_s: np.ndarray, dt: float) -> dict:
     t = S["t"]
     flagged = S["flags"].any(axis=1)
     margin = int(round(EVENT_MARGIN_S / dt))
-    windows = _event_windows(log)
+    windows = event_windows(log)
     in_window = np.zeros(len(t), dtype=bool)
     events = []
     for j, (name, kind) in enumerate(zip(log.event_names, log.event_kinds)):

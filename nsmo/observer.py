@@ -41,11 +41,10 @@ import scipy.linalg as sla
 
 from . import _kernels
 from ._checks import as_vector, fast_vector, positive_scalar
-from ._kernels import SWITCH_CODE
 from .descriptor import descriptor_form
 from .design import ObserverGains, check_observer
 from .errors import InputError, NsmoError
-from .switching import switching_function
+from .switching import switching_code
 
 __all__ = ["Estimate", "SlidingModeObserver", "discretize_foh"]
 
@@ -129,9 +128,7 @@ class SlidingModeObserver:
         # One matrix for the whole step: x⁺ = W [x; y_a; Δy; g; u_s] (see the module docstring).
         self._W = np.ascontiguousarray(np.hstack([Ad, G0y, G1y, G0w]))
         self._sub = gains.substeps
-        switching_function(gains.switching, gains.boundary_layer)  # validates the choice
-        self._kind = SWITCH_CODE[gains.switching]
-        self._inv_eps = 1.0 if gains.switching == "sign" else 1.0 / gains.boundary_layer
+        self._kind, self._inv_eps = switching_code(gains.switching, gains.boundary_layer)
         self._H = np.ascontiguousarray(gains.H, dtype=float)
         self._rho = np.asarray(gains.rho, dtype=float).copy()
         vg = np.where(np.isfinite(robot.v_max), 10 * robot.v_max, 100.0) if v_guard is None else v_guard

@@ -10,30 +10,27 @@ inside a boundary layer of half-width :math:`\varepsilon` (in the units of s):
 
 Both tend to ``"sign"`` as :math:`\varepsilon \to 0`; inside the layer the
 switching term is a high-gain linear feedback of gain :math:`\rho/\varepsilon`.
+They are evaluated inside the compiled step kernels (:mod:`nsmo._kernels`), which
+take the code and :math:`1/\varepsilon` returned by :func:`switching_code`.
 """
 
 from __future__ import annotations
-
-from typing import Callable
 
 import numpy as np
 
 from .errors import ConfigError
 
-__all__ = ["SWITCHING_FUNCTIONS", "switching_function"]
+__all__ = ["SWITCHING_FUNCTIONS", "switching_code"]
 
 SWITCHING_FUNCTIONS = ("sign", "sat", "tanh")
 
 
-def switching_function(kind: str, boundary_layer: float) -> Callable[[np.ndarray], np.ndarray]:
-    """Return the vectorized switching function ``kind`` with layer half-width ``boundary_layer``."""
-    if kind == "sign":
-        return np.sign
+def switching_code(kind: str, boundary_layer: float) -> tuple[int, float]:
+    """Check a switching choice; return (kernel code, 1/ε) (1/ε = 1 for ``"sign"``)."""
     if kind not in SWITCHING_FUNCTIONS:
         raise ConfigError("gains", "switching", kind, "one of " + ", ".join(repr(k) for k in SWITCHING_FUNCTIONS))
+    if kind == "sign":
+        return 0, 1.0
     if not np.isfinite(boundary_layer) or boundary_layer <= 0:
         raise ConfigError("gains", "boundary_layer", boundary_layer, f"a positive width for switching '{kind}'")
-    inv = 1.0 / boundary_layer
-    if kind == "sat":
-        return lambda s: np.minimum(np.maximum(s * inv, -1.0), 1.0)
-    return lambda s: np.tanh(s * inv)
+    return SWITCHING_FUNCTIONS.index(kind), 1.0 / boundary_layer

@@ -43,3 +43,12 @@ def test_design_text_recommended(capsys):
     assert main(["design", "ur5", "--lipschitz-samples", "50"]) == 0
     out = capsys.readouterr().out
     assert "Hurwitz" in out and "Theorem 1 certified for gamma <" in out
+
+
+def test_load_custom_urdf_example_runs():
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parent.parent / "examples" / "load_custom_urdf.py"
+    proc = subprocess.run([sys.executable, str(example)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "M(q) =" in proc.stdout and "end effector 'tool'" in proc.stdout

@@ -1,7 +1,6 @@
 """Design tools: Lemma 1, pole placement, Appendix I LMI, Theorem 1, Lipschitz estimate, K."""
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 import nsmo

@@ -34,7 +34,7 @@ def recommended_log():
 
 def test_recommended_meets_accuracy_targets(recommended_log):
     L = recommended_log
-    t, d, dh = L["t"], L["d"], L["dh"]
+    t, dh = L["t"], L["dh"]
     steady = (t > 3.0) & (t < 4.0)
     err = np.abs(dh[steady].mean(0) - [1.5, -1.0]) / [1.5, 1.0]
     assert np.all(err <= 0.02)                                   # steady-state error ≤ 2 %

@@ -1,7 +1,6 @@
 """Robot model: the paper arm's Section IV dynamics, structural properties, bad input."""
 
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest

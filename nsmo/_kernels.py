@@ -140,6 +140,28 @@ def flag_step(tau_hat, tau_s, release, flags, above, age, on_steps, hold_steps):
     return anyf
 
 
+@njit(cache=True)
+def quantize(q, step, out):
+    """Encoder reading: q rounded to a multiple of step (round half to even, as numpy.round)."""
+    for i in range(q.shape[0]):
+        out[i] = np.round(q[i] / step) * step
+
+
+@njit(cache=True)
+def rk4_stage(q, v, kq, ka, c, q_out, v_out):
+    """RK4 stage state: q_out = q + c kq, v_out = v + c ka."""
+    for i in range(q.shape[0]):
+        q_out[i] = q[i] + c * kq[i]
+        v_out[i] = v[i] + c * ka[i]
+
+
+@njit(cache=True)
+def rk4_combine(x, k1, k2, k3, k4, h6):
+    """x += h/6 (k1 + 2 k2 + 2 k3 + k4), in place."""
+    for i in range(x.shape[0]):
+        x[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
 def warm_up() -> None:
     """Compile every kernel (or load it from numba's cache) so the first control step is not slow."""
     n = 1
@@ -152,3 +174,6 @@ def warm_up() -> None:
              z, z, 1.0, np.zeros(2), np.zeros(2), z.copy(), z.copy(), np.zeros(2))
     flag_step(z, z + 1, z + 1, np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.int64),
               np.zeros(n, dtype=np.int64), 0, 0)
+    quantize(z, 1.0, z.copy())
+    rk4_stage(z, z, z, z, 1.0, z.copy(), z.copy())
+    rk4_combine(z.copy(), z, z, z, z, 1.0)

@@ -387,12 +387,10 @@ class Environment:
         return np.where(norms > 1e-9, (p - obs) @ J / np.maximum(norms, 1e-12), 0.0)
 
     def geometry(self, q: np.ndarray, a: np.ndarray, b: np.ndarray) -> None:
-        """Fill a, b (m x 3) with each element's points for drawing: a rope's tie point and anchor
-        while it is held, a ball's centre (twice) once launched; NaN otherwise."""
-        a[:] = np.nan
-        b[:] = np.nan
+        """Fill a, b (m x 3, NaN on entry) with each element's points for drawing: a rope's tie point
+        and anchor while it is held, a ball's centre (twice) once launched; left NaN otherwise."""
         if not self._live:
-            return
+            return  # the arrays are NaN-initialized by the caller
         self.kin.at(q)
         zero = np.zeros(self.robot.n)
         for k, e in self._live:

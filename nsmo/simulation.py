@@ -14,6 +14,7 @@ from typing import Callable
 import numpy as np
 import pinocchio as pin
 
+from . import _kernels
 from ._checks import as_vector, positive_scalar
 from .errors import InputError, NsmoError
 
@@ -22,10 +23,12 @@ __all__ = ["Plant", "RunLog", "drive_open_loop", "quantize", "run_scenario"]
 
 def quantize(q: np.ndarray, counts_per_rev: float | None) -> np.ndarray:
     """Encoder reading of q: rounded to 2π/counts_per_rev (``None``: exact)."""
+    q = np.asarray(q, dtype=float)
     if counts_per_rev is None:
-        return np.array(q, dtype=float)
-    step = 2 * np.pi / counts_per_rev
-    return np.round(np.asarray(q) / step) * step
+        return q.copy()
+    out = np.empty(q.shape)
+    _kernels.quantize(np.ascontiguousarray(q), 2 * np.pi / counts_per_rev, out)
+    return out
 
 
 class Plant:
@@ -60,41 +63,38 @@ class Plant:
                 is integrated together with the robot's; ``None`` for no external torque.
         """
         fd = self.robot._forward_dynamics
-        h, q, v, t = self.h, self.q, self.v, self.t
-        if env is None:
-            for _ in range(self.substeps):
-                a1 = fd(q, v, u)
-                v2 = v + 0.5 * h * a1
-                a2 = fd(q + 0.5 * h * v, v2, u)
-                v3 = v + 0.5 * h * a2
-                a3 = fd(q + 0.5 * h * v2, v3, u)
-                v4 = v + h * a3
-                a4 = fd(q + h * v3, v4, u)
-                q = q + h / 6 * (v + 2 * v2 + 2 * v3 + v4)
-                v = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
-                t += h
-            self.q, self.v, self.t = q, v, t
-            return
-        z = env.z
+        h, t = self.h, self.t
+        q, v = self.q.copy(), self.v.copy()
+        z = env.z.copy() if env is not None else None
+        n = q.shape[0]
+        qs, vs = np.empty(n), np.empty(n)
+        stage, combine = _kernels.rk4_stage, _kernels.rk4_combine
 
         def f(tt, qq, vv, zz):
+            if env is None:
+                return fd(qq, vv, u), None
             tau, zdot = env.evaluate(tt, qq, vv, zz)
-            return fd(qq, vv, u + tau), zdot
+            return fd(qq, vv, u + tau), (zdot.copy() if zdot.shape[0] else zdot)
 
         for _ in range(self.substeps):
             a1, z1 = f(t, q, v, z)
-            v2 = v + 0.5 * h * a1
-            a2, z2 = f(t + 0.5 * h, q + 0.5 * h * v, v2, z + 0.5 * h * z1)
-            v3 = v + 0.5 * h * a2
-            a3, z3 = f(t + 0.5 * h, q + 0.5 * h * v2, v3, z + 0.5 * h * z2)
-            v4 = v + h * a3
-            a4, z4 = f(t + h, q + h * v3, v4, z + h * z3)
-            q = q + h / 6 * (v + 2 * v2 + 2 * v3 + v4)
-            v = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
-            z = z + h / 6 * (z1 + 2 * z2 + 2 * z3 + z4)
+            stage(q, v, v, a1, 0.5 * h, qs, vs)
+            v2 = vs.copy()
+            a2, z2 = f(t + 0.5 * h, qs, vs, None if z is None else z + 0.5 * h * z1)
+            stage(q, v, v2, a2, 0.5 * h, qs, vs)
+            v3 = vs.copy()
+            a3, z3 = f(t + 0.5 * h, qs, vs, None if z is None else z + 0.5 * h * z2)
+            stage(q, v, v3, a3, h, qs, vs)
+            v4 = vs.copy()
+            a4, z4 = f(t + h, qs, vs, None if z is None else z + h * z3)
+            combine(q, v, v2, v3, v4, h / 6)
+            combine(v, a1, a2, a3, a4, h / 6)
+            if z is not None and z.shape[0]:
+                z = z + h / 6 * (z1 + 2 * z2 + 2 * z3 + z4)
             t += h
         self.q, self.v, self.t = q, v, t
-        env.z = z
+        if env is not None:
+            env.z = z
 
 
 class _TimeTorque:
@@ -248,11 +248,11 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
         S["mode"][k] = modes[ref.mode]
         S["force"][k] = env.forces
         env.geometry(plant.q, S["event_a"][k], S["event_b"][k])
-        if ref.flags.any():
+        if prot.flagger.any:
             ratio = np.where(ref.flags, np.abs(est.tau_d) / prot.p.tau_s, -1.0)
             labels[k] = ref.labels[int(np.argmax(ratio))] if protected else None
         plant.step(u, env)
-        if not (np.isfinite(plant.q).all() and np.isfinite(plant.v).all()):
+        if not _kernels.all_finite(plant.q, plant.v):
             raise NsmoError(f"scenario '{sc.name}': the simulated plant diverged at t = {t:.3f} s "
                             "(contact too stiff for the plant step? raise 'substeps')")
     wall = time.perf_counter() - t0

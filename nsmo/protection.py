@@ -279,7 +279,7 @@ class Protection:
         if strong:
             self.mode = "react"
             qr, vr, ar = q_d, v_d, a_d
-            if p.strategy == 2 and side is not None:
+            if p.strategy == 2:
                 moving = np.abs(estimate.v) > p.v_zero               # Remark 1
                 react = flags & moving
                 # Eq. (38) with q̇̃_d held over [t, t + Δt]. Joints not reacting (weak, or at rest: Remark 1)

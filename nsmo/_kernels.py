@@ -10,9 +10,19 @@ Switching functions are selected by code: 0 sign, 1 sat, 2 tanh (:func:`nsmo.swi
 from __future__ import annotations
 
 import math
+import os
+from pathlib import Path
 
 import numpy as np
-from numba import njit
+
+# Compiled kernels are cached in the user's cache folder, not beside the installed sources:
+# files numba writes into site-packages/nsmo/__pycache__ are unknown to pip, survive an
+# uninstall and would leave a stray namespace package "nsmo" behind. (Takes effect when
+# nsmo is imported before numba, as usual; NUMBA_CACHE_DIR set by the user wins.)
+os.environ.setdefault(
+    "NUMBA_CACHE_DIR", str(Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "nsmo" / "numba"))
+
+from numba import njit  # noqa: E402
 
 @njit(cache=True)
 def _sigma(kind, z):

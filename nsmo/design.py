@@ -30,7 +30,7 @@ import scipy.linalg as sla
 
 from .descriptor import Descriptor, descriptor_form, state_space
 from .errors import DesignError, InputError
-from .switching import SWITCHING_FUNCTIONS
+from .switching import switching_code
 
 __all__ = [
     "ControllerGains",
@@ -119,10 +119,7 @@ class ObserverGains:
         for name in ("Phi", "L", "H", "rho"):
             if not np.isfinite(getattr(self, name)).all():
                 raise InputError(f"gains.{name}", "contains NaN or inf")
-        if self.switching not in SWITCHING_FUNCTIONS:
-            raise InputError("gains.switching", f"expected one of {SWITCHING_FUNCTIONS}, got {self.switching!r}")
-        if self.switching != "sign" and not self.boundary_layer > 0:
-            raise InputError("gains.boundary_layer", f"expected a positive width, got {self.boundary_layer!r}")
+        switching_code(self.switching, self.boundary_layer)
         if not isinstance(self.substeps, (int, np.integer)) or self.substeps < 1:
             raise InputError("gains.substeps", f"expected an integer >= 1, got {self.substeps!r}")
         return self
@@ -203,10 +200,7 @@ class ControllerGains:
                 raise InputError(f"gains.{name}", "contains NaN or inf")
         if np.shape(self.rho) != (n,) or np.any(np.asarray(self.rho) < 0) or not np.isfinite(self.rho).all():
             raise InputError("gains.rho", f"expected {n} non-negative switching gains, got {self.rho!r}")
-        if self.switching not in SWITCHING_FUNCTIONS:
-            raise InputError("gains.switching", f"expected one of {SWITCHING_FUNCTIONS}, got {self.switching!r}")
-        if self.switching != "sign" and not self.boundary_layer > 0:
-            raise InputError("gains.boundary_layer", f"expected a positive width, got {self.boundary_layer!r}")
+        switching_code(self.switching, self.boundary_layer)
         A, _, _ = state_space(n)
         eig = np.linalg.eigvals(A + self.K)
         if np.max(eig.real) >= 0:

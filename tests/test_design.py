@@ -191,3 +191,14 @@ def test_gain_validation_errors(paper_arm, panda):
     bad = ControllerGains(K=np.zeros((4, 4)), G=np.eye(4), L1=np.zeros((4, 2)), rho=np.zeros(2))
     with pytest.raises(nsmo.DesignError, match="A \\+ K is not Hurwitz"):
         bad.validate(2)
+
+
+def test_switching_choice_is_checked():
+    from dataclasses import replace
+
+    g = ObserverGains.paper()
+    with pytest.raises(nsmo.ConfigError, match="key 'switching' = 'bang'"):
+        replace(g, switching="bang").validate(2)
+    with pytest.raises(nsmo.ConfigError, match="key 'boundary_layer' = 0.0: expected a positive width"):
+        replace(g, switching="sat", boundary_layer=0.0).validate(2)
+    replace(g, switching="sign", boundary_layer=0.0).validate(2)   # sign needs no layer

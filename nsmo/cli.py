@@ -118,6 +118,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
             raise NsmoError(f"--duration {args.duration}: expected a positive number of seconds")
         sc.duration = args.duration
     out = Path(args.out or f"nsmo-run-{sc.name}")
+    if out.exists() and not out.is_dir():
+        raise NsmoError(f"--out {out}: exists and is not a folder")
     if args.speed <= 0:
         raise NsmoError(f"--speed {args.speed}: expected a positive playback speed")
     html_path = None if args.no_html else Path(args.html) if args.html else out / "replay.html"

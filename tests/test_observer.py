@@ -60,6 +60,7 @@ def steady_state_fraction(gains, i=0):
 
 @pytest.mark.parametrize("gains", [
     ObserverGains.paper(switching="sat", boundary_layer=5e-5),
+    ObserverGains.paper(switching="sat", boundary_layer=5e-5, substeps=4),   # same steady state, finer steps
     design_observer(nsmo.load_robot("paper_2dof"), DT, boundary_layer=1.0),
 ])
 def test_constant_disturbance_steady_state_matches_theory(gains):

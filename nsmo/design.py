@@ -711,7 +711,8 @@ def design_observer(robot, dt: float, *, bandwidth: float | None = None, phi_rat
     * **Poles at −ω** (triple, per joint) by :func:`place_observer`: no overshoot on a
       disturbance step; half of a step is reached after ≈ 2.67/ω. Quantization noise of
       step Δ reaches f̂_d with a gain ~ω³, so ω is set by the encoder: 110 rad/s at
-      2¹⁶ counts/rev (half-step 24 ms, quiet τ̂_d noise ≈ 0.02 N m on the paper arm),
+      2¹⁶ counts/rev (on the paper arm: half of a pulse reached in 22 ms, quiet τ̂_d noise
+      0.025 N m, by ``benchmarks/observer_accuracy.py``),
       scaled by (Δ/Δ₁₆)^(−0.4) for other encoders and clipped to [60, 400] rad/s.
     * **The switching term of eq. (14)** with its gain from the disturbance bounds,
       :math:`\rho = f_M + \max|\lambda(\Phi^{-1})| f_m + \zeta` (large, since Φ is small:

@@ -172,6 +172,14 @@ def rk4_combine(x, k1, k2, k3, k4, h6):
         x[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
+@njit(cache=True)
+def friction_state(v, dt, stick_velocity, stick_time, static, coulomb, rest, level):
+    """Plant friction level: static after resting stick_time below stick_velocity, Coulomb otherwise."""
+    for i in range(v.shape[0]):
+        rest[i] = rest[i] + dt if abs(v[i]) < stick_velocity else 0.0
+        level[i] = max(static[i], coulomb[i]) if rest[i] >= stick_time else coulomb[i]
+
+
 def warm_up() -> None:
     """Compile every kernel (or load it from numba's cache) so the first control step is not slow."""
     n = 1
@@ -185,5 +193,6 @@ def warm_up() -> None:
     flag_step(z, z + 1, z + 1, np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.int64),
               np.zeros(n, dtype=np.int64), 0, 0)
     quantize(z, 1.0, z.copy())
+    friction_state(z, 1.0, 1.0, 1.0, z, z, z.copy(), z.copy())
     rk4_stage(z, z, z, z, 1.0, z.copy(), z.copy())
     rk4_combine(z.copy(), z, z, z, z, 1.0)

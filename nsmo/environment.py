@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from . import _kernels
 from .errors import ConfigError, UnknownNameError
 
 __all__ = ["Ball", "Environment", "PlantFriction", "Rope", "TorqueEvent"]
@@ -301,12 +302,12 @@ class PlantFriction:
             _pos(key, getattr(self, key), "friction")
         if self.v_eps <= 0:
             raise ConfigError("friction", "v_eps", self.v_eps, "a positive velocity (rad/s)")
-        self._rest = np.full(n, self.stick_time)
-        self.level = np.maximum(self.static, self.coulomb)
+        self._rest = np.full(n, float(self.stick_time))
+        self.level = np.maximum(self.static, self.coulomb).astype(float)
 
     def update(self, dt: float, v: np.ndarray) -> None:
-        self._rest = np.where(np.abs(v) < self.stick_velocity, self._rest + dt, 0.0)
-        self.level = np.where(self._rest >= self.stick_time, np.maximum(self.static, self.coulomb), self.coulomb)
+        _kernels.friction_state(v, dt, self.stick_velocity, self.stick_time, self.static, self.coulomb,
+                                self._rest, self.level)
 
     def torque(self, v: np.ndarray) -> np.ndarray:
         return -self.level * np.tanh(v / self.v_eps)
@@ -344,6 +345,7 @@ class Environment:
         self.forces = np.zeros(len(self.events))
         self._live: list[tuple[int, object]] = []
         self._t = 0.0
+        self._idle_until = -np.inf
 
     def obstacle_side(self, q: np.ndarray) -> np.ndarray | None:
         r"""φ_p per joint for the nearest known obstacle (``None`` if no rope is held and no ball flies).
@@ -404,6 +406,10 @@ class Environment:
     def discrete_update(self, t: float, dt: float, q: np.ndarray, v: np.ndarray) -> None:
         """Once per control period: launch balls, fix rope anchors, update the friction state."""
         self._t = t
+        if self.friction is not None:
+            self.friction.update(dt, v)
+        if t < self._idle_until:          # nothing starts, acts or ends before then
+            return
         for i, b in enumerate(self.balls):
             z0 = b.prepare(t, self.kin, q, v, self.z[6 * i:6 * i + 6])
             if z0 is not None:
@@ -411,11 +417,13 @@ class Environment:
         for e in self.events:
             if isinstance(e, Rope):
                 e.prepare(t, self.kin, q, v)
-        if self.friction is not None:
-            self.friction.update(dt, v)
         # Only the elements that can act during [t, t + dt] are evaluated at the integration stages.
         self._live = [(k, e) for k, e in enumerate(self.events)
                       if (e.active(t) if isinstance(e, Ball) else e.start <= t + dt and t <= e.end)]
+        if not self._live:
+            # Idle until the next start (balls in flight keep the environment awake).
+            pending = [e.start for e in self.events if e.start > t]
+            self._idle_until = (min(pending) - dt) if pending else np.inf
 
     def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray, record: bool = False):
         """Joint torque of every element and the balls' state derivative at (t, q, v, z)."""

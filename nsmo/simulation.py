@@ -52,32 +52,44 @@ class Plant:
         self.q = robot.neutral() if q0 is None else as_vector(q0, robot.n, "q0")
         self.v = np.zeros(robot.n) if v0 is None else as_vector(v0, robot.n, "v0")
         self.t = 0.0
+        self._steps = 0   # t = steps · dt exactly (no drift from adding h), so events start on time
 
-    def step(self, u: np.ndarray, env=None) -> None:
-        """Advance one control period with torque u held.
+    def step(self, u: np.ndarray, env=None) -> np.ndarray | None:
+        """Advance one control period with torque u held; returns the external torque at its start.
 
         Args:
             u: Commanded torque (held over the period).
             env: An :class:`nsmo.environment.Environment` (or anything with ``z`` and
-                ``evaluate(t, q, v, z) -> (tau, zdot)``), whose continuous state z (the balls)
-                is integrated together with the robot's; ``None`` for no external torque.
+                ``evaluate(t, q, v, z, record) -> (tau, zdot)``), whose continuous state z (the
+                balls) is integrated together with the robot's; ``None`` for no external torque.
+                Its first evaluation (at the start of the period) is made with ``record=True``.
+
+        Returns:
+            The environment's joint torque at the start of the period (the true τ_d there),
+            or ``None`` without an environment.
         """
         fd = self.robot._forward_dynamics
-        h, t = self.h, self.t
+        h, t0 = self.h, self.t
         q, v = self.q.copy(), self.v.copy()
         z = env.z.copy() if env is not None else None
         n = q.shape[0]
         qs, vs = np.empty(n), np.empty(n)
         stage, combine = _kernels.rk4_stage, _kernels.rk4_combine
 
-        def f(tt, qq, vv, zz):
+        first = None
+
+        def f(tt, qq, vv, zz, record=False):
+            nonlocal first
             if env is None:
                 return fd(qq, vv, u), None
-            tau, zdot = env.evaluate(tt, qq, vv, zz)
+            tau, zdot = env.evaluate(tt, qq, vv, zz, record=record)
+            if record:
+                first = tau.copy()
             return fd(qq, vv, u + tau), (zdot.copy() if zdot.shape[0] else zdot)
 
-        for _ in range(self.substeps):
-            a1, z1 = f(t, q, v, z)
+        for i in range(self.substeps):
+            t = t0 + i * h
+            a1, z1 = f(t, q, v, z, record=i == 0)
             stage(q, v, v, a1, 0.5 * h, qs, vs)
             v2 = vs.copy()
             a2, z2 = f(t + 0.5 * h, qs, vs, None if z is None else z + 0.5 * h * z1)
@@ -91,10 +103,11 @@ class Plant:
             combine(v, a1, a2, a3, a4, h / 6)
             if z is not None and z.shape[0]:
                 z = z + h / 6 * (z1 + 2 * z2 + 2 * z3 + z4)
-            t += h
-        self.q, self.v, self.t = q, v, t
+        self._steps += 1
+        self.q, self.v, self.t = q, v, self._steps * self.dt
         if env is not None:
             env.z = z
+        return first
 
 
 class _TimeTorque:
@@ -105,7 +118,7 @@ class _TimeTorque:
     def __init__(self, fn: Callable[[float], np.ndarray]):
         self.fn = fn
 
-    def evaluate(self, t, q, v, z):
+    def evaluate(self, t, q, v, z, record=False):
         return self.fn(t), z
 
 
@@ -227,7 +240,6 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     for k in range(steps):
         t = S["t"][k]
         env.discrete_update(t, dt, plant.q, plant.v)
-        tau_true, _ = env.evaluate(t, plant.q, plant.v, env.z, record=True)
         y = quantize(plant.q, counts)
         if encoder_noise > 0:
             y = y + rng.normal(0.0, encoder_noise, n)
@@ -241,17 +253,17 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
         bias = pin.computeGeneralizedGravity(robot.model, gdata, est.q) if loaded else None
         u = prot.limit(u_ctrl, est, ref.flags, bias)
         row = (("q", plant.q), ("v", plant.v), ("y", y), ("q_hat", est.q), ("v_hat", est.v), ("tau_d_hat", est.tau_d),
-               ("tau_d", tau_true), ("u", u), ("u_ctrl", u_ctrl), ("u_bound", prot.bound), ("q_ref", qd),
+               ("u", u), ("u_ctrl", u_ctrl), ("u_bound", prot.bound), ("q_ref", qd),
                ("v_ref", vd), ("q_cmd", ref.q_d), ("v_cmd", ref.v_d), ("flags", ref.flags))
         for key, val in row:
             S[key][k] = val
         S["mode"][k] = modes[ref.mode]
-        S["force"][k] = env.forces
         env.geometry(plant.q, S["event_a"][k], S["event_b"][k])
         if prot.flagger.any:
             ratio = np.where(ref.flags, np.abs(est.tau_d) / prot.p.tau_s, -1.0)
             labels[k] = ref.labels[int(np.argmax(ratio))] if protected else None
-        plant.step(u, env)
+        S["tau_d"][k] = plant.step(u, env)   # the environment's torque at t_k, from the step's first stage
+        S["force"][k] = env.forces
         if not _kernels.all_finite(plant.q, plant.v):
             raise NsmoError(f"scenario '{sc.name}': the simulated plant diverged at t = {t:.3f} s "
                             "(contact too stiff for the plant step? raise 'substeps')")

@@ -39,7 +39,7 @@ class _Const:
     def __init__(self, tau):
         self.tau = tau
 
-    def evaluate(self, t, q, v, z):
+    def evaluate(self, t, q, v, z, record=False):
         return self.tau, z
 
 

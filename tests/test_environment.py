@@ -103,3 +103,13 @@ def test_torque_event_shapes(paper_arm):
 def test_negative_stiffness_refused(paper_arm):
     with pytest.raises(nsmo.ConfigError, match="key 'stiffness' = -5"):
         Environment(paper_arm, [Rope("r", "end_effector", 0.0, 1.0, stiffness=-5.0)])
+
+
+def test_plant_clock_has_no_drift(paper_arm):
+    """Events start on their sample: the plant's time is steps x dt exactly, not a sum of sub-steps."""
+    from nsmo.simulation import Plant
+
+    plant = Plant(paper_arm, 1e-3, substeps=3)
+    for _ in range(1500):
+        plant.step(np.zeros(2))
+    assert plant.t == 1.5

@@ -20,6 +20,7 @@ from .errors import (
     UrdfError,
 )
 from .controller import SlidingModeController
+from .cycle import ControlCycle
 from .design import ControllerGains, ObserverGains, design_controller, design_observer
 from .momentum import MomentumObserver
 from .observer import Estimate, SlidingModeObserver
@@ -30,6 +31,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ConfigError",
+    "ControlCycle",
     "ControllerGains",
     "DesignError",
     "Estimate",

@@ -1,10 +1,13 @@
-"""Compiled (numba) inner loops of the control cycle.
+"""Compiled (numba) inner loops of the control cycle and of the simulated plant.
 
 Each kernel does, in one call, the small-vector arithmetic of one step that NumPy would
 spread over a dozen calls of 0.3–1 µs each. The maths is documented where it is used
-(:mod:`nsmo.observer`, :mod:`nsmo.controller`, :mod:`nsmo.protection`); these functions
-only evaluate it. They write into preallocated output arrays and allocate nothing.
-Switching functions are selected by code: 0 sign, 1 sat, 2 tanh (:func:`nsmo.switching.switching_code`).
+(:mod:`nsmo.observer`, :mod:`nsmo.controller`, :mod:`nsmo.protection`,
+:mod:`nsmo.environment`, :mod:`nsmo.simulation`); these functions only evaluate it.
+They write into preallocated buffers. A numba call costs about 50 ns per argument, so
+each object keeps its vectors as the rows of one or two buffers (layouts below) and the
+kernels take few arguments. Switching functions are selected by code: 0 sign, 1 sat,
+2 tanh (:func:`nsmo.switching.switching_code`).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ os.environ.setdefault(
 
 from numba import njit  # noqa: E402
 
+
 @njit(cache=True)
 def _sigma(kind, z):
     if kind == 0:
@@ -31,6 +35,11 @@ def _sigma(kind, z):
     if kind == 1:
         return min(1.0, max(-1.0, z))
     return math.tanh(z)
+
+
+@njit(cache=True)
+def _sign(x):
+    return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
 
 
 @njit(cache=True)
@@ -45,131 +54,302 @@ def all_finite(a, b):
     return True
 
 
+@njit("boolean(float64[::1], float64[::1], float64[::1], float64[::1], int64)", cache=True)
+def vectors_ok(a, b, c, d, n):
+    """True if a, b, c and d all have n entries, all finite (typed: other dtypes raise TypeError)."""
+    if a.shape[0] != n or b.shape[0] != n or c.shape[0] != n or d.shape[0] != n:
+        return False
+    return all_finite(a, b) and all_finite(c, d)
+
+
+# ---------------------------------------------------------------------------- observer
+# SlidingModeObserver: V is (15, n) with rows 0 v_guard, 1 u_guard, 2 viscous, 3 Coulomb, 4 rho,
+# 5 the guarded velocity fed to g, 6 g's torque argument, 7 s, 8 y of the last sample, 9 y of
+# this one, 10 q̂, 11 q̂̇, 12 f̂_d, 13 τ̂_d, 14 the guarded u; X is (3, 7n) with rows 0 x̂ (first
+# 3n entries), 1 the next x̂, 2 the work vector [x̂; y_a; Δy; g; u_s]; C holds the scalars
+# (1/v_c, 1/ε, g guard).
+
 @njit(cache=True)
-def smo_prepare(x, u, n, v_guard, u_guard, viscous, coulomb, inv_cv, vh, tau):
-    """Guarded velocity estimate vh and the torque argument of g: tau = clip(u) − F(vh)."""
+def _smo_prepare(V, X, inv_cv):
+    """Guarded velocity estimate V[5] and the torque argument of g: V[6] = u − F(V[5])."""
+    n = V.shape[1]
     for i in range(n):
-        v = min(max(x[n + i], -v_guard[i]), v_guard[i])
-        vh[i] = v
-        f = viscous[i] * v
-        if coulomb[i] != 0.0:
-            f += coulomb[i] * math.tanh(v * inv_cv)
-        tau[i] = min(max(u[i], -u_guard[i]), u_guard[i]) - f
+        v = min(max(X[0, n + i], -V[0, i]), V[0, i])
+        V[5, i] = v
+        f = V[2, i] * v
+        if V[3, i] != 0.0:
+            f += V[3, i] * math.tanh(v * inv_cv)
+        V[6, i] = V[14, i] - f
 
 
 @njit(cache=True)
-def smo_update(x, y0, y, k, sub, g, W, H, rho, kind, inv_eps, g_guard, n, w, s, x_out):
-    """Sub-step k of ``sub`` of the observer: x_out = W [x; ya; dy; clip(g); u_s], exactly discretized.
+def smo_begin(V, X, y, u, C):
+    """Start a sample with measurement y and torque u: False (and nothing changed) if either is not finite."""
+    n = V.shape[1]
+    for i in range(n):
+        if not (math.isfinite(y[i]) and math.isfinite(u[i])):
+            return False
+    for i in range(n):
+        V[8, i] = V[9, i]
+        V[9, i] = y[i]
+        V[14, i] = min(max(u[i], -V[1, i]), V[1, i])
+    _smo_prepare(V, X, C[0])
+    return True
 
-    The measurement is interpolated, ya = y0 + k dy with dy = (y − y0)/sub (first-order hold);
-    u_s = −rho σ(H (q̂ − ya)/ε) (eqs. 14–15); s receives H (q̂ − ya).
+
+@njit(cache=True)
+def smo_update(V, X, W, H, g, k, sub, kind, C):
+    """Sub-step k of ``sub``: x̂ ← W [x̂; y_a; Δy; clip(g); u_s], exactly discretized, then the next sub-step's g input.
+
+    The measurement is interpolated, y_a = y0 + k Δy with Δy = (y − y0)/sub (first-order hold);
+    u_s = −rho σ(H (q̂ − y_a)/ε) (eqs. 14–15); V[7] receives s = H (q̂ − y_a).
     """
+    n = V.shape[1]
     m = 3 * n
+    inv_eps, g_guard = C[1], C[2]
     for i in range(m):
-        w[i] = x[i]
+        X[2, i] = X[0, i]
     for i in range(n):
-        dyi = (y[i] - y0[i]) / sub
-        w[m + i] = y0[i] + k * dyi
-        w[m + n + i] = dyi
-        w[m + 2 * n + i] = min(max(g[i], -g_guard), g_guard)
+        dyi = (V[9, i] - V[8, i]) / sub
+        X[2, m + i] = V[8, i] + k * dyi
+        X[2, m + n + i] = dyi
+        X[2, m + 2 * n + i] = min(max(g[i], -g_guard), g_guard)
     for i in range(n):
         acc = 0.0
         for j in range(n):
-            acc += H[i, j] * (x[j] - w[m + j])
-        s[i] = acc
-        w[m + 3 * n + i] = -rho[i] * _sigma(kind, acc * inv_eps)
+            acc += H[i, j] * (X[0, j] - X[2, m + j])
+        V[7, i] = acc
+        X[2, m + 3 * n + i] = -V[4, i] * _sigma(kind, acc * inv_eps)
     for i in range(m):
         acc = 0.0
-        for j in range(w.shape[0]):
-            acc += W[i, j] * w[j]
-        x_out[i] = acc
+        for j in range(7 * n):
+            acc += W[i, j] * X[2, j]
+        X[1, i] = acc
+    for i in range(m):
+        X[0, i] = X[1, i]
+    if k + 1 < sub:
+        _smo_prepare(V, X, C[0])
 
 
 @njit(cache=True)
-def smo_output(x, M, n, q, v, f, tau):
-    """Split the state and compute τ̂_d = M f̂_d (eq. 18), M given by its upper triangle (as CRBA fills it)."""
+def smo_output(V, X, M):
+    """q̂, q̂̇, f̂_d and τ̂_d = M f̂_d (eq. 18) into V[10:14], M given by its upper triangle (as CRBA fills it).
+
+    Returns whether the state and s are finite.
+    """
+    n = V.shape[1]
+    ok = True
     for i in range(n):
-        q[i] = x[i]
-        v[i] = x[n + i]
-        f[i] = x[2 * n + i]
+        V[10, i] = X[0, i]
+        V[11, i] = X[0, n + i]
+        V[12, i] = X[0, 2 * n + i]
+        ok = ok and math.isfinite(X[0, i]) and math.isfinite(X[0, n + i]) and math.isfinite(X[0, 2 * n + i])
+        ok = ok and math.isfinite(V[7, i])
     for i in range(n):
         acc = 0.0
         for j in range(n):
-            acc += (M[i, j] if i <= j else M[j, i]) * x[2 * n + j]
-        tau[i] = acc
+            acc += (M[i, j] if i <= j else M[j, i]) * X[0, 2 * n + j]
+        V[13, i] = acc
+    return ok
 
+
+# ---------------------------------------------------------------------------- controller
+# SlidingModeController: P stacks G, (A + K)·dt, B⁺K and B⁺L̄₁ (zero-padded) into (6n, 2n); V is
+# (8, 2n) with rows 0 the integral of eq. (24), 1 ŝ, 2 ς, 3 σ₃₀ρ, 4 viscous, 5 Coulomb (first n
+# entries), 6 a = B⁺Û_κ, 7 F(q̂̇) (first n); C holds (1/ε, 1/v_c).
 
 @njit(cache=True)
-def smc_step(xd, xdd, qh, vh, y, G, AKdt, K_low, L1_low, rho, kind, inv_eps, viscous, coulomb, inv_cv,
-             integral, s, a, fric, sig):
-    """Eqs. (23)–(30) on the estimate: ŝ, the integral of (A + K)ς, a = B⁺Û_κ and F(q̂̇) (sig: workspace)."""
+def smc_step(qd, vd, ad, qh, vh, y, P, V, kind, C):
+    """Eqs. (23)–(30) on the estimate: ŝ, the integral of (A + K)ς, a = B⁺Û_κ and F(q̂̇)."""
     n = qh.shape[0]
     m = 2 * n
+    inv_eps, inv_cv = C[0], C[1]
     for i in range(n):
-        sig[i] = xd[i] - qh[i]
-        sig[n + i] = xd[n + i] - vh[i]
+        V[2, i] = qd[i] - qh[i]
+        V[2, n + i] = vd[i] - vh[i]
     for i in range(m):
         acc = 0.0
         for j in range(m):
-            acc += G[i, j] * (sig[j] - integral[j])
-        s[i] = acc
+            acc += P[i, j] * (V[2, j] - V[0, j])
+        V[1, i] = acc
     for i in range(m):
         acc = 0.0
         for j in range(m):
-            acc += AKdt[i, j] * sig[j]
-        integral[i] += acc
+            acc += P[m + i, j] * V[2, j]
+        V[0, i] += acc
     for i in range(n):
-        acc = xdd[n + i] + rho[i] * _sigma(kind, s[n + i] * inv_eps)
+        acc = ad[i] + V[3, i] * _sigma(kind, V[1, n + i] * inv_eps)
         for j in range(m):
-            acc -= K_low[i, j] * sig[j]
+            acc -= P[2 * m + i, j] * V[2, j]
         for j in range(n):
-            acc -= L1_low[i, j] * (y[j] - qh[j])
-        a[i] = acc
-        f = viscous[i] * vh[i]
-        if coulomb[i] != 0.0:
-            f += coulomb[i] * math.tanh(vh[i] * inv_cv)
-        fric[i] = f
+            acc -= P[2 * m + n + i, j] * (y[j] - qh[j])
+        V[6, i] = acc
+        f = V[4, i] * vh[i]
+        if V[5, i] != 0.0:
+            f += V[5, i] * math.tanh(vh[i] * inv_cv)
+        V[7, i] = f
 
+
+# ---------------------------------------------------------------------------- protection
+# Protection: R is (5, n) with rows 0 τ_s, 1 |k_s|, 2 δ, 3 k, 4 the effort limits the bounds rise
+# to during a return. Flags: F rows 0 τ_s, 1 release levels; I rows 0 samples above τ_s, 1 samples
+# flagged. Label codes: 0 none, 1 ball pushing, 2 rope pulling.
 
 @njit(cache=True)
-def flag_step(tau_hat, tau_s, release, flags, above, age, on_steps, hold_steps):
+def flag_step(tau_hat, F, flags, I, on_steps, hold_steps):
     """Fig. 5's flag with debounce, hysteresis and hold, in place; returns whether any flag is up."""
     anyf = False
     for i in range(tau_hat.shape[0]):
         mag = abs(tau_hat[i])
-        above[i] = above[i] + 1 if mag > tau_s[i] else 0
+        I[0, i] = I[0, i] + 1 if mag > F[0, i] else 0
         if flags[i]:
-            age[i] += 1
-            if mag < release[i] and age[i] >= hold_steps:
+            I[1, i] += 1
+            if mag < F[1, i] and I[1, i] >= hold_steps:
                 flags[i] = False
         else:
-            age[i] = 0
-            if above[i] > on_steps:
+            I[1, i] = 0
+            if I[0, i] > on_steps:
                 flags[i] = True
         anyf = anyf or flags[i]
     return anyf
 
 
 @njit(cache=True)
-def quantize(q, step, out):
-    """Encoder reading: q rounded to a multiple of step (round half to even, as numpy.round)."""
-    for i in range(q.shape[0]):
-        out[i] = np.round(q[i] / step) * step
+def react_step(tau, v, side, flags, q_meas, R, v_zero, delta_t, yielding, out, codes):
+    """Table I on every joint (label codes, kept where flagged) and, if ``yielding``, eqs. (38)–(39).
+
+    out rows receive q̃_d = q + Δt q̃̇_d, q̃̇_d and q̃̈_d = 0, with
+    q̃̇_d,i = l_s,i q̂̇_i e^{min(k_s,i(|τ̂_i| − τ_s,i), 5)} on flagged joints that move
+    (|q̂̇_i| > v_zero, Remark 1) and 0 elsewhere; l_s,i = sgn τ̂_i sgn q̂̇_i, k_s,i = l_s,i |k_s,i|.
+    """
+    for i in range(tau.shape[0]):
+        st, sv, sp = _sign(tau[i]), _sign(v[i]), _sign(side[i])
+        codes[i] = 0 if (not flags[i] or sp == 0 or st == 0) else (1 if sp == st else 2)
+        if yielding:
+            vr = 0.0
+            if flags[i] and abs(v[i]) > v_zero:
+                l_s = st * sv
+                vr = l_s * v[i] * math.exp(min(l_s * R[1, i] * (abs(tau[i]) - R[0, i]), 5.0))
+            out[0, i] = q_meas[i] + delta_t * vr
+            out[1, i] = vr
+            out[2, i] = 0.0
 
 
 @njit(cache=True)
-def rk4_stage(q, v, kq, ka, c, q_out, v_out):
-    """RK4 stage state: q_out = q + c kq, v_out = v + c ka."""
-    for i in range(q.shape[0]):
-        q_out[i] = q[i] + c * kq[i]
-        v_out[i] = v[i] + c * ka[i]
+def hermite_step(q_d, v_d, a_d, dq, dv, s, T, out):
+    """The return blend: out rows = (q_d, q̇_d, q̈_d) plus the cubic Hermite offset from (dq, dv) at s = 0 to 0 at s = 1."""
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    d00, d10 = (6 * s**2 - 6 * s) / T, (3 * s**2 - 4 * s + 1) / T
+    dd00, dd10 = (12 * s - 6) / T**2, (6 * s - 4) / T**2
+    for i in range(q_d.shape[0]):
+        out[0, i] = q_d[i] + (dq[i] * h00 + dv[i] * T * h10)
+        out[1, i] = v_d[i] + (dq[i] * d00 + dv[i] * T * d10)
+        out[2, i] = a_d[i] + (dq[i] * dd00 + dv[i] * T * dd10)
 
 
 @njit(cache=True)
-def rk4_combine(x, k1, k2, k3, k4, h6):
-    """x += h/6 (k1 + 2 k2 + 2 k3 + k4), in place."""
-    for i in range(x.shape[0]):
-        x[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+def bound_step(u, tau, flags, bias, R, mask_mode, s_return, out_u, out_b):
+    """Eqs. (35)–(36) about ``bias``: u_δ = δ e^{−|k τ̂|}, raised towards the effort limits by the
+    smoothstep of ``s_return`` (≥ 0 during a return, < 0 otherwise), on the joints the mask mode
+    selects (0 all, 1 flagged or returning, 2 all); out_b = ∞ on the others."""
+    for i in range(u.shape[0]):
+        b = R[2, i] * math.exp(-abs(R[3, i] * tau[i]))
+        if s_return >= 0.0:
+            b = b + (R[4, i] - b) * (3 * s_return**2 - 2 * s_return**3)
+        if mask_mode == 1 and not (flags[i] or s_return >= 0.0):
+            b = math.inf
+        out_b[i] = b
+        w = u[i] - bias[i]
+        out_u[i] = bias[i] + min(max(w, -b), b)
+
+
+# ---------------------------------------------------------------------------- environment
+# A frame's rotation R, origin p and 6 x n Jacobian J6 (LOCAL_WORLD_ALIGNED, from Pinocchio) give
+# a point's position, velocity and 3 x n Jacobian.
+
+@njit(cache=True)
+def same(a, b):
+    """True if the vectors a and b are equal entry by entry."""
+    for i in range(a.shape[0]):
+        if a[i] != b[i]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def point_jacobian(R, p, J6, offset, v, out_p, out_pdot, J):
+    """The point p + R offset: world position, velocity J v and J = J_lin − [r]× J_ang (r = R offset)."""
+    n = J6.shape[1]
+    r = np.empty(3)
+    for k in range(3):
+        r[k] = R[k, 0] * offset[0] + R[k, 1] * offset[1] + R[k, 2] * offset[2]
+        out_p[k] = p[k] + r[k]
+    for j in range(n):
+        wx, wy, wz = J6[3, j], J6[4, j], J6[5, j]
+        J[0, j] = J6[0, j] - (r[1] * wz - r[2] * wy)
+        J[1, j] = J6[1, j] - (r[2] * wx - r[0] * wz)
+        J[2, j] = J6[2, j] - (r[0] * wy - r[1] * wx)
+    for k in range(3):
+        acc = 0.0
+        for j in range(n):
+            acc += J[k, j] * v[j]
+        out_pdot[k] = acc
+
+
+@njit(cache=True)
+def rope_force(R, p, J6, offset, v, anchor, length, stiffness, damping, tau):
+    """A rope from the point to the anchor: tension max(k (ℓ − ℓ₀) − c ṗ·û, 0) and tau = Jᵀ(tension û);
+    returns the tension, or −1 (tau untouched) while the rope is slack."""
+    n = J6.shape[1]
+    P, pdot, J = np.empty(3), np.empty(3), np.empty((3, n))
+    point_jacobian(R, p, J6, offset, v, P, pdot, J)
+    d = anchor - P
+    ell = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+    if ell <= length or ell == 0.0:
+        return -1.0
+    u = d / ell
+    tension = max(stiffness * (ell - length) - damping * (pdot[0] * u[0] + pdot[1] * u[1] + pdot[2] * u[2]), 0.0)
+    for j in range(n):
+        tau[j] = tension * (J[0, j] * u[0] + J[1, j] * u[1] + J[2, j] * u[2])
+    return tension
+
+
+@njit(cache=True)
+def ball_contact(R, p, J6, seg_a, seg_b, z, v, reach, stiffness, damping, mass, tau, acc):
+    """Hunt–Crossley contact of a ball z = [c, ċ] with the link capsule from seg_a to seg_b (frame points).
+
+    F = max(k δ^1.5 (1 + α δ̇), 0) with δ = reach − (distance from c to the segment); tau = Jᵀ(−F n̂)
+    at the nearest segment point, acc = F n̂ / mass. Returns F, or −1 (outputs untouched) without contact.
+    """
+    n = J6.shape[1]
+    a, b = np.empty(3), np.empty(3)
+    for k in range(3):
+        a[k] = p[k] + R[k, 0] * seg_a[0] + R[k, 1] * seg_a[1] + R[k, 2] * seg_a[2]
+        b[k] = p[k] + R[k, 0] * seg_b[0] + R[k, 1] * seg_b[1] + R[k, 2] * seg_b[2]
+    ab = b - a
+    c = z[:3]
+    s = (((c[0] - a[0]) * ab[0] + (c[1] - a[1]) * ab[1] + (c[2] - a[2]) * ab[2])
+         / max(ab[0] ** 2 + ab[1] ** 2 + ab[2] ** 2, 1e-12))
+    s = min(max(s, 0.0), 1.0)
+    near = a + s * ab
+    d = c - near
+    dist = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+    pen = reach - dist
+    if pen <= 0 or dist == 0.0:
+        return -1.0
+    nrm = d / dist
+    offset = np.empty(3)
+    for k in range(3):
+        offset[k] = R[0, k] * (near[0] - p[0]) + R[1, k] * (near[1] - p[1]) + R[2, k] * (near[2] - p[2])
+    P, pdot, J = np.empty(3), np.empty(3), np.empty((3, n))
+    point_jacobian(R, p, J6, offset, v, P, pdot, J)
+    pen_rate = -((z[3] - pdot[0]) * nrm[0] + (z[4] - pdot[1]) * nrm[1] + (z[5] - pdot[2]) * nrm[2])
+    F = max(stiffness * pen ** 1.5 * (1.0 + damping * pen_rate), 0.0)
+    for j in range(n):
+        tau[j] = -F * (J[0, j] * nrm[0] + J[1, j] * nrm[1] + J[2, j] * nrm[2])
+    for k in range(3):
+        acc[k] = F * nrm[k] / mass
+    return F
 
 
 @njit(cache=True)
@@ -180,19 +360,74 @@ def friction_state(v, dt, stick_velocity, stick_time, static, coulomb, rest, lev
         level[i] = max(static[i], coulomb[i]) if rest[i] >= stick_time else coulomb[i]
 
 
+# ---------------------------------------------------------------------------- plant
+
+@njit(cache=True)
+def quantize(q, step, out):
+    """Encoder reading: q rounded to a multiple of step (round half to even, as numpy.round)."""
+    for i in range(q.shape[0]):
+        out[i] = np.round(q[i] / step) * step
+
+
+@njit(cache=True)
+def plant_stage(B, j, a, level, h, inv_cv, inv_veps):
+    """One stage of the plant's classical RK4 on the rows of B (see :class:`nsmo.simulation.Plant`).
+
+    Rows: 0 q, 1 v (state), 2 qs, 3 vs (stage state), 4 tau (stage torque), 5 u, 6 the plant
+    friction at the period's start, 7 model viscous, 8 model Coulomb, 9–12 the stage velocities,
+    13–16 the stage accelerations. ``j = -1`` starts a period at (q, v); ``j = 0..3`` takes the
+    acceleration a of stage j, moves to stage j + 1 (after stage 3: q, v += h/6 (k1 + 2k2 + 2k3 + k4)
+    and stage 0 of the next step). Then tau = u + F_plant(vs) − F_model(vs): the friction the
+    plant has beyond the model (F_plant = −level tanh(vs / v_eps)) minus the model's own
+    F = F_v vs + F_c tanh(vs / v_c), which Pinocchio's ABA does not include.
+    """
+    n = B.shape[1]
+    if j >= 0:
+        for i in range(n):
+            B[9 + j, i] = B[3, i]
+            B[13 + j, i] = a[i]
+    for i in range(n):
+        if j == 3:
+            B[0, i] += h / 6.0 * (B[9, i] + 2.0 * B[10, i] + 2.0 * B[11, i] + B[12, i])
+            B[1, i] += h / 6.0 * (B[13, i] + 2.0 * B[14, i] + 2.0 * B[15, i] + B[16, i])
+        if j < 0 or j == 3:
+            B[2, i] = B[0, i]
+            B[3, i] = B[1, i]
+        else:
+            c = h if j == 2 else 0.5 * h
+            B[2, i] = B[0, i] + c * B[9 + j, i]
+            B[3, i] = B[1, i] + c * B[13 + j, i]
+        vs = B[3, i]
+        fp = -level[i] * math.tanh(vs * inv_veps)
+        fm = B[7, i] * vs
+        if B[8, i] != 0.0:
+            fm += B[8, i] * math.tanh(vs * inv_cv)
+        B[4, i] = B[5, i] + fp - fm
+        if j < 0:
+            B[6, i] = fp
+
+
 def warm_up() -> None:
     """Compile every kernel (or load it from numba's cache) so the first control step is not slow."""
     n = 1
-    z, zz, m3 = np.zeros(n), np.zeros((n, n)), np.zeros(3 * n)
+    z, zz = np.zeros(n), np.zeros((n, n))
     all_finite(z, z)
-    smo_prepare(m3, z, n, z + 1, z + 1, z, z, 1.0, z.copy(), z.copy())
-    smo_update(m3, z, z, 0, 1, z, np.zeros((3 * n, 7 * n)), zz, z, 1, 1.0, 1.0, n, np.zeros(7 * n), z.copy(), m3.copy())
-    smo_output(m3, zz, n, z.copy(), z.copy(), z.copy(), z.copy())
-    smc_step(np.zeros(2), np.zeros(2), z, z, z, np.eye(2), np.zeros((2, 2)), np.zeros((1, 2)), zz, z, 1, 1.0,
-             z, z, 1.0, np.zeros(2), np.zeros(2), z.copy(), z.copy(), np.zeros(2))
-    flag_step(z, z + 1, z + 1, np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.int64),
-              np.zeros(n, dtype=np.int64), 0, 0)
-    quantize(z, 1.0, z.copy())
+    vectors_ok(z, z, z, z, n)
+    V, X, C = np.ones((15, n)), np.zeros((3, 7 * n)), np.ones(3)
+    smo_begin(V, X, z, z, C)
+    smo_update(V, X, np.zeros((3 * n, 7 * n)), zz, z, 0, 1, 1, C)
+    smo_output(V, X, zz)
+    smc_step(z, z, z, z, z, z, np.zeros((6 * n, 2 * n)), np.zeros((8, 2 * n)), 1, np.ones(2))
+    fl = np.zeros(n, dtype=np.bool_)
+    flag_step(z, np.ones((2, n)), fl.copy(), np.zeros((2, n), dtype=np.int64), 0, 0)
+    react_step(z, z, z, fl, z, np.ones((5, n)), 0.0, 0.0, True, np.zeros((3, n)), np.zeros(n, dtype=np.int8))
+    hermite_step(z, z, z, z, z, 0.5, 1.0, np.zeros((3, n)))
+    bound_step(z, z, fl, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())
+    e3, m3, j6 = np.zeros(3), np.eye(3), np.zeros((6, n))
+    same(z, z)
+    point_jacobian(m3, e3, j6, e3, z, e3.copy(), e3.copy(), np.zeros((3, n)))
+    rope_force(m3, e3, j6, e3, z, e3, 1.0, 1.0, 1.0, z.copy())
+    ball_contact(m3, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), e3.copy())
     friction_state(z, 1.0, 1.0, 1.0, z, z, z.copy(), z.copy())
-    rk4_stage(z, z, z, z, 1.0, z.copy(), z.copy())
-    rk4_combine(z.copy(), z, z, z, z, 1.0)
+    quantize(z, 1.0, z.copy())
+    plant_stage(np.zeros((17, n)), -1, z, z, 1.0, 1.0, 1.0)

@@ -42,11 +42,10 @@ def _median_us(fn, repeats: int) -> float:
 
 def speed(robots=("paper_2dof", "ur5", "panda"), repeats: int = 5000) -> dict:
     """Microseconds per observer update, controller update, cycle, and the unavoidable Pinocchio calls."""
-    from .controller import SlidingModeController
+    from .cycle import ControlCycle
     from .design import design_controller, design_observer
     from .momentum import MomentumObserver
-    from .observer import SlidingModeObserver
-    from .protection import Protection, ProtectionParams
+    from .protection import ProtectionParams
     from .robots import load_robot
 
     out = {}
@@ -55,12 +54,14 @@ def speed(robots=("paper_2dof", "ur5", "panda"), repeats: int = 5000) -> dict:
         robot = load_robot(name)
         n = robot.n
         og = design_observer(robot, dt)
-        obs = SlidingModeObserver(robot, og, dt)
-        ctl = SlidingModeController(robot, design_controller(robot, og), dt)
-        # Two protections: one whose thresholds are never reached (the everyday cycle), one that
-        # reacts at every step (Strategy 2 with Table I and the bounds: the worst case).
-        quiet = Protection(ProtectionParams(n=n, tau_s=1e9), dt, tau_max=robot.tau_max)
-        react = Protection(ProtectionParams(n=n, tau_s=1e-9, hold=1e9), dt, tau_max=robot.tau_max)
+        cg = design_controller(robot, og)
+        # Two cycles: one whose thresholds are never reached (the everyday cycle), one that
+        # reacts at every step (Strategy 2 with Table I and the bounds: the worst case). The
+        # latter is fed a blocked arm: the reference is 0.05 rad away and the reading does not
+        # move, so τ̂_d holds the arm back and the flags stay up.
+        quiet = ControlCycle(robot, og, cg, ProtectionParams(n=n, tau_s=1e9), dt)
+        react = ControlCycle(robot, og, cg, ProtectionParams(n=n, tau_s=1e-9, hold=1e9), dt)
+        obs, ctl = quiet.observer, quiet.controller
         mom = MomentumObserver(robot, 50.0, dt)
         rng = np.random.default_rng(0)
         q = robot.random_configuration(rng, margin=0.1)
@@ -70,13 +71,10 @@ def speed(robots=("paper_2dof", "ur5", "panda"), repeats: int = 5000) -> dict:
         est = obs.update(q, u)
         xd, xdd = np.concatenate([q, np.zeros(n)]), np.zeros(2 * n)
         zeros = np.zeros(n)
-
-        def cycle(prot):
-            e = obs.update(q, u)
-            ref = prot.reference(0.0, q, zeros, zeros, q, e)
-            uu = ctl.update(0.0, np.concatenate([ref.q_d, ref.v_d]), np.concatenate([ref.v_d, ref.a_d]), e, q)
-            return prot.limit(uu, e, ref.flags)
-
+        for _ in range(50):
+            react.step(q, q + 0.05, zeros, zeros)
+        if react.protection.mode != "react":
+            raise RuntimeError(f"{name}: the reacting benchmark cycle does not react")
         m, d = robot.model, robot.model.createData()
         v = rng.normal(size=n)
 
@@ -90,8 +88,8 @@ def speed(robots=("paper_2dof", "ur5", "panda"), repeats: int = 5000) -> dict:
             "observer_us": _median_us(lambda: obs.update(q, u), repeats),
             "controller_us": _median_us(lambda: ctl.update(0.0, xd, xdd, est, q), repeats),
             "momentum_observer_us": _median_us(lambda: mom.update(q, u), repeats),
-            "cycle_us": _median_us(lambda: cycle(quiet), repeats),
-            "cycle_reacting_us": _median_us(lambda: cycle(react), repeats),
+            "cycle_us": _median_us(lambda: quiet.step(q, q, zeros, zeros), repeats),
+            "cycle_reacting_us": _median_us(lambda: react.step(q, q + 0.05, zeros, zeros), repeats),
             "pinocchio_us": _median_us(unavoidable, repeats),
         }
         row["ratio"] = row["cycle_us"] / row["pinocchio_us"]

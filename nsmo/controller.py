@@ -60,24 +60,32 @@ class SlidingModeController:
         self.dt = positive_scalar(dt, "dt")
         self.n = n
         A, _, _ = state_space(n)
-        self._AK_dt = np.ascontiguousarray((A + gains.K) * self.dt)
-        self._G = np.ascontiguousarray(gains.G, dtype=float)
-        self._K_low = np.ascontiguousarray(gains.K[n:])           # B⁺K: the rows that reach the torque
-        self._L1_low = np.ascontiguousarray(gains.L1[n:])         # B⁺L̄₁
-        self._rho = gains.sign30 * np.asarray(gains.rho, dtype=float)
-        self._kind, self._inv_eps = switching_code(gains.switching, gains.boundary_layer)
-        self._viscous, self._coulomb = robot.viscous.copy(), robot.coulomb.copy()
-        self._inv_cv = 1.0 / robot.coulomb_velocity
+        # The law's matrices and vectors in two buffers (layout in nsmo._kernels): few kernel arguments.
+        self._P = np.zeros((6 * n, 2 * n))
+        self._P[:2 * n] = gains.G
+        self._P[2 * n:4 * n] = (A + gains.K) * self.dt
+        self._P[4 * n:5 * n] = gains.K[n:]                          # B⁺K: the rows that reach the torque
+        self._P[5 * n:, :n] = gains.L1[n:]                          # B⁺L̄₁
+        self._V = np.zeros((8, 2 * n))
+        self._V[3, :n] = gains.sign30 * np.asarray(gains.rho, dtype=float)
+        self._V[4, :n], self._V[5, :n] = robot.viscous, robot.coulomb
+        self._kind, inv_eps = switching_code(gains.switching, gains.boundary_layer)
+        self._C = np.array([inv_eps, 1.0 / robot.coulomb_velocity])
+        self._a, self._fric = self._V[6, :n], self._V[7, :n]
+        self._s = self._V[1].view()
+        self._s.flags.writeable = False
         self._model, self._data = robot.model, robot.model.createData()
-        self._integral = np.zeros(2 * n)
-        self.s = np.zeros(2 * n)
-        self._a, self._fric, self._sig = np.zeros(n), np.zeros(n), np.zeros(2 * n)
+        self._compensate = bool(gains.compensate_disturbance)
         _kernels.warm_up()
 
     def reset(self) -> None:
         """Zero the integral of eq. (24) (call when a new trajectory starts)."""
-        self._integral[:] = 0.0
-        self.s = np.zeros(2 * self.n)
+        self._V[0:2] = 0.0
+
+    @property
+    def s(self) -> np.ndarray:
+        """The switching function ŝ of eq. (24) at the last update (a read-only view)."""
+        return self._s
 
     def update(self, t: float, x_d, xdot_d, estimate: Estimate, q_measured) -> np.ndarray:
         """Torque u of eq. (28) for the desired state x_d = [q_d; q̇_d] and its derivative [q̇_d; q̈_d].
@@ -102,16 +110,13 @@ class SlidingModeController:
             for val, size, name in ((x_d, 2 * n, "x_d"), (xdot_d, 2 * n, "xdot_d"), (q_measured, n, "q_measured"),
                                     (estimate.q, n, "estimate.q"), (estimate.v, n, "estimate.v")):
                 as_vector(val, size, name)                          # raises with the index
-        return self._update(xd, xdd, qh, vh, y, estimate.tau_d)
+        return self._update(xd[:n], xd[n:], xdd[n:], qh, vh, y, estimate.tau_d)
 
-    def _update(self, xd, xdd, qh, vh, y, tau_d) -> np.ndarray:
-        s = np.empty(2 * self.n)
+    def _update(self, qd, vd, ad, qh, vh, y, tau_d) -> np.ndarray:
+        """The law on float vectors of the right size, already checked finite."""
         # ς = x_d − x̂ (eq. 23), ŝ (eq. 24), a = B⁺Û_κ (eqs. 29–30) and F(q̂̇), in one compiled step.
-        _kernels.smc_step(xd, xdd, qh, vh, y, self._G, self._AK_dt, self._K_low, self._L1_low, self._rho,
-                          self._kind, self._inv_eps, self._viscous, self._coulomb, self._inv_cv,
-                          self._integral, s, self._a, self._fric, self._sig)
-        self.s = s
+        _kernels.smc_step(qd, vd, ad, qh, vh, y, self._P, self._V, self._kind, self._C)
         u = pin.rnea(self._model, self._data, qh, vh, self._a) + self._fric   # eq. (28)
-        if self.gains.compensate_disturbance:
+        if self._compensate:
             u -= tau_d
         return u

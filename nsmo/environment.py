@@ -45,21 +45,26 @@ class _Kinematics:
     def __init__(self, robot):
         self.model = robot.model
         self.data = robot.model.createData()
-        self.q = None
+        self.q = np.full(robot.n, np.nan)
+        self.n = robot.n
 
     def at(self, q: np.ndarray) -> None:
-        if self.q is None or not np.array_equal(q, self.q):
+        if not _kernels.same(q, self.q):
             pin.computeJointJacobians(self.model, self.data, q)
             pin.updateFramePlacements(self.model, self.data)
-            self.q = q.copy()
+            self.q[:] = q
+
+    def frame(self, fid: int):
+        """(R, p, J6): the frame's rotation, origin and 6 x n Jacobian in world-aligned axes."""
+        oMf = self.data.oMf[fid]
+        J6 = pin.getFrameJacobian(self.model, self.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return oMf.rotation, oMf.translation, J6
 
     def point(self, fid: int, offset: np.ndarray, v: np.ndarray):
         """World position, velocity and Jacobian (3 x n) of a point fixed in frame fid."""
-        oMf = self.data.oMf[fid]
-        r = oMf.rotation @ offset
-        J6 = pin.getFrameJacobian(self.model, self.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        J = J6[:3] - np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]]) @ J6[3:]
-        return oMf.translation + r, J @ v, J
+        p, pdot, J = np.empty(3), np.empty(3), np.empty((3, self.n))
+        _kernels.point_jacobian(*self.frame(fid), np.asarray(offset, dtype=float), v, p, pdot, J)
+        return p, pdot, J
 
 
 @dataclass
@@ -99,6 +104,10 @@ class Rope:
         if not self.end > self.start:
             raise ConfigError(self.name, "end", self.end, f"a time after start = {self.start}")
         self._anchor = None if self.anchor is None else np.asarray(self.anchor, dtype=float)
+        off = np.asarray(self.offset, dtype=float)
+        if off.shape != (3,) or not np.isfinite(off).all():
+            raise ConfigError(self.name, "offset", self.offset, "a point [x, y, z] in the frame, m")
+        self.offset = off
         self._pull_dir = None
 
     def active(self, t: float) -> bool:
@@ -127,14 +136,10 @@ class Rope:
         if not self.active(t) or self._pull_dir is None:
             return None, 0.0
         kin.at(q)
-        p, pdot, J = kin.point(self.fid, self.offset, v)
-        d = self.anchor_at(t) - p
-        ell = float(np.linalg.norm(d))
-        if ell <= self.length or ell == 0.0:
-            return None, 0.0
-        u = d / ell
-        tension = max(self.stiffness * (ell - self.length) - self.damping * float(pdot @ u), 0.0)
-        return J.T @ (tension * u), tension
+        tau = np.empty(kin.n)
+        tension = _kernels.rope_force(*kin.frame(self.fid), self.offset, v, self.anchor_at(t), self.length,
+                                      self.stiffness, self.damping, tau)
+        return (None, 0.0) if tension < 0 else (tau, tension)
 
 
 @dataclass
@@ -220,26 +225,14 @@ class Ball:
 
     def force(self, t, kin, q, v, z):
         """(joint torque, contact force in N, ball acceleration) for ball state z = [c, ċ]."""
-        c, cdot = z[:3], z[3:]
         kin.at(q)
-        # Nearest point of the link's axis segment to the ball centre.
-        oMf = kin.data.oMf[self.fid]
-        a, b = oMf.act(self._a), oMf.act(self._b)
-        ab = b - a
-        s = float(np.clip((c - a) @ ab / max(ab @ ab, 1e-12), 0.0, 1.0))
-        p = a + s * ab
-        d = c - p
-        dist = float(np.linalg.norm(d))
-        pen = self.radius + self.link_radius - dist
-        if pen <= 0 or dist == 0.0:
+        tau, acc = np.empty(kin.n), np.empty(3)
+        F = _kernels.ball_contact(*kin.frame(self.fid), self._a, self._b, z, v, self.radius + self.link_radius,
+                                  self.stiffness, self.damping, self.mass, tau, acc)
+        if F < 0:
             return None, 0.0, np.zeros(3)
         self._touched = True
-        nrm = d / dist
-        offset = oMf.rotation.T @ (p - oMf.translation)
-        _, pdot, J = kin.point(self.fid, offset, v)
-        pen_rate = -float((cdot - pdot) @ nrm)
-        F = max(self.stiffness * pen**1.5 * (1.0 + self.damping * pen_rate), 0.0)
-        return J.T @ (-F * nrm), F, F * nrm / self.mass
+        return tau, F, acc
 
 
 @dataclass
@@ -342,6 +335,7 @@ class Environment:
         self.z = np.zeros(6 * len(self.balls))
         self._zdot = np.zeros_like(self.z)
         self._zero_tau = np.zeros(robot.n)
+        self._zero_tau.flags.writeable = False
         self.forces = np.zeros(len(self.events))
         self._live: list[tuple[int, object]] = []
         self._t = 0.0
@@ -421,22 +415,34 @@ class Environment:
         self._live = [(k, e) for k, e in enumerate(self.events)
                       if (e.active(t) if isinstance(e, Ball) else e.start <= t + dt and t <= e.end)]
         if not self._live:
+            self.forces[:] = 0.0          # the plant records forces only while an event is live
             # Idle until the next start (balls in flight keep the environment awake).
             pending = [e.start for e in self.events if e.start > t]
             self._idle_until = (min(pending) - dt) if pending else np.inf
 
+    @property
+    def live(self) -> bool:
+        """Whether any event may act during the current control period (else only friction does)."""
+        return bool(self._live)
+
     def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray, record: bool = False):
-        """Joint torque of every element and the balls' state derivative at (t, q, v, z)."""
-        fr = self.friction
-        tau = fr.torque(v) if fr is not None else self._zero_tau
-        if not self._live:
-            if record:
-                self.forces[:] = 0.0
-            return tau, self._zdot
-        tau = tau.copy()
-        zdot = np.zeros_like(z)
+        """Joint torque of every element (friction included) and the balls' state derivative at (t, q, v, z)."""
+        tau, zdot = self.event_torque(t, q, v, z, record)
+        if self.friction is not None:
+            tau = tau + self.friction.torque(v)
+        return tau, zdot
+
+    def event_torque(self, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray, record: bool = False):
+        """Joint torque of the events (not the friction) and the balls' state derivative at (t, q, v, z).
+
+        With ``record``, :attr:`forces` receives each event's force (N, or N m for torque events).
+        """
         if record:
             self.forces[:] = 0.0
+        if not self._live:
+            return self._zero_tau, self._zdot
+        tau = np.zeros(self.robot.n)
+        zdot = np.zeros_like(z)
         for k, e in self._live:
             f = 0.0
             if isinstance(e, Ball):

@@ -128,43 +128,50 @@ class SlidingModeObserver:
         # One matrix for the whole step: x⁺ = W [x; y_a; Δy; g; u_s] (see the module docstring).
         self._W = np.ascontiguousarray(np.hstack([Ad, G0y, G1y, G0w]))
         self._sub = gains.substeps
-        self._kind, self._inv_eps = switching_code(gains.switching, gains.boundary_layer)
+        self._kind, inv_eps = switching_code(gains.switching, gains.boundary_layer)
         self._H = np.ascontiguousarray(gains.H, dtype=float)
-        self._rho = np.asarray(gains.rho, dtype=float).copy()
         vg = np.where(np.isfinite(robot.v_max), 10 * robot.v_max, 100.0) if v_guard is None else v_guard
         ug = np.where(np.isfinite(robot.tau_max), 10 * robot.tau_max, 1e4) if u_guard is None else u_guard
-        self._v_guard = np.broadcast_to(np.asarray(vg, dtype=float), (n,)).copy()
-        self._u_guard = np.broadcast_to(np.asarray(ug, dtype=float), (n,)).copy()
-        self._viscous, self._coulomb = robot.viscous.copy(), robot.coulomb.copy()
-        self._inv_cv = 1.0 / robot.coulomb_velocity
+        # Every vector of the step in one buffer (rows as documented in nsmo._kernels): the
+        # kernels take few arguments and the loop allocates nothing.
+        self._V = np.zeros((15, n))
+        self._V[0], self._V[1] = np.broadcast_to(vg, (n,)), np.broadcast_to(ug, (n,))
+        self._V[2], self._V[3], self._V[4] = robot.viscous, robot.coulomb, gains.rho
+        self._X = np.zeros((3, 7 * n))
+        self._C = np.array([1.0 / robot.coulomb_velocity, inv_eps, G_GUARD])
         self._model, self._data = robot.model, robot.model.createData()
-        # Work buffers, reused every step (no allocation in the loop).
-        self._w = np.zeros(7 * n)
-        self._vh, self._tau, self._s = np.zeros(n), np.zeros(n), np.zeros(n)
-        self._x = None
-        self._x_next = np.zeros(3 * n)
-        self._y = None
+        V, X = self._V, self._X
+        self._qhat, self._vh, self._tau, self._yv = X[0, :n], V[5], V[6], V[9]
+        # The estimate as read-only views of the buffer (what the control cycle reads; copied by update).
+        views = [V[i].view() for i in (10, 11, 13, 12, 7)]
+        for w in views:
+            w.flags.writeable = False
+        self._estimate_view = Estimate(*views)
+        self._started = False
         _kernels.warm_up()
 
     # ------------------------------------------------------------------ state
     @property
     def initialized(self) -> bool:
-        return self._x is not None
+        return self._started
 
     def reset(self, q0) -> Estimate:
         """Restart the estimate at x̂ = [q0; 0; 0] (f̂_d = 0)."""
         q0 = as_vector(q0, self.n, "q0")
-        self._x = np.concatenate([q0, np.zeros(2 * self.n)])
-        self._x_next = np.zeros(3 * self.n)
-        self._y = q0
-        return self._estimate(q0, np.zeros(self.n))
+        self._X[:] = 0.0
+        self._X[0, :self.n] = q0
+        self._V[8] = self._V[9] = q0
+        self._V[7] = 0.0
+        self._started = True
+        _kernels.smo_output(self._V, self._X, pin.crba(self._model, self._data, q0))
+        return self._copy_estimate()
 
     @property
     def state(self) -> np.ndarray:
         """The augmented estimate [q̂; q̂̇; f̂_d] (a copy)."""
-        if self._x is None:
+        if not self._started:
             raise InputError("observer", "not started: call reset(q0) or update(q, u_prev) first")
-        return self._x.copy()
+        return self._X[0, :3 * self.n].copy()
 
     # ------------------------------------------------------------------ one sample
     def update(self, q, u_prev) -> Estimate:
@@ -176,29 +183,28 @@ class SlidingModeObserver:
         n = self.n
         y = fast_vector(q, n, "q")
         u = fast_vector(u_prev, n, "u_prev")
-        if not _kernels.all_finite(y, u):
-            as_vector(q, n, "q"), as_vector(u_prev, n, "u_prev")   # raises with the index
-        y = y.copy()                                               # kept as the next step's y0
-        if self._x is None:
+        if not self._started:
             return self.reset(y)
-        x, xn, y0 = self._x, self._x_next, self._y
-        vh, tau, model, data = self._vh, self._tau, self._model, self._data
-        for k in range(self._sub):
-            _kernels.smo_prepare(x, u, n, self._v_guard, self._u_guard, self._viscous, self._coulomb,
-                                 self._inv_cv, vh, tau)
-            g = pin.aba(model, data, x[:n], vh, tau)              # g(x̂, u) of eq. (12)
-            _kernels.smo_update(x, y0, y, k, self._sub, g, self._W, self._H, self._rho, self._kind,
-                                self._inv_eps, G_GUARD, n, self._w, self._s, xn)
-            x, xn = xn, x
-        if not _kernels.all_finite(x, self._s):  # only reachable with allow_unstable=True
+        self._advance(y, u)
+        return self._copy_estimate()
+
+    def _advance(self, y: np.ndarray, u: np.ndarray) -> None:
+        """One sample on float vectors of the right size (checked by the caller); the result is in
+        :attr:`_estimate_view`. Raises InputError, state unchanged, if y or u is not finite."""
+        V, X, W, H, C, g_in = self._V, self._X, self._W, self._H, self._C, self._tau
+        if not _kernels.smo_begin(V, X, y, u, C):
+            as_vector(y, self.n, "q"), as_vector(u, self.n, "u_prev")   # raises with the index
+        model, data, qhat, vh, sub, kind = self._model, self._data, self._qhat, self._vh, self._sub, self._kind
+        for k in range(sub):
+            g = pin.aba(model, data, qhat, vh, g_in)                   # g(x̂, u) of eq. (12)
+            _kernels.smo_update(V, X, W, H, g, k, sub, kind, C)
+        M = pin.crba(model, data, self._yv)                             # upper triangle of M(q)
+        if not _kernels.smo_output(V, X, M):  # eq. (18): τ̂_d = M(q) f̂_d; non-finite only with allow_unstable
+            X[0, :3 * self.n] = X[2, :3 * self.n]                       # the last sub-step's start
             raise NsmoError("observer diverged (non-finite estimate; only possible with allow_unstable=True); "
                             "state left at the last finite value")
-        self._x, self._x_next, self._y = x, xn, y
-        return self._estimate(y, self._s.copy())
 
-    def _estimate(self, y: np.ndarray, s: np.ndarray) -> Estimate:
-        n = self.n
-        M = pin.crba(self._model, self._data, y)                   # upper triangle of M(q)
-        q, v, f, tau = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-        _kernels.smo_output(self._x, M, n, q, v, f, tau)            # eq. (18): τ̂_d = M(q) f̂_d
-        return Estimate(q=q, v=v, tau_d=tau, f_d=f, s=s)
+
+    def _copy_estimate(self) -> Estimate:
+        e = self._estimate_view
+        return Estimate(q=e.q.copy(), v=e.v.copy(), tau_d=e.tau_d.copy(), f_d=e.f_d.copy(), s=e.s.copy())

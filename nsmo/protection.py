@@ -46,6 +46,7 @@ __all__ = [
 ]
 
 PUSH, PULL = "ball pushing", "rope pulling"
+_LABELS = (None, PUSH, PULL)   # the label codes of nsmo._kernels.react_step
 
 
 def strategy1_bounds(tau_hat: np.ndarray, delta: np.ndarray, k: np.ndarray) -> np.ndarray:
@@ -194,13 +195,13 @@ class DisturbanceFlag:
         n = len(self.tau_s)
         self.flags = np.zeros(n, dtype=bool)
         self.any = False
-        self._above = np.zeros(n, dtype=np.int64)
-        self._age = np.zeros(n, dtype=np.int64)
+        self._F = np.vstack([self.tau_s, self.release])       # thresholds, release levels
+        self._I = np.zeros((2, n), dtype=np.int64)             # samples above τ_s, samples flagged
 
     def update(self, tau_hat: np.ndarray) -> np.ndarray:
         """Advance one sample; returns the boolean flags (a view: copy it to keep it)."""
-        self.any = _kernels.flag_step(np.asarray(tau_hat, dtype=float), self.tau_s, self.release, self.flags,
-                                      self._above, self._age, self._on_steps, self._hold_steps)
+        self.any = _kernels.flag_step(np.asarray(tau_hat, dtype=float), self._F, self.flags, self._I,
+                                      self._on_steps, self._hold_steps)
         return self.flags
 
 
@@ -216,14 +217,6 @@ class ProtectionOutput(NamedTuple):
     flags: np.ndarray
     mode: str           # "track", "react" or "return"
     labels: list
-
-
-def _hermite(dq, dv, s, T):
-    """Cubic Hermite offset from (dq, dv) at s = 0 to (0, 0) at s = 1, with its 1st and 2nd time derivatives."""
-    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
-    d00, d10 = (6 * s**2 - 6 * s) / T, (3 * s**2 - 4 * s + 1) / T
-    dd00, dd10 = (12 * s - 6) / T**2, (6 * s - 4) / T**2
-    return dq * h00 + dv * T * h10, dq * d00 + dv * T * d10, dq * dd00 + dv * T * dd10
 
 
 class Protection:
@@ -249,6 +242,24 @@ class Protection:
         self._no_bound.flags.writeable = False
         self.bound = self._no_bound
         self.released = False
+        self._no_labels = [None] * params.n
+        self._R = np.vstack([params.tau_s, np.abs(params.k_s), params.delta, params.k, self.tau_max])
+        self._mask_mode = {"any": 0, "flagged": 1, "always": 2}[params.bounds]
+        self._codes = np.zeros(params.n, dtype=np.int8)
+        self._unused = np.zeros((3, params.n))
+        self._no_bias = np.zeros(params.n)
+
+    def reset(self) -> None:
+        """Back to tracking with every flag down (a new run)."""
+        self.flagger = DisturbanceFlag(self.p.tau_s, self.dt, debounce=self.p.debounce,
+                                       hysteresis=self.p.hysteresis, hold=self.p.hold)
+        self.mode, self._return_t, self._return_from = "track", 0.0, None
+        self.bound, self.released = self._no_bound, False
+
+    @property
+    def bounding(self) -> bool:
+        """Whether :meth:`limit` bounds anything this period (else it returns u as it is)."""
+        return self.p.strategy != 0 and (self.mode != "track" or self.p.bounds != "any")
 
     def reference(self, t: float, q_d, v_d, a_d, q_meas, estimate, phi_p=None) -> ProtectionOutput:
         """The reference to track at time t, given the nominal one and the observer's estimate.
@@ -264,31 +275,33 @@ class Protection:
         p = self.p
         flags = self.flagger.update(estimate.tau_d).copy()
         strong = self.flagger.any
-        labels = [None] * p.n
+        self.released = False
+        if not strong and self.mode == "track":        # the everyday period: nothing to do
+            return ProtectionOutput(q_d, v_d, a_d, flags, "track", self._no_labels)
         side = p.phi_p
-        if strong and phi_p is not None:
+        if phi_p is not None and strong:
             known = phi_p() if callable(phi_p) else phi_p
             if known is not None:
-                side = np.sign(known)
+                side = np.asarray(known, dtype=float)
+        labels = self._no_labels
+        yielding = strong and p.strategy == 2
+        out = np.empty((3, p.n)) if yielding or self.mode != "track" else None
         if strong:
-            l_s, k_signed, labels = table1(side, estimate.tau_d, estimate.v, p.k_s)
-            labels = [lab if flags[i] else None for i, lab in enumerate(labels)]
-        self.released = False
+            # Table I (labels where flagged) and, for Strategy 2, eqs. (38)–(39): q̇̃_d held over
+            # [t, t + Δt]. Joints not reacting (weak, or at rest: Remark 1) hold their measured
+            # position with bounded torque, so they do not keep driving into the contact along
+            # the nominal path. (Compiled; table1 and yield_velocity are the same maths in NumPy.)
+            codes = self._codes
+            _kernels.react_step(estimate.tau_d, estimate.v, side, flags, q_meas, self._R, p.v_zero, p.delta_t,
+                                yielding, out if yielding else self._unused, codes)
+            labels = [_LABELS[c] for c in codes]
         if p.strategy == 0:
             return ProtectionOutput(q_d, v_d, a_d, flags, "track", labels)
         if strong:
             self.mode = "react"
-            qr, vr, ar = q_d, v_d, a_d
-            if p.strategy == 2:
-                moving = np.abs(estimate.v) > p.v_zero               # Remark 1
-                react = flags & moving
-                # Eq. (38) with q̇̃_d held over [t, t + Δt]. Joints not reacting (weak, or at rest: Remark 1)
-                # hold their measured position with bounded torque, so they do not keep driving into the
-                # contact along the nominal path.
-                vr = np.where(react, yield_velocity(estimate.tau_d, estimate.v, l_s, k_signed, p.tau_s), 0.0)
-                qr = q_meas + p.delta_t * vr
-                ar = np.zeros(p.n)
-            return ProtectionOutput(qr, vr, ar, flags, "react", labels)
+            if yielding:
+                return ProtectionOutput(out[0], out[1], out[2], flags, "react", labels)
+            return ProtectionOutput(q_d, v_d, a_d, flags, "react", labels)
         if self.mode == "react":                                     # the last flag just fell
             self.mode = "return"
             self.released = True
@@ -298,13 +311,18 @@ class Protection:
             self._return_from = (estimate.q - q_d, estimate.v - v_d)
         if self.mode == "return":
             self._return_t += self.dt
-            s = min(self._return_t / p.return_time, 1.0) if p.return_time > 0 else 1.0
+            s = self._return_s()
             if s >= 1.0:
                 self.mode = "track"
             else:
-                oq, ov, oa = _hermite(*self._return_from, s, p.return_time)
-                return ProtectionOutput(q_d + oq, v_d + ov, a_d + oa, flags, "return", labels)
+                _kernels.hermite_step(q_d, v_d, a_d, *self._return_from, s, p.return_time, out)
+                return ProtectionOutput(out[0], out[1], out[2], flags, "return", labels)
         return ProtectionOutput(q_d, v_d, a_d, flags, "track", labels)
+
+    def _return_s(self) -> float:
+        """Progress s ∈ [0, 1] of the return blend."""
+        T = self.p.return_time
+        return min(self._return_t / T, 1.0) if T > 0 else 1.0
 
     def limit(self, u: np.ndarray, estimate, flags: np.ndarray, bias: np.ndarray | None = None) -> np.ndarray:
         """Apply eqs. (35)–(36) where ``params.bounds`` says; records the bounds in :attr:`bound`.
@@ -319,23 +337,16 @@ class Protection:
                 eq. (35); with a bias, ũ = bias + sat(u − bias).
         """
         p = self.p
-        active = self.mode in ("react", "return")
-        if p.strategy == 0 or (not active and p.bounds == "any"):
+        if not self.bounding:
             self.bound = self._no_bound
             return u
-        if p.bounds == "always":
-            mask = np.ones(p.n, dtype=bool)
-        elif p.bounds == "any":
-            mask = np.full(p.n, active)
-        else:
-            mask = flags | (self.mode == "return")
-        b = strategy1_bounds(estimate.tau_d, p.delta, p.k)
-        if self.mode == "return":
-            # Hand authority back continuously: the bound rises from u_δ to the effort limit over
-            # the return (smoothstep), so the torque never jumps past the bound in force.
-            s = min(self._return_t / p.return_time, 1.0) if p.return_time > 0 else 1.0
-            b = b + (self.tau_max - b) * (3 * s**2 - 2 * s**3)
-        self.bound = np.where(mask, b, np.inf)
-        if bias is None:
-            return saturate(u, self.bound)
-        return bias + saturate(u - bias, self.bound)
+        # Eq. (36) on the joints params.bounds selects; during a return the bound rises from u_δ to
+        # the effort limit (smoothstep), handing authority back continuously so the torque never
+        # jumps past the bound in force. Then eq. (35) about the bias. (Compiled; strategy1_bounds
+        # and saturate are the same maths in NumPy.)
+        s_return = self._return_s() if self.mode == "return" else -1.0
+        out, bound = np.empty(p.n), np.empty(p.n)
+        _kernels.bound_step(u, estimate.tau_d, flags, self._no_bias if bias is None else bias, self._R,
+                            self._mask_mode, s_return, out, bound)
+        self.bound = bound
+        return out

@@ -40,6 +40,9 @@ class Plant:
         dt: Control period, s.
         substeps: RK4 steps per control period.
         q0, v0: Initial state.
+
+    :attr:`q` and :attr:`v` are read-only views of the state, overwritten by the next
+    :meth:`step` (copy them to keep them); assign to them to set the state.
     """
 
     def __init__(self, robot, dt: float, *, substeps: int = 10, q0=None, v0=None):
@@ -49,76 +52,105 @@ class Plant:
             raise InputError("substeps", f"expected an integer >= 1, got {substeps!r}")
         self.substeps = int(substeps)
         self.h = self.dt / self.substeps
-        self.q = robot.neutral() if q0 is None else as_vector(q0, robot.n, "q0")
-        self.v = np.zeros(robot.n) if v0 is None else as_vector(v0, robot.n, "v0")
+        n = robot.n
+        # All of the integrator's vectors in one buffer, rows as _kernels.plant_stage documents.
+        self._B = np.zeros((17, n))
+        self._B[7], self._B[8] = robot.viscous, robot.coulomb
+        self._inv_cv = 1.0 / robot.coulomb_velocity
+        self._qs, self._vs, self._tau, self._u, self._first = (self._B[i] for i in (2, 3, 4, 5, 6))
+        self._no_friction = np.zeros(n)
+        self._q, self._v = self._B[0].view(), self._B[1].view()   # read-only views of the state
+        self._q.flags.writeable = self._v.flags.writeable = False
+        self._model, self._data = robot.model, robot.model.createData()
+        self.q = robot.neutral() if q0 is None else as_vector(q0, n, "q0")
+        self.v = np.zeros(n) if v0 is None else as_vector(v0, n, "v0")
         self.t = 0.0
         self._steps = 0   # t = steps · dt exactly (no drift from adding h), so events start on time
+
+    @property
+    def q(self) -> np.ndarray:
+        return self._q
+
+    @q.setter
+    def q(self, value) -> None:
+        self._B[0] = as_vector(value, self.robot.n, "q")
+
+    @property
+    def v(self) -> np.ndarray:
+        return self._v
+
+    @v.setter
+    def v(self, value) -> None:
+        self._B[1] = as_vector(value, self.robot.n, "v")
 
     def step(self, u: np.ndarray, env=None) -> np.ndarray | None:
         """Advance one control period with torque u held; returns the external torque at its start.
 
         Args:
             u: Commanded torque (held over the period).
-            env: An :class:`nsmo.environment.Environment` (or anything with ``z`` and
-                ``evaluate(t, q, v, z, record) -> (tau, zdot)``), whose continuous state z (the
-                balls) is integrated together with the robot's; ``None`` for no external torque.
-                Its first evaluation (at the start of the period) is made with ``record=True``.
+            env: An :class:`nsmo.environment.Environment`, or anything with its plant-side
+                protocol: ``z`` (continuous state, integrated with the robot's: the balls),
+                ``friction`` (a :class:`~nsmo.environment.PlantFriction`, evaluated in
+                compiled code, or ``None``), ``live`` (whether any event may act this period)
+                and ``event_torque(t, q, v, z, record) -> (tau, zdot)`` (the events' joint torque,
+                called only while ``live``; the first call of the period has ``record=True``).
+                ``None`` for no external torque.
 
         Returns:
             The environment's joint torque at the start of the period (the true τ_d there),
             or ``None`` without an environment.
         """
-        fd = self.robot._forward_dynamics
-        h, t0 = self.h, self.t
-        q, v = self.q.copy(), self.v.copy()
-        z = env.z.copy() if env is not None else None
-        n = q.shape[0]
-        qs, vs = np.empty(n), np.empty(n)
-        stage, combine = _kernels.rk4_stage, _kernels.rk4_combine
-
-        first = None
-
-        def f(tt, qq, vv, zz, record=False):
-            nonlocal first
-            if env is None:
-                return fd(qq, vv, u), None
-            tau, zdot = env.evaluate(tt, qq, vv, zz, record=record)
-            if record:
-                first = tau.copy()
-            return fd(qq, vv, u + tau), (zdot.copy() if zdot.shape[0] else zdot)
-
+        B, h, t0 = self._B, self.h, self.t
+        self._u[:] = u
+        fr = None if env is None else env.friction
+        level, inv_veps = (self._no_friction, 1.0) if fr is None else (fr.level, 1.0 / fr.v_eps)
+        live = env is not None and env.live
+        z = env.z.copy() if live else None
+        balls = live and z.shape[0] > 0
+        qs, vs, tau, first = self._qs, self._vs, self._tau, self._first
+        stage, aba, model, data, inv_cv = _kernels.plant_stage, pin.aba, self._model, self._data, self._inv_cv
+        stage(B, -1, tau, level, h, inv_cv, inv_veps)
+        first_events = None
         for i in range(self.substeps):
-            t = t0 + i * h
-            a1, z1 = f(t, q, v, z, record=i == 0)
-            stage(q, v, v, a1, 0.5 * h, qs, vs)
-            v2 = vs.copy()
-            a2, z2 = f(t + 0.5 * h, qs, vs, None if z is None else z + 0.5 * h * z1)
-            stage(q, v, v2, a2, 0.5 * h, qs, vs)
-            v3 = vs.copy()
-            a3, z3 = f(t + 0.5 * h, qs, vs, None if z is None else z + 0.5 * h * z2)
-            stage(q, v, v3, a3, h, qs, vs)
-            v4 = vs.copy()
-            a4, z4 = f(t + h, qs, vs, None if z is None else z + h * z3)
-            combine(q, v, v2, v3, v4, h / 6)
-            combine(v, a1, a2, a3, a4, h / 6)
-            if z is not None and z.shape[0]:
-                z = z + h / 6 * (z1 + 2 * z2 + 2 * z3 + z4)
+            if not live:
+                for j in range(4):
+                    stage(B, j, aba(model, data, qs, vs, tau), level, h, inv_cv, inv_veps)
+                continue
+            t, zs, zd = t0 + i * h, z, []
+            for j, c in enumerate((0.0, 0.5 * h, 0.5 * h, h)):
+                if j:
+                    zs = z + c * zd[-1] if balls else z
+                ev, zdot = env.event_torque(t + c, qs, vs, zs, i == 0 and j == 0)
+                if i == 0 and j == 0:
+                    first_events = ev.copy()
+                zd.append(zdot.copy() if balls else zdot)
+                tau += ev
+                stage(B, j, aba(model, data, qs, vs, tau), level, h, inv_cv, inv_veps)
+            if balls:
+                z = z + h / 6 * (zd[0] + 2 * zd[1] + 2 * zd[2] + zd[3])
         self._steps += 1
-        self.q, self.v, self.t = q, v, self._steps * self.dt
-        if env is not None:
+        self.t = self._steps * self.dt
+        if env is None:
+            return None
+        if live:
             env.z = z
-        return first
+        out = first.copy()
+        if first_events is not None:
+            out += first_events
+        return out
 
 
 class _TimeTorque:
     """Adapter: a joint torque that depends on time only, as an environment."""
 
     z = np.zeros(0)
+    friction = None
+    live = True
 
     def __init__(self, fn: Callable[[float], np.ndarray]):
         self.fn = fn
 
-    def evaluate(self, t, q, v, z, record=False):
+    def event_torque(self, t, q, v, z, record=False):
         return self.fn(t), z
 
 
@@ -197,19 +229,17 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     """
     import time
 
-    from .controller import SlidingModeController
+    from .cycle import ControlCycle
     from .environment import Ball, Environment, PlantFriction, Rope, TorqueEvent
-    from .observer import SlidingModeObserver
-    from .protection import Protection, ProtectionParams
+    from .protection import ProtectionParams
 
     sc = scenario
     robot, dt, n = sc.robot, sc.dt, sc.robot.n
-    obs = SlidingModeObserver(robot, sc.observer, dt)
-    ctl = SlidingModeController(robot, sc.controller, dt)
     pp = dict(sc.protection)
     if not protected:
         pp["strategy"] = 0
-    prot = Protection(ProtectionParams(n=n, **pp), dt, tau_max=robot.tau_max)
+    cycle = ControlCycle(robot, sc.observer, sc.controller, ProtectionParams(n=n, **pp), dt)
+    prot, est = cycle.protection, cycle.estimate
     geometric = prot.p.geometric   # φ_p from the obstacles' known positions
     events = []
     for e in sc.events:
@@ -221,9 +251,14 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     plant = Plant(robot, dt, substeps=sc.substeps, q0=sc.q0)
     steps = int(round(sc.duration / dt))
     m = len(events)
-    S = {k: np.zeros((steps, n)) for k in ("q", "v", "y", "q_hat", "v_hat", "tau_d_hat", "tau_d", "u", "u_ctrl",
-                                            "u_bound", "q_ref", "v_ref", "q_cmd", "v_cmd")}
-    S["t"] = np.arange(steps) * dt
+    S = {"t": np.arange(steps) * dt}
+    # Signals that are rows of one buffer are logged as one block: (plant q, v), (q̂, q̂̇, ., τ̂_d).
+    plant_log, obs_log = np.zeros((steps, 2, n)), np.zeros((steps, 4, n))
+    ref_q, ref_v, ref_a = sc.reference.sample(S["t"])      # the nominal reference, known in advance
+    S["q_ref"], S["v_ref"] = ref_q, ref_v
+    for k in ("y", "tau_d", "u", "u_ctrl", "q_cmd", "v_cmd"):
+        S[k] = np.zeros((steps, n))
+    S["u_bound"] = np.full((steps, n), np.inf)
     S["flags"] = np.zeros((steps, n), dtype=bool)
     S["mode"] = np.zeros(steps, dtype=np.int8)
     S["force"] = np.zeros((steps, m))
@@ -231,41 +266,50 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     S["event_b"] = np.full((steps, m, 3), np.nan)   # rope anchor / ball centre
     labels = [None] * steps
     modes = {"track": 0, "react": 1, "return": 2}
-    u = np.zeros(n)
     counts = sc.encoder_counts
     rng = np.random.default_rng(seed)
-    loaded = robot.gravity_loaded
-    gdata = robot.model.createData()
+    step_sign = 2 * np.pi / counts if counts is not None else None
+    y = np.zeros(n)
+    obs_rows = cycle.observer._V[10:14]               # q̂, q̂̇, f̂_d, τ̂_d
+    side = (lambda: env.obstacle_side(y)) if geometric else None
     t0 = time.perf_counter()
     for k in range(steps):
         t = S["t"][k]
         env.discrete_update(t, dt, plant.q, plant.v)
-        y = quantize(plant.q, counts)
+        if step_sign is None:
+            y = plant.q.copy()
+        else:
+            y = np.empty(n)
+            _kernels.quantize(plant.q, step_sign, y)
         if encoder_noise > 0:
             y = y + rng.normal(0.0, encoder_noise, n)
-        est = obs.update(y, u)
-        qd, vd, ad = sc.reference(t)
-        ref = prot.reference(t, qd, vd, ad, y, est, phi_p=(lambda: env.obstacle_side(y)) if geometric else None)
-        if prot.released:
-            ctl.reset()  # no integral wind-up carried out of the reaction
-        u_ctrl = ctl._update(np.concatenate([ref.q_d, ref.v_d]), np.concatenate([ref.v_d, ref.a_d]), est.q, est.v,
-                             y, est.tau_d)
-        bias = pin.computeGeneralizedGravity(robot.model, gdata, est.q) if loaded else None
-        u = prot.limit(u_ctrl, est, ref.flags, bias)
-        row = (("q", plant.q), ("v", plant.v), ("y", y), ("q_hat", est.q), ("v_hat", est.v), ("tau_d_hat", est.tau_d),
-               ("u", u), ("u_ctrl", u_ctrl), ("u_bound", prot.bound), ("q_ref", qd),
-               ("v_ref", vd), ("q_cmd", ref.q_d), ("v_cmd", ref.v_d), ("flags", ref.flags))
-        for key, val in row:
-            S[key][k] = val
-        S["mode"][k] = modes[ref.mode]
-        env.geometry(plant.q, S["event_a"][k], S["event_b"][k])
-        if prot.flagger.any:
+        u = cycle.step(y, ref_q[k], ref_v[k], ref_a[k], side)
+        ref = cycle.reference
+        plant_log[k] = plant._B[:2]
+        obs_log[k] = obs_rows
+        S["y"][k] = y
+        S["u"][k] = u
+        S["u_ctrl"][k] = cycle.u_ctrl
+        S["flags"][k] = ref.flags
+        if ref.mode != "track":
+            S["mode"][k] = modes[ref.mode]
+            S["q_cmd"][k], S["v_cmd"][k] = ref.q_d, ref.v_d
+        if prot.bound is not prot._no_bound:
+            S["u_bound"][k] = prot.bound
+        if env.live:
+            env.geometry(plant.q, S["event_a"][k], S["event_b"][k])
+        if prot.flagger.any and protected:
             ratio = np.where(ref.flags, np.abs(est.tau_d) / prot.p.tau_s, -1.0)
-            labels[k] = ref.labels[int(np.argmax(ratio))] if protected else None
+            labels[k] = ref.labels[int(np.argmax(ratio))]
         S["tau_d"][k] = plant.step(u, env)   # the environment's torque at t_k, from the step's first stage
-        S["force"][k] = env.forces
+        if env.live:
+            S["force"][k] = env.forces
         if not _kernels.all_finite(plant.q, plant.v):
             raise NsmoError(f"scenario '{sc.name}': the simulated plant diverged at t = {t:.3f} s "
                             "(contact too stiff for the plant step? raise 'substeps')")
     wall = time.perf_counter() - t0
+    track = S["mode"] == 0              # tracking: the command is the nominal reference
+    S["q_cmd"][track], S["v_cmd"][track] = ref_q[track], ref_v[track]
+    S["q"], S["v"] = plant_log[:, 0], plant_log[:, 1]
+    S["q_hat"], S["v_hat"], S["tau_d_hat"] = obs_log[:, 0], obs_log[:, 1], obs_log[:, 3]
     return RunLog(sc.name, protected, [e.name for e in events], [e.kind for e in events], S, labels, wall)

@@ -35,11 +35,13 @@ def test_converges_to_constant_disturbance_with_exact_velocity(name):
 
 class _Const:
     z = np.zeros(0)
+    friction = None
+    live = True
 
     def __init__(self, tau):
         self.tau = tau
 
-    def evaluate(self, t, q, v, z, record=False):
+    def event_torque(self, t, q, v, z, record=False):
         return self.tau, z
 
 

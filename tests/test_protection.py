@@ -116,6 +116,8 @@ def test_smooth_return_and_continuous_bounds():
     # Bounds: eq. (36) while flagged, then rise continuously to the effort limit, then off.
     np.testing.assert_allclose(bounds[50], 2.0 * np.exp(-2.0))
     assert np.abs(np.diff(bounds[rel:rel + 499])).max() < 0.05
+    s = (np.arange(499) + 1) * dt / 0.5                # the blend's progress; τ̂ = 0 there, so u_δ = δ = 2
+    np.testing.assert_allclose(bounds[rel:rel + 499], 2.0 + (10.0 - 2.0) * (3 * s**2 - 2 * s**3), rtol=1e-12)
     assert np.isinf(bounds[700])
 
 

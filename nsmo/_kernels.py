@@ -407,11 +407,39 @@ def plant_stage(B, j, a, level, h, inv_cv, inv_veps):
             B[6, i] = fp
 
 
+_warm = False
+
+
 def warm_up() -> None:
-    """Compile every kernel (or load it from numba's cache) so the first control step is not slow."""
+    """Compile every kernel (or load it from numba's cache) so the first control step is not slow.
+
+    Each kernel is compiled for the argument types it meets in the loop: the estimate and the
+    plant state reach some as read-only views, and Pinocchio's rotations are Fortran-ordered.
+    """
+    global _warm
+    if _warm:
+        return
+    _warm = True
     n = 1
     z, zz = np.zeros(n), np.zeros((n, n))
+    ro = np.zeros(n)
+    ro.flags.writeable = False
+    Rf = np.asfortranarray(np.eye(3))
     all_finite(z, z)
+    all_finite(ro, ro)
+    same(ro, z)
+    quantize(ro, 1.0, z.copy())
+    friction_state(ro, 1.0, 1.0, 1.0, z, z, z.copy(), z.copy())
+    smc_step(z, z, z, ro, ro, z, np.zeros((6 * n, 2 * n)), np.zeros((8, 2 * n)), 1, np.ones(2))
+    fl = np.zeros(n, dtype=np.bool_)
+    flag_step(ro, np.ones((2, n)), fl.copy(), np.zeros((2, n), dtype=np.int64), 0, 0)
+    react_step(ro, ro, z, fl, z, np.ones((5, n)), 0.0, 0.0, True, np.zeros((3, n)), np.zeros(n, dtype=np.int8))
+    bound_step(z, ro, fl, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())
+    e3, j6 = np.zeros(3), np.zeros((6, n))
+    for v in (z, ro):
+        point_jacobian(Rf, e3, j6, e3, v, e3.copy(), e3.copy(), np.zeros((3, n)))
+    rope_force(Rf, e3, j6, e3, z, e3, 1.0, 1.0, 1.0, z.copy())
+    ball_contact(Rf, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), e3.copy())
     vectors_ok(z, z, z, z, n)
     V, X, C = np.ones((15, n)), np.zeros((3, 7 * n)), np.ones(3)
     smo_begin(V, X, z, z, C)

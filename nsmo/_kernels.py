@@ -153,6 +153,64 @@ def smo_output(V, X, M):
     return ok
 
 
+# ---------------------------------------------------------------------------- momentum observer
+# MomentumObserver: V is (9, n) with rows 0 the last reading, 1 the (filtered) velocity, 2 r,
+# 3 p(0), 4 the integral, 5 K_O, 6 viscous, 7 Coulomb, 8 f_d; L is an n x n work matrix;
+# C holds (dt, α, 1/v_c).
+
+@njit(cache=True)
+def momentum_velocity(V, y, u, C):
+    """Filtered finite difference: q̇ ← q̇ + α ((y − y_prev)/Δt − q̇), y_prev ← y; False (nothing changed) if y or u is not finite."""
+    n = V.shape[1]
+    for i in range(n):
+        if not (math.isfinite(y[i]) and math.isfinite(u[i])):
+            return False
+    for i in range(n):
+        raw = (y[i] - V[0, i]) / C[0]
+        V[1, i] = V[1, i] + C[1] * (raw - V[1, i])
+        V[0, i] = y[i]
+    return True
+
+
+@njit(cache=True)
+def momentum_residual(V, u, Cm, G, M, L, C):
+    """r ← K_O (M q̇ − p(0) − ∫(u + Cᵀq̇ − G − F(q̇) + r)), then f_d = M⁻¹ r (Cholesky; M upper triangle as CRBA fills it)."""
+    n = V.shape[1]
+    dt, inv_cv = C[0], C[2]
+    for i in range(n):
+        v = V[1, i]
+        ctv = 0.0
+        for j in range(n):
+            ctv += Cm[j, i] * V[1, j]
+        f = V[6, i] * v
+        if V[7, i] != 0.0:
+            f += V[7, i] * math.tanh(v * inv_cv)
+        beta = G[i] + f - ctv
+        V[4, i] = V[4, i] + (u[i] - beta + V[2, i]) * dt
+    for i in range(n):
+        p = 0.0
+        for j in range(n):
+            p += (M[i, j] if i <= j else M[j, i]) * V[1, j]
+        V[2, i] = V[5, i] * (p - V[3, i] - V[4, i])
+    # Cholesky M = L Lᵀ, then two triangular solves for f_d.
+    for i in range(n):
+        for j in range(i + 1):
+            acc = M[j, i]
+            for k in range(j):
+                acc -= L[i, k] * L[j, k]
+            L[i, j] = math.sqrt(acc) if i == j else acc / L[j, j]
+    for i in range(n):
+        acc = V[2, i]
+        for k in range(i):
+            acc -= L[i, k] * V[8, k]
+        V[8, i] = acc / L[i, i]
+    for i in range(n - 1, -1, -1):
+        acc = V[8, i]
+        for k in range(i + 1, n):
+            acc -= L[k, i] * V[8, k]
+        V[8, i] = acc / L[i, i]
+
+
 # ---------------------------------------------------------------------------- controller
 # SlidingModeController: P stacks G, (A + K)·dt, B⁺K and B⁺L̄₁ (zero-padded) into (6n, 2n); V is
 # (8, 2n) with rows 0 the integral of eq. (24), 1 ŝ, 2 ς, 3 σ₃₀ρ, 4 viscous, 5 Coulomb (first n
@@ -446,6 +504,9 @@ def warm_up() -> None:
     smo_update(V, X, np.zeros((3 * n, 7 * n)), zz, z, 0, 1, 1, C)
     smo_output(V, X, zz)
     smc_step(z, z, z, z, z, z, np.zeros((6 * n, 2 * n)), np.zeros((8, 2 * n)), 1, np.ones(2))
+    Vm, Cmo = np.ones((9, n)), np.ones(3)
+    momentum_velocity(Vm, z, z, Cmo)
+    momentum_residual(Vm, z, zz, z, np.ones((n, n)), zz.copy(), Cmo)
     fl = np.zeros(n, dtype=np.bool_)
     flag_step(z, np.ones((2, n)), fl.copy(), np.zeros((2, n), dtype=np.int64), 0, 0)
     react_step(z, z, z, fl, z, np.ones((5, n)), 0.0, 0.0, True, np.zeros((3, n)), np.zeros(n, dtype=np.int8))

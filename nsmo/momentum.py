@@ -28,7 +28,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ._checks import as_vector, positive_scalar
+from . import _kernels
+from ._checks import as_vector, fast_vector, positive_scalar
 from .errors import InputError
 from .observer import Estimate
 
@@ -58,23 +59,27 @@ class MomentumObserver:
         Tf = 1.0 / (4.0 * K.max()) if filter_time_constant is None else positive_scalar(
             filter_time_constant, "filter_time_constant")
         self.filter_time_constant = Tf
-        self._alpha = 1.0 - np.exp(-self.dt / Tf)
+        # Every vector of the step in one buffer (rows as documented in nsmo._kernels).
+        self._V = np.zeros((9, n))
+        self._V[5], self._V[6], self._V[7] = K, robot.viscous, robot.coulomb
+        self._L = np.zeros((n, n))
+        self._C = np.array([self.dt, 1.0 - np.exp(-self.dt / Tf), 1.0 / robot.coulomb_velocity])
         self._model, self._data = robot.model, robot.model.createData()
         self.name = f"momentum(K={K.max():g})"
-        self._q = None
+        self._started = False
+        _kernels.warm_up()
 
     @property
     def initialized(self) -> bool:
-        return self._q is not None
+        return self._started
 
     def reset(self, q0) -> Estimate:
         """Restart at rest at q0 (r = 0)."""
         q0 = as_vector(q0, self.n, "q0")
-        self._q, self._v = q0, np.zeros(self.n)
-        self._r = np.zeros(self.n)
-        self._p0 = np.zeros(self.n)
-        self._integral = np.zeros(self.n)
-        return Estimate(q=q0.copy(), v=self._v.copy(), tau_d=self._r.copy(), f_d=np.zeros(self.n), s=np.zeros(self.n))
+        self._V[[1, 2, 3, 4, 8]] = 0.0
+        self._V[0] = q0
+        self._started = True
+        return self._estimate()
 
     def update(self, q, u_prev, v=None) -> Estimate:
         """One sample: measured q, the torque of the last sample, and optionally the exact velocity.
@@ -83,25 +88,34 @@ class MomentumObserver:
             q: Measured joint positions.
             u_prev: The torque that acted during the sample that just ended.
             v: The joint velocity, if measured (then the finite difference and filter are skipped).
+
+        Raises:
+            InputError: A vector of the wrong size or not finite (the state is left as it was).
         """
-        y = as_vector(q, self.n, "q")
-        u = as_vector(u_prev, self.n, "u_prev")
-        vm = None if v is None else as_vector(v, self.n, "v")
-        if self._q is None:
+        n, V = self.n, self._V
+        y = fast_vector(q, n, "q")
+        u = fast_vector(u_prev, n, "u_prev")
+        vm = None if v is None else as_vector(v, n, "v")
+        if not self._started:
             est = self.reset(y)
             if vm is not None:
-                self._v = vm
-                self._p0 = self.robot._mass_matrix(y, self._data) @ vm
+                V[1] = vm
+                V[3] = self.robot._mass_matrix(V[0], self._data) @ vm       # p(0)
             return est
         if vm is None:
-            raw = (y - self._q) / self.dt
-            vm = self._v + self._alpha * (raw - self._v)
-        m, d = self._model, self._data
-        C = pin.computeCoriolisMatrix(m, d, y, vm)
+            if not _kernels.momentum_velocity(V, y, u, self._C):
+                as_vector(y, n, "q"), as_vector(u, n, "u_prev")            # raises with the index
+        else:
+            if not _kernels.all_finite(y, u):
+                as_vector(y, n, "q"), as_vector(u, n, "u_prev")
+            V[0], V[1] = y, vm
+        m, d, y, vm = self._model, self._data, V[0], V[1]
+        Cm = pin.computeCoriolisMatrix(m, d, y, vm)
         G = pin.computeGeneralizedGravity(m, d, y)
-        beta = G + self.robot._friction(vm) - C.T @ vm
-        self._integral = self._integral + (u - beta + self._r) * self.dt
-        M = self.robot._mass_matrix(y, d)
-        self._r = self.gain * (M @ vm - self._p0 - self._integral)
-        self._q, self._v = y, vm
-        return Estimate(q=y, v=vm.copy(), tau_d=self._r.copy(), f_d=np.linalg.solve(M, self._r), s=np.zeros(self.n))
+        M = pin.crba(m, d, y)
+        _kernels.momentum_residual(V, u, Cm, G, M, self._L, self._C)
+        return self._estimate()
+
+    def _estimate(self) -> Estimate:
+        V = self._V
+        return Estimate(q=V[0].copy(), v=V[1].copy(), tau_d=V[2].copy(), f_d=V[8].copy(), s=np.zeros(self.n))

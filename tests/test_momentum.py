@@ -66,3 +66,24 @@ def test_bad_input(paper_arm):
     with pytest.raises(nsmo.InputError, match=r"q: contains NaN"):
         obs.update([np.nan, 0], [0, 0])
     assert obs.filter_time_constant == pytest.approx(1 / 80)
+
+
+def test_f_d_is_M_inverse_tau_and_bad_input_changes_nothing(ur5, rng):
+    obs = MomentumObserver(ur5, 50.0, DT)
+    q = ur5.neutral() + 0.3
+    for _ in range(50):
+        q = q + rng.normal(0, 1e-3, ur5.n)
+        est = obs.update(q, rng.normal(0, 2, ur5.n))
+    np.testing.assert_allclose(ur5.mass_matrix(q) @ est.f_d, est.tau_d, rtol=1e-10, atol=1e-12)
+    bad = q.copy()
+    bad[3] = np.nan
+    with pytest.raises(nsmo.InputError, match=r"q: contains NaN or inf at index \[3\]"):
+        obs.update(bad, np.zeros(ur5.n))
+    again = obs.update(q, np.zeros(ur5.n))     # as if the bad sample never came
+    ref = MomentumObserver(ur5, 50.0, DT)
+    rng2 = np.random.default_rng(12345)
+    q2 = ur5.neutral() + 0.3
+    for _ in range(50):
+        q2 = q2 + rng2.normal(0, 1e-3, ur5.n)
+        ref.update(q2, rng2.normal(0, 2, ur5.n))
+    np.testing.assert_array_equal(again.tau_d, ref.update(q2, np.zeros(ur5.n)).tau_d)

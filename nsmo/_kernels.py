@@ -98,11 +98,35 @@ def smo_begin(V, X, y, u, C):
 
 
 @njit(cache=True)
-def smo_update(V, X, W, H, g, k, sub, kind, C):
-    """Sub-step k of ``sub``: x̂ ← W [x̂; y_a; Δy; clip(g); u_s], exactly discretized, then the next sub-step's g input.
+def smo_output(V, X, M):
+    """q̂, q̂̇, f̂_d and τ̂_d = M f̂_d (eq. 18) into V[10:14], M given by its upper triangle (as CRBA fills it).
+
+    Returns whether the state and s are finite.
+    """
+    n = V.shape[1]
+    ok = True
+    for i in range(n):
+        V[10, i] = X[0, i]
+        V[11, i] = X[0, n + i]
+        V[12, i] = X[0, 2 * n + i]
+        ok = ok and math.isfinite(X[0, i]) and math.isfinite(X[0, n + i]) and math.isfinite(X[0, 2 * n + i])
+        ok = ok and math.isfinite(V[7, i])
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += (M[i, j] if i <= j else M[j, i]) * X[0, 2 * n + j]
+        V[13, i] = acc
+    return ok
+
+
+@njit(cache=True)
+def smo_update(V, X, W, H, g, M, k, sub, kind, C):
+    """Sub-step k of ``sub``: x̂ ← W [x̂; y_a; Δy; clip(g); u_s], exactly discretized; then the next
+    sub-step's g input, or after the last one the outputs (:func:`smo_output` with M = M(y)).
 
     The measurement is interpolated, y_a = y0 + k Δy with Δy = (y − y0)/sub (first-order hold);
-    u_s = −rho σ(H (q̂ − y_a)/ε) (eqs. 14–15); V[7] receives s = H (q̂ − y_a).
+    u_s = −rho σ(H (q̂ − y_a)/ε) (eqs. 14–15); V[7] receives s = H (q̂ − y_a). Returns False if
+    the new estimate is not finite.
     """
     n = V.shape[1]
     m = 3 * n
@@ -129,28 +153,8 @@ def smo_update(V, X, W, H, g, k, sub, kind, C):
         X[0, i] = X[1, i]
     if k + 1 < sub:
         _smo_prepare(V, X, C[0])
-
-
-@njit(cache=True)
-def smo_output(V, X, M):
-    """q̂, q̂̇, f̂_d and τ̂_d = M f̂_d (eq. 18) into V[10:14], M given by its upper triangle (as CRBA fills it).
-
-    Returns whether the state and s are finite.
-    """
-    n = V.shape[1]
-    ok = True
-    for i in range(n):
-        V[10, i] = X[0, i]
-        V[11, i] = X[0, n + i]
-        V[12, i] = X[0, 2 * n + i]
-        ok = ok and math.isfinite(X[0, i]) and math.isfinite(X[0, n + i]) and math.isfinite(X[0, 2 * n + i])
-        ok = ok and math.isfinite(V[7, i])
-    for i in range(n):
-        acc = 0.0
-        for j in range(n):
-            acc += (M[i, j] if i <= j else M[j, i]) * X[0, 2 * n + j]
-        V[13, i] = acc
-    return ok
+        return True
+    return smo_output(V, X, M)
 
 
 # ---------------------------------------------------------------------------- momentum observer
@@ -501,7 +505,7 @@ def warm_up() -> None:
     vectors_ok(z, z, z, z, n)
     V, X, C = np.ones((15, n)), np.zeros((3, 7 * n)), np.ones(3)
     smo_begin(V, X, z, z, C)
-    smo_update(V, X, np.zeros((3 * n, 7 * n)), zz, z, 0, 1, 1, C)
+    smo_update(V, X, np.zeros((3 * n, 7 * n)), zz, z, zz, 0, 1, 1, C)
     smo_output(V, X, zz)
     smc_step(z, z, z, z, z, z, np.zeros((6 * n, 2 * n)), np.zeros((8, 2 * n)), 1, np.ones(2))
     Vm, Cmo = np.ones((9, n)), np.ones(3)

@@ -195,11 +195,11 @@ class SlidingModeObserver:
         if not _kernels.smo_begin(V, X, y, u, C):
             as_vector(y, self.n, "q"), as_vector(u, self.n, "u_prev")   # raises with the index
         model, data, qhat, vh, sub, kind = self._model, self._data, self._qhat, self._vh, self._sub, self._kind
+        M = pin.crba(model, data, self._yv)                             # upper triangle of M(q), for eq. (18)
         for k in range(sub):
             g = pin.aba(model, data, qhat, vh, g_in)                   # g(x̂, u) of eq. (12)
-            _kernels.smo_update(V, X, W, H, g, k, sub, kind, C)
-        M = pin.crba(model, data, self._yv)                             # upper triangle of M(q)
-        if not _kernels.smo_output(V, X, M):  # eq. (18): τ̂_d = M(q) f̂_d; non-finite only with allow_unstable
+            ok = _kernels.smo_update(V, X, W, H, g, M, k, sub, kind, C)
+        if not ok:  # non-finite estimate: only reachable with allow_unstable=True
             X[0, :3 * self.n] = X[2, :3 * self.n]                       # the last sub-step's start
             raise NsmoError("observer diverged (non-finite estimate; only possible with allow_unstable=True); "
                             "state left at the last finite value")

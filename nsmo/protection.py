@@ -243,6 +243,8 @@ class Protection:
         self.bound = self._no_bound
         self.released = False
         self._no_labels = [None] * params.n
+        self._no_flags = np.zeros(params.n, dtype=bool)
+        self._no_flags.flags.writeable = False
         self._R = np.vstack([params.tau_s, np.abs(params.k_s), params.delta, params.k, self.tau_max])
         self._mask_mode = {"any": 0, "flagged": 1, "always": 2}[params.bounds]
         self._codes = np.zeros(params.n, dtype=np.int8)
@@ -273,11 +275,12 @@ class Protection:
                 callable returning it (or ``None``), evaluated only when a flag is up.
         """
         p = self.p
-        flags = self.flagger.update(estimate.tau_d).copy()
+        self.flagger.update(estimate.tau_d)
         strong = self.flagger.any
         self.released = False
         if not strong and self.mode == "track":        # the everyday period: nothing to do
-            return ProtectionOutput(q_d, v_d, a_d, flags, "track", self._no_labels)
+            return ProtectionOutput(q_d, v_d, a_d, self._no_flags, "track", self._no_labels)
+        flags = self.flagger.flags.copy()
         side = p.phi_p
         if phi_p is not None and strong:
             known = phi_p() if callable(phi_p) else phi_p

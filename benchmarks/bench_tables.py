@@ -7,11 +7,13 @@ import json
 import sys
 
 doc = json.load(open(sys.argv[1] if len(sys.argv) > 1 else "benchmarks/results/bench.json"))
-print("| robot | n | observer | controller | cycle | cycle, reacting | pinocchio | ratio | momentum observer |")
-print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+print("| robot | n | observer | momentum observer | controller | cycle | cycle, 99th pct | cycle, reacting "
+      "| pinocchio | ratio |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 for name, r in doc["speed"].items():
-    print(f"| {name} | {r['n']} | {r['observer_us']:.1f} | {r['controller_us']:.1f} | {r['cycle_us']:.1f} | "
-          f"{r['cycle_reacting_us']:.1f} | {r['pinocchio_us']:.2f} | **{r['ratio']:.1f}** | {r['momentum_observer_us']:.1f} |")
+    print(f"| {name} | {r['n']} | {r['observer_us']:.1f} | {r['momentum_observer_us']:.1f} | {r['controller_us']:.1f} | "
+          f"{r['cycle_us']:.1f} | {r['cycle_p99_us']:.1f} | {r['cycle_reacting_us']:.1f} | {r['pinocchio_us']:.2f} "
+          f"| **{r['ratio']:.1f}** |")
 print(f"\nreal-time factor: {doc['speed']['paper_2dof']['realtime_factor']:.1f}\n")
 rows = doc["quality"]
 for counts, noise in sorted({(r["encoder_counts"], r["noise_std_rad"]) for r in rows}):

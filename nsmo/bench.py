@@ -3,8 +3,9 @@
 Speed (wall-clock, so machine-dependent; medians of many repetitions):
 
 * one observer update, one controller update, one whole control cycle (observer +
-  protection + controller + torque bounds) through the public API, in microseconds: while
-  no flag is up (``cycle_us``) and while the protection reacts (``cycle_reacting_us``);
+  protection + controller + torque bounds, :class:`nsmo.ControlCycle`) in microseconds:
+  while no flag is up (``cycle_us``, and its 99th percentile ``cycle_p99_us``: the jitter
+  a 1 kHz loop sees) and while the protection reacts (``cycle_reacting_us``);
 * in the same process, the Pinocchio calls such a cycle cannot avoid (forward dynamics,
   mass matrix, nonlinear effects), and the ratio cycle / unavoidable;
 * the real-time factor of ``nsmo run paper-2dof`` (one protected run, simulated seconds
@@ -28,7 +29,7 @@ import pinocchio as pin
 __all__ = ["quality", "realtime_factor", "speed"]
 
 
-def _median_us(fn, repeats: int) -> float:
+def _times_us(fn, repeats: int) -> np.ndarray:
     for _ in range(min(200, repeats)):
         fn()
     ts = np.empty(repeats)
@@ -37,7 +38,11 @@ def _median_us(fn, repeats: int) -> float:
         t0 = clock()
         fn()
         ts[i] = clock() - t0
-    return float(np.median(ts) * 1e6)
+    return ts * 1e6
+
+
+def _median_us(fn, repeats: int) -> float:
+    return float(np.median(_times_us(fn, repeats)))
 
 
 def speed(robots=("paper_2dof", "ur5", "panda"), repeats: int = 5000) -> dict:
@@ -83,12 +88,14 @@ def speed(robots=("paper_2dof", "ur5", "panda"), repeats: int = 5000) -> dict:
             pin.crba(m, d, q)
             pin.nonLinearEffects(m, d, q, v)
 
+        cycle_ts = _times_us(lambda: quiet.step(q, q, zeros, zeros), repeats)
         row = {
             "n": n,
             "observer_us": _median_us(lambda: obs.update(q, u), repeats),
             "controller_us": _median_us(lambda: ctl.update(0.0, xd, xdd, est, q), repeats),
             "momentum_observer_us": _median_us(lambda: mom.update(q, u), repeats),
-            "cycle_us": _median_us(lambda: quiet.step(q, q, zeros, zeros), repeats),
+            "cycle_us": float(np.median(cycle_ts)),
+            "cycle_p99_us": float(np.percentile(cycle_ts, 99)),
             "cycle_reacting_us": _median_us(lambda: react.step(q, q + 0.05, zeros, zeros), repeats),
             "pinocchio_us": _median_us(unavoidable, repeats),
         }

@@ -52,3 +52,16 @@ def test_load_custom_urdf_example_runs():
     proc = subprocess.run([sys.executable, str(example)], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert "M(q) =" in proc.stdout and "end effector 'tool'" in proc.stdout
+
+
+def test_control_loop_example_detects_the_push():
+    import re
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parent.parent / "examples" / "control_loop.py"
+    proc = subprocess.run([sys.executable, str(example), "paper_2dof"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "flagged joints [1]" in proc.stdout
+    latency = int(re.search(r"detected (\d+) ms after the push began", proc.stdout).group(1))
+    assert 0 < latency < 100
+    assert float(re.search(r"final tracking error ([\d.]+) rad", proc.stdout).group(1)) < 0.01

@@ -496,7 +496,10 @@ def warm_up() -> None:
     fl = np.zeros(n, dtype=np.bool_)
     flag_step(ro, np.ones((2, n)), fl.copy(), np.zeros((2, n), dtype=np.int64), 0, 0)
     react_step(ro, ro, z, fl, z, np.ones((5, n)), 0.0, 0.0, True, np.zeros((3, n)), np.zeros(n, dtype=np.int8))
-    bound_step(z, ro, fl, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())
+    fl_ro = fl.copy()
+    fl_ro.flags.writeable = False
+    for flags in (fl, fl_ro):
+        bound_step(z, ro, flags, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())
     e3, j6 = np.zeros(3), np.zeros((6, n))
     for v in (z, ro):
         point_jacobian(Rf, e3, j6, e3, v, e3.copy(), e3.copy(), np.zeros((3, n)))

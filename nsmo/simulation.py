@@ -252,11 +252,10 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     steps = int(round(sc.duration / dt))
     m = len(events)
     S = {"t": np.arange(steps) * dt}
-    # Signals that are rows of one buffer are logged as one block: (plant q, v), (q̂, q̂̇, ., τ̂_d).
-    plant_log, obs_log = np.zeros((steps, 2, n)), np.zeros((steps, 4, n))
+    plant_log = np.zeros((steps, 2, n))          # (q, v): rows of the plant's buffer, logged as one block
     ref_q, ref_v, ref_a = sc.reference.sample(S["t"])      # the nominal reference, known in advance
     S["q_ref"], S["v_ref"] = ref_q, ref_v
-    for k in ("y", "tau_d", "u", "u_ctrl", "q_cmd", "v_cmd"):
+    for k in ("y", "q_hat", "v_hat", "tau_d_hat", "tau_d", "u", "u_ctrl", "q_cmd", "v_cmd"):
         S[k] = np.zeros((steps, n))
     S["u_bound"] = np.full((steps, n), np.inf)
     S["flags"] = np.zeros((steps, n), dtype=bool)
@@ -270,7 +269,6 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     rng = np.random.default_rng(seed)
     step_sign = 2 * np.pi / counts if counts is not None else None
     y = np.zeros(n)
-    obs_rows = cycle.observer._V[10:14]               # q̂, q̂̇, f̂_d, τ̂_d
     side = (lambda: env.obstacle_side(y)) if geometric else None
     t0 = time.perf_counter()
     for k in range(steps):
@@ -286,15 +284,15 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
         u = cycle.step(y, ref_q[k], ref_v[k], ref_a[k], side)
         ref = cycle.reference
         plant_log[k] = plant._B[:2]
-        obs_log[k] = obs_rows
         S["y"][k] = y
+        S["q_hat"][k], S["v_hat"][k], S["tau_d_hat"][k] = est.q, est.v, est.tau_d
         S["u"][k] = u
         S["u_ctrl"][k] = cycle.u_ctrl
         S["flags"][k] = ref.flags
         if ref.mode != "track":
             S["mode"][k] = modes[ref.mode]
             S["q_cmd"][k], S["v_cmd"][k] = ref.q_d, ref.v_d
-        if prot.bound is not prot._no_bound:
+        if prot.bounding:
             S["u_bound"][k] = prot.bound
         if env.live:
             env.geometry(plant.q, S["event_a"][k], S["event_b"][k])
@@ -310,6 +308,5 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     wall = time.perf_counter() - t0
     track = S["mode"] == 0              # tracking: the command is the nominal reference
     S["q_cmd"][track], S["v_cmd"][track] = ref_q[track], ref_v[track]
-    S["q"], S["v"] = plant_log[:, 0], plant_log[:, 1]
-    S["q_hat"], S["v_hat"], S["tau_d_hat"] = obs_log[:, 0], obs_log[:, 1], obs_log[:, 3]
+    S["q"], S["v"] = np.ascontiguousarray(plant_log[:, 0]), np.ascontiguousarray(plant_log[:, 1])
     return RunLog(sc.name, protected, [e.name for e in events], [e.kind for e in events], S, labels, wall)

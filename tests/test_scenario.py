@@ -65,6 +65,16 @@ def test_waypoint_reference(tmp_path):
     np.testing.assert_allclose(q, [0.5, -0.5])
     np.testing.assert_allclose(v, [1.875, -1.875])    # quintic: peak speed 15/8 per unit
     np.testing.assert_allclose(sc.reference(1.0)[1], 0.0)
+    # Sampled for a whole run at once: held at the ends, the same values as one time at a time.
+    t = np.array([-0.5, 0.0, 0.25, 0.5, 1.0, 3.0])
+    Q, V, A = sc.reference.sample(t)
+    np.testing.assert_allclose(Q[[0, 1]], 0.0)
+    np.testing.assert_allclose(Q[[4, 5]], [[1.0, -1.0]] * 2)
+    np.testing.assert_allclose(V[[0, 5]], 0.0)
+    np.testing.assert_allclose(A[[0, 5]], 0.0)
+    for k, tk in enumerate(t):
+        for got, want in zip((Q[k], V[k], A[k]), sc.reference(tk)):
+            np.testing.assert_array_equal(got, want)
 
 
 @pytest.mark.parametrize("edit, match", [

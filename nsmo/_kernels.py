@@ -415,11 +415,12 @@ def ball_contact(R, p, J6, seg_a, seg_b, z, v, reach, stiffness, damping, mass, 
 
 
 @njit(cache=True)
-def friction_state(v, dt, stick_velocity, stick_time, static, coulomb, rest, level):
-    """Plant friction level: static after resting stick_time below stick_velocity, Coulomb otherwise."""
+def friction_state(v, S, C):
+    """Plant friction level S[3]: static S[0] after resting C[2] s (time at rest S[2]) below C[1] rad/s,
+    Coulomb S[1] otherwise; C[0] = dt."""
     for i in range(v.shape[0]):
-        rest[i] = rest[i] + dt if abs(v[i]) < stick_velocity else 0.0
-        level[i] = max(static[i], coulomb[i]) if rest[i] >= stick_time else coulomb[i]
+        S[2, i] = S[2, i] + C[0] if abs(v[i]) < C[1] else 0.0
+        S[3, i] = max(S[0, i], S[1, i]) if S[2, i] >= C[2] else S[1, i]
 
 
 # ---------------------------------------------------------------------------- plant
@@ -432,41 +433,60 @@ def quantize(q, step, out):
 
 
 @njit(cache=True)
-def plant_stage(B, j, a, level, h, inv_cv, inv_veps):
+def _plant_torque(B, C, first):
+    """Stage torque B[4] = u + F_plant(vs) − F_model(vs) at the stage velocity vs = B[3]."""
+    inv_cv, inv_veps = C[1], C[2]
+    for i in range(B.shape[1]):
+        vs = B[3, i]
+        fp = -B[17, i] * math.tanh(vs * inv_veps)
+        fm = B[7, i] * vs
+        if B[8, i] != 0.0:
+            fm += B[8, i] * math.tanh(vs * inv_cv)
+        B[4, i] = B[5, i] + fp - fm
+        if first:
+            B[6, i] = fp
+
+
+@njit(cache=True)
+def plant_start(B, u, level, C):
+    """Start a control period of the plant's RK4 (see :func:`plant_stage`): u and the friction level
+    held over it, stage 0 at (q, v)."""
+    for i in range(B.shape[1]):
+        B[5, i] = u[i]
+        B[17, i] = level[i]
+        B[2, i] = B[0, i]
+        B[3, i] = B[1, i]
+    _plant_torque(B, C, True)
+
+
+@njit(cache=True)
+def plant_stage(B, j, a, C):
     """One stage of the plant's classical RK4 on the rows of B (see :class:`nsmo.simulation.Plant`).
 
     Rows: 0 q, 1 v (state), 2 qs, 3 vs (stage state), 4 tau (stage torque), 5 u, 6 the plant
     friction at the period's start, 7 model viscous, 8 model Coulomb, 9–12 the stage velocities,
-    13–16 the stage accelerations. ``j = -1`` starts a period at (q, v); ``j = 0..3`` takes the
-    acceleration a of stage j, moves to stage j + 1 (after stage 3: q, v += h/6 (k1 + 2k2 + 2k3 + k4)
-    and stage 0 of the next step). Then tau = u + F_plant(vs) − F_model(vs): the friction the
-    plant has beyond the model (F_plant = −level tanh(vs / v_eps)) minus the model's own
-    F = F_v vs + F_c tanh(vs / v_c), which Pinocchio's ABA does not include.
+    13–16 the stage accelerations, 17 the plant friction level; C = (h, 1/v_c, 1/v_eps).
+    Takes the acceleration a of stage j = 0..3 and moves to stage j + 1 (after stage 3:
+    q, v += h/6 (k1 + 2k2 + 2k3 + k4) and stage 0 of the next step). Then tau = u + F_plant(vs)
+    − F_model(vs): the friction the plant has beyond the model (F_plant = −level tanh(vs / v_eps))
+    minus the model's own F = F_v vs + F_c tanh(vs / v_c), which Pinocchio's ABA does not include.
     """
     n = B.shape[1]
-    if j >= 0:
-        for i in range(n):
-            B[9 + j, i] = B[3, i]
-            B[13 + j, i] = a[i]
+    h = C[0]
+    for i in range(n):
+        B[9 + j, i] = B[3, i]
+        B[13 + j, i] = a[i]
     for i in range(n):
         if j == 3:
             B[0, i] += h / 6.0 * (B[9, i] + 2.0 * B[10, i] + 2.0 * B[11, i] + B[12, i])
             B[1, i] += h / 6.0 * (B[13, i] + 2.0 * B[14, i] + 2.0 * B[15, i] + B[16, i])
-        if j < 0 or j == 3:
             B[2, i] = B[0, i]
             B[3, i] = B[1, i]
         else:
             c = h if j == 2 else 0.5 * h
             B[2, i] = B[0, i] + c * B[9 + j, i]
             B[3, i] = B[1, i] + c * B[13 + j, i]
-        vs = B[3, i]
-        fp = -level[i] * math.tanh(vs * inv_veps)
-        fm = B[7, i] * vs
-        if B[8, i] != 0.0:
-            fm += B[8, i] * math.tanh(vs * inv_cv)
-        B[4, i] = B[5, i] + fp - fm
-        if j < 0:
-            B[6, i] = fp
+    _plant_torque(B, C, False)
 
 
 _warm = False
@@ -491,7 +511,7 @@ def warm_up() -> None:
     all_finite(ro, ro)
     same(ro, z)
     quantize(ro, 1.0, z.copy())
-    friction_state(ro, 1.0, 1.0, 1.0, z, z, z.copy(), z.copy())
+    friction_state(ro, np.zeros((4, n)), np.ones(3))
     smc_step(z, z, z, ro, ro, z, np.zeros((6 * n, 2 * n)), np.zeros((8, 2 * n)), 1, np.ones(2))
     fl = np.zeros(n, dtype=np.bool_)
     flag_step(ro, np.ones((2, n)), fl.copy(), np.zeros((2, n), dtype=np.int64), 0, 0)
@@ -524,6 +544,7 @@ def warm_up() -> None:
     point_jacobian(m3, e3, j6, e3, z, e3.copy(), e3.copy(), np.zeros((3, n)))
     rope_force(m3, e3, j6, e3, z, e3, 1.0, 1.0, 1.0, z.copy())
     ball_contact(m3, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), e3.copy())
-    friction_state(z, 1.0, 1.0, 1.0, z, z, z.copy(), z.copy())
+    friction_state(z, np.zeros((4, n)), np.ones(3))
     quantize(z, 1.0, z.copy())
-    plant_stage(np.zeros((17, n)), -1, z, z, 1.0, 1.0, 1.0)
+    plant_start(np.zeros((18, n)), z, z, np.ones(3))
+    plant_stage(np.zeros((18, n)), 0, z, np.ones(3))

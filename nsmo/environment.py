@@ -295,12 +295,15 @@ class PlantFriction:
             _pos(key, getattr(self, key), "friction")
         if self.v_eps <= 0:
             raise ConfigError("friction", "v_eps", self.v_eps, "a positive velocity (rad/s)")
-        self._rest = np.full(n, float(self.stick_time))
-        self.level = np.maximum(self.static, self.coulomb).astype(float)
+        # Rows: static, Coulomb, time at rest, current level (starts at rest: stuck).
+        self._S = np.vstack([self.static, self.coulomb, np.full(n, float(self.stick_time)),
+                             np.maximum(self.static, self.coulomb)])
+        self.level = self._S[3]
+        self._C = np.array([0.0, self.stick_velocity, self.stick_time])
 
     def update(self, dt: float, v: np.ndarray) -> None:
-        _kernels.friction_state(v, dt, self.stick_velocity, self.stick_time, self.static, self.coulomb,
-                                self._rest, self.level)
+        self._C[0] = dt
+        _kernels.friction_state(v, self._S, self._C)
 
     def torque(self, v: np.ndarray) -> np.ndarray:
         return -self.level * np.tanh(v / self.v_eps)

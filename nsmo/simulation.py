@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import _kernels
-from ._checks import as_vector, positive_scalar
+from ._checks import as_vector, fast_vector, positive_scalar
 from .errors import InputError, NsmoError
 
 __all__ = ["Plant", "RunLog", "drive_open_loop", "quantize", "run_scenario"]
@@ -54,10 +54,10 @@ class Plant:
         self.h = self.dt / self.substeps
         n = robot.n
         # All of the integrator's vectors in one buffer, rows as _kernels.plant_stage documents.
-        self._B = np.zeros((17, n))
+        self._B = np.zeros((18, n))
         self._B[7], self._B[8] = robot.viscous, robot.coulomb
-        self._inv_cv = 1.0 / robot.coulomb_velocity
-        self._qs, self._vs, self._tau, self._u, self._first = (self._B[i] for i in (2, 3, 4, 5, 6))
+        self._C = np.array([self.h, 1.0 / robot.coulomb_velocity, 1.0])        # (h, 1/v_c, 1/v_eps)
+        self._qs, self._vs, self._tau, self._first = (self._B[i] for i in (2, 3, 4, 6))
         self._no_friction = np.zeros(n)
         self._q, self._v = self._B[0].view(), self._B[1].view()   # read-only views of the state
         self._q.flags.writeable = self._v.flags.writeable = False
@@ -100,21 +100,23 @@ class Plant:
             The environment's joint torque at the start of the period (the true τ_d there),
             or ``None`` without an environment.
         """
-        B, h, t0 = self._B, self.h, self.t
-        self._u[:] = u
+        B, C, h, t0 = self._B, self._C, self.h, self.t
         fr = None if env is None else env.friction
-        level, inv_veps = (self._no_friction, 1.0) if fr is None else (fr.level, 1.0 / fr.v_eps)
+        if fr is None:
+            level = self._no_friction
+        else:
+            level, C[2] = fr.level, 1.0 / fr.v_eps
         live = env is not None and env.live
         z = env.z.copy() if live else None
         balls = live and z.shape[0] > 0
         qs, vs, tau, first = self._qs, self._vs, self._tau, self._first
-        stage, aba, model, data, inv_cv = _kernels.plant_stage, pin.aba, self._model, self._data, self._inv_cv
-        stage(B, -1, tau, level, h, inv_cv, inv_veps)
+        stage, aba, model, data = _kernels.plant_stage, pin.aba, self._model, self._data
+        _kernels.plant_start(B, fast_vector(u, self.robot.n, "u"), level, C)
         first_events = None
         for i in range(self.substeps):
             if not live:
                 for j in range(4):
-                    stage(B, j, aba(model, data, qs, vs, tau), level, h, inv_cv, inv_veps)
+                    stage(B, j, aba(model, data, qs, vs, tau), C)
                 continue
             t, zs, zd = t0 + i * h, z, []
             for j, c in enumerate((0.0, 0.5 * h, 0.5 * h, h)):
@@ -125,7 +127,7 @@ class Plant:
                     first_events = ev.copy()
                 zd.append(zdot.copy() if balls else zdot)
                 tau += ev
-                stage(B, j, aba(model, data, qs, vs, tau), level, h, inv_cv, inv_veps)
+                stage(B, j, aba(model, data, qs, vs, tau), C)
             if balls:
                 z = z + h / 6 * (zd[0] + 2 * zd[1] + 2 * zd[2] + zd[3])
         self._steps += 1

@@ -76,7 +76,7 @@ class ControlCycle:
         self.protection.reset()
         self.u = np.zeros(self.n)
 
-    def step(self, y, q_d, v_d, a_d, phi_p=None) -> np.ndarray:
+    def step(self, y, q_d, v_d, a_d, phi_p=None, u_applied=None) -> np.ndarray:
         """One control period: the torque to apply now.
 
         Args:
@@ -84,6 +84,11 @@ class ControlCycle:
             q_d, v_d, a_d: The nominal reference and its first two derivatives at this sample.
             phi_p: Obstacle side per joint if known, or a callable returning it (evaluated only
                 while a flag is up); see :meth:`nsmo.protection.Protection.reference`.
+            u_applied: The torque the drives actually applied over the last period, if it
+                differs from what this cycle commanded (a drive that saturates at its effort
+                limit, a torque measured at the joint). The observer's model needs the torque
+                that acted: fed the command instead, it would read the difference as a
+                disturbance. Default: the last command, :attr:`u`.
 
         Raises:
             InputError: A vector of the wrong size or not finite (nothing is changed).
@@ -97,9 +102,11 @@ class ControlCycle:
             # Not four finite float vectors of length n: convert what can be, raise on the rest.
             y, q_d, v_d, a_d = (as_vector(val, self.n, name)
                                 for val, name in ((y, "y"), (q_d, "q_d"), (v_d, "v_d"), (a_d, "a_d")))
+        if u_applied is not None:
+            u_applied = as_vector(u_applied, self.n, "u_applied")
         obs, prot = self.observer, self.protection
         if obs._started:
-            obs._advance(y, self.u)
+            obs._advance(y, self.u if u_applied is None else u_applied)
         else:
             obs.reset(y)
         est = self.estimate

@@ -114,3 +114,29 @@ def test_bad_input_names_the_vector_and_changes_nothing(paper_arm):
         ref.step(q, q, z, z)
     a = cycle.step([0.1, 0.2], np.array([0.1, 0.2, 9.0])[:2], np.zeros(4)[::2], np.zeros(2, dtype=int))
     np.testing.assert_array_equal(a, ref.step(q, q, z, z))
+
+
+def test_observer_is_fed_the_applied_torque(paper_arm):
+    """A drive that delivers 70 % of the command: told so, the observer sees no phantom disturbance;
+    not told, it reads the missing 30 % as one, τ̂_d ≈ −0.3 u."""
+    og = nsmo.design_observer(paper_arm, DT)
+    cg = nsmo.design_controller(paper_arm, og)
+    runs = {}
+    for tell in (False, True):
+        cycle = ControlCycle(paper_arm, og, cg, None, DT)
+        plant = Plant(paper_arm, DT, substeps=2)
+        applied = np.zeros(2)
+        for k in range(600):
+            t = k * DT
+            qd, vd, ad = _reference(t, 2)
+            u = cycle.step(quantize(plant.q, 2**20), qd, vd, ad, u_applied=applied if tell else None)
+            applied = 0.7 * u
+            plant.step(applied)
+        runs[tell] = (cycle.estimate.tau_d.copy(), u.copy())
+    tau_told, _ = runs[True]
+    tau_untold, u = runs[False]
+    assert np.abs(u).max() > 0.05                               # the arm is being driven
+    assert np.abs(tau_told).max() < 0.1 * np.abs(0.3 * u).max()
+    np.testing.assert_allclose(tau_untold, -0.3 * u, atol=0.2 * np.abs(0.3 * u).max())
+    with pytest.raises(nsmo.InputError, match="u_applied"):
+        cycle.step(np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), u_applied=[np.nan, 0.0])

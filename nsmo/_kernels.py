@@ -495,56 +495,43 @@ _warm = False
 def warm_up() -> None:
     """Compile every kernel (or load it from numba's cache) so the first control step is not slow.
 
-    Each kernel is compiled for the argument types it meets in the loop: the estimate and the
-    plant state reach some as read-only views, and Pinocchio's rotations are Fortran-ordered.
+    Each kernel is compiled for the argument types it meets in the loop: the estimate, the
+    plant state and the quiet flags reach some as read-only views, and Pinocchio's rotations
+    are Fortran-ordered.
     """
     global _warm
     if _warm:
         return
     _warm = True
     n = 1
-    z, zz = np.zeros(n), np.zeros((n, n))
+    z, zz, e3, j6 = np.zeros(n), np.zeros((n, n)), np.zeros(3), np.zeros((6, n))
     ro = np.zeros(n)
     ro.flags.writeable = False
-    Rf = np.asfortranarray(np.eye(3))
-    all_finite(z, z)
-    all_finite(ro, ro)
-    same(ro, z)
-    quantize(ro, 1.0, z.copy())
-    friction_state(ro, np.zeros((4, n)), np.ones(3))
-    smc_step(z, z, z, ro, ro, z, np.zeros((6 * n, 2 * n)), np.zeros((8, 2 * n)), 1, np.ones(2))
-    fl = np.zeros(n, dtype=np.bool_)
-    flag_step(ro, np.ones((2, n)), fl.copy(), np.zeros((2, n), dtype=np.int64), 0, 0)
-    react_step(ro, ro, z, fl, z, np.ones((5, n)), 0.0, 0.0, True, np.zeros((3, n)), np.zeros(n, dtype=np.int8))
-    fl_ro = fl.copy()
+    fl, fl_ro = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
     fl_ro.flags.writeable = False
+    Rf = np.asfortranarray(np.eye(3))
+    for v in (z, ro):
+        all_finite(v, v)
+        same(v, z)
+        quantize(v, 1.0, z.copy())
+        friction_state(v, np.zeros((4, n)), np.ones(3))
+        smc_step(z, z, z, v, v, z, np.zeros((6 * n, 2 * n)), np.zeros((8, 2 * n)), 1, np.ones(2))
+        flag_step(v, np.ones((2, n)), fl.copy(), np.zeros((2, n), dtype=np.int64), 0, 0)
+        react_step(v, v, z, fl, z, np.ones((5, n)), 0.0, 0.0, True, np.zeros((3, n)), np.zeros(n, dtype=np.int8))
+        point_jacobian(Rf, e3, j6, e3, v, e3.copy(), e3.copy(), np.zeros((3, n)))
     for flags in (fl, fl_ro):
         bound_step(z, ro, flags, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())
-    e3, j6 = np.zeros(3), np.zeros((6, n))
-    for v in (z, ro):
-        point_jacobian(Rf, e3, j6, e3, v, e3.copy(), e3.copy(), np.zeros((3, n)))
-    rope_force(Rf, e3, j6, e3, z, e3, 1.0, 1.0, 1.0, z.copy())
-    ball_contact(Rf, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), e3.copy())
+        bound_step(z, z, flags, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())
     vectors_ok(z, z, z, z, n)
     V, X, C = np.ones((15, n)), np.zeros((3, 7 * n)), np.ones(3)
     smo_begin(V, X, z, z, C)
     smo_update(V, X, np.zeros((3 * n, 7 * n)), zz, z, zz, 0, 1, 1, C)
     smo_output(V, X, zz)
-    smc_step(z, z, z, z, z, z, np.zeros((6 * n, 2 * n)), np.zeros((8, 2 * n)), 1, np.ones(2))
-    Vm, Cmo = np.ones((9, n)), np.ones(3)
-    momentum_velocity(Vm, z, z, Cmo)
-    momentum_residual(Vm, z, zz, z, np.ones((n, n)), zz.copy(), Cmo)
-    fl = np.zeros(n, dtype=np.bool_)
-    flag_step(z, np.ones((2, n)), fl.copy(), np.zeros((2, n), dtype=np.int64), 0, 0)
-    react_step(z, z, z, fl, z, np.ones((5, n)), 0.0, 0.0, True, np.zeros((3, n)), np.zeros(n, dtype=np.int8))
+    Vm, Cm = np.ones((9, n)), np.ones(3)
+    momentum_velocity(Vm, z, z, Cm)
+    momentum_residual(Vm, z, zz, z, np.ones((n, n)), zz.copy(), Cm)
     hermite_step(z, z, z, z, z, 0.5, 1.0, np.zeros((3, n)))
-    bound_step(z, z, fl, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())
-    e3, m3, j6 = np.zeros(3), np.eye(3), np.zeros((6, n))
-    same(z, z)
-    point_jacobian(m3, e3, j6, e3, z, e3.copy(), e3.copy(), np.zeros((3, n)))
-    rope_force(m3, e3, j6, e3, z, e3, 1.0, 1.0, 1.0, z.copy())
-    ball_contact(m3, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), e3.copy())
-    friction_state(z, np.zeros((4, n)), np.ones(3))
-    quantize(z, 1.0, z.copy())
+    rope_force(Rf, e3, j6, e3, z, e3, 1.0, 1.0, 1.0, z.copy())
+    ball_contact(Rf, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), e3.copy())
     plant_start(np.zeros((18, n)), z, z, np.ones(3))
     plant_stage(np.zeros((18, n)), 0, z, np.ones(3))

@@ -127,6 +127,10 @@ class ProtectionParams:
         bounds: When the bounds of eq. (36) act: ``"any"`` (on every joint while any joint
             is strong, since a contact loads several joints at once), ``"flagged"`` (only
             on strong joints), or ``"always"``. The paper does not say; default ``"any"``.
+            ``"flagged"`` is unsafe on arms whose joints are coupled by gravity: the weak
+            joints keep full authority and fight the bounded strong ones (in
+            ``panda-rope-ball`` with ``bounds = "flagged"`` joint 2 commands 460 N m, over five
+            times its limit, and the simulated arm diverges 0.3 s after the rope pulls).
         return_time: Duration of the smooth return to the original trajectory after the
             last flag falls, s; the bounds rise smoothly to the effort limits during it.
         v_zero: |q̂̇_i| below which Remark 1 applies (Strategy 1 on that joint), rad/s.

@@ -519,9 +519,6 @@ class Robot:
     def forward_dynamics(self, q, v, tau) -> np.ndarray:
         """q̈ solving M q̈ + C q̇ + G + F = tau (eq. 1), by Pinocchio's ABA."""
         q, v, tau = self._q(q), self._q(v, "v"), self._q(tau, "tau")
-        return self._forward_dynamics(q, v, tau)
-
-    def _forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         return pin.aba(self.model, self.data, q, v, tau - self._friction(v)).copy()
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:

@@ -128,9 +128,10 @@ class ProtectionParams:
             is strong, since a contact loads several joints at once), ``"flagged"`` (only
             on strong joints), or ``"always"``. The paper does not say; default ``"any"``.
             ``"flagged"`` is unsafe on arms whose joints are coupled by gravity: the weak
-            joints keep full authority and fight the bounded strong ones (in
-            ``panda-rope-ball`` with ``bounds = "flagged"`` joint 2 commands 460 N m, over five
-            times its limit, and the simulated arm diverges 0.3 s after the rope pulls).
+            joints keep full authority and fight the bounded strong ones (with it the
+            simulated Panda of ``panda-rope-ball`` diverges 0.36 s after the rope pulls, and
+            UR5 in ``generic-rope-ball`` commands 1.35 times its effort limit;
+            ``python benchmarks/bounds_modes.py``).
         return_time: Duration of the smooth return to the original trajectory after the
             last flag falls, s; the bounds rise smoothly to the effort limits during it.
         v_zero: |q̂̇_i| below which Remark 1 applies (Strategy 1 on that joint), rad/s.

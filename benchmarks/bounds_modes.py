@@ -10,11 +10,10 @@ tracking error, or the time the simulated arm diverged.
 
 import numpy as np
 
+from nsmo.control.protection import ProtectionParams
 from nsmo.errors import NsmoError
-from nsmo.metrics import run_metrics
-from nsmo.protection import ProtectionParams
-from nsmo.scenario import load_scenario
-from nsmo.simulation import run_scenario
+from nsmo.report.metrics import run_metrics
+from nsmo.sim import load_scenario, run_scenario
 
 for name, robot in (("paper-2dof", None), ("panda-rope-ball", None), ("generic-rope-ball", "ur5")):
     for bounds in ("any", "flagged", "always"):

@@ -30,8 +30,8 @@ import numpy as np
 
 import nsmo
 from nsmo.design import ObserverGains, design_observer
-from nsmo.observer import SlidingModeObserver
-from nsmo.simulation import drive_open_loop
+from nsmo.estimation.observer import SlidingModeObserver
+from nsmo.sim import drive_open_loop
 
 DT = 1e-3
 T_CONST = (2.0, 6.0)

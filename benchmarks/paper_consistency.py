@@ -16,13 +16,13 @@ from pathlib import Path
 import numpy as np
 
 import nsmo
-from nsmo.controller import SlidingModeController
-from nsmo.descriptor import descriptor_form
+from nsmo.control import SlidingModeController
 from nsmo.design import (
     ControllerGains,
     ObserverGains,
     appendix1_lmi,
     certify_gamma,
+    descriptor_form,
     design_controller,
     design_observer,
     lemma1_gain,
@@ -30,8 +30,8 @@ from nsmo.design import (
     observer_poles,
     theorem1_feasible,
 )
-from nsmo.observer import SlidingModeObserver
-from nsmo.simulation import Plant, quantize
+from nsmo.estimation.observer import SlidingModeObserver
+from nsmo.sim import Plant, quantize
 
 sys.path.insert(0, str(Path(__file__).parent))
 from observer_accuracy import evaluate  # noqa: E402

@@ -10,8 +10,7 @@ import cProfile
 import pstats
 import sys
 
-from nsmo.scenario import load_scenario
-from nsmo.simulation import run_scenario
+from nsmo.sim import load_scenario, run_scenario
 
 # Parts, by the functions whose cumulative time they are (each excludes the parts nested in it).
 PARTS = {

@@ -10,9 +10,9 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from nsmo.experiment import run_experiment
-from nsmo.scenario import load_scenario
-from nsmo.viz import write_replay_html
+from nsmo.report.experiment import run_experiment
+from nsmo.report.viz import write_replay_html
+from nsmo.sim import load_scenario
 
 here = Path(__file__).parent / "images"
 here.mkdir(exist_ok=True)

@@ -14,15 +14,14 @@ import time
 import numpy as np
 
 import nsmo
-from nsmo.environment import Environment, TorqueEvent
-from nsmo.protection import ProtectionParams
-from nsmo.simulation import Plant, quantize
+from nsmo.sim import Plant, quantize
+from nsmo.sim.environment import Environment, TorqueEvent
 
 robot = nsmo.load_robot(sys.argv[1] if len(sys.argv) > 1 else "ur5")
 n, dt = robot.n, 1e-3
 obs_gains = nsmo.design_observer(robot, dt, encoder_resolution=2 * np.pi / 2**16)
 ctl_gains = nsmo.design_controller(robot, obs_gains)
-protection = ProtectionParams(n=n, strategy=2, tau_s=np.full(n, 2.0), delta=np.full(n, 10.0), k=np.full(n, 0.2))
+protection = nsmo.ProtectionParams(n=n, strategy=2, tau_s=np.full(n, 2.0), delta=np.full(n, 10.0), k=np.full(n, 0.2))
 cycle = nsmo.ControlCycle(robot, obs_gains, ctl_gains, protection, dt)
 
 q0 = robot.neutral()

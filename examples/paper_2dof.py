@@ -6,13 +6,13 @@
 
 import sys
 
-import matplotlib.pyplot as plt
 import matplotlib.image as mpimg
+import matplotlib.pyplot as plt
 
-from nsmo.experiment import run_experiment, summary_table
-from nsmo.plots import FIGURES
-from nsmo.scenario import load_scenario
-from nsmo.viz import write_replay_html
+from nsmo.report.experiment import run_experiment, summary_table
+from nsmo.report.plots import FIGURES
+from nsmo.report.viz import write_replay_html
+from nsmo.sim import load_scenario
 
 scenario = load_scenario("paper-2dof")          # or load_scenario("my_scenario.toml")
 metrics, (protected, unprotected) = run_experiment(scenario, "paper-2dof-run")

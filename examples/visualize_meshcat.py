@@ -12,9 +12,8 @@ import sys
 import numpy as np
 
 import nsmo
-from nsmo.scenario import load_scenario
-from nsmo.simulation import run_scenario
-from nsmo.viz import live_replay, show_configuration, write_replay_html
+from nsmo.report.viz import live_replay, show_configuration, write_replay_html
+from nsmo.sim import load_scenario, run_scenario
 
 name = sys.argv[1] if len(sys.argv) > 1 else "panda"
 robot = nsmo.load_robot(name)

@@ -10,6 +10,8 @@ Reference: "Protective Control for Robot Manipulator by Sliding Mode Based
 Disturbance Reconstruction Approach" (equation numbers in docstrings refer to it).
 """
 
+from .control import ControlCycle, ProtectionParams, SlidingModeController
+from .design import ControllerGains, ObserverGains, design_controller, design_observer
 from .errors import (
     ConfigError,
     DesignError,
@@ -19,15 +21,10 @@ from .errors import (
     UnknownNameError,
     UrdfError,
 )
-from .controller import SlidingModeController
-from .cycle import ControlCycle
-from .design import ControllerGains, ObserverGains, design_controller, design_observer
-from .momentum import MomentumObserver
-from .observer import Estimate, SlidingModeObserver
-from .robot import Robot
-from .robots import available_robots, load_robot
+from .estimation import Estimate, MomentumObserver, SlidingModeObserver
+from .model import Robot, available_robots, load_robot
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "ConfigError",
@@ -36,6 +33,7 @@ __all__ = [
     "DesignError",
     "Estimate",
     "ObserverGains",
+    "ProtectionParams",
     "SlidingModeController",
     "SlidingModeObserver",
     "InputError",

@@ -60,3 +60,13 @@ def fast_vector(x, n: int, name: str) -> np.ndarray:
     if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (n,):
         return x
     return as_vector(x, n, name)
+
+
+def scalar_or_vector(x, n: int, name: str) -> np.ndarray:
+    """A number broadcast to n entries, or a vector of n entries (a new float array); else :class:`InputError`."""
+    arr = np.asarray(x, dtype=float)
+    if arr.ndim == 0:
+        return np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise InputError(name, f"expected a scalar or {n} values, got shape {arr.shape}")
+    return arr.copy()

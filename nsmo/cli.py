@@ -14,7 +14,7 @@ from .errors import NsmoError
 
 
 def _cmd_robots(args: argparse.Namespace) -> int:
-    from .robots import available_robots, load_robot
+    from .model import available_robots, load_robot
 
     rows = []
     for entry in available_robots():
@@ -34,7 +34,7 @@ def _cmd_robots(args: argparse.Namespace) -> int:
 def _cmd_info(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from .robots import load_robot
+    from .model import load_robot
 
     robot = load_robot(args.robot)
     q = robot.neutral()
@@ -59,8 +59,14 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from .design import ControllerGains, ObserverGains, design_controller, design_observer, design_report
-    from .robots import load_robot
+    from .design import (
+        ControllerGains,
+        ObserverGains,
+        design_controller,
+        design_observer,
+        design_report,
+    )
+    from .model import load_robot
 
     robot = load_robot(args.robot)
     if args.preset == "paper":
@@ -103,9 +109,9 @@ def _cmd_design(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .experiment import run_experiment, summary_table
-    from .scenario import load_scenario
-    from .viz import write_replay_html
+    from .report.experiment import run_experiment, summary_table
+    from .report.viz import write_replay_html
+    from .sim import load_scenario
 
     if args.scenario_file and args.scenario:
         raise NsmoError("give either a bundled scenario name or --scenario FILE, not both")
@@ -139,14 +145,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"\nwrote {out}/: metrics.json, log.npz, fig3_state.png ... fig7_trajectory.png"
           + (f"; replay {html_path}" if html_path is not None else ""))
     if args.meshcat:
-        from .viz import live_replay
+        from .report.viz import live_replay
 
         live_replay(sc.robot, protected, speed=args.speed, ball_radii=radii)
     return 0
 
 
 def _cmd_scenarios(args: argparse.Namespace) -> int:
-    from .scenario import bundled_scenarios, load_scenario
+    from .sim import bundled_scenarios, load_scenario
 
     for name, path in bundled_scenarios().items():
         sc = load_scenario(path)
@@ -156,12 +162,12 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     import json
-
-    import numpy as np
     import platform
     from pathlib import Path
 
-    from . import bench
+    import numpy as np
+
+    from .report import bench
 
     print("speed (median of many repetitions, microseconds) ...", flush=True)
     sp = bench.speed(repeats=2000 if args.quick else 5000)

@@ -4,7 +4,7 @@ import subprocess
 import sys
 
 from nsmo.cli import main
-from nsmo.robots import CATALOG
+from nsmo.model.catalog import CATALOG
 
 
 def test_robots_lists_catalog(capsys):

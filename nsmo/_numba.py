@@ -1,0 +1,80 @@
+"""numba set-up and the few compiled helpers several concepts share.
+
+Each concept keeps its compiled inner loops beside it (``estimation/_kernels.py``,
+``control/_kernels.py``, ``sim/_kernels.py``); what they have in common sits here, below
+all of them: where numba caches its compiled code, the switching function σ that both
+the observer (eq. 14) and the controller (eq. 30) apply (codes from
+:func:`nsmo.switching.switching_code`: 0 sign, 1 sat, 2 tanh), and the finiteness
+check of the hot paths.
+
+A numba call costs about 50 ns per argument, so each object keeps its vectors as the
+rows of one or two buffers and the kernels take few arguments; each kernel module
+documents its buffer layouts.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+# Compiled kernels are cached in the user's cache folder, not beside the installed sources:
+# files numba writes into site-packages/nsmo/__pycache__ are unknown to pip, survive an
+# uninstall and would leave a stray namespace package "nsmo" behind. (Takes effect when
+# nsmo is imported before numba, as usual; NUMBA_CACHE_DIR set by the user wins.)
+os.environ.setdefault(
+    "NUMBA_CACHE_DIR", str(Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "nsmo" / "numba"))
+
+from numba import njit  # noqa: E402
+
+__all__ = ["all_finite", "njit", "once", "sigma", "warm_up"]
+
+
+@njit(cache=True)
+def sigma(kind, z):
+    """The switching function: 0 sgn(z), 1 sat(z), 2 tanh(z) (z already divided by the boundary layer)."""
+    if kind == 0:
+        return 1.0 if z > 0 else (-1.0 if z < 0 else 0.0)
+    if kind == 1:
+        return min(1.0, max(-1.0, z))
+    return math.tanh(z)
+
+
+@njit(cache=True)
+def all_finite(a, b):
+    """True if every entry of the vectors a and b is finite."""
+    for i in range(a.shape[0]):
+        if not math.isfinite(a[i]):
+            return False
+    for i in range(b.shape[0]):
+        if not math.isfinite(b[i]):
+            return False
+    return True
+
+
+def once(fn):
+    """Decorator for a kernel module's ``warm_up``: the body runs on the first call only."""
+    done = False
+
+    @functools.wraps(fn)
+    def wrapper() -> None:
+        nonlocal done
+        if not done:
+            done = True
+            fn()
+
+    return wrapper
+
+
+@once
+def warm_up() -> None:
+    """Compile the shared helpers (or load them from numba's cache) for the argument kinds the loops pass."""
+    z = np.zeros(1)
+    ro = np.zeros(1)
+    ro.flags.writeable = False
+    for v in (z, ro):
+        all_finite(v, v)
+    sigma(1, 0.0)

@@ -1,0 +1,162 @@
+"""Compiled (numba) inner loops of the controller, the protection and the control cycle.
+
+The maths is documented where it is used (:mod:`nsmo.control.controller`,
+:mod:`nsmo.control.protection`, :mod:`nsmo.control.cycle`); these functions only
+evaluate it, writing into preallocated buffers whose layouts are given below.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import _numba
+from .._numba import all_finite, njit, sigma
+
+
+@njit(cache=True)
+def _sign(x):
+    return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
+
+
+@njit("boolean(float64[::1], float64[::1], float64[::1], float64[::1], int64)", cache=True)
+def vectors_ok(a, b, c, d, n):
+    """True if a, b, c and d all have n entries, all finite (typed: other dtypes raise TypeError)."""
+    if a.shape[0] != n or b.shape[0] != n or c.shape[0] != n or d.shape[0] != n:
+        return False
+    return all_finite(a, b) and all_finite(c, d)
+
+
+# ---------------------------------------------------------------------------- controller
+# SlidingModeController: P stacks G, (A + K)·dt, B⁺K and B⁺L̄₁ (zero-padded) into (6n, 2n); V is
+# (8, 2n) with rows 0 the integral of eq. (24), 1 ŝ, 2 ς, 3 σ₃₀ρ, 4 viscous, 5 Coulomb (first n
+# entries), 6 a = B⁺Û_κ, 7 F(q̂̇) (first n); C holds (1/ε, 1/v_c).
+
+@njit(cache=True)
+def smc_step(qd, vd, ad, qh, vh, y, P, V, kind, C):
+    """Eqs. (23)–(30) on the estimate: ŝ, the integral of (A + K)ς, a = B⁺Û_κ and F(q̂̇)."""
+    n = qh.shape[0]
+    m = 2 * n
+    inv_eps, inv_cv = C[0], C[1]
+    for i in range(n):
+        V[2, i] = qd[i] - qh[i]
+        V[2, n + i] = vd[i] - vh[i]
+    for i in range(m):
+        acc = 0.0
+        for j in range(m):
+            acc += P[i, j] * (V[2, j] - V[0, j])
+        V[1, i] = acc
+    for i in range(m):
+        acc = 0.0
+        for j in range(m):
+            acc += P[m + i, j] * V[2, j]
+        V[0, i] += acc
+    for i in range(n):
+        acc = ad[i] + V[3, i] * sigma(kind, V[1, n + i] * inv_eps)
+        for j in range(m):
+            acc -= P[2 * m + i, j] * V[2, j]
+        for j in range(n):
+            acc -= P[2 * m + n + i, j] * (y[j] - qh[j])
+        V[6, i] = acc
+        f = V[4, i] * vh[i]
+        if V[5, i] != 0.0:
+            f += V[5, i] * math.tanh(vh[i] * inv_cv)
+        V[7, i] = f
+
+
+# ---------------------------------------------------------------------------- protection
+# Protection: R is (5, n) with rows 0 τ_s, 1 |k_s|, 2 δ, 3 k, 4 the effort limits the bounds rise
+# to during a return. Flags: F rows 0 τ_s, 1 release levels; I rows 0 samples above τ_s, 1 samples
+# flagged. Label codes: 0 none, 1 ball pushing, 2 rope pulling.
+
+@njit(cache=True)
+def flag_step(tau_hat, F, flags, I, on_steps, hold_steps):
+    """Fig. 5's flag with debounce, hysteresis and hold, in place; returns whether any flag is up."""
+    anyf = False
+    for i in range(tau_hat.shape[0]):
+        mag = abs(tau_hat[i])
+        I[0, i] = I[0, i] + 1 if mag > F[0, i] else 0
+        if flags[i]:
+            I[1, i] += 1
+            if mag < F[1, i] and I[1, i] >= hold_steps:
+                flags[i] = False
+        else:
+            I[1, i] = 0
+            if I[0, i] > on_steps:
+                flags[i] = True
+        anyf = anyf or flags[i]
+    return anyf
+
+
+@njit(cache=True)
+def react_step(tau, v, side, flags, q_meas, R, v_zero, delta_t, yielding, out, codes):
+    """Table I on every joint (label codes, kept where flagged) and, if ``yielding``, eqs. (38)–(39).
+
+    out rows receive q̃_d = q + Δt q̃̇_d, q̃̇_d and q̃̈_d = 0, with
+    q̃̇_d,i = l_s,i q̂̇_i e^{min(k_s,i(|τ̂_i| − τ_s,i), 5)} on flagged joints that move
+    (|q̂̇_i| > v_zero, Remark 1) and 0 elsewhere; l_s,i = sgn τ̂_i sgn q̂̇_i, k_s,i = l_s,i |k_s,i|.
+    """
+    for i in range(tau.shape[0]):
+        st, sv, sp = _sign(tau[i]), _sign(v[i]), _sign(side[i])
+        codes[i] = 0 if (not flags[i] or sp == 0 or st == 0) else (1 if sp == st else 2)
+        if yielding:
+            vr = 0.0
+            if flags[i] and abs(v[i]) > v_zero:
+                l_s = st * sv
+                vr = l_s * v[i] * math.exp(min(l_s * R[1, i] * (abs(tau[i]) - R[0, i]), 5.0))
+            out[0, i] = q_meas[i] + delta_t * vr
+            out[1, i] = vr
+            out[2, i] = 0.0
+
+
+@njit(cache=True)
+def hermite_step(q_d, v_d, a_d, dq, dv, s, T, out):
+    """The return blend: out rows = (q_d, q̇_d, q̈_d) plus the cubic Hermite offset from (dq, dv) at s = 0 to 0 at s = 1."""
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    d00, d10 = (6 * s**2 - 6 * s) / T, (3 * s**2 - 4 * s + 1) / T
+    dd00, dd10 = (12 * s - 6) / T**2, (6 * s - 4) / T**2
+    for i in range(q_d.shape[0]):
+        out[0, i] = q_d[i] + (dq[i] * h00 + dv[i] * T * h10)
+        out[1, i] = v_d[i] + (dq[i] * d00 + dv[i] * T * d10)
+        out[2, i] = a_d[i] + (dq[i] * dd00 + dv[i] * T * dd10)
+
+
+@njit(cache=True)
+def bound_step(u, tau, flags, bias, R, mask_mode, s_return, out_u, out_b):
+    """Eqs. (35)–(36) about ``bias``: u_δ = δ e^{−|k τ̂|}, raised towards the effort limits by the
+    smoothstep of ``s_return`` (≥ 0 during a return, < 0 otherwise), on the joints the mask mode
+    selects (0 all, 1 flagged or returning, 2 all); out_b = ∞ on the others."""
+    for i in range(u.shape[0]):
+        b = R[2, i] * math.exp(-abs(R[3, i] * tau[i]))
+        if s_return >= 0.0:
+            b = b + (R[4, i] - b) * (3 * s_return**2 - 2 * s_return**3)
+        if mask_mode == 1 and not (flags[i] or s_return >= 0.0):
+            b = math.inf
+        out_b[i] = b
+        w = u[i] - bias[i]
+        out_u[i] = bias[i] + min(max(w, -b), b)
+
+
+@_numba.once
+def warm_up() -> None:
+    """Compile the control kernels (or load them from numba's cache) for the argument types of the loop.
+
+    The estimate and the quiet flags reach some kernels as read-only views.
+    """
+    _numba.warm_up()
+    n = 1
+    z = np.zeros(n)
+    ro = np.zeros(n)
+    ro.flags.writeable = False
+    fl, fl_ro = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
+    fl_ro.flags.writeable = False
+    for v in (z, ro):
+        smc_step(z, z, z, v, v, z, np.zeros((6 * n, 2 * n)), np.zeros((8, 2 * n)), 1, np.ones(2))
+        flag_step(v, np.ones((2, n)), fl.copy(), np.zeros((2, n), dtype=np.int64), 0, 0)
+        react_step(v, v, z, fl, z, np.ones((5, n)), 0.0, 0.0, True, np.zeros((3, n)), np.zeros(n, dtype=np.int8))
+    for flags in (fl, fl_ro):
+        bound_step(z, ro, flags, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())
+        bound_step(z, z, flags, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())
+    vectors_ok(z, z, z, z, n)
+    hermite_step(z, z, z, z, z, 0.5, 1.0, np.zeros((3, n)))

@@ -1,0 +1,122 @@
+r"""The sliding mode trajectory-tracking controller of the paper, eqs. (24)–(30), for n joints.
+
+With the tracking error on the *estimated* state :math:`\varsigma = x_d - \hat x`
+(eq. 23) the switching function is (eq. 24)
+
+.. math::
+
+    \hat s = G\varsigma - G\int_0^t (A + K)\varsigma\,d\tau,
+
+and the torque is (eqs. 28–29)
+
+.. math::
+
+    u = M(\hat q)B^+\hat{\mathscr U}_\kappa + C(\hat q,\dot{\hat q})\dot{\hat q} + G(\hat q) + F(\dot{\hat q}),
+    \qquad
+    \hat{\mathscr U}_\kappa = -Ax_d + \dot x_d - \bar L_1(y - C\hat x) - K\varsigma + \hat{\mathscr U}_s,
+
+with :math:`\hat{\mathscr U}_s = \sigma_{30}\,\rho\,\sigma(\hat s)` (eq. 30). Since
+:math:`B^+ = [0\; I_n]` keeps only the last n rows, the torque is one RNEA call,
+``u = rnea(q̂, q̂̇, a) + F(q̂̇)`` with :math:`a = B^+\hat{\mathscr U}_\kappa`.
+
+Sign of eq. (30): the paper prints :math:`\hat{\mathscr U}_s = (-\|\cdot\| - \|\cdot\| - \vartheta)\operatorname{sgn}(\hat s)`,
+but its proof (31)–(32) needs :math:`-\hat{\mathscr U}_s` to be :math:`-\rho\operatorname{sgn}(\hat s)`
+for :math:`\dot V \le -\vartheta\,\hat s^T G\operatorname{sgn}(\hat s)`. nsmo uses the sign the
+proof needs (:math:`\sigma_{30} = +1`, the term then pushes ŝ towards 0);
+``ControllerGains.sign30 = -1`` reproduces the printed sign.
+
+The integral in (24) is accumulated with the rectangle rule at the control period.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .._checks import as_vector, fast_vector, positive_scalar
+from .._numba import all_finite
+from ..design import ControllerGains, state_space
+from ..estimation import Estimate
+from ..switching import switching_code
+from . import _kernels
+
+__all__ = ["SlidingModeController"]
+
+
+class SlidingModeController:
+    """Sliding mode tracking controller on the observer's estimate (eqs. 24–30).
+
+    Args:
+        robot: The :class:`nsmo.Robot`.
+        gains: :class:`nsmo.design.ControllerGains` (``ControllerGains.paper()`` or
+            ``nsmo.design_controller(robot, observer_gains)``).
+        dt: Control period, s.
+    """
+
+    def __init__(self, robot, gains: ControllerGains, dt: float):
+        n = robot.n
+        self.robot = robot
+        self.gains = gains.validate(n)
+        self.dt = positive_scalar(dt, "dt")
+        self.n = n
+        A, _, _ = state_space(n)
+        # The law's matrices and vectors in two buffers (layout in nsmo.control._kernels): few kernel arguments.
+        self._P = np.zeros((6 * n, 2 * n))
+        self._P[:2 * n] = gains.G
+        self._P[2 * n:4 * n] = (A + gains.K) * self.dt
+        self._P[4 * n:5 * n] = gains.K[n:]                          # B⁺K: the rows that reach the torque
+        self._P[5 * n:, :n] = gains.L1[n:]                          # B⁺L̄₁
+        self._V = np.zeros((8, 2 * n))
+        self._V[3, :n] = gains.sign30 * np.asarray(gains.rho, dtype=float)
+        self._V[4, :n], self._V[5, :n] = robot.viscous, robot.coulomb
+        self._kind, inv_eps = switching_code(gains.switching, gains.boundary_layer)
+        self._C = np.array([inv_eps, 1.0 / robot.coulomb_velocity])
+        self._a, self._fric = self._V[6, :n], self._V[7, :n]
+        self._s = self._V[1].view()
+        self._s.flags.writeable = False
+        self._model, self._data = robot.model, robot.model.createData()
+        self._compensate = bool(gains.compensate_disturbance)
+        _kernels.warm_up()
+
+    def reset(self) -> None:
+        """Zero the integral of eq. (24) (call when a new trajectory starts)."""
+        self._V[0:2] = 0.0
+
+    @property
+    def s(self) -> np.ndarray:
+        """The switching function ŝ of eq. (24) at the last update (a read-only view)."""
+        return self._s
+
+    def update(self, t: float, x_d, xdot_d, estimate: Estimate, q_measured) -> np.ndarray:
+        """Torque u of eq. (28) for the desired state x_d = [q_d; q̇_d] and its derivative [q̇_d; q̈_d].
+
+        Args:
+            t: Time, s (for the record; the law is time-invariant).
+            x_d: Desired state (2n,).
+            xdot_d: Its time derivative (2n,).
+            estimate: The observer's :class:`Estimate` at this sample.
+            q_measured: The measured joint positions y (n,).
+
+        Raises:
+            InputError: Wrong sizes or non-finite values (the integral is left as it was).
+        """
+        n = self.n
+        xd = fast_vector(x_d, 2 * n, "x_d")
+        xdd = fast_vector(xdot_d, 2 * n, "xdot_d")
+        y = fast_vector(q_measured, n, "q_measured")
+        qh = fast_vector(estimate.q, n, "estimate.q")
+        vh = fast_vector(estimate.v, n, "estimate.v")
+        if not (all_finite(xd, xdd) and all_finite(y, qh) and all_finite(vh, vh)):
+            for val, size, name in ((x_d, 2 * n, "x_d"), (xdot_d, 2 * n, "xdot_d"), (q_measured, n, "q_measured"),
+                                    (estimate.q, n, "estimate.q"), (estimate.v, n, "estimate.v")):
+                as_vector(val, size, name)                          # raises with the index
+        return self._update(xd[:n], xd[n:], xdd[n:], qh, vh, y, estimate.tau_d)
+
+    def _update(self, qd, vd, ad, qh, vh, y, tau_d) -> np.ndarray:
+        """The law on float vectors of the right size, already checked finite."""
+        # ς = x_d − x̂ (eq. 23), ŝ (eq. 24), a = B⁺Û_κ (eqs. 29–30) and F(q̂̇), in one compiled step.
+        _kernels.smc_step(qd, vd, ad, qh, vh, y, self._P, self._V, self._kind, self._C)
+        u = pin.rnea(self._model, self._data, qh, vh, self._a) + self._fric   # eq. (28)
+        if self._compensate:
+            u -= tau_d
+        return u

@@ -1,0 +1,122 @@
+r"""One period of the protected control loop: observer → protection → controller → torque bounds.
+
+Per sample k, with the encoder reading :math:`y_k` and the nominal reference
+:math:`(q_d, \dot q_d, \ddot q_d)(t_k)`, :meth:`ControlCycle.step`
+
+1. advances the sliding mode observer (eqs. 12–18) with :math:`y_k` and the torque
+   :math:`u_{k-1}` it commanded one period before, giving :math:`\hat q, \dot{\hat q}, \hat\tau_d`;
+2. updates the strong-disturbance flags (Fig. 5) and, when one is up, replaces the
+   reference (Strategy 2, eqs. 37–39) or keeps it (Strategy 1), then blends back
+   (:class:`nsmo.protection.Protection`);
+3. computes the sliding mode torque (eqs. 24–30) on that reference;
+4. bounds it (eqs. 35–36; centred on :math:`G(\hat q)` on arms that carry their weight).
+
+This is the object to run at 1 kHz: one call per sample, Pinocchio's ``Data`` reused,
+every intermediate vector in preallocated buffers, and while no flag is up the
+protection costs one compiled flag update. :func:`nsmo.sim.run_scenario` runs
+exactly this cycle, and it gives the same torques as calling the three objects'
+public methods in turn (``tests/test_cycle.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .._checks import as_vector, positive_scalar
+from ..design import ControllerGains, ObserverGains
+from ..estimation import Estimate, SlidingModeObserver
+from . import _kernels
+from .controller import SlidingModeController
+from .protection import Protection, ProtectionOutput, ProtectionParams
+
+__all__ = ["ControlCycle"]
+
+_ND = np.ndarray
+
+
+class ControlCycle:
+    """The protected control loop of one robot: call :meth:`step` once per control period.
+
+    Args:
+        robot: The :class:`nsmo.Robot`.
+        observer_gains: :class:`~nsmo.design.ObserverGains` (e.g. ``nsmo.design_observer(robot, dt)``).
+        controller_gains: :class:`~nsmo.design.ControllerGains` (e.g. ``nsmo.design_controller(robot, og)``).
+        protection: :class:`~nsmo.protection.ProtectionParams`; ``None`` for the defaults
+            with ``strategy=0`` (flags computed, no reaction).
+        dt: Control period, s.
+
+    Attributes (valid after a step; the arrays are overwritten by the next one, copy to keep):
+        observer, controller, protection: The three parts, for their state and settings.
+        u: The torque commanded at the last step (also the u_{k−1} of the next observer update).
+        u_ctrl: The controller's torque before the bounds.
+        estimate: The observer's :class:`~nsmo.Estimate` (read-only views).
+        reference: The :class:`~nsmo.protection.ProtectionOutput` tracked at the last step.
+    """
+
+    def __init__(self, robot, observer_gains: ObserverGains, controller_gains: ControllerGains,
+                 protection: ProtectionParams | None, dt: float):
+        dt = positive_scalar(dt, "dt")
+        n = robot.n
+        self.robot, self.n, self.dt = robot, n, dt
+        self.observer = SlidingModeObserver(robot, observer_gains, dt)
+        self.controller = SlidingModeController(robot, controller_gains, dt)
+        params = ProtectionParams(n=n, strategy=0) if protection is None else protection
+        self.protection = Protection(params, dt, tau_max=robot.tau_max)
+        self.u = np.zeros(n)
+        self.u_ctrl = np.zeros(n)
+        self.estimate: Estimate = self.observer._estimate_view
+        self.reference: ProtectionOutput | None = None
+        self._gravity = (robot.model, robot.model.createData()) if robot.gravity_loaded else None
+
+    def reset(self) -> None:
+        """Forget the past: the next step restarts the observer at its reading, with u_{k−1} = 0."""
+        self.observer._started = False
+        self.controller.reset()
+        self.protection.reset()
+        self.u = np.zeros(self.n)
+
+    def step(self, y, q_d, v_d, a_d, phi_p=None, u_applied=None) -> np.ndarray:
+        """One control period: the torque to apply now.
+
+        Args:
+            y: Measured joint positions (encoders), rad.
+            q_d, v_d, a_d: The nominal reference and its first two derivatives at this sample.
+            phi_p: Obstacle side per joint if known, or a callable returning it (evaluated only
+                while a flag is up); see :meth:`nsmo.protection.Protection.reference`.
+            u_applied: The torque the drives actually applied over the last period, if it
+                differs from what this cycle commanded (a drive that saturates at its effort
+                limit, a torque measured at the joint). The observer's model needs the torque
+                that acted: fed the command instead, it would read the difference as a
+                disturbance. Default: the last command, :attr:`u`.
+
+        Raises:
+            InputError: A vector of the wrong size or not finite (nothing is changed).
+        """
+        try:    # the kernel's signature admits contiguous float64 vectors only (else TypeError)
+            ok = (type(y) is _ND and type(q_d) is _ND and type(v_d) is _ND and type(a_d) is _ND
+                  and _kernels.vectors_ok(y, q_d, v_d, a_d, self.n))
+        except TypeError:
+            ok = False
+        if not ok:
+            # Not four finite float vectors of length n: convert what can be, raise on the rest.
+            y, q_d, v_d, a_d = (as_vector(val, self.n, name)
+                                for val, name in ((y, "y"), (q_d, "q_d"), (v_d, "v_d"), (a_d, "a_d")))
+        if u_applied is not None:
+            u_applied = as_vector(u_applied, self.n, "u_applied")
+        obs, prot = self.observer, self.protection
+        if obs._started:
+            obs._advance(y, self.u if u_applied is None else u_applied)
+        else:
+            obs.reset(y)
+        est = self.estimate
+        ref = prot.reference(0.0, q_d, v_d, a_d, y, est, phi_p)   # (the reaction does not use the time)
+        if prot.released:
+            self.controller.reset()            # no integral wind-up carried out of the reaction
+        u_ctrl = self.controller._update(ref.q_d, ref.v_d, ref.a_d, est.q, est.v, y, est.tau_d)
+        bias = None
+        if self._gravity is not None and prot.bounding:
+            bias = pin.computeGeneralizedGravity(*self._gravity, est.q)
+        self.u = prot.limit(u_ctrl, est, ref.flags, bias)
+        self.u_ctrl, self.reference = u_ctrl, ref
+        return self.u

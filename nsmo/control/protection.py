@@ -1,0 +1,360 @@
+r"""Protective reaction to strong disturbances (paper Section III.C, eqs. 33–39, Table I, Fig. 5).
+
+Three pieces, used once per control period after the observer:
+
+* :class:`DisturbanceFlag` — per joint, *strong* when :math:`|\hat\tau_{d,i}| > \tau_{s,i}`
+  (Fig. 5's flag), with a debounce time before it rises and a hysteresis band and
+  hold time before it falls.
+* **Strategy 1** (eqs. 35–36, :func:`strategy1_bounds`, :func:`saturate`): the torque is
+  saturated at :math:`u_{\delta,i} = \delta_i e^{-|k_i\hat\tau_{d,i}|}`.
+* **Strategy 2** (eqs. 37–39 and Table I, :func:`table1`, :func:`yield_velocity`): when
+  the obstacle's side :math:`\varphi_{p,i}` is known, the desired trajectory is replaced
+  by :math:`\tilde q_d = q + \int_t^{t+\Delta t}\dot{\tilde q}_d\,dt` with
+  :math:`\dot{\tilde q}_{d,i} = l_{s,i}\dot{\hat q}_i e^{k_{s,i}(|\hat\tau_{d,i}| - \tau_{s,i})}`
+  on strong joints, and the torque is bounded as in Strategy 1. Remark 1: a joint
+  whose estimated velocity is (nearly) zero falls back to Strategy 1.
+
+:class:`Protection` combines them and also returns the robot to the original
+trajectory after the disturbance ends: the reference is a cubic Hermite blend from
+the state at release to the nominal trajectory over ``return_time`` (position and
+velocity continuous, so no step in the reference), with the torque bounds kept
+during the blend (so no torque spike beyond them).
+
+Choices the paper leaves open are parameters of :class:`ProtectionParams`, each
+with a default and the reason for it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from ..errors import ConfigError
+from . import _kernels
+
+__all__ = [
+    "DisturbanceFlag",
+    "Protection",
+    "ProtectionParams",
+    "ProtectionOutput",
+    "saturate",
+    "strategy1_bounds",
+    "table1",
+    "yield_velocity",
+]
+
+PUSH, PULL = "ball pushing", "rope pulling"
+_LABELS = (None, PUSH, PULL)   # the label codes of nsmo.control._kernels.react_step
+
+
+def strategy1_bounds(tau_hat: np.ndarray, delta: np.ndarray, k: np.ndarray) -> np.ndarray:
+    r"""Saturation bounds of eq. (36): :math:`u_{\delta,i} = \delta_i e^{-|k_i\hat\tau_{d,i}|}`."""
+    return delta * np.exp(-np.abs(k * tau_hat))
+
+
+def saturate(u: np.ndarray, bound: np.ndarray) -> np.ndarray:
+    r"""The saturated input ũ of eq. (35): u clipped to :math:`[-u_{\delta,i}, u_{\delta,i}]`."""
+    return np.clip(u, -bound, bound)
+
+
+def table1(phi_p: np.ndarray, tau_hat: np.ndarray, v_hat: np.ndarray, k_s: np.ndarray):
+    r"""Table I: the scaling factors :math:`l_{s,i}`, :math:`k_{s,i}` and the contact label per joint.
+
+    Read row by row, the table says :math:`l_{s,i} = \operatorname{sgn}(\hat\tau_{d,i})\operatorname{sgn}(\dot{\hat q}_i)`
+    and :math:`k_{s,i} = l_{s,i}|k_{s,i}|`, whatever the sign of :math:`\varphi_{p,i}`; the
+    label is "ball pushing" when :math:`\varphi_{p,i}` and :math:`\hat\tau_{d,i}` have the same sign,
+    "rope pulling" otherwise. So :math:`l_{s,i}\dot{\hat q}_i` always points along the
+    disturbance: the arm yields to it, faster the stronger the disturbance when it already
+    moves that way, slower when it moves against it.
+
+    Args:
+        phi_p: Obstacle side per joint (only its sign is used).
+        tau_hat: Reconstructed disturbance torque.
+        v_hat: Estimated joint velocity.
+        k_s: The magnitudes |k_s,i|.
+
+    Returns:
+        (l_s, k_s_signed, labels) with labels a list of "ball pushing"/"rope pulling"
+        (``None`` where a sign is zero).
+    """
+    st, sv, sp = np.sign(tau_hat), np.sign(v_hat), np.sign(phi_p)
+    l_s = st * sv
+    k_signed = l_s * np.abs(k_s)
+    labels = [None if sp[i] == 0 or st[i] == 0 else (PUSH if sp[i] == st[i] else PULL) for i in range(len(st))]
+    return l_s, k_signed, labels
+
+
+def yield_velocity(tau_hat, v_hat, l_s, k_s_signed, tau_s) -> np.ndarray:
+    r"""Eq. (39) on a strong joint: :math:`l_{s,i}\dot{\hat q}_i e^{k_{s,i}(|\hat\tau_{d,i}| - \tau_{s,i})}`.
+
+    The exponent is clipped at 5 (a 150-fold speed-up) so that a huge τ̂ cannot ask for
+    an unbounded velocity.
+    """
+    return l_s * v_hat * np.exp(np.minimum(k_s_signed * (np.abs(tau_hat) - tau_s), 5.0))
+
+
+# ---------------------------------------------------------------------------- parameters
+
+
+def _vec(name, value, n):
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,) or not np.isfinite(arr).all() or np.any(arr < 0):
+        raise ConfigError("protection", name, value, f"a non-negative number or a list of {n} non-negative numbers")
+    return arr
+
+
+@dataclass
+class ProtectionParams:
+    """Parameters of the protective reaction (defaults: the paper's Section IV for 2 joints).
+
+    Attributes:
+        strategy: 0 (off: flags only), 1 (torque bounds, eqs. 35–36) or 2 (trajectory
+            change of eqs. 37–39 plus the bounds).
+        tau_s: Thresholds τ_s,i of Fig. 5 / eq. (39), N m.
+        delta, k: δ_i and k_i of eq. (36).
+        k_s: |k_s,i| of eq. (39) and Table I.
+        delta_t: Δt of eq. (38), s: how far ahead the yielding reference is placed. The paper
+            does not give it; 0.05 s (50 control periods) keeps the reference within a few
+            degrees of the arm at the velocities of Section IV.
+        debounce: Time |τ̂_d,i| must stay above τ_s,i before the flag rises, s (0: at once,
+            as Fig. 5 does).
+        hysteresis: The flag falls only when |τ̂_d,i| < (1 − hysteresis)·τ_s,i ...
+        hold: ... and at least ``hold`` seconds after it rose (no chattering flag).
+        bounds: When the bounds of eq. (36) act: ``"any"`` (on every joint while any joint
+            is strong, since a contact loads several joints at once), ``"flagged"`` (only
+            on strong joints), or ``"always"``. The paper does not say; default ``"any"``.
+            ``"flagged"`` is unsafe on arms whose joints are coupled by gravity: the weak
+            joints keep full authority and fight the bounded strong ones (with it the
+            simulated Panda of ``panda-rope-ball`` diverges 0.36 s after the rope pulls, and
+            UR5 in ``generic-rope-ball`` commands 1.35 times its effort limit;
+            ``python benchmarks/bounds_modes.py``).
+        return_time: Duration of the smooth return to the original trajectory after the
+            last flag falls, s; the bounds rise smoothly to the effort limits during it.
+        v_zero: |q̂̇_i| below which Remark 1 applies (Strategy 1 on that joint), rad/s.
+        phi_p: Obstacle side φ_p,i per joint (only the sign is used). The paper's experiment
+            assumes φ_p,i > 0 for all joints, which is the default. Table I uses it only for
+            the label: the reaction (l_s, k_s) depends on the signs of τ̂ and q̂̇ alone.
+            ``"geometry"``: the simulation computes φ_p from the known obstacle positions
+            (:meth:`nsmo.environment.Environment.obstacle_side`); +1 where none is known.
+    """
+
+    n: int
+    strategy: int = 2
+    tau_s: np.ndarray = None
+    delta: np.ndarray = None
+    k: np.ndarray = None
+    k_s: np.ndarray = None
+    delta_t: float = 0.05
+    debounce: float = 0.0
+    hysteresis: float = 0.2
+    hold: float = 0.05
+    bounds: str = "any"
+    return_time: float = 1.0
+    v_zero: float = 0.01
+    phi_p: np.ndarray | None = field(default=None)
+
+    def __post_init__(self):
+        n = self.n
+        self.tau_s = _vec("tau_s", [0.9, 1.9] if self.tau_s is None and n == 2 else 1.0 if self.tau_s is None else self.tau_s, n)
+        self.delta = _vec("delta", [2.0, 4.0] if self.delta is None and n == 2 else 5.0 if self.delta is None else self.delta, n)
+        self.k = _vec("k", [2.0, 1.1] if self.k is None and n == 2 else 1.0 if self.k is None else self.k, n)
+        self.k_s = _vec("k_s", 1.0 if self.k_s is None else self.k_s, n)
+        if self.strategy not in (0, 1, 2):
+            raise ConfigError("protection", "strategy", self.strategy, "0 (off), 1 (torque bounds) or 2 (trajectory change)")
+        if self.bounds not in ("any", "flagged", "always"):
+            raise ConfigError("protection", "bounds", self.bounds, "'any', 'flagged' or 'always'")
+        for name in ("delta_t", "debounce", "hold", "return_time", "v_zero"):
+            val = getattr(self, name)
+            if not isinstance(val, (int, float)) or not np.isfinite(val) or val < 0:
+                raise ConfigError("protection", name, val, "a finite non-negative number (seconds or rad/s)")
+        if not 0 <= self.hysteresis < 1:
+            raise ConfigError("protection", "hysteresis", self.hysteresis, "a fraction in [0, 1)")
+        self.geometric = isinstance(self.phi_p, str)
+        if self.geometric and self.phi_p != "geometry":
+            raise ConfigError("protection", "phi_p", self.phi_p, "'geometry' or the obstacle side per joint")
+        if self.phi_p is None or self.geometric:
+            self.phi_p = np.ones(n)
+        else:
+            self.phi_p = np.sign(np.broadcast_to(np.asarray(self.phi_p, dtype=float), (n,))).copy()
+        if np.any(self.tau_s <= 0):
+            raise ConfigError("protection", "tau_s", self.tau_s.tolist(), "positive thresholds")
+
+
+# ---------------------------------------------------------------------------- flag
+
+
+class DisturbanceFlag:
+    """Fig. 5's strong/weak flag per joint, with debounce, hysteresis and hold time."""
+
+    def __init__(self, tau_s: np.ndarray, dt: float, *, debounce: float = 0.0, hysteresis: float = 0.2,
+                 hold: float = 0.05):
+        self.tau_s = np.asarray(tau_s, dtype=float)
+        self.release = (1.0 - hysteresis) * self.tau_s
+        self.dt = dt
+        self._on_steps = int(round(debounce / dt))
+        self._hold_steps = int(round(hold / dt))
+        n = len(self.tau_s)
+        self.flags = np.zeros(n, dtype=bool)
+        self.any = False
+        self._F = np.vstack([self.tau_s, self.release])       # thresholds, release levels
+        self._I = np.zeros((2, n), dtype=np.int64)             # samples above τ_s, samples flagged
+
+    def update(self, tau_hat: np.ndarray) -> np.ndarray:
+        """Advance one sample; returns the boolean flags (a view: copy it to keep it)."""
+        self.any = _kernels.flag_step(np.asarray(tau_hat, dtype=float), self._F, self.flags, self._I,
+                                      self._on_steps, self._hold_steps)
+        return self.flags
+
+
+# ---------------------------------------------------------------------------- combined reaction
+
+
+class ProtectionOutput(NamedTuple):
+    """What :meth:`Protection.reference` returns for one control period."""
+
+    q_d: np.ndarray
+    v_d: np.ndarray
+    a_d: np.ndarray
+    flags: np.ndarray
+    mode: str           # "track", "react" or "return"
+    labels: list
+
+
+class Protection:
+    """The protective reaction of Section III.C for n joints.
+
+    Per control period: :meth:`reference` (after the observer, before the controller)
+    gives the reference the controller should track and the flags; :meth:`limit`
+    (after the controller) bounds the torque.
+    """
+
+    def __init__(self, params: ProtectionParams, dt: float, tau_max: np.ndarray | None = None):
+        self.p = params
+        # Where the bounds end up at the end of a return: the effort limits (or 10 δ where none).
+        lim = np.full(params.n, np.inf) if tau_max is None else np.asarray(tau_max, dtype=float)
+        self.tau_max = np.where(np.isfinite(lim), np.maximum(lim, params.delta), 10 * params.delta)
+        self.dt = dt
+        self.flagger = DisturbanceFlag(params.tau_s, dt, debounce=params.debounce, hysteresis=params.hysteresis,
+                                       hold=params.hold)
+        self.mode = "track"
+        self._return_t = 0.0
+        self._return_from = None
+        self._no_bound = np.full(params.n, np.inf)
+        self._no_bound.flags.writeable = False
+        self.bound = self._no_bound
+        self.released = False
+        self._no_labels = [None] * params.n
+        self._no_flags = np.zeros(params.n, dtype=bool)
+        self._no_flags.flags.writeable = False
+        self._R = np.vstack([params.tau_s, np.abs(params.k_s), params.delta, params.k, self.tau_max])
+        self._mask_mode = {"any": 0, "flagged": 1, "always": 2}[params.bounds]
+        self._codes = np.zeros(params.n, dtype=np.int8)
+        self._unused = np.zeros((3, params.n))
+        self._no_bias = np.zeros(params.n)
+
+    def reset(self) -> None:
+        """Back to tracking with every flag down (a new run)."""
+        self.flagger = DisturbanceFlag(self.p.tau_s, self.dt, debounce=self.p.debounce,
+                                       hysteresis=self.p.hysteresis, hold=self.p.hold)
+        self.mode, self._return_t, self._return_from = "track", 0.0, None
+        self.bound, self.released = self._no_bound, False
+
+    @property
+    def bounding(self) -> bool:
+        """Whether :meth:`limit` bounds anything this period (else it returns u as it is)."""
+        return self.p.strategy != 0 and (self.mode != "track" or self.p.bounds != "any")
+
+    def reference(self, t: float, q_d, v_d, a_d, q_meas, estimate, phi_p=None) -> ProtectionOutput:
+        """The reference to track at time t, given the nominal one and the observer's estimate.
+
+        Args:
+            t: Time, s.
+            q_d, v_d, a_d: Nominal reference position, velocity, acceleration.
+            q_meas: Measured joint positions (the q of eq. 38).
+            estimate: The observer's :class:`nsmo.Estimate`.
+            phi_p: Obstacle side per joint if known now (overrides ``params.phi_p``), or a
+                callable returning it (or ``None``), evaluated only when a flag is up.
+        """
+        p = self.p
+        self.flagger.update(estimate.tau_d)
+        strong = self.flagger.any
+        self.released = False
+        if not strong and self.mode == "track":        # the everyday period: nothing to do
+            return ProtectionOutput(q_d, v_d, a_d, self._no_flags, "track", self._no_labels)
+        flags = self.flagger.flags.copy()
+        side = p.phi_p
+        if phi_p is not None and strong:
+            known = phi_p() if callable(phi_p) else phi_p
+            if known is not None:
+                side = np.asarray(known, dtype=float)
+        labels = self._no_labels
+        yielding = strong and p.strategy == 2
+        out = np.empty((3, p.n)) if yielding or self.mode != "track" else None
+        if strong:
+            # Table I (labels where flagged) and, for Strategy 2, eqs. (38)–(39): q̇̃_d held over
+            # [t, t + Δt]. Joints not reacting (weak, or at rest: Remark 1) hold their measured
+            # position with bounded torque, so they do not keep driving into the contact along
+            # the nominal path. (Compiled; table1 and yield_velocity are the same maths in NumPy.)
+            codes = self._codes
+            _kernels.react_step(estimate.tau_d, estimate.v, side, flags, q_meas, self._R, p.v_zero, p.delta_t,
+                                yielding, out if yielding else self._unused, codes)
+            labels = [_LABELS[c] for c in codes]
+        if p.strategy == 0:
+            return ProtectionOutput(q_d, v_d, a_d, flags, "track", labels)
+        if strong:
+            self.mode = "react"
+            if yielding:
+                return ProtectionOutput(out[0], out[1], out[2], flags, "react", labels)
+            return ProtectionOutput(q_d, v_d, a_d, flags, "react", labels)
+        if self.mode == "react":                                     # the last flag just fell
+            self.mode = "return"
+            self.released = True
+            self._return_t = 0.0
+            # Blend from where the arm is (its estimated state), not from the last reaction
+            # reference, which may point away at the yield speed.
+            self._return_from = (estimate.q - q_d, estimate.v - v_d)
+        if self.mode == "return":
+            self._return_t += self.dt
+            s = self._return_s()
+            if s >= 1.0:
+                self.mode = "track"
+            else:
+                _kernels.hermite_step(q_d, v_d, a_d, *self._return_from, s, p.return_time, out)
+                return ProtectionOutput(out[0], out[1], out[2], flags, "return", labels)
+        return ProtectionOutput(q_d, v_d, a_d, flags, "track", labels)
+
+    def _return_s(self) -> float:
+        """Progress s ∈ [0, 1] of the return blend."""
+        T = self.p.return_time
+        return min(self._return_t / T, 1.0) if T > 0 else 1.0
+
+    def limit(self, u: np.ndarray, estimate, flags: np.ndarray, bias: np.ndarray | None = None) -> np.ndarray:
+        """Apply eqs. (35)–(36) where ``params.bounds`` says; records the bounds in :attr:`bound`.
+
+        Args:
+            u: The controller's torque (eq. 28).
+            estimate: The observer's estimate (its τ̂_d sets the bounds).
+            flags: This period's flags.
+            bias: Torque the bounds are centred on, normally the gravity torque G(q̂): on an
+                arm that carries its own weight, saturating the *total* torque at a few N m
+                would drop the arm. The paper's arm has G = 0, where ũ = sat(u) exactly as
+                eq. (35); with a bias, ũ = bias + sat(u − bias).
+        """
+        p = self.p
+        if not self.bounding:
+            self.bound = self._no_bound
+            return u
+        # Eq. (36) on the joints params.bounds selects; during a return the bound rises from u_δ to
+        # the effort limit (smoothstep), handing authority back continuously so the torque never
+        # jumps past the bound in force. Then eq. (35) about the bias. (Compiled; strategy1_bounds
+        # and saturate are the same maths in NumPy.)
+        s_return = self._return_s() if self.mode == "return" else -1.0
+        out, bound = np.empty(p.n), np.empty(p.n)
+        _kernels.bound_step(u, estimate.tau_d, flags, self._no_bias if bias is None else bias, self._R,
+                            self._mask_mode, s_return, out, bound)
+        self.bound = bound
+        return out

@@ -1,0 +1,183 @@
+"""Compiled (numba) inner loops of the sliding mode observer and the momentum observer.
+
+Each kernel does, in one call, the small-vector arithmetic of one step that NumPy would
+spread over a dozen calls of 0.3–1 µs each. The maths is documented where it is used
+(:mod:`nsmo.estimation.observer`, :mod:`nsmo.estimation.momentum`); these functions only
+evaluate it, writing into preallocated buffers whose layouts are given below.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import _numba
+from .._numba import njit, sigma
+
+# ---------------------------------------------------------------------------- observer
+# SlidingModeObserver: V is (15, n) with rows 0 v_guard, 1 u_guard, 2 viscous, 3 Coulomb, 4 rho,
+# 5 the guarded velocity fed to g, 6 g's torque argument, 7 s, 8 y of the last sample, 9 y of
+# this one, 10 q̂, 11 q̂̇, 12 f̂_d, 13 τ̂_d, 14 the guarded u; X is (3, 7n) with rows 0 x̂ (first
+# 3n entries), 1 the next x̂, 2 the work vector [x̂; y_a; Δy; g; u_s]; C holds the scalars
+# (1/v_c, 1/ε, g guard).
+
+@njit(cache=True)
+def _smo_prepare(V, X, inv_cv):
+    """Guarded velocity estimate V[5] and the torque argument of g: V[6] = u − F(V[5])."""
+    n = V.shape[1]
+    for i in range(n):
+        v = min(max(X[0, n + i], -V[0, i]), V[0, i])
+        V[5, i] = v
+        f = V[2, i] * v
+        if V[3, i] != 0.0:
+            f += V[3, i] * math.tanh(v * inv_cv)
+        V[6, i] = V[14, i] - f
+
+
+@njit(cache=True)
+def smo_begin(V, X, y, u, C):
+    """Start a sample with measurement y and torque u: False (and nothing changed) if either is not finite."""
+    n = V.shape[1]
+    for i in range(n):
+        if not (math.isfinite(y[i]) and math.isfinite(u[i])):
+            return False
+    for i in range(n):
+        V[8, i] = V[9, i]
+        V[9, i] = y[i]
+        V[14, i] = min(max(u[i], -V[1, i]), V[1, i])
+    _smo_prepare(V, X, C[0])
+    return True
+
+
+@njit(cache=True)
+def smo_output(V, X, M):
+    """q̂, q̂̇, f̂_d and τ̂_d = M f̂_d (eq. 18) into V[10:14], M given by its upper triangle (as CRBA fills it).
+
+    Returns whether the state and s are finite.
+    """
+    n = V.shape[1]
+    ok = True
+    for i in range(n):
+        V[10, i] = X[0, i]
+        V[11, i] = X[0, n + i]
+        V[12, i] = X[0, 2 * n + i]
+        ok = ok and math.isfinite(X[0, i]) and math.isfinite(X[0, n + i]) and math.isfinite(X[0, 2 * n + i])
+        ok = ok and math.isfinite(V[7, i])
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += (M[i, j] if i <= j else M[j, i]) * X[0, 2 * n + j]
+        V[13, i] = acc
+    return ok
+
+
+@njit(cache=True)
+def smo_update(V, X, W, H, g, M, k, sub, kind, C):
+    """Sub-step k of ``sub``: x̂ ← W [x̂; y_a; Δy; clip(g); u_s], exactly discretized; then the next
+    sub-step's g input, or after the last one the outputs (:func:`smo_output` with M = M(y)).
+
+    The measurement is interpolated, y_a = y0 + k Δy with Δy = (y − y0)/sub (first-order hold);
+    u_s = −rho σ(H (q̂ − y_a)/ε) (eqs. 14–15); V[7] receives s = H (q̂ − y_a). Returns False if
+    the new estimate is not finite.
+    """
+    n = V.shape[1]
+    m = 3 * n
+    inv_eps, g_guard = C[1], C[2]
+    for i in range(m):
+        X[2, i] = X[0, i]
+    for i in range(n):
+        dyi = (V[9, i] - V[8, i]) / sub
+        X[2, m + i] = V[8, i] + k * dyi
+        X[2, m + n + i] = dyi
+        X[2, m + 2 * n + i] = min(max(g[i], -g_guard), g_guard)
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += H[i, j] * (X[0, j] - X[2, m + j])
+        V[7, i] = acc
+        X[2, m + 3 * n + i] = -V[4, i] * sigma(kind, acc * inv_eps)
+    for i in range(m):
+        acc = 0.0
+        for j in range(7 * n):
+            acc += W[i, j] * X[2, j]
+        X[1, i] = acc
+    for i in range(m):
+        X[0, i] = X[1, i]
+    if k + 1 < sub:
+        _smo_prepare(V, X, C[0])
+        return True
+    return smo_output(V, X, M)
+
+
+# ---------------------------------------------------------------------------- momentum observer
+# MomentumObserver: V is (9, n) with rows 0 the last reading, 1 the (filtered) velocity, 2 r,
+# 3 p(0), 4 the integral, 5 K_O, 6 viscous, 7 Coulomb, 8 f_d; L is an n x n work matrix;
+# C holds (dt, α, 1/v_c).
+
+@njit(cache=True)
+def momentum_velocity(V, y, u, C):
+    """Filtered finite difference: q̇ ← q̇ + α ((y − y_prev)/Δt − q̇), y_prev ← y; False (nothing changed) if y or u is not finite."""
+    n = V.shape[1]
+    for i in range(n):
+        if not (math.isfinite(y[i]) and math.isfinite(u[i])):
+            return False
+    for i in range(n):
+        raw = (y[i] - V[0, i]) / C[0]
+        V[1, i] = V[1, i] + C[1] * (raw - V[1, i])
+        V[0, i] = y[i]
+    return True
+
+
+@njit(cache=True)
+def momentum_residual(V, u, Cm, G, M, L, C):
+    """r ← K_O (M q̇ − p(0) − ∫(u + Cᵀq̇ − G − F(q̇) + r)), then f_d = M⁻¹ r (Cholesky; M upper triangle as CRBA fills it)."""
+    n = V.shape[1]
+    dt, inv_cv = C[0], C[2]
+    for i in range(n):
+        v = V[1, i]
+        ctv = 0.0
+        for j in range(n):
+            ctv += Cm[j, i] * V[1, j]
+        f = V[6, i] * v
+        if V[7, i] != 0.0:
+            f += V[7, i] * math.tanh(v * inv_cv)
+        beta = G[i] + f - ctv
+        V[4, i] = V[4, i] + (u[i] - beta + V[2, i]) * dt
+    for i in range(n):
+        p = 0.0
+        for j in range(n):
+            p += (M[i, j] if i <= j else M[j, i]) * V[1, j]
+        V[2, i] = V[5, i] * (p - V[3, i] - V[4, i])
+    # Cholesky M = L Lᵀ, then two triangular solves for f_d.
+    for i in range(n):
+        for j in range(i + 1):
+            acc = M[j, i]
+            for k in range(j):
+                acc -= L[i, k] * L[j, k]
+            L[i, j] = math.sqrt(acc) if i == j else acc / L[j, j]
+    for i in range(n):
+        acc = V[2, i]
+        for k in range(i):
+            acc -= L[i, k] * V[8, k]
+        V[8, i] = acc / L[i, i]
+    for i in range(n - 1, -1, -1):
+        acc = V[8, i]
+        for k in range(i + 1, n):
+            acc -= L[k, i] * V[8, k]
+        V[8, i] = acc / L[i, i]
+
+
+@_numba.once
+def warm_up() -> None:
+    """Compile the observers' kernels (or load them from numba's cache) so the first sample is not slow."""
+    _numba.warm_up()
+    n = 1
+    z, zz = np.zeros(n), np.zeros((n, n))
+    V, X, C = np.ones((15, n)), np.zeros((3, 7 * n)), np.ones(3)
+    smo_begin(V, X, z, z, C)
+    smo_update(V, X, np.zeros((3 * n, 7 * n)), zz, z, zz, 0, 1, 1, C)
+    smo_output(V, X, zz)
+    Vm, Cm = np.ones((9, n)), np.ones(3)
+    momentum_velocity(Vm, z, z, Cm)
+    momentum_residual(Vm, z, zz, z, np.ones((n, n)), zz.copy(), Cm)

@@ -1,0 +1,209 @@
+r"""The sliding mode observer of the paper, eqs. (12), (14), (15) and (18), for n joints.
+
+.. math::
+
+    \bar E\dot{\hat{\bar x}} = \bar A\hat{\bar x} + \bar B g(\hat x, u) + \bar L_f u_s
+        + \bar L(y - \bar C\hat{\bar x}), \qquad \bar L_f = \bar B_f,
+
+    u_s = -\rho\,\sigma(s), \quad s = H\bar C\bar e = H(\hat q - q), \qquad
+    \hat\tau_d = M(q)\hat f_d,
+
+with σ the switching function (``"sign"`` as in eq. 14, or a boundary layer) and
+:math:`g(\hat x, u) = M^{-1}(\hat q)[u - C(\hat q,\dot{\hat q})\dot{\hat q} - G(\hat q) - F(\dot{\hat q})]`
+evaluated by Pinocchio's ABA.
+
+Discretization: the linear part :math:`A_e = \bar E^{-1}(\bar A - \bar L\bar C)` is
+discretized exactly over each (sub-)step h, with the measurement y interpolated
+linearly between the previous and the current sample (first-order hold) and
+g and u_s held over the sub-step (zero-order hold):
+
+.. math::
+
+    \hat{\bar x}^+ = e^{A_e h}\hat{\bar x} + \Gamma_0\,\bar E^{-1}\bar L\,y_a + \Gamma_1\,\bar E^{-1}\bar L\,(y_b - y_a)
+        + \Gamma_0\,\bar E^{-1}(\bar B g + \bar B_f u_s).
+
+Exact discretization keeps the observer stable for any pole magnitude (the
+paper's 1 ms samples with gains in the thousands make forward Euler marginal).
+
+Guards against divergence on finite but absurd input: the velocity fed to g is
+clipped to ``v_guard`` (default 10× the robot's velocity limit, 100 rad/s where it
+has none), the torque to ``u_guard`` (10× the effort limit, 1e4 N m where none),
+and g itself to ±1e6; with a Hurwitz A_e the estimate then stays bounded.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+import scipy.linalg as sla
+
+from .._checks import as_vector, fast_vector, positive_scalar
+from ..design import ObserverGains, check_observer, descriptor_form
+from ..errors import InputError, NsmoError
+from ..switching import switching_code
+from . import _kernels
+
+__all__ = ["Estimate", "SlidingModeObserver", "discretize_foh"]
+
+G_GUARD = 1e6
+
+
+class Estimate(NamedTuple):
+    """What an observer returns at each sample (an immutable record; a NamedTuple because it is
+    made 1000 times a second).
+
+    Attributes:
+        q: Estimated joint positions q̂.
+        v: Estimated joint velocities q̂̇.
+        tau_d: Reconstructed disturbance torque τ̂_d = M(q) f̂_d (eq. 18).
+        f_d: Estimated decoupled disturbance f̂_d = M⁻¹τ̂_d (eq. 6), rad/s².
+        s: Switching variable s = H (q̂ − q) of eq. (15) (zeros for observers without one).
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    tau_d: np.ndarray
+    f_d: np.ndarray
+    s: np.ndarray
+
+
+def discretize_foh(Ae: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""Exact discretization of :math:`\dot x = A_e x + B w(t)` over h.
+
+    Returns :math:`(\Phi, \Gamma_0, \Gamma_1)` with
+    :math:`x(h) = \Phi x(0) + \Gamma_0 w(0) + \Gamma_1 (w(h) - w(0))` for w linear on
+    [0, h] (first-order hold); for w held constant the last term is absent.
+    """
+    nx, m = B.shape
+    F = np.zeros((nx + 2 * m, nx + 2 * m))
+    F[:nx, :nx] = Ae * h
+    F[:nx, nx:nx + m] = B * h
+    F[nx:nx + m, nx + m:] = np.eye(m)
+    E = sla.expm(F)
+    return E[:nx, :nx], E[:nx, nx:nx + m], E[:nx, nx + m:]
+
+
+class SlidingModeObserver:
+    """Sliding mode observer of joint velocities and disturbance torques from joint positions.
+
+    Args:
+        robot: The :class:`nsmo.Robot` whose model gives g(x̂, u) and M(q).
+        gains: :class:`nsmo.design.ObserverGains` (e.g. ``ObserverGains.paper()`` or
+            ``nsmo.design_observer(robot, dt)``).
+        dt: Sample period, s.
+        v_guard, u_guard: Divergence guards (see the module docstring).
+        allow_unstable: Accept a Φ that is not positive definite and a non-Hurwitz error
+            matrix (to reproduce the paper's printed Φ = −36 I, which diverges).
+
+    Raises:
+        DesignError: Φ not positive definite or the error matrix not Hurwitz.
+
+    Call :meth:`update` once per sample with the measured q of this sample and the
+    torque that acted during the sample that just ended. The first call (or
+    :meth:`reset`) starts the estimate at x̂ = [q; 0; 0].
+    """
+
+    def __init__(self, robot, gains: ObserverGains, dt: float, *, v_guard=None, u_guard=None,
+                 allow_unstable: bool = False):
+        n = robot.n
+        self.robot = robot
+        self.gains = gains.validate(n)
+        self.dt = positive_scalar(dt, "dt")
+        self.n = n
+        desc = descriptor_form(n, gains.Phi, require_positive=not allow_unstable)
+        self.descriptor = desc
+        Ae = desc.error_matrix(gains.L)
+        self.poles = np.linalg.eigvals(Ae)
+        if not allow_unstable:
+            check_observer(desc, gains.L)
+        h = self.dt / gains.substeps
+        Einv = desc.E_inv
+        Bl = Einv @ gains.L                        # measurement injection
+        Bw = Einv @ np.hstack([desc.B_bar, desc.Bf_bar])  # [g, u_s] injection (Ē⁻¹B̄ = B̄)
+        Ad, G0y, G1y = discretize_foh(Ae, Bl, h)
+        _, G0w, _ = discretize_foh(Ae, Bw, h)
+        # One matrix for the whole step: x⁺ = W [x; y_a; Δy; g; u_s] (see the module docstring).
+        self._W = np.ascontiguousarray(np.hstack([Ad, G0y, G1y, G0w]))
+        self._sub = gains.substeps
+        self._kind, inv_eps = switching_code(gains.switching, gains.boundary_layer)
+        self._H = np.ascontiguousarray(gains.H, dtype=float)
+        vg = np.where(np.isfinite(robot.v_max), 10 * robot.v_max, 100.0) if v_guard is None else v_guard
+        ug = np.where(np.isfinite(robot.tau_max), 10 * robot.tau_max, 1e4) if u_guard is None else u_guard
+        # Every vector of the step in one buffer (rows as documented in nsmo.estimation._kernels): the
+        # kernels take few arguments and the loop allocates nothing.
+        self._V = np.zeros((15, n))
+        self._V[0], self._V[1] = np.broadcast_to(vg, (n,)), np.broadcast_to(ug, (n,))
+        self._V[2], self._V[3], self._V[4] = robot.viscous, robot.coulomb, gains.rho
+        self._X = np.zeros((3, 7 * n))
+        self._C = np.array([1.0 / robot.coulomb_velocity, inv_eps, G_GUARD])
+        self._model, self._data = robot.model, robot.model.createData()
+        V, X = self._V, self._X
+        self._qhat, self._vh, self._tau, self._yv = X[0, :n], V[5], V[6], V[9]
+        # The estimate as read-only views of the buffer (what the control cycle reads; copied by update).
+        views = [V[i].view() for i in (10, 11, 13, 12, 7)]
+        for w in views:
+            w.flags.writeable = False
+        self._estimate_view = Estimate(*views)
+        self._started = False
+        _kernels.warm_up()
+
+    # ------------------------------------------------------------------ state
+    @property
+    def initialized(self) -> bool:
+        return self._started
+
+    def reset(self, q0) -> Estimate:
+        """Restart the estimate at x̂ = [q0; 0; 0] (f̂_d = 0)."""
+        q0 = as_vector(q0, self.n, "q0")
+        self._X[:] = 0.0
+        self._X[0, :self.n] = q0
+        self._V[8] = self._V[9] = q0
+        self._V[7] = 0.0
+        self._started = True
+        _kernels.smo_output(self._V, self._X, pin.crba(self._model, self._data, q0))
+        return self._copy_estimate()
+
+    @property
+    def state(self) -> np.ndarray:
+        """The augmented estimate [q̂; q̂̇; f̂_d] (a copy)."""
+        if not self._started:
+            raise InputError("observer", "not started: call reset(q0) or update(q, u_prev) first")
+        return self._X[0, :3 * self.n].copy()
+
+    # ------------------------------------------------------------------ one sample
+    def update(self, q, u_prev) -> Estimate:
+        """Advance one sample with the measured joint positions q and the torque of the last sample.
+
+        Raises:
+            InputError: q or u_prev of the wrong size or not finite (the state is left as it was).
+        """
+        n = self.n
+        y = fast_vector(q, n, "q")
+        u = fast_vector(u_prev, n, "u_prev")
+        if not self._started:
+            return self.reset(y)
+        self._advance(y, u)
+        return self._copy_estimate()
+
+    def _advance(self, y: np.ndarray, u: np.ndarray) -> None:
+        """One sample on float vectors of the right size (checked by the caller); the result is in
+        :attr:`_estimate_view`. Raises InputError, state unchanged, if y or u is not finite."""
+        V, X, W, H, C, g_in = self._V, self._X, self._W, self._H, self._C, self._tau
+        if not _kernels.smo_begin(V, X, y, u, C):
+            as_vector(y, self.n, "q"), as_vector(u, self.n, "u_prev")   # raises with the index
+        model, data, qhat, vh, sub, kind = self._model, self._data, self._qhat, self._vh, self._sub, self._kind
+        M = pin.crba(model, data, self._yv)                             # upper triangle of M(q), for eq. (18)
+        for k in range(sub):
+            g = pin.aba(model, data, qhat, vh, g_in)                   # g(x̂, u) of eq. (12)
+            ok = _kernels.smo_update(V, X, W, H, g, M, k, sub, kind, C)
+        if not ok:  # non-finite estimate: only reachable with allow_unstable=True
+            X[0, :3 * self.n] = X[2, :3 * self.n]                       # the last sub-step's start
+            raise NsmoError("observer diverged (non-finite estimate; only possible with allow_unstable=True); "
+                            "state left at the last finite value")
+
+
+    def _copy_estimate(self) -> Estimate:
+        e = self._estimate_view
+        return Estimate(q=e.q.copy(), v=e.v.copy(), tau_d=e.tau_d.copy(), f_d=e.f_d.copy(), s=e.s.copy())

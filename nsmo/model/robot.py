@@ -1,0 +1,417 @@
+r"""Rigid-body model of a fixed-base manipulator, loaded from URDF into Pinocchio.
+
+The model is the paper's eq. (1),
+
+.. math::
+
+    \tau = M(q)\ddot q + C(q, \dot q)\dot q + G(q) + F(\dot q),
+
+with :math:`M` including rotor inertia (armature) on its diagonal, :math:`C`
+in the Christoffel form (so :math:`\dot M - 2C` is skew-symmetric) and
+
+.. math::
+
+    F(\dot q) = F_v \dot q + F_c \tanh(\dot q / v_c),
+
+viscous friction :math:`F_v` (the paper's :math:`c_1, c_2`) plus an optional
+smoothed Coulomb term. Everything a URDF cannot hold (armature, friction that
+overrides ``<dynamics>``, gravity, the end-effector frame, which joints are
+actuated) comes from keyword arguments or from a TOML *sidecar* file next to
+the URDF (``arm.urdf`` + ``arm.toml``); keyword arguments win.
+
+Joint conventions: the actuated joints are the URDF's revolute, continuous and
+prismatic joints, in Pinocchio's (depth-first) order; ``q`` is the vector of
+joint angles/positions (continuous joints are unbounded angles, not cos/sin
+pairs), so ``q`` and ``v`` both have length :attr:`Robot.n`.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from .._checks import as_vector
+from ..errors import ConfigError, MissingMeshWarning, UnknownNameError, UrdfError
+from .sidecar import nonneg, per_joint, read_sidecar
+from .urdf import _ParsedUrdf, parse_urdf, resolve_mesh_path
+
+__all__ = ["Robot"]
+
+DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+
+
+class Robot:
+    """A fixed-base manipulator's dynamics (eq. 1), backed by a Pinocchio model.
+
+    Build one with :meth:`from_urdf` or :func:`nsmo.load_robot`. All array
+    arguments are length-:attr:`n` vectors in :attr:`joint_names` order and are
+    validated (shape, NaN/inf) with an :class:`nsmo.InputError` on failure.
+
+    Attributes:
+        name: Robot name.
+        model: The (reduced) Pinocchio model; ``model.armature`` holds the rotor inertia.
+        data: The Pinocchio data reused by every call (a Robot is not thread-safe).
+        n: Number of actuated joints.
+        joint_names: Actuated joint names, in order.
+        joint_types: ``"revolute"``, ``"continuous"`` or ``"prismatic"`` per joint.
+        q_min, q_max: Position limits (``-inf``/``inf`` for continuous joints).
+        v_max: Velocity limits (``inf`` where the URDF gives none).
+        tau_max: Effort limits (``inf`` where the URDF gives none).
+        viscous: Viscous friction coefficients F_v.
+        coulomb: Coulomb friction levels F_c.
+        coulomb_velocity: Smoothing velocity v_c of the Coulomb term.
+        gravity_vector: Gravity in the world frame (3,).
+        end_effector: Name of the end-effector frame.
+        source: The URDF path the robot came from (``None`` if built from a model).
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        *,
+        name: str | None = None,
+        joint_types: Sequence[str] | None = None,
+        armature: Any = None,
+        viscous: Any = None,
+        coulomb: Any = None,
+        coulomb_velocity: float = 0.01,
+        gravity: Sequence[float] | None = None,
+        end_effector: str | None = None,
+        source: Path | str | None = None,
+        _urdf: _ParsedUrdf | None = None,
+        _package_dirs: Sequence[Path] = (),
+        _locked: tuple[tuple[int, ...], np.ndarray] | None = None,
+    ):
+        if model.nq != model.nv:
+            raise UrdfError(source or model.name, f"model has nq={model.nq} != nv={model.nv}; only 1-DoF joints are supported")
+        origin = source if source is not None else "argument"
+        self.model = model
+        self.n = model.nv
+        self.name = name or model.name
+        self.source = Path(source) if source is not None else None
+        self.joint_names: tuple[str, ...] = tuple(model.names[1:])
+        self.joint_types: tuple[str, ...] = tuple(joint_types) if joint_types is not None else tuple(
+            "prismatic" if model.joints[i].shortname().startswith("JointModelP") else "revolute"
+            for i in range(1, model.njoints)
+        )
+        if self.n == 0:
+            raise UrdfError(origin, "model has no movable joint")
+        model.armature[:] = per_joint(armature, self.joint_names, "armature", origin, np.array(model.armature))
+        self.viscous = per_joint(viscous, self.joint_names, "viscous", origin, np.array(model.damping))
+        self.coulomb = per_joint(coulomb, self.joint_names, "coulomb", origin, np.array(model.friction))
+        self._has_coulomb = bool(self.coulomb.any())  # hot-path shortcut; coulomb is fixed after construction
+        self.coulomb_velocity = nonneg(coulomb_velocity, "coulomb_velocity", origin)
+        if self.coulomb_velocity == 0:
+            raise ConfigError(origin, "coulomb_velocity", coulomb_velocity, "a positive number")
+        g = DEFAULT_GRAVITY if gravity is None else gravity
+        try:
+            g = np.array(g, dtype=float).reshape(3)
+        except (TypeError, ValueError):
+            raise ConfigError(origin, "gravity", gravity, "a list of 3 numbers") from None
+        if not np.isfinite(g).all():
+            raise ConfigError(origin, "gravity", gravity, "3 finite numbers")
+        model.gravity.linear = g
+        self.gravity_vector = g
+        frames = [f.name for f in model.frames]
+        if end_effector is None:
+            end_effector = frames[-1]
+        elif not model.existFrame(end_effector):
+            raise UnknownNameError("frame", end_effector, frames)
+        self.end_effector = end_effector
+        self.q_min = np.array(model.lowerPositionLimit, dtype=float)
+        self.q_max = np.array(model.upperPositionLimit, dtype=float)
+        cont = [i for i, t in enumerate(self.joint_types) if t == "continuous"]
+        self.q_min[cont], self.q_max[cont] = -np.inf, np.inf
+        self.v_max = np.where(np.array(model.velocityLimit) > 0, model.velocityLimit, np.inf)
+        self.tau_max = np.where(np.array(model.effortLimit) > 0, model.effortLimit, np.inf)
+        self.data = model.createData()
+        self._lower = np.tril_indices(self.n, -1)
+        self._urdf = _urdf
+        self._package_dirs = tuple(Path(p) for p in _package_dirs)
+        self._locked = _locked
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | Path,
+        *,
+        joints: Sequence[str] | None = None,
+        locked: Mapping[str, float] | None = None,
+        armature: Any = None,
+        viscous: Any = None,
+        coulomb: Any = None,
+        coulomb_velocity: float | None = None,
+        gravity: Sequence[float] | None = None,
+        end_effector: str | None = None,
+        name: str | None = None,
+        sidecar: bool | str | Path = True,
+        package_dirs: Sequence[str | Path] = (),
+    ) -> "Robot":
+        """Load a manipulator from a URDF file.
+
+        Args:
+            path: The URDF file.
+            joints: Keep only these joints actuated; the others are locked (see ``locked``).
+            locked: Positions of locked joints, ``{name: value}``; default 0 clipped into limits.
+            armature, viscous, coulomb: Per-joint parameters: a number for every
+                joint, a list in joint order, or a ``{joint: value}`` mapping.
+                ``viscous`` and ``coulomb`` default to the URDF's ``<dynamics
+                damping/friction>``; ``armature`` to 0.
+            coulomb_velocity: Smoothing velocity of the Coulomb term (rad/s).
+            gravity: Gravity vector in the world frame; default ``(0, 0, -9.81)``.
+            end_effector: Frame used as end effector; default the chain's last frame.
+            name: Robot name; default the URDF's ``<robot name>``.
+            sidecar: ``True`` reads ``<path stem>.toml`` beside the URDF if it exists,
+                ``False`` ignores it, a path reads that file (which must exist).
+                Keyword arguments override sidecar values.
+            package_dirs: Folders where ``package://`` mesh URIs are resolved.
+
+        Raises:
+            UrdfError: Missing file, malformed XML, no movable joint, floating base.
+            ConfigError: Bad sidecar key or value (unknown key, negative inertia/friction).
+            UnknownNameError: Unknown joint or frame name.
+        """
+        path = Path(path)
+        parsed = parse_urdf(path)
+        side: dict[str, Any] = {}
+        side_src: Any = "argument"
+        if sidecar is True:
+            candidate = path.with_suffix(".toml")
+            if candidate.is_file():
+                side, side_src = read_sidecar(candidate), candidate
+        elif sidecar:
+            side, side_src = read_sidecar(Path(sidecar)), Path(sidecar)
+        params = dict(side)
+        given = dict(joints=joints, locked=locked, armature=armature, viscous=viscous, coulomb=coulomb,
+                     coulomb_velocity=coulomb_velocity, gravity=gravity, end_effector=end_effector, name=name)
+        sources = {k: side_src for k in side}
+        for key, val in given.items():
+            if val is not None:
+                params[key], sources[key] = val, "argument"
+
+        pkg_dirs = [Path(p) for p in package_dirs]
+        missing = [m for m in parsed.meshes if resolve_mesh_path(m, path.parent, pkg_dirs) is None]
+        if missing:
+            warnings.warn(
+                f"{path}: {len(missing)} mesh file(s) not found (dynamics are unaffected; "
+                f"visualization will draw primitives), e.g. {missing[0]}",
+                MissingMeshWarning,
+                stacklevel=2,
+            )
+        try:
+            full = pin.buildModelFromXML(parsed.xml)
+        except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with its own text
+            raise UrdfError(path, f"Pinocchio cannot build a model: {exc}") from None
+        movable = list(full.names[1:])
+        if full.nq != full.nv:
+            raise UrdfError(path, "contains joints with more than one degree of freedom")
+        keep = params.get("joints")
+        lock_pos = params.get("locked") or {}
+        if keep is not None:
+            if not isinstance(keep, (list, tuple)) or not all(isinstance(k, str) for k in keep) or not keep:
+                raise ConfigError(sources.get("joints"), "joints", keep, "a non-empty list of joint names")
+            for k in keep:
+                if k not in movable:
+                    raise UnknownNameError("joint", k, movable)
+        if not isinstance(lock_pos, Mapping):
+            raise ConfigError(sources.get("locked"), "locked", lock_pos, "a {joint = position} table")
+        for k, val in lock_pos.items():
+            if k not in movable:
+                raise UnknownNameError("joint", k, movable)
+            if keep is not None and k in keep:
+                raise ConfigError(sources.get("locked"), f"locked.{k}", val, "a joint that is not also in 'joints'")
+            if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
+                raise ConfigError(sources.get("locked"), f"locked.{k}", val, "a finite number")
+        to_lock = [nm for nm in movable if (keep is not None and nm not in keep) or nm in lock_pos]
+        locked_info = None
+        model = full
+        if to_lock:
+            q_ref = pin.neutral(full)
+            for nm in to_lock:
+                jid = full.getJointId(nm)
+                iq = full.joints[jid].idx_q
+                lo, hi = full.lowerPositionLimit[iq], full.upperPositionLimit[iq]
+                q_ref[iq] = float(np.clip(lock_pos.get(nm, 0.0), lo, hi)) if lo <= hi else lock_pos.get(nm, 0.0)
+            ids = tuple(full.getJointId(nm) for nm in to_lock)
+            if len(ids) == len(movable):
+                raise ConfigError(sources.get("joints", side_src), "joints", keep, "at least one joint left actuated")
+            model = pin.buildReducedModel(full, list(ids), q_ref)
+            locked_info = (ids, q_ref)
+        types = [parsed.joints[nm].type if nm in parsed.joints else "revolute" for nm in model.names[1:]]
+        # URDF <dynamics> values, read by us (Pinocchio's copies are not kept through reduction).
+        names = list(model.names[1:])
+        model.damping[:] = [parsed.joints[nm].damping if nm in parsed.joints else 0.0 for nm in names]
+        model.friction[:] = [parsed.joints[nm].friction if nm in parsed.joints else 0.0 for nm in names]
+
+        def src(key):
+            return sources.get(key, "argument")
+
+        robot = cls.__new__(cls)
+        try:
+            cls.__init__(
+                robot,
+                model,
+                name=params.get("name") or parsed.robot_name,
+                joint_types=types,
+                armature=params.get("armature"),
+                viscous=params.get("viscous"),
+                coulomb=params.get("coulomb"),
+                coulomb_velocity=params.get("coulomb_velocity", 0.01),
+                gravity=params.get("gravity"),
+                end_effector=params.get("end_effector"),
+                source=path,
+                _urdf=parsed,
+                _package_dirs=pkg_dirs,
+                _locked=locked_info,
+            )
+        except ConfigError as exc:
+            # Name where the bad value came from: the sidecar file or a keyword argument.
+            key = exc.key.split(".")[0].split("[")[0]
+            raise ConfigError(src(key), exc.key, exc.value, exc.expected) from None
+        return robot
+
+    # ------------------------------------------------------------------ validation helpers
+    def _q(self, q, name="q") -> np.ndarray:
+        return as_vector(q, self.n, name)
+
+    def frame_id(self, frame: str) -> int:
+        """Pinocchio index of a frame, or :class:`UnknownNameError` listing the frames."""
+        if not isinstance(frame, str) or not self.model.existFrame(frame):
+            raise UnknownNameError("frame", str(frame), [f.name for f in self.model.frames])
+        return self.model.getFrameId(frame)
+
+    def joint_index(self, joint: str) -> int:
+        """Index (0..n-1) of an actuated joint, or :class:`UnknownNameError`."""
+        if joint not in self.joint_names:
+            raise UnknownNameError("joint", joint, self.joint_names)
+        return self.joint_names.index(joint)
+
+    @property
+    def armature(self) -> np.ndarray:
+        """Rotor inertia added to the diagonal of M (copy)."""
+        return np.array(self.model.armature)
+
+    @property
+    def link_names(self) -> tuple[str, ...]:
+        """The link (body frame) moved by each actuated joint, in joint order."""
+        out = []
+        for jid in range(1, self.model.njoints):
+            bodies = [f.name for f in self.model.frames if f.parentJoint == jid and f.type == pin.FrameType.BODY]
+            out.append(bodies[0] if bodies else self.model.names[jid])
+        return tuple(out)
+
+    @property
+    def gravity_loaded(self) -> bool:
+        """Whether gravity loads any joint (G(q) ≠ 0 somewhere); False for the paper's horizontal arm."""
+        if not hasattr(self, "_gravity_loaded"):
+            rng = np.random.default_rng(0)
+            qs = [self.neutral()] + [self.random_configuration(rng) for _ in range(8)]
+            self._gravity_loaded = any(np.abs(self.gravity(q)).max() > 1e-9 for q in qs)
+        return self._gravity_loaded
+
+    def neutral(self) -> np.ndarray:
+        """Zero configuration, clipped into the position limits."""
+        return np.clip(np.zeros(self.n), self.q_min, self.q_max)
+
+    def random_configuration(self, rng: np.random.Generator, margin: float = 0.0) -> np.ndarray:
+        """A uniformly random configuration inside the limits (continuous joints in [-pi, pi])."""
+        lo = np.where(np.isfinite(self.q_min), self.q_min, -np.pi) + margin
+        hi = np.where(np.isfinite(self.q_max), self.q_max, np.pi) - margin
+        return rng.uniform(lo, hi)
+
+    # ------------------------------------------------------------------ dynamics (eq. 1)
+    def mass_matrix(self, q) -> np.ndarray:
+        """Joint-space inertia M(q) of eq. (1), rotor inertia included (symmetric, n x n)."""
+        return self._mass_matrix(self._q(q))
+
+    def _mass_matrix(self, q: np.ndarray, data=None) -> np.ndarray:
+        M = pin.crba(self.model, self.data if data is None else data, q).copy()
+        M[self._lower] = M.T[self._lower]   # CRBA fills the upper triangle
+        return M
+
+    def coriolis_matrix(self, q, v) -> np.ndarray:
+        """C(q, q̇) of eq. (1) in the Christoffel form, so Ṁ − 2C is skew-symmetric."""
+        return pin.computeCoriolisMatrix(self.model, self.data, self._q(q), self._q(v, "v")).copy()
+
+    def gravity(self, q) -> np.ndarray:
+        """Gravity torque G(q) of eq. (1)."""
+        return pin.computeGeneralizedGravity(self.model, self.data, self._q(q)).copy()
+
+    def friction(self, v) -> np.ndarray:
+        """Friction torque F(q̇) = F_v q̇ + F_c tanh(q̇ / v_c)."""
+        return self._friction(self._q(v, "v"))
+
+    def _friction(self, v: np.ndarray) -> np.ndarray:
+        if self._has_coulomb:
+            return self.viscous * v + self.coulomb * np.tanh(v / self.coulomb_velocity)
+        return self.viscous * v
+
+    def nonlinear_effects(self, q, v) -> np.ndarray:
+        """h(q, q̇) = C(q, q̇)q̇ + G(q) + F(q̇), the non-inertial part of eq. (1)."""
+        q, v = self._q(q), self._q(v, "v")
+        return pin.nonLinearEffects(self.model, self.data, q, v) + self._friction(v)
+
+    def forward_dynamics(self, q, v, tau) -> np.ndarray:
+        """q̈ solving M q̈ + C q̇ + G + F = tau (eq. 1), by Pinocchio's ABA."""
+        q, v, tau = self._q(q), self._q(v, "v"), self._q(tau, "tau")
+        return pin.aba(self.model, self.data, q, v, tau - self._friction(v)).copy()
+
+    def inverse_dynamics(self, q, v, a) -> np.ndarray:
+        """tau = M q̈ + C q̇ + G + F (eq. 1), by Pinocchio's RNEA."""
+        q, v, a = self._q(q), self._q(v, "v"), self._q(a, "a")
+        return pin.rnea(self.model, self.data, q, v, a) + self._friction(v)
+
+    def kinetic_energy(self, q, v) -> float:
+        """½ q̇ᵀ M(q) q̇ (rotor inertia included)."""
+        v = self._q(v, "v")
+        return 0.5 * float(v @ self.mass_matrix(q) @ v)
+
+    def potential_energy(self, q) -> float:
+        """Gravitational potential energy of the links."""
+        return float(pin.computePotentialEnergy(self.model, self.data, self._q(q)))
+
+    # ------------------------------------------------------------------ kinematics
+    def _offset(self, offset) -> np.ndarray:
+        return np.zeros(3) if offset is None else as_vector(offset, 3, "offset")
+
+    def frame_position(self, q, frame: str | None = None, offset=None) -> np.ndarray:
+        """World position of a point fixed in ``frame`` (default the end effector).
+
+        Args:
+            q: Joint positions.
+            frame: Frame name; default :attr:`end_effector`.
+            offset: The point in the frame's coordinates (default its origin).
+        """
+        fid = self.frame_id(frame or self.end_effector)
+        q = self._q(q)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        oMf = self.data.oMf[fid]
+        return oMf.translation + oMf.rotation @ self._offset(offset)
+
+    def frame_jacobian(self, q, frame: str | None = None, offset=None) -> np.ndarray:
+        r"""Translational Jacobian J (3 x n) of a point fixed in ``frame``, in world axes.
+
+        The point's world velocity is :math:`\dot p = J(q)\dot q`, so a Cartesian
+        force f applied there acts on the joints as :math:`\tau = J^T f`.
+        """
+        fid = self.frame_id(frame or self.end_effector)
+        q = self._q(q)
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        J6 = pin.getFrameJacobian(self.model, self.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        r = self.data.oMf[fid].rotation @ self._offset(offset)
+        # v_p = v_o + ω × r  =>  J_p = J_lin − [r]× J_ang
+        return J6[:3] - _skew(r) @ J6[3:]
+
+    def __repr__(self) -> str:
+        return f"Robot(name={self.name!r}, n={self.n}, joints={list(self.joint_names)})"
+
+
+def _skew(r: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])

@@ -1,0 +1,77 @@
+"""The TOML sidecar beside a URDF (``arm.urdf`` + ``arm.toml``): what a URDF cannot hold.
+
+Per-joint values are a number for every joint, a list in joint order, or a
+``{joint = value}`` table (:func:`per_joint`).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..errors import ConfigError, UnknownNameError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["SIDECAR_KEYS", "per_joint", "read_sidecar"]
+
+#: Keys accepted in a robot's TOML sidecar (and, for the per-joint ones, as keyword arguments).
+SIDECAR_KEYS: dict[str, str] = {
+    "name": "robot name shown in outputs (string)",
+    "gravity": "gravity vector in the URDF's world frame, m/s^2 (3 numbers); default [0, 0, -9.81]",
+    "end_effector": "name of the frame used as end effector (string); default: the last frame of the chain",
+    "joints": "names of the joints to keep actuated (list of strings); default: every movable joint",
+    "locked": "positions of the joints not kept, {joint = value} in rad or m; default 0 (clipped into limits)",
+    "armature": "rotor inertia added to M's diagonal, kg m^2 (or kg for prismatic joints)",
+    "viscous": "viscous friction coefficient F_v, N m s/rad; default: URDF <dynamics damping>",
+    "coulomb": "Coulomb friction F_c, N m; default: URDF <dynamics friction>",
+    "coulomb_velocity": "velocity v_c of the tanh smoothing of Coulomb friction, rad/s; default 0.01",
+}
+
+
+def read_sidecar(path: Path) -> dict[str, Any]:
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(path, "<file>", str(path), "an existing TOML sidecar file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(path, "<file>", str(path), f"valid TOML ({exc})") from None
+    for key in data:
+        if key not in SIDECAR_KEYS:
+            raise ConfigError(path, key, data[key], "one of the sidecar keys " + ", ".join(SIDECAR_KEYS))
+    return data
+
+
+def per_joint(value: Any, names: Sequence[str], key: str, source: Any, default: np.ndarray) -> np.ndarray:
+    """Turn a scalar, a list in joint order, or a {joint: value} table into a per-joint array."""
+    n = len(names)
+    out = default.astype(float).copy()
+    if value is None:
+        return out
+    if isinstance(value, Mapping):
+        for jname, val in value.items():
+            if jname not in names:
+                raise UnknownNameError("joint", f"{jname}' in '{key}' of '{source}", names)
+            out[names.index(jname)] = nonneg(val, f"{key}.{jname}", source)
+        return out
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return np.full(n, nonneg(value, key, source))
+    if isinstance(value, (list, tuple, np.ndarray)) and len(value) == n:
+        return np.array([nonneg(v, f"{key}[{i}]", source) for i, v in enumerate(value)])
+    raise ConfigError(source, key, value, f"a number, a list of {n} numbers (joints {list(names)}) or a {{joint = number}} table")
+
+
+def nonneg(val: Any, key: str, source: Any) -> float:
+    if isinstance(val, bool) or not isinstance(val, (int, float, np.floating, np.integer)):
+        raise ConfigError(source, key, val, "a non-negative number")
+    if not math.isfinite(val) or val < 0:
+        raise ConfigError(source, key, val, "a finite non-negative number")
+    return float(val)

@@ -1,0 +1,172 @@
+"""Benchmarks behind ``nsmo bench``: speed of the control cycle, and detection quality against the momentum observer.
+
+Speed (wall-clock, so machine-dependent; medians of many repetitions):
+
+* one observer update, one controller update, one whole control cycle (observer +
+  protection + controller + torque bounds, :class:`nsmo.ControlCycle`) in microseconds:
+  while no flag is up (``cycle_us``, and its 99th percentile ``cycle_p99_us``: the jitter
+  a 1 kHz loop sees) and while the protection reacts (``cycle_reacting_us``);
+* in the same process, the Pinocchio calls such a cycle cannot avoid (forward dynamics,
+  mass matrix, nonlinear effects), and the ratio cycle / unavoidable;
+* the real-time factor of ``nsmo run paper-2dof`` (one protected run, simulated seconds
+  per wall second, plant integration and logging included).
+
+Detection quality (deterministic): the paper-2dof scenario is run once per encoder
+setting without protection, with the recommended observer in the loop, and its encoder
+readings and torques are logged; every observer compared then runs on exactly those
+readings and torques. Flags use the scenario's thresholds. Per observer and encoder:
+detection latency per event, false-alarm time, RMS error of τ̂_d, and its standard
+deviation while no event acts (quiet-time noise).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pinocchio as pin
+
+__all__ = ["quality", "realtime_factor", "speed"]
+
+
+def _times_us(fn, repeats: int) -> np.ndarray:
+    for _ in range(min(200, repeats)):
+        fn()
+    ts = np.empty(repeats)
+    clock = time.perf_counter
+    for i in range(repeats):
+        t0 = clock()
+        fn()
+        ts[i] = clock() - t0
+    return ts * 1e6
+
+
+def _median_us(fn, repeats: int) -> float:
+    return float(np.median(_times_us(fn, repeats)))
+
+
+def speed(robots=("paper_2dof", "ur5", "panda"), repeats: int = 5000) -> dict:
+    """Microseconds per observer update, controller update, cycle, and the unavoidable Pinocchio calls."""
+    from ..control import ControlCycle, ProtectionParams
+    from ..design import design_controller, design_observer
+    from ..estimation import MomentumObserver
+    from ..model import load_robot
+
+    out = {}
+    dt = 1e-3
+    for name in robots:
+        robot = load_robot(name)
+        n = robot.n
+        og = design_observer(robot, dt)
+        cg = design_controller(robot, og)
+        # Two cycles: one whose thresholds are never reached (the everyday cycle), one that
+        # reacts at every step (Strategy 2 with Table I and the bounds: the worst case). The
+        # latter is fed a blocked arm: the reference is 0.05 rad away and the reading does not
+        # move, so τ̂_d holds the arm back and the flags stay up.
+        quiet = ControlCycle(robot, og, cg, ProtectionParams(n=n, tau_s=1e9), dt)
+        react = ControlCycle(robot, og, cg, ProtectionParams(n=n, tau_s=1e-9, hold=1e9), dt)
+        obs, ctl = quiet.observer, quiet.controller
+        mom = MomentumObserver(robot, 50.0, dt)
+        rng = np.random.default_rng(0)
+        q = robot.random_configuration(rng, margin=0.1)
+        u = rng.normal(size=n)
+        obs.update(q, u)
+        mom.update(q, u)
+        est = obs.update(q, u)
+        xd, xdd = np.concatenate([q, np.zeros(n)]), np.zeros(2 * n)
+        zeros = np.zeros(n)
+        for _ in range(50):
+            react.step(q, q + 0.05, zeros, zeros)
+        if react.protection.mode != "react":
+            raise RuntimeError(f"{name}: the reacting benchmark cycle does not react")
+        m, d = robot.model, robot.model.createData()
+        v = rng.normal(size=n)
+
+        def unavoidable():
+            pin.aba(m, d, q, v, u)
+            pin.crba(m, d, q)
+            pin.nonLinearEffects(m, d, q, v)
+
+        cycle_ts = _times_us(lambda: quiet.step(q, q, zeros, zeros), repeats)
+        row = {
+            "n": n,
+            "observer_us": _median_us(lambda: obs.update(q, u), repeats),
+            "controller_us": _median_us(lambda: ctl.update(0.0, xd, xdd, est, q), repeats),
+            "momentum_observer_us": _median_us(lambda: mom.update(q, u), repeats),
+            "cycle_us": float(np.median(cycle_ts)),
+            "cycle_p99_us": float(np.percentile(cycle_ts, 99)),
+            "cycle_reacting_us": _median_us(lambda: react.step(q, q + 0.05, zeros, zeros), repeats),
+            "pinocchio_us": _median_us(unavoidable, repeats),
+        }
+        row["ratio"] = row["cycle_us"] / row["pinocchio_us"]
+        out[name] = row
+    return out
+
+
+def realtime_factor() -> float:
+    """Simulated seconds per wall second of one protected ``paper-2dof`` run."""
+    from ..sim import load_scenario, run_scenario
+
+    sc = load_scenario("paper-2dof")
+    log = run_scenario(sc, protected=True)
+    return sc.duration / log.wall_time_s
+
+
+def _replay(observer, y, u):
+    n = y.shape[1]
+    out = np.zeros_like(y)
+    prev = np.zeros(n)
+    for k in range(y.shape[0]):
+        out[k] = observer.update(y[k], prev).tau_d
+        prev = u[k]
+    return out
+
+
+def quality(*, encoders=(2**16, 2**20), noise_std: float = 1e-4, momentum_gains=(20.0, 50.0, 100.0),
+            duration: float | None = None) -> list[dict]:
+    """Rows ``{observer, encoder_counts, noise_std_rad, metric, value}`` (see the module docstring)."""
+    from ..control import DisturbanceFlag, ProtectionParams
+    from ..design import ObserverGains, design_observer
+    from ..estimation import MomentumObserver, SlidingModeObserver
+    from ..sim import load_scenario, run_scenario
+    from .metrics import EVENT_MARGIN_S, WARMUP_S, event_windows
+
+    rows = []
+    for counts in encoders:
+        for noise in (0.0, noise_std):
+            sc = load_scenario("paper-2dof")
+            if duration is not None:
+                sc.duration = duration
+            sc.encoder_counts = counts
+            robot, dt, n = sc.robot, sc.dt, sc.robot.n
+            scenario_gains = sc.observer          # the scenario's observer (ω = 200 rad/s) runs the loop
+            default_gains = design_observer(robot, dt, encoder_resolution=2 * np.pi / counts, noise_std=noise)
+            log = run_scenario(sc, protected=False, encoder_noise=noise)
+            S = log.signals
+            y, u, tau, t = S["y"], S["u"], S["tau_d"], S["t"]
+            pp = ProtectionParams(n=n, **sc.protection)
+            margin = int(round(EVENT_MARGIN_S / dt))
+            wins = [(name, w[0], min(w[1] + margin, len(t) - 1))
+                    for name, w in zip(log.event_names, event_windows(log)) if w is not None]
+            inside = np.zeros(len(t), dtype=bool)
+            for _, a, c in wins:
+                inside[a:c + 1] = True
+            quiet = ~inside & (t >= WARMUP_S)
+            candidates = [
+                ("SMO paper preset", SlidingModeObserver(robot, ObserverGains.paper(n), dt)),
+                (f"SMO {default_gains.name}", SlidingModeObserver(robot, default_gains, dt)),
+                (f"SMO {scenario_gains.name}", SlidingModeObserver(robot, scenario_gains, dt)),
+            ] + [(f"momentum K={k:g}", MomentumObserver(robot, k, dt)) for k in momentum_gains]
+            for name, obs in candidates:
+                est = _replay(obs, y, u)
+                flag = DisturbanceFlag(pp.tau_s, dt, debounce=pp.debounce, hysteresis=pp.hysteresis, hold=pp.hold)
+                flags = np.array([flag.update(e).any() for e in est])
+                base = {"observer": name, "encoder_counts": int(counts), "noise_std_rad": noise}
+                for event, a, c in wins:
+                    hit = np.nonzero(flags[a:c + 1])[0]
+                    rows.append({**base, "metric": f"latency_ms:{event}",
+                                 "value": float(hit[0] * dt * 1e3) if len(hit) else None})
+                rows.append({**base, "metric": "false_alarm_s", "value": float((flags & quiet).sum() * dt)})
+                rows.append({**base, "metric": "tau_d_rms_Nm", "value": float(np.sqrt(((est - tau)[t >= WARMUP_S] ** 2).mean()))})
+                rows.append({**base, "metric": "quiet_std_Nm", "value": float(est[quiet].std(axis=0).max())})
+    return rows

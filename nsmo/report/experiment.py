@@ -1,0 +1,105 @@
+"""A scenario run twice (with and without protection) and its outputs written to a folder.
+
+Outputs, written atomically (into a temporary folder beside the target, then moved
+in file by file, so an interrupted run leaves no half-written file):
+
+* ``metrics.json`` — see :mod:`nsmo.metrics`;
+* ``log.npz`` — every signal of Figs. 3–7 against time, both runs, keys
+  ``protected/<signal>`` and ``unprotected/<signal>`` (signals listed in
+  :class:`nsmo.sim.RunLog`), plus ``event_names``, ``event_kinds``, ``joint_names``;
+* ``fig3_state.png`` … ``fig7_trajectory.png`` — the paper's figures.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..control import ProtectionParams
+from ..errors import NsmoError
+from ..sim import run_scenario
+from .metrics import scenario_metrics
+
+__all__ = ["run_experiment", "summary_table"]
+
+
+def _write_npz(path: Path, protected, unprotected, joint_names) -> None:
+    arrays = {}
+    for tag, log in (("protected", protected), ("unprotected", unprotected)):
+        for k, v in log.signals.items():
+            arrays[f"{tag}/{k}"] = v
+        arrays[f"{tag}/label"] = np.array([lab or "" for lab in log.labels])
+    arrays["event_names"] = np.array(protected.event_names)
+    arrays["event_kinds"] = np.array(protected.event_kinds)
+    arrays["joint_names"] = np.array(joint_names)
+    np.savez_compressed(path, **arrays)
+
+
+def run_experiment(scenario, out_dir: str | Path | None = None, *, extra_outputs=None) -> tuple[dict, tuple]:
+    """Run ``scenario`` protected and unprotected; write the outputs if ``out_dir`` is given.
+
+    Args:
+        scenario: A :class:`nsmo.sim.Scenario`.
+        out_dir: Folder for the outputs (created if needed; existing files of the same names
+            are replaced).
+        extra_outputs: Optional callable ``(tmp_dir, protected_log, unprotected_log, metrics)``
+            that writes more files into the temporary folder (e.g. the meshcat replay).
+
+    Returns:
+        (metrics dict, (protected log, unprotected log))
+    """
+    from .plots import plot_all
+
+    n = scenario.robot.n
+    tau_s = ProtectionParams(n=n, **scenario.protection).tau_s
+    protected = run_scenario(scenario, protected=True)
+    unprotected = run_scenario(scenario, protected=False)
+    metrics = scenario_metrics(scenario, protected, unprotected, tau_s)
+    if out_dir is not None:
+        out = Path(out_dir)
+        if out.exists() and not out.is_dir():
+            raise NsmoError(f"--out {out}: exists and is not a folder")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=".nsmo-", dir=out.parent))
+        try:
+            (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2))
+            _write_npz(tmp / "log.npz", protected, unprotected, scenario.robot.joint_names)
+            plot_all(protected, unprotected, metrics, tmp, scenario.robot.joint_names)
+            if extra_outputs is not None:
+                extra_outputs(tmp, protected, unprotected, metrics)
+            out.mkdir(exist_ok=True)
+            for f in tmp.iterdir():
+                os.replace(f, out / f.name)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+    return metrics, (protected, unprotected)
+
+
+def summary_table(metrics: dict) -> str:
+    """A plain-text table of the events and the run-level figures of both runs."""
+    P, U = metrics["runs"]["protected"], metrics["runs"]["unprotected"]
+    lines = [f"scenario {metrics['scenario']} on {metrics['robot']}, {metrics['duration']:g} s, "
+             f"tau_s = {metrics['tau_s']} N m", ""]
+    hdr = f"{'event':16s} {'kind':6s} {'onset s':>8s} {'detected':>8s} {'latency ms':>10s} {'label':14s} " \
+          f"{'peak unprot.':>12s} {'peak prot.':>11s} {'ratio':>6s}"
+    lines += [hdr, "-" * len(hdr)]
+    for ep, eu in zip(P["events"], U["events"]):
+        unit = "N m" if ep["kind"] == "torque" else "N"
+        lat = "-" if ep["latency_s"] is None else f"{ep['latency_s'] * 1e3:.0f}"
+        ratio = "-" if not eu["peak_force_N"] else f"{ep['peak_force_N'] / eu['peak_force_N']:.2f}"
+        onset = "-" if ep["start"] is None else f"{ep['start']:.3f}"
+        lines.append(f"{ep['name'][:16]:16s} {ep['kind']:6s} {onset:>8s} {str(ep['detected']):>8s} {lat:>10s} "
+                     f"{(ep['label'] or '-'):14s} {eu['peak_force_N']:9.2f} {unit:3s}{ep['peak_force_N']:8.2f} {unit:3s}"
+                     f"{ratio:>6s}")
+    lines.append("")
+    for tag, r in (("protected", P), ("unprotected", U)):
+        tr = "-" if r["tracking_rms_weak"] is None else str(np.round(r["tracking_rms_weak"], 4).tolist())
+        lines.append(f"{tag:12s} false alarms {r['false_alarm_s']:.3f} s   rms tau_d err "
+                     f"{np.round(r['rms']['tau_d'], 3).tolist()} N m   rms v err {np.round(r['rms']['v'], 4).tolist()} rad/s"
+                     f"   tracking rms (weak) {tr} rad   real-time factor {r['realtime_factor']:.1f}")
+    return "\n".join(lines)

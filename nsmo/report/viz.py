@@ -1,0 +1,405 @@
+"""Meshcat views of a robot and of a run: a live viewer, and a self-contained HTML replay.
+
+* :func:`show_configuration` — one configuration in a live meshcat viewer (notebooks:
+  ``vis.jupyter_cell()``).
+* :func:`live_replay` — a run streamed to a live viewer at a chosen playback speed
+  (starts meshcat's local server and prints its URL).
+* :func:`write_replay_html` — the run as one HTML file that opens in a browser with
+  no server and no network: meshcat's viewer script and every drawing command are
+  inlined. Open ``replay.html#t=3.2`` to start paused at t = 3.2 s.
+
+The scene: the robot (its URDF meshes where they exist, primitives otherwise,
+through Pinocchio's meshcat visualizer), the nominal reference pose as a
+translucent ghost (capsules between the joints), each rope as a line coloured by its tension (grey slack → red at
+the run's peak), each ball, and an arrow along the axis of each joint while its
+disturbance flag is up, its length proportional to |τ̂_d|.
+
+Nothing here runs unless asked: importing :mod:`nsmo` starts no server and opens no port.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import time
+import warnings
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ..model.urdf import resolve_mesh_path
+
+__all__ = ["SceneRecorder", "live_replay", "replay_html", "show_configuration", "write_replay_html"]
+
+GHOST_RGBA = [0.35, 0.65, 1.0, 0.25]
+ARROW_RGB = (0.9, 0.1, 0.1)
+BALL_RGB = 0xF08C1E
+ARROW_M_PER_NM = 0.05
+
+
+class SceneRecorder:
+    """A stand-in for meshcat's server connection that keeps the drawing commands in order.
+
+    ``meshcat.Visualizer(window=SceneRecorder())`` draws nothing and opens no port;
+    :meth:`html` then writes the scene as a self-contained page.
+    """
+
+    def __init__(self):
+        self.commands: list[bytes] = []
+
+    def send(self, command) -> None:
+        import umsgpack
+
+        self.commands.append(umsgpack.packb(command.lower()))
+
+    def html(self, title: str = "nsmo replay", overlay: str = "") -> str:
+        """The page: meshcat's viewer script inlined, then every command, decoded synchronously."""
+        import meshcat
+
+        js = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
+        blobs = ",\n".join(f'"{base64.b64encode(c).decode("ascii")}"' for c in self.commands)
+        return f"""<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>{html.escape(title)}</title>
+<style>body {{margin: 0;}} #meshcat-pane {{width: 100vw; height: 100vh; overflow: hidden;}}
+#nsmo-overlay {{position: absolute; left: 8px; top: 6px; font: 13px sans-serif; color: #fff;
+  text-shadow: 0 0 3px #000; pointer-events: none; white-space: pre;}}</style></head>
+<body><div id="meshcat-pane"></div><div id="nsmo-overlay">{html.escape(overlay)}</div>
+<script>{js}</script>
+<script>
+var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+var NSMO_COMMANDS = [
+{blobs}
+];
+for (const b of NSMO_COMMANDS) {{
+  viewer.handle_command_bytearray(Uint8Array.from(atob(b), c => c.charCodeAt(0)));
+}}
+// replay.html#t=SECONDS opens paused at that time (used by the tests, handy for links).
+var m = /t=([0-9.]+)/.exec(window.location.hash);
+if (m) {{ viewer.animator.pause(); viewer.animator.seek(parseFloat(m[1])); }}
+window.nsmoReady = true;
+</script></body></html>
+"""
+
+
+# ---------------------------------------------------------------------------- geometry of the robot
+
+
+def _visual_models(robot):
+    """Pinocchio model and visual GeometryModel matching ``robot.model`` (locked joints included).
+
+    Meshes that cannot be found are left out (a warning says how many); a robot left
+    with no visual geometry gets capsules between its joint origins.
+    """
+    parsed = robot._urdf
+    if parsed is None:
+        return robot.model, _primitive_geometry(robot.model)
+    urdf_dir = robot.source.parent if robot.source is not None else None
+    pkg = [str(p) for p in robot._package_dirs] + ([str(urdf_dir)] if urdf_dir else [])
+    root = ET.fromstring(parsed.xml)
+    dropped = 0
+    for link in root.iter("link"):
+        for vis in list(link.findall("visual")):
+            mesh = vis.find("geometry/mesh")
+            if mesh is None:
+                continue
+            path = resolve_mesh_path(mesh.get("filename", ""), urdf_dir, robot._package_dirs)
+            if path is None:
+                link.remove(vis)
+                dropped += 1
+            else:
+                mesh.set("filename", str(path))
+    if dropped:
+        warnings.warn(f"{robot.name}: {dropped} visual mesh(es) not found, drawn without them", stacklevel=3)
+    xml = ET.tostring(root, encoding="unicode")
+    full = pin.buildModelFromXML(xml)
+    geom = pin.buildGeomFromUrdfString(full, xml, pin.GeometryType.VISUAL, package_dirs=pkg)
+    model = full
+    if robot._locked is not None:
+        ids, q_ref = robot._locked
+        model, geom = pin.buildReducedModel(full, geom, list(ids), q_ref)
+    if len(geom.geometryObjects) == 0:
+        geom = _primitive_geometry(model)
+    return model, geom
+
+
+def _primitive_geometry(model) -> "pin.GeometryModel":
+    """Capsules from each joint to its child joints."""
+    try:
+        import coal as hppfcl  # Pinocchio >= 3.4 ships hpp-fcl as "coal"
+    except ImportError:  # pragma: no cover
+        import hppfcl
+
+    geom = pin.GeometryModel()
+    for j in range(1, model.njoints):
+        children = [c for c in range(1, model.njoints) if model.parents[c] == j]
+        for c in children or [None]:
+            end = model.jointPlacements[c].translation if c is not None else np.array([0.0, 0.0, 0.05])
+            length = float(np.linalg.norm(end))
+            if length < 1e-6:
+                continue
+            axis = end / length
+            z = np.array([0.0, 0.0, 1.0])
+            v = np.cross(z, axis)
+            R = np.eye(3) if np.linalg.norm(v) < 1e-9 else pin.exp3(v / np.linalg.norm(v) * np.arccos(np.clip(z @ axis, -1, 1)))
+            obj = pin.GeometryObject(f"link{j}_{c}", j, pin.SE3(R, end / 2), hppfcl.Capsule(0.02, length))
+            obj.meshColor = np.array([0.6, 0.6, 0.65, 1.0])
+            geom.addGeometryObject(obj)
+    return geom
+
+
+def _scene_scale(model) -> float:
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    reach = max([float(np.linalg.norm(f.translation)) for f in data.oMf] + [0.2])
+    return 1.1 * reach + 0.1
+
+
+class _Scene:
+    """The drawable objects of a run on one meshcat visualizer (live or recording)."""
+
+    def __init__(self, robot, vis, *, ghost: bool = True, n_ropes: int = 0, n_balls: int = 0,
+                 ball_radius=(), camera: bool = True):
+        import meshcat.geometry as g
+        from pinocchio.visualize import MeshcatVisualizer
+
+        self.vis = vis
+        self.robot = robot
+        model, geom = _visual_models(robot)
+        self.model = model
+        self.viz = MeshcatVisualizer(model, geom, geom)
+        self.viz.initViewer(viewer=vis)
+        self.viz.loadViewerModel(rootNodeName="robot")
+        self.ghost = None
+        if ghost:
+            # Capsules, not the meshes: a ghost needs the pose, not the detail, and meshes would
+            # double the size of an HTML replay.
+            gg = _primitive_geometry(model)
+            self.ghost = MeshcatVisualizer(model, gg, gg)
+            self.ghost.initViewer(viewer=vis)
+            self.ghost.loadViewerModel(rootNodeName="ghost", visual_color=GHOST_RGBA, collision_color=GHOST_RGBA)
+        self.data = model.createData()
+        for k in range(n_ropes):
+            vis[f"rope{k}"].set_object(g.Cylinder(1.0, 0.005), g.MeshLambertMaterial(color=0x888888))
+        for k in range(n_balls):
+            r = ball_radius[k] if k < len(ball_radius) else 0.04
+            vis[f"ball{k}"].set_object(g.Sphere(r), g.MeshLambertMaterial(color=BALL_RGB))
+        for i in range(robot.n):
+            vis[f"disturbance/joint{i}/shaft"].set_object(g.Cylinder(1.0, 0.008), g.MeshLambertMaterial(color=0xE01818))
+        if camera:
+            # The camera node is in meshcat's y-up frame: world (x, y, z) is (x, -z, y) there.
+            s = _scene_scale(model)
+            vis["/Cameras/default/rotated/<object>"].set_property("position", [0.55 * s, 0.85 * s, 0.75 * s])
+            vis["/Axes"].set_property("visible", False)
+        self._axis_cache = None
+
+    # -- one frame
+    def joint_axes(self, q):
+        """World position and axis of every actuated joint at q."""
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        pos, axes = [], []
+        for j in range(1, model.njoints):
+            iv = model.joints[j].idx_v
+            col = data.J[:, iv]
+            ax = col[3:] if np.linalg.norm(col[3:]) > 1e-9 else col[:3]
+            axes.append(ax / max(np.linalg.norm(ax), 1e-12))
+            pos.append(data.oMi[j].translation.copy())
+        return pos, axes
+
+    def draw(self, target, q, q_ghost=None, ropes=(), balls=(), arrows=None):
+        """Send one frame to ``target`` (the visualizer, or an animation frame of it).
+
+        Args:
+            q: Robot configuration.
+            q_ghost: Reference configuration for the ghost.
+            ropes: (tie point, anchor, colour rgb, visible) per rope.
+            balls: (centre, visible) per ball.
+            arrows: τ̂_d per joint where flagged (0 where not).
+        """
+        self.viz.viewer = target
+        self.viz.display(q)
+        if self.ghost is not None and q_ghost is not None:
+            self.ghost.viewer = target
+            self.ghost.display(q_ghost)
+        for k, (a, b, rgb, visible) in enumerate(ropes):
+            node = target[f"rope{k}"]
+            length = float(np.linalg.norm(b - a)) if visible else 0.0
+            node.set_transform(_cylinder_pose(a, b))
+            _set_scale(node, [1.0, max(length, 1e-4), 1.0])
+            _set_visible(node, bool(visible))
+            _set_color(node["<object>"], rgb)
+        for k, (c, visible) in enumerate(balls):
+            node = target[f"ball{k}"]
+            node.set_transform(_translation(c if visible else np.zeros(3)))
+            _set_visible(node, bool(visible))
+        if arrows is not None:
+            pos, axes = self.joint_axes(q)
+            for i, tau in enumerate(arrows):
+                node = target[f"disturbance/joint{i}"]
+                length = ARROW_M_PER_NM * abs(float(tau))
+                tip = pos[i] + np.sign(tau) * axes[i] * max(length, 1e-4)
+                node.set_transform(_cylinder_pose(pos[i], tip))
+                _set_scale(node, [1.0, max(length, 1e-4), 1.0])
+                _set_visible(node, tau != 0)
+
+
+def _translation(p):
+    T = np.eye(4)
+    T[:3, 3] = p
+    return T
+
+
+def _cylinder_pose(a, b):
+    """Pose of a unit-height meshcat cylinder (axis y) centred between a and b, pointing a → b."""
+    d = np.asarray(b, float) - np.asarray(a, float)
+    n = float(np.linalg.norm(d))
+    y = np.array([0.0, 1.0, 0.0])
+    R = np.eye(3)
+    if n > 1e-9:
+        u = d / n
+        v = np.cross(y, u)
+        s, c = float(np.linalg.norm(v)), float(y @ u)
+        if s > 1e-9:
+            R = pin.exp3(v / s * np.arctan2(s, c))
+        elif c < 0:
+            R = np.diag([1.0, -1.0, -1.0])
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = (np.asarray(a, float) + np.asarray(b, float)) / 2
+    return T
+
+
+def _is_frame(node) -> bool:
+    return type(node).__name__ == "AnimationFrameVisualizer"
+
+
+def _set_scale(node, s):
+    if _is_frame(node):
+        node.set_property("scale", "vector3", list(map(float, s)))
+    else:
+        node.set_property("scale", list(map(float, s)))
+
+
+def _set_visible(node, visible: bool):
+    if _is_frame(node):
+        node.set_property("visible", "boolean", bool(visible))
+    else:
+        node.set_property("visible", bool(visible))
+
+
+def _set_color(node, rgb):
+    if _is_frame(node):
+        node.set_property("material.color", "color", [float(x) for x in rgb])
+    else:
+        node.set_property("color", [float(x) for x in rgb] + [1.0])
+
+
+# ---------------------------------------------------------------------------- runs
+
+
+def _frames(log, fps: float):
+    t = log.signals["t"]
+    step = max(1, int(round(1.0 / (fps * (t[1] - t[0]))))) if len(t) > 1 else 1
+    return np.arange(0, len(t), step)
+
+
+def _run_scene(robot, log, vis, **kw):
+    kinds = log.event_kinds
+    return _Scene(robot, vis, n_ropes=kinds.count("rope"), n_balls=kinds.count("ball"), **kw)
+
+
+def _frame_args(log, k, peak_tension):
+    S = log.signals
+    ropes, balls = [], []
+    for j, kind in enumerate(log.event_kinds):
+        a, b = S["event_a"][k, j], S["event_b"][k, j]
+        visible = bool(np.isfinite(a).all())
+        if kind == "rope":
+            f = S["force"][k, j] / peak_tension[j] if peak_tension[j] > 0 else 0.0
+            rgb = (0.55 + 0.45 * f, 0.55 * (1 - f), 0.55 * (1 - f))
+            ropes.append((np.nan_to_num(a), np.nan_to_num(b), rgb, visible))
+        elif kind == "ball":
+            balls.append((np.nan_to_num(a), visible))
+    arrows = np.where(S["flags"][k], S["tau_d_hat"][k], 0.0)
+    return dict(q=S["q"][k], q_ghost=S["q_ref"][k], ropes=ropes, balls=balls, arrows=arrows)
+
+
+def _animate(scene, vis, log, fps: float, peak) -> None:
+    """Record every frame of the run into a meshcat animation on ``vis`` (scrubbable in the viewer)."""
+    from meshcat.animation import Animation
+
+    anim = Animation(default_framerate=fps)
+    for i, k in enumerate(_frames(log, fps)):
+        with anim.at_frame(vis, i) as fv:
+            scene.draw(fv, **_frame_args(log, k, peak))
+    scene.viz.viewer = vis
+    if scene.ghost is not None:
+        scene.ghost.viewer = vis
+    vis.set_animation(anim, play=True, repetitions=1)
+
+
+def replay_html(robot, log, *, fps: float = 40.0, title: str | None = None, ball_radii=()) -> str:
+    """The HTML replay of a run (see :func:`write_replay_html`); ``ball_radii`` in event order."""
+    import meshcat
+
+    rec = SceneRecorder()
+    vis = meshcat.Visualizer(window=rec)
+    scene = _run_scene(robot, log, vis, ball_radius=list(ball_radii))
+    peak = log.signals["force"].max(axis=0)
+    scene.draw(vis, **_frame_args(log, 0, peak))
+    _animate(scene, vis, log, fps, peak)
+    t = log.signals["t"]
+    label = title or f"{log.scenario} ({'protected' if log.protected else 'unprotected'})"
+    overlay = (f"{label} — {t[-1]:.1f} s at {fps:g} frames/s; ghost: reference, red arrows: flagged joints' "
+               "disturbance, rope colour: tension\nplay/seek: Open Controls → Animations")
+    return rec.html(title=label, overlay=overlay)
+
+
+def write_replay_html(robot, log, path: str | Path, **kw) -> Path:
+    """Write the self-contained HTML replay of ``log`` (a :class:`nsmo.simulation.RunLog`) to ``path``."""
+    path = Path(path)
+    text = replay_html(robot, log, **kw)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+    return path
+
+
+def live_replay(robot, log, *, speed: float = 1.0, fps: float = 40.0, vis=None, ball_radii=(), hold: bool = True):
+    """Stream a run to a live meshcat viewer at ``speed`` × real time; returns the visualizer.
+
+    Starts meshcat's local server (its URL is printed) unless ``vis`` is given. After the
+    stream the run stays in the viewer as an animation (Open Controls → Animations); with
+    ``hold`` and an interactive terminal, the server is kept until Enter is pressed.
+    """
+    import sys
+
+    import meshcat
+
+    vis = vis or meshcat.Visualizer()
+    print(f"meshcat viewer: {vis.url()}", flush=True)
+    scene = _run_scene(robot, log, vis, ball_radius=list(ball_radii))
+    peak = log.signals["force"].max(axis=0)
+    t = log.signals["t"]
+    start = time.perf_counter()
+    for k in _frames(log, fps):
+        delay = t[k] / speed - (time.perf_counter() - start)
+        if delay > 0:
+            time.sleep(delay)
+        scene.draw(vis, **_frame_args(log, k, peak))
+    _animate(scene, vis, log, fps, peak)
+    if hold and sys.stdin is not None and sys.stdin.isatty():
+        input("run streamed; press Enter to close the viewer ")
+    return vis
+
+
+def show_configuration(robot, q=None, *, vis=None):
+    """Draw one configuration (default q = 0) in a live viewer; returns the meshcat visualizer."""
+    import meshcat
+
+    vis = vis or meshcat.Visualizer()
+    scene = _Scene(robot, vis, ghost=False)
+    scene.draw(vis, q=robot.neutral() if q is None else robot._q(q))
+    return vis

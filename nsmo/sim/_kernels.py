@@ -1,0 +1,201 @@
+"""Compiled (numba) inner loops of the simulated plant and its environment.
+
+The maths is documented where it is used (:mod:`nsmo.sim.plant`,
+:mod:`nsmo.sim.environment`); these functions only evaluate it, writing into
+preallocated buffers whose layouts are given below.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import _numba
+from .._numba import njit
+
+# ---------------------------------------------------------------------------- environment
+# A frame's rotation R, origin p and 6 x n Jacobian J6 (LOCAL_WORLD_ALIGNED, from Pinocchio) give
+# a point's position, velocity and 3 x n Jacobian.
+
+@njit(cache=True)
+def same(a, b):
+    """True if the vectors a and b are equal entry by entry."""
+    for i in range(a.shape[0]):
+        if a[i] != b[i]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def point_jacobian(R, p, J6, offset, v, out_p, out_pdot, J):
+    """The point p + R offset: world position, velocity J v and J = J_lin − [r]× J_ang (r = R offset)."""
+    n = J6.shape[1]
+    r = np.empty(3)
+    for k in range(3):
+        r[k] = R[k, 0] * offset[0] + R[k, 1] * offset[1] + R[k, 2] * offset[2]
+        out_p[k] = p[k] + r[k]
+    for j in range(n):
+        wx, wy, wz = J6[3, j], J6[4, j], J6[5, j]
+        J[0, j] = J6[0, j] - (r[1] * wz - r[2] * wy)
+        J[1, j] = J6[1, j] - (r[2] * wx - r[0] * wz)
+        J[2, j] = J6[2, j] - (r[0] * wy - r[1] * wx)
+    for k in range(3):
+        acc = 0.0
+        for j in range(n):
+            acc += J[k, j] * v[j]
+        out_pdot[k] = acc
+
+
+@njit(cache=True)
+def rope_force(R, p, J6, offset, v, anchor, length, stiffness, damping, tau):
+    """A rope from the point to the anchor: tension max(k (ℓ − ℓ₀) − c ṗ·û, 0) and tau = Jᵀ(tension û);
+    returns the tension, or −1 (tau untouched) while the rope is slack."""
+    n = J6.shape[1]
+    P, pdot, J = np.empty(3), np.empty(3), np.empty((3, n))
+    point_jacobian(R, p, J6, offset, v, P, pdot, J)
+    d = anchor - P
+    ell = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+    if ell <= length or ell == 0.0:
+        return -1.0
+    u = d / ell
+    tension = max(stiffness * (ell - length) - damping * (pdot[0] * u[0] + pdot[1] * u[1] + pdot[2] * u[2]), 0.0)
+    for j in range(n):
+        tau[j] = tension * (J[0, j] * u[0] + J[1, j] * u[1] + J[2, j] * u[2])
+    return tension
+
+
+@njit(cache=True)
+def ball_contact(R, p, J6, seg_a, seg_b, z, v, reach, stiffness, damping, mass, tau, acc):
+    """Hunt–Crossley contact of a ball z = [c, ċ] with the link capsule from seg_a to seg_b (frame points).
+
+    F = max(k δ^1.5 (1 + α δ̇), 0) with δ = reach − (distance from c to the segment); tau = Jᵀ(−F n̂)
+    at the nearest segment point, acc = F n̂ / mass. Returns F, or −1 (outputs untouched) without contact.
+    """
+    n = J6.shape[1]
+    a, b = np.empty(3), np.empty(3)
+    for k in range(3):
+        a[k] = p[k] + R[k, 0] * seg_a[0] + R[k, 1] * seg_a[1] + R[k, 2] * seg_a[2]
+        b[k] = p[k] + R[k, 0] * seg_b[0] + R[k, 1] * seg_b[1] + R[k, 2] * seg_b[2]
+    ab = b - a
+    c = z[:3]
+    s = (((c[0] - a[0]) * ab[0] + (c[1] - a[1]) * ab[1] + (c[2] - a[2]) * ab[2])
+         / max(ab[0] ** 2 + ab[1] ** 2 + ab[2] ** 2, 1e-12))
+    s = min(max(s, 0.0), 1.0)
+    near = a + s * ab
+    d = c - near
+    dist = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+    pen = reach - dist
+    if pen <= 0 or dist == 0.0:
+        return -1.0
+    nrm = d / dist
+    offset = np.empty(3)
+    for k in range(3):
+        offset[k] = R[0, k] * (near[0] - p[0]) + R[1, k] * (near[1] - p[1]) + R[2, k] * (near[2] - p[2])
+    P, pdot, J = np.empty(3), np.empty(3), np.empty((3, n))
+    point_jacobian(R, p, J6, offset, v, P, pdot, J)
+    pen_rate = -((z[3] - pdot[0]) * nrm[0] + (z[4] - pdot[1]) * nrm[1] + (z[5] - pdot[2]) * nrm[2])
+    F = max(stiffness * pen ** 1.5 * (1.0 + damping * pen_rate), 0.0)
+    for j in range(n):
+        tau[j] = -F * (J[0, j] * nrm[0] + J[1, j] * nrm[1] + J[2, j] * nrm[2])
+    for k in range(3):
+        acc[k] = F * nrm[k] / mass
+    return F
+
+
+@njit(cache=True)
+def friction_state(v, S, C):
+    """Plant friction level S[3]: static S[0] after resting C[2] s (time at rest S[2]) below C[1] rad/s,
+    Coulomb S[1] otherwise; C[0] = dt."""
+    for i in range(v.shape[0]):
+        S[2, i] = S[2, i] + C[0] if abs(v[i]) < C[1] else 0.0
+        S[3, i] = max(S[0, i], S[1, i]) if S[2, i] >= C[2] else S[1, i]
+
+
+# ---------------------------------------------------------------------------- plant
+
+@njit(cache=True)
+def quantize(q, step, out):
+    """Encoder reading: q rounded to a multiple of step (round half to even, as numpy.round)."""
+    for i in range(q.shape[0]):
+        out[i] = np.round(q[i] / step) * step
+
+
+@njit(cache=True)
+def _plant_torque(B, C, first):
+    """Stage torque B[4] = u + F_plant(vs) − F_model(vs) at the stage velocity vs = B[3]."""
+    inv_cv, inv_veps = C[1], C[2]
+    for i in range(B.shape[1]):
+        vs = B[3, i]
+        fp = -B[17, i] * math.tanh(vs * inv_veps)
+        fm = B[7, i] * vs
+        if B[8, i] != 0.0:
+            fm += B[8, i] * math.tanh(vs * inv_cv)
+        B[4, i] = B[5, i] + fp - fm
+        if first:
+            B[6, i] = fp
+
+
+@njit(cache=True)
+def plant_start(B, u, level, C):
+    """Start a control period of the plant's RK4 (see :func:`plant_stage`): u and the friction level
+    held over it, stage 0 at (q, v)."""
+    for i in range(B.shape[1]):
+        B[5, i] = u[i]
+        B[17, i] = level[i]
+        B[2, i] = B[0, i]
+        B[3, i] = B[1, i]
+    _plant_torque(B, C, True)
+
+
+@njit(cache=True)
+def plant_stage(B, j, a, C):
+    """One stage of the plant's classical RK4 on the rows of B (see :class:`nsmo.sim.plant.Plant`).
+
+    Rows: 0 q, 1 v (state), 2 qs, 3 vs (stage state), 4 tau (stage torque), 5 u, 6 the plant
+    friction at the period's start, 7 model viscous, 8 model Coulomb, 9–12 the stage velocities,
+    13–16 the stage accelerations, 17 the plant friction level; C = (h, 1/v_c, 1/v_eps).
+    Takes the acceleration a of stage j = 0..3 and moves to stage j + 1 (after stage 3:
+    q, v += h/6 (k1 + 2k2 + 2k3 + k4) and stage 0 of the next step). Then tau = u + F_plant(vs)
+    − F_model(vs): the friction the plant has beyond the model (F_plant = −level tanh(vs / v_eps))
+    minus the model's own F = F_v vs + F_c tanh(vs / v_c), which Pinocchio's ABA does not include.
+    """
+    n = B.shape[1]
+    h = C[0]
+    for i in range(n):
+        B[9 + j, i] = B[3, i]
+        B[13 + j, i] = a[i]
+    for i in range(n):
+        if j == 3:
+            B[0, i] += h / 6.0 * (B[9, i] + 2.0 * B[10, i] + 2.0 * B[11, i] + B[12, i])
+            B[1, i] += h / 6.0 * (B[13, i] + 2.0 * B[14, i] + 2.0 * B[15, i] + B[16, i])
+            B[2, i] = B[0, i]
+            B[3, i] = B[1, i]
+        else:
+            c = h if j == 2 else 0.5 * h
+            B[2, i] = B[0, i] + c * B[9 + j, i]
+            B[3, i] = B[1, i] + c * B[13 + j, i]
+    _plant_torque(B, C, False)
+
+
+@_numba.once
+def warm_up() -> None:
+    """Compile the plant's and the environment's kernels (or load them from numba's cache).
+
+    The plant state reaches some as read-only views, and Pinocchio's rotations are Fortran-ordered.
+    """
+    _numba.warm_up()
+    n = 1
+    z, e3, j6 = np.zeros(n), np.zeros(3), np.zeros((6, n))
+    ro = np.zeros(n)
+    ro.flags.writeable = False
+    Rf = np.asfortranarray(np.eye(3))
+    for v in (z, ro):
+        same(v, z)
+        quantize(v, 1.0, z.copy())
+        friction_state(v, np.zeros((4, n)), np.ones(3))
+        point_jacobian(Rf, e3, j6, e3, v, e3.copy(), e3.copy(), np.zeros((3, n)))
+    rope_force(Rf, e3, j6, e3, z, e3, 1.0, 1.0, 1.0, z.copy())
+    ball_contact(Rf, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), e3.copy())
+    plant_start(np.zeros((18, n)), z, z, np.ones(3))
+    plant_stage(np.zeros((18, n)), 0, z, np.ones(3))

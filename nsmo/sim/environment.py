@@ -1,0 +1,468 @@
+r"""Environment models coupled to the robot's motion.
+
+Each element applies a Cartesian force at a point of a named link; the joint
+torque is :math:`\tau = J_p(q)^T f`, with :math:`J_p` the point's translational
+Jacobian. Elements react to the robot state, so a protective reaction that moves
+the arm changes the force it feels:
+
+* :class:`Rope` — tied to a link point and held at an anchor that a person may pull
+  back by ``pull`` metres within ``rise`` seconds; pulls only when taut, tension
+  :math:`T = k(\ell - \ell_0) + c\,\dot\ell`, clipped at 0.
+* :class:`Ball` — a sphere of mass m launched at a link; contact by the Hunt–Crossley
+  law :math:`F = k\delta^{3/2}(1 + \alpha\dot\delta)` along the normal, pushing only.
+  The link is a capsule (segment + radius) in its frame.
+* :class:`TorqueEvent` — a prescribed joint-torque profile (constant, half-sine pulse or ramp).
+* :class:`PlantFriction` — friction of the *true* plant that the observer's model does not
+  contain: Coulomb friction plus static friction after the joint has rested (the
+  paper's start-up flag comes from it).
+
+:class:`Environment` gathers the elements; the plant integrates its continuous state
+(the balls) together with the robot's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ConfigError, UnknownNameError
+from . import _kernels
+
+__all__ = ["Ball", "Environment", "PlantFriction", "Rope", "TorqueEvent"]
+
+
+def _pos(name: str, val: float, source="environment") -> float:
+    if not isinstance(val, (int, float)) or isinstance(val, bool) or not np.isfinite(val) or val < 0:
+        raise ConfigError(source, name, val, "a finite non-negative number")
+    return float(val)
+
+
+class _Kinematics:
+    """Frame placements and point Jacobians at a state, computed once per evaluation and shared."""
+
+    def __init__(self, robot):
+        self.model = robot.model
+        self.data = robot.model.createData()
+        self.q = np.full(robot.n, np.nan)
+        self.n = robot.n
+
+    def at(self, q: np.ndarray) -> None:
+        if not _kernels.same(q, self.q):
+            pin.computeJointJacobians(self.model, self.data, q)
+            pin.updateFramePlacements(self.model, self.data)
+            self.q[:] = q
+
+    def frame(self, fid: int):
+        """(R, p, J6): the frame's rotation, origin and 6 x n Jacobian in world-aligned axes."""
+        oMf = self.data.oMf[fid]
+        J6 = pin.getFrameJacobian(self.model, self.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return oMf.rotation, oMf.translation, J6
+
+    def point(self, fid: int, offset: np.ndarray, v: np.ndarray):
+        """World position, velocity and Jacobian (3 x n) of a point fixed in frame fid."""
+        p, pdot, J = np.empty(3), np.empty(3), np.empty((3, self.n))
+        _kernels.point_jacobian(*self.frame(fid), np.asarray(offset, dtype=float), v, p, pdot, J)
+        return p, pdot, J
+
+
+@dataclass
+class Rope:
+    """A rope tied to a link point, held by someone (or something) at an anchor during [start, end].
+
+    Attributes:
+        name: Event name.
+        frame: Link frame the rope is tied to; ``offset`` is the point in that frame.
+        anchor: World anchor point, or ``None`` to place it at start time ``length`` metres
+            behind the tie point, against its velocity (the rope is then just taut and the
+            arm's motion stretches it).
+        length: Rest length ℓ₀, m.
+        stiffness, damping: k (N/m) and c (N s/m) of the tension law.
+        pull, rise: The anchor moves ``pull`` metres away from the tie point (along the rope
+            at start time) over ``rise`` seconds after ``start`` (smoothstep), then stays.
+        start, end: When the rope is held, s.
+    """
+
+    name: str
+    frame: str
+    start: float
+    end: float
+    stiffness: float
+    damping: float = 0.0
+    length: float = 0.3
+    anchor: np.ndarray | None = None
+    offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    pull: float = 0.0
+    rise: float = 0.05
+    kind: str = "rope"
+
+    def bind(self, robot) -> None:
+        self.fid = _frame_id(robot, self.frame, self.name)
+        for key in ("stiffness", "damping", "length", "start", "end", "pull", "rise"):
+            _pos(key, getattr(self, key), self.name)
+        if not self.end > self.start:
+            raise ConfigError(self.name, "end", self.end, f"a time after start = {self.start}")
+        self._anchor = None if self.anchor is None else np.asarray(self.anchor, dtype=float)
+        off = np.asarray(self.offset, dtype=float)
+        if off.shape != (3,) or not np.isfinite(off).all():
+            raise ConfigError(self.name, "offset", self.offset, "a point [x, y, z] in the frame, m")
+        self.offset = off
+        self._pull_dir = None
+
+    def active(self, t: float) -> bool:
+        return self.start <= t <= self.end
+
+    def prepare(self, t: float, kin: _Kinematics, q, v) -> None:
+        """Fix the anchor at start time when it is given as 'behind'."""
+        if self._anchor is None and t >= self.start:
+            kin.at(q)
+            p, pdot, _ = kin.point(self.fid, self.offset, v)
+            speed = np.linalg.norm(pdot)
+            direction = pdot / speed if speed > 1e-6 else np.array([1.0, 0.0, 0.0])
+            self._anchor = p - self.length * direction
+        if self._pull_dir is None and t >= self.start:
+            kin.at(q)
+            p, _, _ = kin.point(self.fid, self.offset, v)
+            d = self._anchor - p
+            self._pull_dir = d / max(float(np.linalg.norm(d)), 1e-12)
+
+    def anchor_at(self, t: float) -> np.ndarray:
+        s = min(max((t - self.start) / self.rise, 0.0), 1.0) if self.rise > 0 else 1.0
+        return self._anchor + self.pull * (3 * s**2 - 2 * s**3) * self._pull_dir
+
+    def force(self, t, kin, q, v):
+        """(joint torque, tension in N)."""
+        if not self.active(t) or self._pull_dir is None:
+            return None, 0.0
+        kin.at(q)
+        tau = np.empty(kin.n)
+        tension = _kernels.rope_force(*kin.frame(self.fid), self.offset, v, self.anchor_at(t), self.length,
+                                      self.stiffness, self.damping, tau)
+        return (None, 0.0) if tension < 0 else (tau, tension)
+
+
+@dataclass
+class Ball:
+    """A ball launched at a link at time ``start`` (Hunt–Crossley contact, no gravity).
+
+    Attributes:
+        name: Event name.
+        frame: Link frame hit; the link is the capsule from ``segment[0]`` to ``segment[1]``
+            (points in the frame) with radius ``link_radius``.
+        at: Where along the segment the ball aims (0: first point, 1: second).
+        direction: Direction of the ball's velocity in the hit link's frame at launch
+            (e.g. [0, 1, 0] hits the link from its −y side), converted to world axes then.
+        speed: Ball speed, m/s.
+        mass, radius: Ball mass (kg) and radius (m).
+        gap: Distance between the ball's surface and the link's at launch, m.
+        stiffness: Hunt–Crossley k, N/m^1.5; damping: α, s/m.
+        start: Launch time, s.
+    """
+
+    name: str
+    frame: str
+    start: float
+    direction: np.ndarray
+    segment: tuple
+    speed: float = 1.0
+    mass: float = 0.5
+    radius: float = 0.04
+    link_radius: float = 0.02
+    at: float = 0.8
+    gap: float = 0.005
+    stiffness: float = 2000.0
+    damping: float = 1.0
+    end: float = 0.0  # filled by the simulation: time contact ended
+    kind: str = "ball"
+
+    def bind(self, robot) -> None:
+        self.fid = _frame_id(robot, self.frame, self.name)
+        for key in ("speed", "mass", "radius", "link_radius", "gap", "stiffness", "damping", "start"):
+            _pos(key, getattr(self, key), self.name)
+        if self.mass <= 0:
+            raise ConfigError(self.name, "mass", self.mass, "a positive mass in kg")
+        if not 0 <= self.at <= 1:
+            raise ConfigError(self.name, "at", self.at, "a fraction in [0, 1] along the link")
+        d = np.asarray(self.direction, dtype=float)
+        if d.shape != (3,) or not np.isfinite(d).all() or np.linalg.norm(d) == 0:
+            raise ConfigError(self.name, "direction", self.direction, "a non-zero 3-vector")
+        self._dir = d / np.linalg.norm(d)
+        self._a, self._b = (np.asarray(s_, dtype=float) for s_ in self.segment)
+        self.launched = False
+        self.done = False        # set once the ball has left the link for good (no more evaluation)
+        self._touched = False
+        self._apart = 0
+
+    def active(self, t: float) -> bool:
+        return self.launched and not self.done
+
+    def prepare(self, t, kin, q, v, z=None) -> np.ndarray | None:
+        """At launch time, place the ball ``gap`` before the link's aim point; returns its state.
+
+        After the contact, the ball is retired once it has been apart from the link for 50
+        control periods while moving away (it then only flies off).
+        """
+        if self.launched and not self.done and self._touched and z is not None:
+            kin.at(q)
+            oMf = kin.data.oMf[self.fid]
+            a, b = oMf.act(self._a), oMf.act(self._b)
+            ab = b - a
+            c = z[:3]
+            s = float(np.clip((c - a) @ ab / max(ab @ ab, 1e-12), 0.0, 1.0))
+            gap = float(np.linalg.norm(c - (a + s * ab))) - self.radius - self.link_radius
+            self._apart = self._apart + 1 if gap > 0.01 else 0
+            self.done = self._apart >= 50
+        if self.launched or t < self.start:
+            return None
+        kin.at(q)
+        aim = self._a + self.at * (self._b - self._a)
+        p, _, _ = kin.point(self.fid, aim, v)
+        direction = kin.data.oMf[self.fid].rotation @ self._dir
+        c = p - direction * (self.radius + self.link_radius + self.gap)
+        self.launched = True
+        return np.concatenate([c, self.speed * direction])
+
+    def force(self, t, kin, q, v, z):
+        """(joint torque, contact force in N, ball acceleration) for ball state z = [c, ċ]."""
+        kin.at(q)
+        tau, acc = np.empty(kin.n), np.empty(3)
+        F = _kernels.ball_contact(*kin.frame(self.fid), self._a, self._b, z, v, self.radius + self.link_radius,
+                                  self.stiffness, self.damping, self.mass, tau, acc)
+        if F < 0:
+            return None, 0.0, np.zeros(3)
+        self._touched = True
+        return tau, F, acc
+
+
+@dataclass
+class TorqueEvent:
+    """A prescribed joint torque during [start, end]: ``constant``, half-sine ``pulse`` or ``ramp`` (0 → torque)."""
+
+    name: str
+    start: float
+    end: float
+    torque: np.ndarray
+    shape: str = "constant"
+    kind: str = "torque"
+
+    def bind(self, robot) -> None:
+        tq = np.asarray(self.torque, dtype=float)
+        if tq.shape != (robot.n,) or not np.isfinite(tq).all():
+            raise ConfigError(self.name, "torque", self.torque, f"a list of {robot.n} finite joint torques (N m)")
+        if self.shape not in ("constant", "pulse", "ramp"):
+            raise ConfigError(self.name, "shape", self.shape, "'constant', 'pulse' or 'ramp'")
+        if not self.end > self.start:
+            raise ConfigError(self.name, "end", self.end, f"a time after start = {self.start}")
+        self._tq = tq
+
+    def active(self, t: float) -> bool:
+        return self.start <= t < self.end
+
+    def value(self, t: float) -> np.ndarray | None:
+        if not self.active(t):
+            return None
+        s = (t - self.start) / (self.end - self.start)
+        scale = 1.0 if self.shape == "constant" else np.sin(np.pi * s) if self.shape == "pulse" else s
+        return scale * self._tq
+
+
+@dataclass
+class PlantFriction:
+    """Friction of the true plant beyond the robot model's: Coulomb F_c plus static F_s after rest.
+
+    The level is F_s while the joint has stayed below ``stick_velocity`` for at least
+    ``stick_time`` (it starts at rest, so the arm starts stuck), F_c otherwise; the
+    torque is −level · tanh(q̇ / v_eps).
+    """
+
+    coulomb: np.ndarray
+    static: np.ndarray
+    v_eps: float = 0.02
+    stick_velocity: float = 0.01
+    stick_time: float = 0.2
+
+    def bind(self, robot) -> None:
+        n = robot.n
+        for key in ("coulomb", "static"):
+            arr = np.asarray(getattr(self, key), dtype=float)
+            if arr.ndim == 0:
+                arr = np.full(n, float(arr))
+            if arr.shape != (n,) or not np.isfinite(arr).all() or np.any(arr < 0):
+                raise ConfigError("friction", key, getattr(self, key), f"a non-negative number or {n} of them (N m)")
+            setattr(self, key, arr)
+        for key in ("v_eps", "stick_velocity", "stick_time"):
+            _pos(key, getattr(self, key), "friction")
+        if self.v_eps <= 0:
+            raise ConfigError("friction", "v_eps", self.v_eps, "a positive velocity (rad/s)")
+        # Rows: static, Coulomb, time at rest, current level (starts at rest: stuck).
+        self._S = np.vstack([self.static, self.coulomb, np.full(n, float(self.stick_time)),
+                             np.maximum(self.static, self.coulomb)])
+        self.level = self._S[3]
+        self._C = np.array([0.0, self.stick_velocity, self.stick_time])
+
+    def update(self, dt: float, v: np.ndarray) -> None:
+        self._C[0] = dt
+        _kernels.friction_state(v, self._S, self._C)
+
+    def torque(self, v: np.ndarray) -> np.ndarray:
+        return -self.level * np.tanh(v / self.v_eps)
+
+
+def _frame_id(robot, frame: str, event: str) -> int:
+    if not robot.model.existFrame(frame):
+        raise UnknownNameError("frame", f"{frame}' in event '{event}", [f.name for f in robot.model.frames])
+    return robot.model.getFrameId(frame)
+
+
+class Environment:
+    """All environment elements of a run, evaluated together at each integration stage.
+
+    Args:
+        robot: The robot (for kinematics).
+        events: Ropes, balls and torque events.
+        friction: Plant friction beyond the model's, or ``None``.
+    """
+
+    def __init__(self, robot, events=(), friction: PlantFriction | None = None):
+        self.robot = robot
+        self.events = list(events)
+        self.friction = friction
+        for e in self.events:
+            e.bind(robot)
+        if friction is not None:
+            friction.bind(robot)
+        self.balls = [e for e in self.events if isinstance(e, Ball)]
+        self._ball_index = {id(b): i for i, b in enumerate(self.balls)}
+        self.kin = _Kinematics(robot)
+        _kernels.warm_up()
+        self.z = np.zeros(6 * len(self.balls))
+        self._zdot = np.zeros_like(self.z)
+        self._zero_tau = np.zeros(robot.n)
+        self._zero_tau.flags.writeable = False
+        self.forces = np.zeros(len(self.events))
+        self._live: list[tuple[int, object]] = []
+        self._t = 0.0
+        self._idle_until = -np.inf
+
+    def obstacle_side(self, q: np.ndarray) -> np.ndarray | None:
+        r"""φ_p per joint for the nearest known obstacle (``None`` if no rope is held and no ball flies).
+
+        The obstacles' positions are what Strategy 2 assumes known: a held rope's anchor, a
+        flying ball's centre. The nearest one (rope: stretch beyond its rest length; ball: gap
+        to the link's capsule) gives
+
+        :math:`\varphi_{p,i} = (p - p_O)\cdot J_i/\|J_i\|`: the robot's point p (tie point of the
+        rope, nearest link point to the ball) relative to the obstacle p_O, along the direction p
+        moves for q̇_i > 0. This is eq. (33) with the opposite sign: with (33)'s φ_O − q, Table I
+        would call a ball a rope (a ball on the positive side of a link can only push it negative);
+        with this sign its labels describe the contact (docs/reproduction.md).
+        """
+        best, best_gap = None, np.inf
+        self.kin.at(q)
+        zero = np.zeros(self.robot.n)
+        for e in self.events:
+            if isinstance(e, Rope) and e.active(self._t) and e._pull_dir is not None:
+                p, _, J = self.kin.point(e.fid, e.offset, zero)
+                obs = e.anchor_at(self._t)
+                gap = e.length - float(np.linalg.norm(obs - p))
+            elif isinstance(e, Ball) and e.active(self._t):
+                i = self.balls.index(e)
+                obs = self.z[6 * i:6 * i + 3]
+                oMf = self.kin.data.oMf[e.fid]
+                a, b = oMf.act(e._a), oMf.act(e._b)
+                ab = b - a
+                s = float(np.clip((obs - a) @ ab / max(ab @ ab, 1e-12), 0.0, 1.0))
+                near = a + s * ab
+                gap = float(np.linalg.norm(obs - near)) - e.radius - e.link_radius
+                p, _, J = self.kin.point(e.fid, oMf.rotation.T @ (near - oMf.translation), zero)
+            else:
+                continue
+            if gap < best_gap:
+                best_gap, best = gap, (p, obs, J)
+        if best is None:
+            return None
+        p, obs, J = best
+        norms = np.linalg.norm(J, axis=0)
+        return np.where(norms > 1e-9, (p - obs) @ J / np.maximum(norms, 1e-12), 0.0)
+
+    def geometry(self, q: np.ndarray, a: np.ndarray, b: np.ndarray) -> None:
+        """Fill a, b (m x 3, NaN on entry) with each element's points for drawing: a rope's tie point
+        and anchor while it is held, a ball's centre (twice) once launched; left NaN otherwise."""
+        if not self._live:
+            return  # the arrays are NaN-initialized by the caller
+        self.kin.at(q)
+        zero = np.zeros(self.robot.n)
+        for k, e in self._live:
+            if isinstance(e, Rope) and e._pull_dir is not None:
+                a[k] = self.kin.point(e.fid, e.offset, zero)[0]
+                b[k] = e.anchor_at(self._t)
+            elif isinstance(e, Ball):
+                i = 6 * self._ball_index[id(e)]
+                a[k] = b[k] = self.z[i:i + 3]
+
+    def discrete_update(self, t: float, dt: float, q: np.ndarray, v: np.ndarray) -> None:
+        """Once per control period: launch balls, fix rope anchors, update the friction state."""
+        self._t = t
+        if self.friction is not None:
+            self.friction.update(dt, v)
+        if t < self._idle_until:          # nothing starts, acts or ends before then
+            return
+        for i, b in enumerate(self.balls):
+            z0 = b.prepare(t, self.kin, q, v, self.z[6 * i:6 * i + 6])
+            if z0 is not None:
+                self.z[6 * i:6 * i + 6] = z0
+        for e in self.events:
+            if isinstance(e, Rope):
+                e.prepare(t, self.kin, q, v)
+        # Only the elements that can act during [t, t + dt] are evaluated at the integration stages.
+        self._live = [(k, e) for k, e in enumerate(self.events)
+                      if (e.active(t) if isinstance(e, Ball) else e.start <= t + dt and t <= e.end)]
+        if not self._live:
+            self.forces[:] = 0.0          # the plant records forces only while an event is live
+            # Idle until the next start (balls in flight keep the environment awake).
+            pending = [e.start for e in self.events if e.start > t]
+            self._idle_until = (min(pending) - dt) if pending else np.inf
+
+    @property
+    def live(self) -> bool:
+        """Whether any event may act during the current control period (else only friction does)."""
+        return bool(self._live)
+
+    def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray, record: bool = False):
+        """Joint torque of every element (friction included) and the balls' state derivative at (t, q, v, z)."""
+        tau, zdot = self.event_torque(t, q, v, z, record)
+        if self.friction is not None:
+            tau = tau + self.friction.torque(v)
+        return tau, zdot
+
+    def event_torque(self, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray, record: bool = False):
+        """Joint torque of the events (not the friction) and the balls' state derivative at (t, q, v, z).
+
+        With ``record``, :attr:`forces` receives each event's force (N, or N m for torque events).
+        """
+        if record:
+            self.forces[:] = 0.0
+        if not self._live:
+            return self._zero_tau, self._zdot
+        tau = np.zeros(self.robot.n)
+        zdot = np.zeros_like(z)
+        for k, e in self._live:
+            f = 0.0
+            if isinstance(e, Ball):
+                bi = 6 * self._ball_index[id(e)]
+                zb = z[bi:bi + 6]
+                tq, f, acc = e.force(t, self.kin, q, v, zb)
+                zdot[bi:bi + 3] = zb[3:]
+                zdot[bi + 3:bi + 6] = acc
+            elif isinstance(e, Rope):
+                tq, f = e.force(t, self.kin, q, v)
+            else:
+                tq = e.value(t)
+                if tq is not None:
+                    f = float(np.max(np.abs(tq)))
+            if tq is not None:
+                tau += tq
+            if record:
+                self.forces[k] = f
+        return tau, zdot

@@ -1,0 +1,197 @@
+r"""The simulated plant: the true robot integrated at a finer step than the control period.
+
+The plant obeys eq. (1) with the total joint torque τ = u + τ_d (eq. 2), integrated
+by classical RK4 at ``dt / substeps`` with u held over each control period
+(zero-order hold, as a real drive does). The controller and the observer only
+see :func:`quantize`-d joint positions, like an encoder.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+import pinocchio as pin
+
+from .._checks import as_vector, fast_vector, positive_scalar
+from ..errors import InputError
+from . import _kernels
+
+__all__ = ["Plant", "drive_open_loop", "quantize"]
+
+
+def quantize(q: np.ndarray, counts_per_rev: float | None) -> np.ndarray:
+    """Encoder reading of q: rounded to 2π/counts_per_rev (``None``: exact)."""
+    q = np.asarray(q, dtype=float)
+    if counts_per_rev is None:
+        return q.copy()
+    out = np.empty(q.shape)
+    _kernels.quantize(np.ascontiguousarray(q), 2 * np.pi / counts_per_rev, out)
+    return out
+
+
+class Plant:
+    """The true robot, integrated by RK4.
+
+    Args:
+        robot: The :class:`nsmo.Robot` used as the truth (it may differ from the model the
+            observer uses, to test robustness).
+        dt: Control period, s.
+        substeps: RK4 steps per control period.
+        q0, v0: Initial state.
+
+    :attr:`q` and :attr:`v` are read-only views of the state, overwritten by the next
+    :meth:`step` (copy them to keep them); assign to them to set the state.
+    """
+
+    def __init__(self, robot, dt: float, *, substeps: int = 10, q0=None, v0=None):
+        self.robot = robot
+        self.dt = positive_scalar(dt, "dt")
+        if not isinstance(substeps, (int, np.integer)) or substeps < 1:
+            raise InputError("substeps", f"expected an integer >= 1, got {substeps!r}")
+        self.substeps = int(substeps)
+        self.h = self.dt / self.substeps
+        n = robot.n
+        # All of the integrator's vectors in one buffer, rows as _kernels.plant_stage documents.
+        self._B = np.zeros((18, n))
+        self._B[7], self._B[8] = robot.viscous, robot.coulomb
+        self._C = np.array([self.h, 1.0 / robot.coulomb_velocity, 1.0])        # (h, 1/v_c, 1/v_eps)
+        self._qs, self._vs, self._tau, self._first = (self._B[i] for i in (2, 3, 4, 6))
+        self._no_friction = np.zeros(n)
+        self._q, self._v = self._B[0].view(), self._B[1].view()   # read-only views of the state
+        self._q.flags.writeable = self._v.flags.writeable = False
+        self._model, self._data = robot.model, robot.model.createData()
+        _kernels.warm_up()
+        self.q = robot.neutral() if q0 is None else as_vector(q0, n, "q0")
+        self.v = np.zeros(n) if v0 is None else as_vector(v0, n, "v0")
+        self.t = 0.0
+        self._steps = 0   # t = steps · dt exactly (no drift from adding h), so events start on time
+
+    @property
+    def q(self) -> np.ndarray:
+        return self._q
+
+    @q.setter
+    def q(self, value) -> None:
+        self._B[0] = as_vector(value, self.robot.n, "q")
+
+    @property
+    def v(self) -> np.ndarray:
+        return self._v
+
+    @v.setter
+    def v(self, value) -> None:
+        self._B[1] = as_vector(value, self.robot.n, "v")
+
+    def step(self, u: np.ndarray, env=None) -> np.ndarray | None:
+        """Advance one control period with torque u held; returns the external torque at its start.
+
+        Args:
+            u: Commanded torque (held over the period).
+            env: An :class:`nsmo.sim.environment.Environment`, or anything with its plant-side
+                protocol: ``z`` (continuous state, integrated with the robot's: the balls),
+                ``friction`` (a :class:`~nsmo.sim.environment.PlantFriction`, evaluated in
+                compiled code, or ``None``), ``live`` (whether any event may act this period)
+                and ``event_torque(t, q, v, z, record) -> (tau, zdot)`` (the events' joint torque,
+                called only while ``live``; the first call of the period has ``record=True``).
+                ``None`` for no external torque.
+
+        Returns:
+            The environment's joint torque at the start of the period (the true τ_d there),
+            or ``None`` without an environment.
+        """
+        B, C, h, t0 = self._B, self._C, self.h, self.t
+        fr = None if env is None else env.friction
+        if fr is None:
+            level = self._no_friction
+        else:
+            level, C[2] = fr.level, 1.0 / fr.v_eps
+        live = env is not None and env.live
+        z = env.z.copy() if live else None
+        balls = live and z.shape[0] > 0
+        qs, vs, tau, first = self._qs, self._vs, self._tau, self._first
+        stage, aba, model, data = _kernels.plant_stage, pin.aba, self._model, self._data
+        _kernels.plant_start(B, fast_vector(u, self.robot.n, "u"), level, C)
+        first_events = None
+        for i in range(self.substeps):
+            if not live:
+                for j in range(4):
+                    stage(B, j, aba(model, data, qs, vs, tau), C)
+                continue
+            t, zs, zd = t0 + i * h, z, []
+            for j, c in enumerate((0.0, 0.5 * h, 0.5 * h, h)):
+                if j:
+                    zs = z + c * zd[-1] if balls else z
+                ev, zdot = env.event_torque(t + c, qs, vs, zs, i == 0 and j == 0)
+                if i == 0 and j == 0:
+                    first_events = ev.copy()
+                zd.append(zdot.copy() if balls else zdot)
+                tau += ev
+                stage(B, j, aba(model, data, qs, vs, tau), C)
+            if balls:
+                z = z + h / 6 * (zd[0] + 2 * zd[1] + 2 * zd[2] + zd[3])
+        self._steps += 1
+        self.t = self._steps * self.dt
+        if env is None:
+            return None
+        if live:
+            env.z = z
+        out = first.copy()
+        if first_events is not None:
+            out += first_events
+        return out
+
+
+class _TimeTorque:
+    """Adapter: a joint torque that depends on time only, as an environment."""
+
+    z = np.zeros(0)
+    friction = None
+    live = True
+
+    def __init__(self, fn: Callable[[float], np.ndarray]):
+        self.fn = fn
+
+    def event_torque(self, t, q, v, z, record=False):
+        return self.fn(t), z
+
+
+def drive_open_loop(robot, observer, disturbance: Callable[[float], np.ndarray], duration: float, *,
+                    reference: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = None,
+                    counts_per_rev: float | None = 2**16, noise_std: float = 0.0, kp: float = 100.0,
+                    kd: float = 20.0, substeps: int = 5, seed: int = 0) -> dict[str, np.ndarray]:
+    """Run an observer on an arm driven by known torques, the observer not in the loop.
+
+    The torque is a computed-torque PD law on the *true* state towards ``reference``
+    (default: hold the neutral pose), so the arm moves without running away while a
+    known joint-space ``disturbance(t)`` acts. The observer sees only the encoder
+    reading (quantized, plus optional Gaussian noise ``noise_std`` rad) and u.
+
+    Returns:
+        Arrays ``t``, ``q``, ``v`` (truth), ``d`` (true τ_d), ``qh``, ``vh``, ``dh`` (estimates).
+    """
+    n = robot.n
+    dt = observer.dt
+    q0 = robot.neutral() if reference is None else reference(0.0)[0]
+    plant = Plant(robot, dt, substeps=substeps, q0=q0)
+    rng = np.random.default_rng(seed)
+    steps = int(round(duration / dt))
+    out = {k: np.zeros((steps, n)) for k in ("q", "v", "d", "qh", "vh", "dh")}
+    out["t"] = np.arange(steps) * dt
+    u = np.zeros(n)
+    hold = (q0, np.zeros(n))
+    env = _TimeTorque(disturbance)
+    for k in range(steps):
+        t = out["t"][k]
+        y = quantize(plant.q, counts_per_rev)
+        if noise_std > 0:
+            y = y + rng.normal(0.0, noise_std, n)
+        est = observer.update(y, u)
+        qd, vd = hold if reference is None else reference(t)
+        e, ed = qd - plant.q, vd - plant.v
+        u = robot._mass_matrix(plant.q) @ (kp * e + kd * ed) + robot.nonlinear_effects(plant.q, plant.v)
+        d = disturbance(t)
+        for key, val in (("q", plant.q), ("v", plant.v), ("d", d), ("qh", est.q), ("vh", est.v), ("dh", est.tau_d)):
+            out[key][k] = val
+        plant.step(u, env)
+    return out

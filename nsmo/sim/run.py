@@ -1,0 +1,131 @@
+"""A scenario run once: the protected control cycle closed around the simulated plant, every signal logged.
+
+:func:`run_scenario` runs :class:`nsmo.ControlCycle` at the scenario's period against a
+:class:`~nsmo.sim.plant.Plant` and the scenario's :class:`~nsmo.sim.environment.Environment`
+(ropes, balls, torque events, unmodelled friction); the cycle sees only the encoder
+reading. The :class:`RunLog` holds what Figs. 3–7 plot.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._numba import all_finite
+from ..control import ControlCycle, ProtectionParams
+from ..errors import NsmoError
+from . import _kernels
+from .environment import Ball, Environment, PlantFriction, Rope, TorqueEvent
+from .plant import Plant
+
+__all__ = ["RunLog", "run_scenario"]
+
+
+@dataclass
+class RunLog:
+    """Every signal of a run against time (what Figs. 3–7 plot), as arrays of shape (steps, ...).
+
+    Keys of :attr:`signals`: ``t``; ``q``, ``v`` (truth); ``y`` (encoder reading); ``q_hat``, ``v_hat``, ``tau_d_hat``;
+    ``tau_d`` (the true disturbance: environment plus unmodelled friction); ``flags``;
+    ``u`` (torque applied), ``u_ctrl`` (before the bounds), ``u_bound``; ``q_ref``, ``v_ref``
+    (nominal reference), ``q_cmd``, ``v_cmd`` (the reference after protection);
+    ``mode`` (0 track, 1 react, 2 return); ``force`` (one column per event, N or N m);
+    ``event_a``, ``event_b`` (steps x events x 3: a rope's tie point and anchor while held,
+    a ball's centre once launched, NaN otherwise).
+    """
+
+    scenario: str
+    protected: bool
+    event_names: list
+    event_kinds: list
+    signals: dict
+    labels: list  # per step: Table I label of the most loaded flagged joint, or None
+    wall_time_s: float
+
+
+def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0, seed: int = 0) -> RunLog:
+    """Run a :class:`nsmo.sim.Scenario` once, with or without the protective reaction.
+
+    Both runs use the same gains, events and friction; without protection the flags are
+    still computed (for the metrics) but nothing reacts to them. ``encoder_noise`` adds
+    Gaussian noise of that standard deviation (rad) to the quantized readings.
+    """
+    sc = scenario
+    robot, dt, n = sc.robot, sc.dt, sc.robot.n
+    pp = dict(sc.protection)
+    if not protected:
+        pp["strategy"] = 0
+    cycle = ControlCycle(robot, sc.observer, sc.controller, ProtectionParams(n=n, **pp), dt)
+    prot, est = cycle.protection, cycle.estimate
+    geometric = prot.p.geometric   # φ_p from the obstacles' known positions
+    events = []
+    for e in sc.events:
+        e = dict(e)
+        kind = e.pop("kind")
+        events.append({"rope": Rope, "ball": Ball, "torque": TorqueEvent}[kind](**e))
+    friction = PlantFriction(**sc.friction) if sc.friction else None
+    env = Environment(robot, events, friction)
+    plant = Plant(robot, dt, substeps=sc.substeps, q0=sc.q0)
+    steps = int(round(sc.duration / dt))
+    m = len(events)
+    S = {"t": np.arange(steps) * dt}
+    plant_log = np.zeros((steps, 2, n))          # (q, v): rows of the plant's buffer, logged as one block
+    ref_q, ref_v, ref_a = sc.reference.sample(S["t"])      # the nominal reference, known in advance
+    S["q_ref"], S["v_ref"] = ref_q, ref_v
+    for k in ("y", "q_hat", "v_hat", "tau_d_hat", "tau_d", "u", "u_ctrl", "q_cmd", "v_cmd"):
+        S[k] = np.zeros((steps, n))
+    S["u_bound"] = np.full((steps, n), np.inf)
+    S["flags"] = np.zeros((steps, n), dtype=bool)
+    S["mode"] = np.zeros(steps, dtype=np.int8)
+    S["force"] = np.zeros((steps, m))
+    S["event_a"] = np.full((steps, m, 3), np.nan)   # drawing points: rope tie point / ball centre
+    S["event_b"] = np.full((steps, m, 3), np.nan)   # rope anchor / ball centre
+    labels = [None] * steps
+    modes = {"track": 0, "react": 1, "return": 2}
+    counts = sc.encoder_counts
+    rng = np.random.default_rng(seed)
+    step_sign = 2 * np.pi / counts if counts is not None else None
+    y = np.zeros(n)
+    side = (lambda: env.obstacle_side(y)) if geometric else None
+    t0 = time.perf_counter()
+    for k in range(steps):
+        t = S["t"][k]
+        env.discrete_update(t, dt, plant.q, plant.v)
+        if step_sign is None:
+            y = plant.q.copy()
+        else:
+            y = np.empty(n)
+            _kernels.quantize(plant.q, step_sign, y)
+        if encoder_noise > 0:
+            y = y + rng.normal(0.0, encoder_noise, n)
+        u = cycle.step(y, ref_q[k], ref_v[k], ref_a[k], side)
+        ref = cycle.reference
+        plant_log[k] = plant._B[:2]
+        S["y"][k] = y
+        S["q_hat"][k], S["v_hat"][k], S["tau_d_hat"][k] = est.q, est.v, est.tau_d
+        S["u"][k] = u
+        S["u_ctrl"][k] = cycle.u_ctrl
+        S["flags"][k] = ref.flags
+        if ref.mode != "track":
+            S["mode"][k] = modes[ref.mode]
+            S["q_cmd"][k], S["v_cmd"][k] = ref.q_d, ref.v_d
+        if prot.bounding:
+            S["u_bound"][k] = prot.bound
+        if env.live:
+            env.geometry(plant.q, S["event_a"][k], S["event_b"][k])
+        if prot.flagger.any and protected:
+            ratio = np.where(ref.flags, np.abs(est.tau_d) / prot.p.tau_s, -1.0)
+            labels[k] = ref.labels[int(np.argmax(ratio))]
+        S["tau_d"][k] = plant.step(u, env)   # the environment's torque at t_k, from the step's first stage
+        if env.live:
+            S["force"][k] = env.forces
+        if not all_finite(plant.q, plant.v):
+            raise NsmoError(f"scenario '{sc.name}': the simulated plant diverged at t = {t:.3f} s "
+                            "(contact too stiff for the plant step? raise 'substeps')")
+    wall = time.perf_counter() - t0
+    track = S["mode"] == 0              # tracking: the command is the nominal reference
+    S["q_cmd"][track], S["v_cmd"][track] = ref_q[track], ref_v[track]
+    S["q"], S["v"] = np.ascontiguousarray(plant_log[:, 0]), np.ascontiguousarray(plant_log[:, 1])
+    return RunLog(sc.name, protected, [e.name for e in events], [e.kind for e in events], S, labels, wall)

@@ -1,0 +1,313 @@
+"""Scenario files: a run described in TOML (robot, reference, gains, protection, events).
+
+A scenario is a TOML file; bundled ones are found by name (``nsmo run paper-2dof``).
+Every key is checked: an unknown key, a wrong type, an unknown robot or a
+negative stiffness raises :class:`nsmo.ConfigError` naming the file, the key, the
+value and what was expected. The keys are documented in ``docs/scenarios.md``.
+
+Frame names in events may be a frame of the robot or a placeholder that works on
+any robot: ``"@end_effector"``, ``"@link:K"`` (the link moved by joint K, counted from 0;
+negative counts from the end) or ``"@link:mid"``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._toml import Reader, load_toml
+from ..design import ControllerGains, ObserverGains, design_controller, design_observer
+from ..errors import ConfigError, UnknownNameError
+from ..model import load_robot
+from .reference import Reference
+
+__all__ = ["Scenario", "bundled_scenarios", "load_scenario"]
+
+_TOP = {"name", "description", "robot", "dt", "duration", "substeps", "encoder_counts", "q0",
+        "reference", "observer", "controller", "protection", "friction", "events"}
+_REFERENCE = {"kind", "amplitude", "omega", "phase", "offset", "times", "positions"}
+_OBSERVER = {"preset", "bandwidth", "phi_ratio", "f_M", "f_m", "zeta", "switching", "boundary_layer", "substeps"}
+_CONTROLLER = {"preset", "poles", "rho", "switching", "boundary_layer", "injection"}
+_PROTECTION = {"strategy", "tau_s", "delta", "k", "k_s", "delta_t", "debounce", "hysteresis", "hold", "bounds",
+               "return_time", "v_zero", "phi_p"}
+_FRICTION = {"coulomb", "static", "v_eps", "stick_velocity", "stick_time"}
+_EVENT = {
+    "rope": {"name", "kind", "start", "end", "frame", "offset", "anchor", "length", "stiffness", "damping", "pull",
+             "rise"},
+    "ball": {"name", "kind", "start", "frame", "segment", "at", "direction", "speed", "mass", "radius",
+             "link_radius", "gap", "stiffness", "damping"},
+    "torque": {"name", "kind", "start", "end", "torque", "shape"},
+}
+
+
+def bundled_dir() -> Path:
+    return Path(str(resources.files("nsmo.sim") / "scenarios"))
+
+
+def bundled_scenarios() -> dict[str, Path]:
+    """Bundled scenario names and files."""
+    return {p.stem: p for p in sorted(bundled_dir().glob("*.toml"))}
+
+
+@dataclass
+class Scenario:
+    """A parsed, validated scenario (see :func:`load_scenario`)."""
+
+    name: str
+    source: str
+    robot_name: str
+    robot: Any
+    dt: float
+    duration: float
+    substeps: int
+    encoder_counts: float | None
+    reference: Reference
+    q0: np.ndarray
+    observer: Any
+    controller: Any
+    protection: dict
+    friction: dict | None
+    events: list = field(default_factory=list)
+    description: str = ""
+
+
+def _resolve_frame(robot, name: str, src, key: str) -> str:
+    if name == "@end_effector":
+        return robot.end_effector
+    if name.startswith("@link:"):
+        links = robot.link_names
+        tag = name[len("@link:"):]
+        try:
+            idx = len(links) // 2 if tag == "mid" else int(tag)
+            return links[idx]
+        except (ValueError, IndexError):
+            raise ConfigError(src, key, name, f"'@link:K' with K in [-{len(links)}, {len(links) - 1}] or '@link:mid'") from None
+    if not robot.model.existFrame(name):
+        raise UnknownNameError("frame", f"{name}' in {src}: '{key}", [f.name for f in robot.model.frames])
+    return name
+
+
+def _default_segment(robot, frame: str) -> tuple[np.ndarray, np.ndarray]:
+    """The link capsule's axis: from the frame's origin to its child joint's origin (or the next frame on it)."""
+    model = robot.model
+    fid = model.getFrameId(frame)
+    jid = model.frames[fid].parentJoint
+    fMj = model.frames[fid].placement.inverse()
+    children = [j for j in range(1, model.njoints) if model.parents[j] == jid]
+    if children:
+        end = fMj.act(model.jointPlacements[children[0]].translation)
+    else:
+        on_joint = [f for f in model.frames if f.parentJoint == jid and np.linalg.norm(f.placement.translation) > 1e-6]
+        end = fMj.act(on_joint[-1].placement.translation) if on_joint else np.array([0.1, 0.0, 0.0])
+    return fMj.act(np.zeros(3)), end
+
+
+def load_scenario(name_or_path: str | Path, *, robot: str | None = None) -> Scenario:
+    """Read and validate a scenario file (a bundled name or a path).
+
+    Args:
+        name_or_path: ``"paper-2dof"`` (see ``bundled_scenarios()``) or a TOML path.
+        robot: Run the scenario on another robot (catalog name or URDF path) than its own.
+
+    Raises:
+        ConfigError, UnknownNameError, UrdfError: With the file, key and value.
+    """
+    bundled = bundled_scenarios()
+    path = bundled.get(str(name_or_path), Path(name_or_path))
+    if not path.is_file():
+        raise UnknownNameError("scenario", str(name_or_path), list(bundled) + ["<path to a .toml file>"])
+    src = str(path)
+    data = load_toml(path)
+    top = Reader(src, data, "", _TOP)
+    robot_name = robot or top.string("robot")
+    try:
+        rb = load_robot(robot_name)
+    except UnknownNameError as exc:
+        raise ConfigError(src, "robot", robot_name, f"a robot name from `nsmo robots` or a URDF path ({exc})") from None
+    n = rb.n
+    dt = top.number("dt", 1e-3, positive=True)
+    duration = top.number("duration", positive=True)
+    substeps = top.number("substeps", 10, positive=True, integer=True)
+    counts = top.number("encoder_counts", 2.0**16, positive=True) if top.has("encoder_counts") else 2.0**16
+    ref = _read_reference(Reader(src, data.get("reference", {"kind": "sinusoid"}), "reference.", _REFERENCE), rb)
+    q0 = top.vector("q0", n, None)
+    if q0 is None:
+        q0 = ref(0.0)[0]
+    og = _read_observer(Reader(src, data.get("observer", {}), "observer.", _OBSERVER), rb, dt, counts)
+    cg = _read_controller(Reader(src, data.get("controller", {}), "controller.", _CONTROLLER), rb, og)
+    prot = _read_protection(Reader(src, data.get("protection", {}), "protection.", _PROTECTION), n)
+    fric = _read_friction(Reader(src, data["friction"], "friction.", _FRICTION), n) if "friction" in data else None
+    events = _read_events(src, data.get("events", []), rb)
+    for e in events:
+        if e["start"] >= duration:
+            raise ConfigError(src, f"event '{e['name']}'.start", e["start"], f"a time before duration = {duration}")
+    return Scenario(name=top.string("name", path.stem), source=src, robot_name=robot_name, robot=rb, dt=dt,
+                    duration=duration, substeps=substeps, encoder_counts=counts, reference=ref, q0=q0, observer=og,
+                    controller=cg, protection=prot, friction=fric, events=events,
+                    description=top.string("description", ""))
+
+
+def _read_reference(rr: Reader, rb) -> Reference:
+    """``[reference]``: a sinusoid per joint, or waypoints joined by quintic segments."""
+    n, src = rb.n, rr.src
+    kind = rr.string("kind", "sinusoid", ("sinusoid", "waypoints"))
+    if kind == "sinusoid":
+        return Reference("sinusoid", amplitude=rr.vector("amplitude", n, np.zeros(n)),
+                         omega=rr.vector("omega", n, np.ones(n)), phase=rr.vector("phase", n, np.zeros(n)),
+                         offset=rr.vector("offset", n, rb.neutral()))
+    times = rr.vector("times", None)
+    pos = rr.t.get("positions")
+    if times is None or len(times) < 2 or np.any(np.diff(times) <= 0):
+        raise ConfigError(src, "reference.times", rr.t.get("times"), "at least 2 increasing times (s)")
+    try:
+        P = np.array(pos, dtype=float)
+    except (TypeError, ValueError):
+        P = None
+    if P is None or P.shape != (len(times), n) or not np.isfinite(P).all():
+        raise ConfigError(src, "reference.positions", pos, f"{len(times)} lists of {n} joint positions")
+    return Reference("waypoints", times=times, positions=P)
+
+
+def _read_observer(orr: Reader, rb, dt: float, counts: float) -> ObserverGains:
+    """``[observer]``: the recommended design (:func:`nsmo.design_observer`) or the paper's preset."""
+    preset = orr.string("preset", "recommended", ("recommended", "paper"))
+    if preset == "paper":
+        return ObserverGains.paper(rb.n, switching=orr.string("switching", "sign", ("sign", "sat", "tanh")),
+                                   boundary_layer=orr.number("boundary_layer", 5e-5, positive=True),
+                                   substeps=orr.number("substeps", 1, positive=True, integer=True))
+    return design_observer(
+        rb, dt, bandwidth=orr.number("bandwidth", 0.0, positive=True) if orr.has("bandwidth") else None,
+        phi_ratio=orr.number("phi_ratio", 0.002, positive=True), f_M=orr.number("f_M", 20.0, nonneg=True),
+        f_m=orr.number("f_m", 100.0, nonneg=True), zeta=orr.number("zeta", 0.1, nonneg=True),
+        switching=orr.string("switching", "sat", ("sign", "sat", "tanh")),
+        boundary_layer=orr.number("boundary_layer", 1.0, positive=True) if orr.has("boundary_layer") else None,
+        substeps=orr.number("substeps", 1, positive=True, integer=True),
+        encoder_resolution=2 * np.pi / counts)
+
+
+def _read_controller(cr: Reader, rb, og: ObserverGains) -> ControllerGains:
+    """``[controller]``: the recommended design (:func:`nsmo.design_controller`) or the paper's preset."""
+    n, src = rb.n, cr.src
+    cpreset = cr.string("preset", "recommended", ("recommended", "paper"))
+    sw = cr.string("switching", "sat", ("sign", "sat", "tanh"))
+    bl = cr.number("boundary_layer", 0.05, positive=True)
+    inj = cr.string("injection", "none" if cpreset == "recommended" else "printed", ("printed", "effective", "none"))
+    if cpreset == "paper":
+        if n != 2:
+            raise ConfigError(src, "controller.preset", "paper", "'recommended' (the paper's K is for 2 joints)")
+        return ControllerGains.paper(og, switching=sw, boundary_layer=bl, injection=inj,
+                                     rho=cr.number("rho", 0.0, nonneg=True) if cr.has("rho") else None)
+    poles = cr.vector("poles", None, np.array([-20.0, -40.0]), length=2)
+    if np.any(poles >= 0):
+        raise ConfigError(src, "controller.poles", poles.tolist(), "two negative poles (rad/s)")
+    return design_controller(rb, og, poles=poles, rho=cr.vector("rho", n, np.full(n, 0.5), nonneg=True),
+                             switching=sw, boundary_layer=bl, injection=inj)
+
+
+def _read_protection(pr: Reader, n: int) -> dict[str, Any]:
+    """``[protection]``: the keyword arguments of :class:`nsmo.ProtectionParams` (which checks them again)."""
+    src = pr.src
+    prot: dict[str, Any] = {}
+    for k in ("tau_s", "delta", "k", "k_s"):
+        if pr.has(k):
+            prot[k] = pr.vector(k, n, nonneg=True)
+    if pr.has("strategy"):
+        prot["strategy"] = pr.number("strategy", integer=True)
+        if prot["strategy"] not in (0, 1, 2):
+            raise ConfigError(src, "protection.strategy", prot["strategy"], "0, 1 or 2")
+    for k in ("delta_t", "debounce", "hysteresis", "hold", "return_time", "v_zero"):
+        if pr.has(k):
+            prot[k] = pr.number(k, nonneg=True)
+    if pr.has("bounds"):
+        prot["bounds"] = pr.string("bounds", choices=("any", "flagged", "always"))
+    if pr.has("phi_p"):
+        if pr.t["phi_p"] == "geometry":
+            prot["phi_p"] = "geometry"
+        else:
+            try:
+                prot["phi_p"] = pr.vector("phi_p", n)
+            except ConfigError:
+                raise ConfigError(src, "protection.phi_p", pr.t["phi_p"],
+                                  f"'geometry' or the obstacle side per joint (a number or {n} numbers)") from None
+    if "hysteresis" in prot and not prot["hysteresis"] < 1:
+        raise ConfigError(src, "protection.hysteresis", prot["hysteresis"], "a fraction in [0, 1)")
+    return prot
+
+
+def _read_friction(fr: Reader, n: int) -> dict[str, Any]:
+    """``[friction]``: the true plant's friction beyond the model's (:class:`~nsmo.sim.environment.PlantFriction`)."""
+    fric = {"coulomb": fr.vector("coulomb", n, np.zeros(n), nonneg=True),
+            "static": fr.vector("static", n, np.zeros(n), nonneg=True)}
+    for k in ("v_eps", "stick_velocity", "stick_time"):
+        if fr.has(k):
+            fric[k] = fr.number(k, positive=True)
+    return fric
+
+
+def _read_events(src: str, raw: Any, rb) -> list[dict]:
+    """``[[events]]``: ropes, balls and torque events, as keyword arguments of their classes."""
+    n = rb.n
+    events = []
+    if not isinstance(raw, list):
+        raise ConfigError(src, "events", raw, "an array of tables [[events]]")
+    names = set()
+    for i, ev in enumerate(raw):
+        if not isinstance(ev, dict):
+            raise ConfigError(src, f"events[{i}]", ev, "a table")
+        kind = ev.get("kind")
+        if kind not in _EVENT:
+            raise ConfigError(src, f"events[{i}].kind", kind, "'rope', 'ball' or 'torque'")
+        er = Reader(src, ev, f"events[{i}].", _EVENT[kind])
+        name = er.string("name", f"{kind}{i + 1}")
+        if name in names:
+            raise ConfigError(src, f"events[{i}].name", name, "a name not used by another event")
+        names.add(name)
+        start = er.number("start", nonneg=True)
+        if kind == "torque":
+            end = er.number("end", positive=True)
+            if end <= start:
+                raise ConfigError(src, f"events[{i}].end", end, f"a time after start = {start}")
+            events.append(dict(kind=kind, name=name, start=start, end=end, torque=er.vector("torque", n, length=None),
+                               shape=er.string("shape", "constant", ("constant", "pulse", "ramp"))))
+            if events[-1]["torque"] is None:
+                raise ConfigError(src, f"events[{i}].torque", None, f"{n} joint torques (missing key)")
+            continue
+        frame = _resolve_frame(rb, er.string("frame", "@end_effector" if kind == "rope" else "@link:mid"), src,
+                               f"events[{i}].frame")
+        stiff = er.number("stiffness", 200.0 if kind == "rope" else 2000.0, nonneg=True)
+        damp = er.number("damping", 2.0 if kind == "rope" else 1.0, nonneg=True)
+        if kind == "rope":
+            end = er.number("end", positive=True)
+            if end <= start:
+                raise ConfigError(src, f"events[{i}].end", end, f"a time after start = {start}")
+            anchor = er.vector("anchor", None, None, length=3)
+            events.append(dict(kind=kind, name=name, start=start, end=end, frame=frame, stiffness=stiff, damping=damp,
+                               length=er.number("length", 0.3, positive=True), anchor=anchor,
+                               pull=er.number("pull", 0.0, nonneg=True), rise=er.number("rise", 0.05, nonneg=True),
+                               offset=er.vector("offset", None, np.zeros(3), length=3)))
+        else:
+            seg = ev.get("segment")
+            if seg is None:
+                seg = _default_segment(rb, frame)
+            else:
+                try:
+                    seg = tuple(np.array(s_, dtype=float).reshape(3) for s_ in seg)
+                    assert len(seg) == 2
+                except (TypeError, ValueError, AssertionError):
+                    raise ConfigError(src, f"events[{i}].segment", ev.get("segment"), "two 3-vectors [[x,y,z],[x,y,z]]") from None
+            direction = er.vector("direction", None, None, length=3)
+            if direction is None or np.linalg.norm(direction) == 0:
+                raise ConfigError(src, f"events[{i}].direction", ev.get("direction"), "a non-zero 3-vector (missing key)")
+            at = er.number("at", 0.8, nonneg=True)
+            if at > 1:
+                raise ConfigError(src, f"events[{i}].at", at, "a fraction in [0, 1] along the link")
+            events.append(dict(kind=kind, name=name, start=start, frame=frame, segment=seg, at=at, direction=direction,
+                               speed=er.number("speed", 1.0, positive=True), mass=er.number("mass", 0.5, positive=True),
+                               radius=er.number("radius", 0.04, positive=True),
+                               link_radius=er.number("link_radius", 0.02, nonneg=True),
+                               gap=er.number("gap", 0.005, nonneg=True), stiffness=stiff, damping=damp))
+    return events

@@ -1,0 +1,89 @@
+"""Sliding mode controller with the observer in the loop: tracking on the paper arm and on Panda."""
+
+import numpy as np
+import pytest
+
+import nsmo
+from nsmo.control import SlidingModeController
+from nsmo.design import (
+    ControllerGains,
+    ObserverGains,
+    design_controller,
+    design_observer,
+)
+from nsmo.estimation.observer import SlidingModeObserver
+from nsmo.sim import Plant, quantize
+
+DT = 1e-3
+
+
+def track(robot, og, cg, ref, duration, counts=2**16):
+    obs, ctl = SlidingModeObserver(robot, og, DT), SlidingModeController(robot, cg, DT)
+    q0 = ref(0.0)[0]
+    plant = Plant(robot, DT, substeps=4, q0=q0)
+    u = np.zeros(robot.n)
+    err, torques = [], []
+    for k in range(int(round(duration / DT))):
+        t = k * DT
+        y = quantize(plant.q, counts)
+        est = obs.update(y, u)
+        qd, vd, ad = ref(t)
+        u = ctl.update(t, np.r_[qd, vd], np.r_[vd, ad], est, y)
+        err.append(qd - plant.q)
+        torques.append(u)
+        plant.step(u)
+    return np.array(err), np.array(torques)
+
+
+def paper_ref(t):
+    A, W = np.array([1.5, 5.0]), np.array([np.pi / 5, np.pi / 12])
+    return A * np.sin(W * t), A * W * np.cos(W * t), -A * W**2 * np.sin(W * t)
+
+
+def test_recommended_tracks_paper_reference(paper_arm):
+    og = design_observer(paper_arm, DT)
+    err, u = track(paper_arm, og, design_controller(paper_arm, og), paper_ref, 4.0)
+    assert np.abs(err[500:]).max() < 2e-3
+    assert np.sqrt((np.diff(u[500:], axis=0) ** 2).mean()) < 0.1   # no chattering
+
+
+def test_paper_gains_track_but_chatter(paper_arm):
+    """The paper's gains track, but eq. (30)'s switching magnitude makes u chatter by ~±18 N m."""
+    err, u = track(paper_arm, ObserverGains.paper(), ControllerGains.paper(), paper_ref, 2.0)
+    assert np.abs(err[500:]).max() < 5e-3
+    assert np.abs(u[500:, 0]).max() > 15.0
+
+
+def test_printed_sign_of_eq30_degrades_tracking(paper_arm):
+    og = ObserverGains.paper()
+    good, _ = track(paper_arm, og, ControllerGains.paper(og, switching="sat", boundary_layer=0.05), paper_ref, 2.0)
+    bad, _ = track(paper_arm, og, ControllerGains.paper(og, switching="sat", boundary_layer=0.05, as_printed_sign=True),
+                   paper_ref, 2.0)
+    assert np.abs(bad[500:]).max() > 10 * np.abs(good[500:]).max()
+
+
+def test_tracks_on_seven_joint_panda(panda):
+    q0 = np.array([0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8])
+    A, W = 0.3 * np.ones(7), np.linspace(0.8, 1.6, 7)
+
+    def ref(t):
+        return q0 + A * np.sin(W * t), A * W * np.cos(W * t), -A * W**2 * np.sin(W * t)
+
+    og = design_observer(panda, DT)
+    err, _ = track(panda, og, design_controller(panda, og), ref, 2.0)
+    assert np.abs(err[300:]).max() < 2e-3
+
+
+def test_controller_bad_input(paper_arm):
+    og = design_observer(paper_arm, DT)
+    ctl = SlidingModeController(paper_arm, design_controller(paper_arm, og), DT)
+    obs = SlidingModeObserver(paper_arm, og, DT)
+    est = obs.update([0, 0], [0, 0])
+    u = ctl.update(0.0, np.zeros(4), np.zeros(4), est, [0, 0])
+    np.testing.assert_allclose(u, 0.0, atol=1e-12)
+    with pytest.raises(nsmo.InputError, match=r"x_d: expected shape \(4,\)"):
+        ctl.update(0.0, np.zeros(2), np.zeros(4), est, [0, 0])
+    with pytest.raises(nsmo.InputError, match=r"q_measured: contains NaN"):
+        ctl.update(0.0, np.zeros(4), np.zeros(4), est, [np.nan, 0])
+    with pytest.raises(nsmo.InputError, match=r"gains.K: expected shape \(14, 14\)"):
+        SlidingModeController(nsmo.load_robot("panda"), design_controller(paper_arm, og), DT)

@@ -1,0 +1,149 @@
+"""ControlCycle: the fused loop gives what the three public objects give in turn, and guards its input."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import nsmo
+from nsmo.control import ControlCycle
+from nsmo.control.protection import (
+    Protection,
+    ProtectionParams,
+    saturate,
+    strategy1_bounds,
+    table1,
+    yield_velocity,
+)
+from nsmo.sim import Plant, quantize
+from nsmo.sim.environment import Environment, TorqueEvent
+
+DT = 1e-3
+
+
+def _reference(t, n):
+    w = np.linspace(0.5, 1.2, n)
+    return 0.3 * np.sin(w * t), 0.3 * w * np.cos(w * t), -0.3 * w**2 * np.sin(w * t)
+
+
+@pytest.mark.parametrize("name, strategy, bounds", [("paper_2dof", 2, "any"), ("ur5", 1, "any"), ("panda", 2, "always")])
+def test_cycle_equals_the_public_objects_in_turn(name, strategy, bounds):
+    """Through a torque event that raises the flags, a reaction and a return: same torques to 1e-9."""
+    robot = nsmo.load_robot(name)
+    n = robot.n
+    og = nsmo.design_observer(robot, DT)
+    cg = nsmo.design_controller(robot, og)
+    pp = dict(n=n, strategy=strategy, tau_s=np.full(n, 1.0), delta=np.full(n, 4.0), k=np.full(n, 0.5), bounds=bounds,
+              return_time=0.2)
+    cycle = ControlCycle(robot, og, cg, ProtectionParams(**pp), DT)
+    obs = nsmo.SlidingModeObserver(robot, og, DT)
+    ctl = nsmo.SlidingModeController(robot, cg, DT)
+    prot = Protection(ProtectionParams(**pp), DT, tau_max=robot.tau_max)
+    gdata = robot.model.createData()
+    push = np.zeros(n)
+    push[1] = 6.0
+    env = Environment(robot, [TorqueEvent("push", 0.3, 0.5, push, shape="pulse")])
+    q0 = _reference(0.0, n)[0] + robot.neutral()
+    plant = Plant(robot, DT, substeps=2, q0=q0)
+    u_ref = np.zeros(n)
+    modes = set()
+    for k in range(900):
+        t = k * DT
+        env.discrete_update(t, DT, plant.q, plant.v)
+        y = quantize(plant.q, 2**16)
+        qd, vd, ad = _reference(t, n)
+        qd = qd + robot.neutral()
+        u = cycle.step(y, qd, vd, ad)
+        # The same period through the public API.
+        est = obs.update(y, u_ref)
+        ref = prot.reference(t, qd, vd, ad, y, est)
+        if prot.released:
+            ctl.reset()
+        uc = ctl.update(t, np.concatenate([ref.q_d, ref.v_d]), np.concatenate([ref.v_d, ref.a_d]), est, y)
+        bias = pin.computeGeneralizedGravity(robot.model, gdata, est.q) if robot.gravity_loaded and prot.bounding else None
+        u_ref = prot.limit(uc, est, ref.flags, bias)
+        np.testing.assert_allclose(cycle.estimate.tau_d, est.tau_d, atol=1e-9)
+        np.testing.assert_allclose(u, u_ref, atol=1e-9, err_msg=f"t = {t:.3f}")
+        assert cycle.reference.mode == ref.mode and cycle.reference.labels == ref.labels
+        np.testing.assert_allclose(cycle.reference.q_d, ref.q_d, atol=1e-12)
+        modes.add(ref.mode)
+        plant.step(u, env)
+    assert modes == {"track", "react", "return"}      # the comparison covered every branch
+
+
+def test_compiled_reaction_matches_the_numpy_formulas(rng):
+    """Strategy 2's reference and the bounds equal table1/yield_velocity/strategy1_bounds/saturate."""
+    n = 6
+    p = ProtectionParams(n=n, strategy=2, tau_s=rng.uniform(0.5, 2, n), delta=rng.uniform(1, 5, n),
+                         k=rng.uniform(0.2, 2, n), k_s=rng.uniform(0.5, 2, n), bounds="flagged")
+    for _ in range(50):
+        prot = Protection(p, DT)
+        tau = rng.normal(0, 2, n)
+        v = rng.normal(0, 1, n)
+        v[0] = 0.0                                        # Remark 1: at rest, no yield
+        side = rng.choice([-1.0, 1.0], n)
+        y = rng.normal(size=n)
+        est = nsmo.Estimate(q=y, v=v, tau_d=tau, f_d=tau, s=np.zeros(n))
+        out = prot.reference(0.0, np.zeros(n), np.zeros(n), np.zeros(n), y, est, phi_p=side)
+        flags = np.abs(tau) > p.tau_s
+        l_s, k_signed, labels = table1(side, tau, v, p.k_s)
+        vr = np.where(flags & (np.abs(v) > p.v_zero), yield_velocity(tau, v, l_s, k_signed, p.tau_s), 0.0)
+        np.testing.assert_array_equal(out.flags, flags)
+        if flags.any():
+            assert out.mode == "react"
+            np.testing.assert_allclose(out.v_d, vr, rtol=1e-13, atol=1e-15)
+            np.testing.assert_allclose(out.q_d, y + p.delta_t * vr, rtol=1e-13, atol=1e-15)
+            assert out.labels == [lab if f else None for lab, f in zip(labels, flags)]
+            u = rng.normal(0, 5, n)
+            b = np.where(flags, strategy1_bounds(tau, p.delta, p.k), np.inf)
+            np.testing.assert_allclose(prot.limit(u, est, out.flags), saturate(u, b), rtol=1e-13)
+            np.testing.assert_allclose(prot.bound, b, rtol=1e-13)
+
+
+def test_bad_input_names_the_vector_and_changes_nothing(paper_arm):
+    og = nsmo.design_observer(paper_arm, DT)
+    cycle = ControlCycle(paper_arm, og, nsmo.design_controller(paper_arm, og), None, DT)
+    q = np.array([0.1, 0.2])
+    z = np.zeros(2)
+    for _ in range(5):
+        cycle.step(q, q, z, z)
+    state, u = cycle.observer.state, cycle.u.copy()
+    for args, match in (((q, q, z, np.array([0.0, np.nan])), r"a_d.*index \[1\]"),
+                        ((np.array([0.1, 0.2, 0.3]), q, z, z), r"y: expected shape \(2,\)"),
+                        ((q, [0.1], z, z), r"q_d"),
+                        ((q, q, np.array([np.inf, 0.0]), z), r"v_d.*index \[0\]")):
+        with pytest.raises(nsmo.InputError, match=match):
+            cycle.step(*args)
+        np.testing.assert_array_equal(cycle.observer.state, state)
+        np.testing.assert_array_equal(cycle.u, u)
+    # Lists, integer and non-contiguous arrays are accepted (converted), with the same result.
+    ref = ControlCycle(paper_arm, og, nsmo.design_controller(paper_arm, og), None, DT)
+    for _ in range(5):
+        ref.step(q, q, z, z)
+    a = cycle.step([0.1, 0.2], np.array([0.1, 0.2, 9.0])[:2], np.zeros(4)[::2], np.zeros(2, dtype=int))
+    np.testing.assert_array_equal(a, ref.step(q, q, z, z))
+
+
+def test_observer_is_fed_the_applied_torque(paper_arm):
+    """A drive that delivers 70 % of the command: told so, the observer sees no phantom disturbance;
+    not told, it reads the missing 30 % as one, τ̂_d ≈ −0.3 u."""
+    og = nsmo.design_observer(paper_arm, DT)
+    cg = nsmo.design_controller(paper_arm, og)
+    runs = {}
+    for tell in (False, True):
+        cycle = ControlCycle(paper_arm, og, cg, None, DT)
+        plant = Plant(paper_arm, DT, substeps=2)
+        applied = np.zeros(2)
+        for k in range(600):
+            t = k * DT
+            qd, vd, ad = _reference(t, 2)
+            u = cycle.step(quantize(plant.q, 2**20), qd, vd, ad, u_applied=applied if tell else None)
+            applied = 0.7 * u
+            plant.step(applied)
+        runs[tell] = (cycle.estimate.tau_d.copy(), u.copy())
+    tau_told, _ = runs[True]
+    tau_untold, u = runs[False]
+    assert np.abs(u).max() > 0.05                               # the arm is being driven
+    assert np.abs(tau_told).max() < 0.1 * np.abs(0.3 * u).max()
+    np.testing.assert_allclose(tau_untold, -0.3 * u, atol=0.2 * np.abs(0.3 * u).max())
+    with pytest.raises(nsmo.InputError, match="u_applied"):
+        cycle.step(np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), u_applied=[np.nan, 0.0])

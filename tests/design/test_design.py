@@ -1,0 +1,205 @@
+"""Design tools: Lemma 1, pole placement, Appendix I LMI, Theorem 1, Lipschitz estimate, K."""
+
+import numpy as np
+import pytest
+
+import nsmo
+from nsmo.design import (
+    ControllerGains,
+    ObserverGains,
+    appendix1_lmi,
+    certify_gamma,
+    check_observer,
+    controller_injection_gain,
+    descriptor_form,
+    design_controller,
+    design_observer,
+    lemma1_gain,
+    lipschitz_constant,
+    observer_poles,
+    place_controller,
+    place_observer,
+    state_space,
+    theorem1_feasible,
+)
+
+
+def _sorted(ev):
+    return np.sort_complex(np.round(ev, 6))
+
+
+def test_paper_gains_eigenvalues():
+    g = ObserverGains.paper()
+    d = descriptor_form(2, g.Phi)
+    ev = observer_poles(d, g.L)
+    np.testing.assert_allclose(np.sort(ev.real), [-72.23, -72.23, -72.17, -72.17, -36.2, -36.2], atol=0.01)
+    assert np.max(np.abs(ev.imag)) < 1e-6
+    # As printed (Φ = −36 I) the same L̄ gives an unstable error matrix: an eigenvalue near +36.
+    gp = ObserverGains.paper(as_printed=True)
+    dp = descriptor_form(2, gp.Phi, require_positive=False)
+    evp = observer_poles(dp, gp.L)
+    assert np.max(evp.real) == pytest.approx(35.98, abs=0.01)
+    with pytest.raises(nsmo.DesignError, match=r"not Hurwitz.*eigenvalues: .*35\.98"):
+        check_observer(dp, gp.L)
+
+
+def test_lemma1_reproduces_printed_gain_with_relative_kappa():
+    d = descriptor_form(2, 36.0)
+    L = lemma1_gain(d, 0.1, relative=True)  # κ = 36 + 0.1
+    np.testing.assert_allclose(L[[0, 2, 4], 0], [144.6, 5241.8, 262.1], atol=0.05)
+    np.testing.assert_allclose(L[[1, 3, 5], 0], 0.0, atol=1e-9)
+    # Lemma 1's poles: −2κ (2n times) and −2κ + φ.
+    ev = np.sort(observer_poles(d, L).real)
+    np.testing.assert_allclose(ev, [-72.2, -72.2, -72.2, -72.2, -36.2, -36.2], atol=1e-4)
+
+
+def test_lemma1_condition_43_fails_for_small_kappa():
+    d = descriptor_form(2, 36.0)
+    with pytest.raises(nsmo.DesignError, match=r"condition \(43\) fails for kappa = 0.1.*eigenvalues"):
+        lemma1_gain(d, 0.1)
+    d3 = descriptor_form(3, [1.0, 2.0, 3.0])
+    ev = np.sort(observer_poles(d3, lemma1_gain(d3, 5.0)).real)
+    np.testing.assert_allclose(ev, np.sort([-10] * 6 + [-9, -8, -7]), atol=1e-6)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_place_observer_hits_poles(n):
+    d = descriptor_form(n, np.linspace(0.5, 3.0, n))
+    poles = [-40.0, -50 + 20j, -50 - 20j]
+    L = place_observer(d, poles)
+    np.testing.assert_allclose(_sorted(observer_poles(d, L)), _sorted(np.tile(poles, n)), atol=1e-5)
+    per_joint = np.array([[-10.0 * (i + 1), -20.0 * (i + 1), -30.0 * (i + 1)] for i in range(n)])
+    L = place_observer(d, per_joint)
+    np.testing.assert_allclose(np.sort(observer_poles(d, L).real), np.sort(per_joint.ravel()), rtol=1e-6)
+
+
+def test_place_observer_bad_requests():
+    d = descriptor_form(2, 1.0)
+    with pytest.raises(nsmo.DesignError, match="left half-plane.*eigenvalues: -1, -2, 3"):
+        place_observer(d, [-1.0, -2.0, 3.0])
+    with pytest.raises(nsmo.DesignError, match="conjugate pairs"):
+        place_observer(d, [-1.0, -2 + 1j, -3 - 1j])
+    with pytest.raises(nsmo.InputError, match=r"poles: expected 3 poles or an \(2, 3\) array"):
+        place_observer(d, [-1.0, -2.0])
+
+
+def test_appendix1_lmi_paper_case():
+    g = ObserverGains.paper()
+    d = descriptor_form(2, g.Phi)
+    r = appendix1_lmi(d, g.L)
+    assert r.status == "optimal"
+    assert r.eta < 1e-9                      # the paper: 6.6e-11
+    assert r.relative_residual < 0.05        # (16) nearly holds ...
+    assert r.p33_min < 1e-5 * np.linalg.norm(r.P, 2)  # ... because P̄'s f_d block is (nearly) singular
+    assert np.min(np.linalg.eigvalsh(r.P)) > -1e-9
+    assert abs(r.H[0, 1]) < 1e-6 * abs(r.H[0, 0]) + 1e-12  # diagonal, like the paper's H
+
+
+def test_theorem1_certified_gamma_is_sharp():
+    g = ObserverGains.paper()
+    d = descriptor_form(2, g.Phi)
+    gamma = certify_gamma(d, g.L)
+    assert gamma == pytest.approx(36.25, abs=0.01)
+    ok, P, _ = theorem1_feasible(d, g.L, 0.95 * gamma)
+    assert ok and np.min(np.linalg.eigvalsh(P)) > 0
+    assert not theorem1_feasible(d, g.L, 1.05 * gamma)[0]
+    # The paper's choice γ = 100 is not certified for its own gains.
+    assert not theorem1_feasible(d, g.L, 100.0)[0]
+
+
+def test_lipschitz_constant_matches_finite_differences(paper_arm):
+    est = lipschitz_constant(paper_arm, samples=300)
+    q, v, u = est.q, est.v, est.u
+
+    def g(x):
+        qq, vv = x[:2], x[2:]
+        return paper_arm.forward_dynamics(qq, vv, u)
+
+    x0, h = np.concatenate([q, v]), 1e-6
+    J = np.column_stack([(g(x0 + h * e) - g(x0 - h * e)) / (2 * h) for e in np.eye(4)])
+    assert est.gamma == pytest.approx(np.linalg.norm(J, 2), rel=1e-5)
+    # Both designs' certified γ exceed the arm's Lipschitz constant: Theorem 1 applies.
+    for gains in (ObserverGains.paper(), design_observer(paper_arm, 1e-3)):
+        assert certify_gamma(descriptor_form(2, gains.Phi), gains.L) > est.gamma
+
+
+def test_lipschitz_constant_with_gravity_and_coulomb():
+    robot = nsmo.load_robot("double_pendulum", coulomb=0.05, coulomb_velocity=0.1)
+    est = lipschitz_constant(robot, v_max=2.0, u_max=1.0, samples=200, seed=3)
+    q, v, u = est.q, est.v, est.u
+    x0, h = np.concatenate([q, v]), 1e-6
+    g = lambda x: robot.forward_dynamics(x[:2], x[2:], u)  # noqa: E731
+    J = np.column_stack([(g(x0 + h * e) - g(x0 - h * e)) / (2 * h) for e in np.eye(4)])
+    assert est.gamma == pytest.approx(np.linalg.norm(J, 2), rel=1e-4)
+
+
+def test_place_controller():
+    A, _, _ = state_space(3)
+    K = place_controller(3, [-10.0, -30.0])
+    np.testing.assert_allclose(np.sort(np.linalg.eigvals(A + K).real), [-30] * 3 + [-10] * 3, atol=1e-6)
+    np.testing.assert_array_equal(K[:3], 0.0)
+    K = place_controller(2, [-5 + 2j, -5 - 2j])
+    np.testing.assert_allclose(_sorted(np.linalg.eigvals(state_space(2)[0] + K)), _sorted([-5 + 2j, -5 - 2j] * 2), atol=1e-9)
+    with pytest.raises(nsmo.DesignError, match="left half-plane"):
+        place_controller(2, [-1.0, 0.5])
+
+
+def test_paper_controller_gain_realized_poles():
+    K = np.array(ControllerGains.paper().K)
+    # Only the last block row reaches u: ς̈ = K21 ς + K22 ς̇.
+    for i, poles in enumerate([(-50.0, -12.6), (-98.0, -45.0)]):
+        realized = np.roots([1.0, -K[2 + i, 2 + i], -K[2 + i, i]])
+        np.testing.assert_allclose(np.sort(realized.real), np.sort(poles), atol=1e-9)
+
+
+def test_paper_controller_switching_magnitude():
+    c = ControllerGains.paper()
+    np.testing.assert_allclose(c.rho, 40.01)  # eq. (30): 10 + 30 + 0.01 rad/s²
+    assert c.sign30 == 1.0 and ControllerGains.paper(as_printed_sign=True).sign30 == -1.0
+
+
+def test_injection_gain_variants():
+    g = ObserverGains.paper()
+    np.testing.assert_array_equal(controller_injection_gain(g, "printed"), g.L[:4])
+    eff = controller_injection_gain(g, "effective")
+    np.testing.assert_allclose(eff[2, 0], 5241.8 - 262.1 / 36.0)
+    np.testing.assert_array_equal(controller_injection_gain(g, "none"), 0.0)
+    with pytest.raises(nsmo.InputError, match="injection"):
+        controller_injection_gain(g, "all")
+
+
+def test_design_observer_properties(paper_arm, panda):
+    for robot in (paper_arm, panda):
+        g = design_observer(robot, 1e-3)
+        d = descriptor_form(robot.n, g.Phi)
+        ev = check_observer(d, g.L)
+        np.testing.assert_allclose(ev.real, -110.0, rtol=2e-3)  # triple pole, numerically split
+        phi = g.Phi[0, 0]
+        np.testing.assert_allclose(g.rho, 20.0 + 100.0 / phi + 0.1)  # eq. (14)
+    with pytest.raises(nsmo.DesignError, match="bandwidth 600"):
+        design_observer(paper_arm, 1e-3, bandwidth=600)
+    # A 2^20-count encoder: ω = 110 · 16^0.4 rad/s.
+    assert design_observer(paper_arm, 1e-3, encoder_resolution=2 * np.pi / 2**20).name == f"recommended(w={110 * 16**0.4:g})"
+
+
+def test_gain_validation_errors(paper_arm, panda):
+    g = ObserverGains.paper()
+    with pytest.raises(nsmo.InputError, match=r"gains.Phi: expected shape \(7, 7\) for a 7-joint robot"):
+        g.validate(7)
+    c = design_controller(paper_arm, design_observer(paper_arm, 1e-3))
+    with pytest.raises(nsmo.InputError, match=r"gains.K: expected shape \(14, 14\)"):
+        c.validate(7)
+    bad = ControllerGains(K=np.zeros((4, 4)), G=np.eye(4), L1=np.zeros((4, 2)), rho=np.zeros(2))
+    with pytest.raises(nsmo.DesignError, match="A \\+ K is not Hurwitz"):
+        bad.validate(2)
+
+
+def test_switching_choice_is_checked():
+    from dataclasses import replace
+
+    g = ObserverGains.paper()
+    with pytest.raises(nsmo.ConfigError, match="key 'switching' = 'bang'"):
+        replace(g, switching="bang").validate(2)
+    with pytest.raises(nsmo.ConfigError, match="key 'boundary_layer' = 0.0: expected a positive width"):
+        replace(g, switching="sat", boundary_layer=0.0).validate(2)
+    replace(g, switching="sign", boundary_layer=0.0).validate(2)   # sign needs no layer

@@ -1,0 +1,154 @@
+"""Sliding mode observer: convergence to a constant disturbance, accuracy targets, bad input, guards."""
+
+import numpy as np
+import pytest
+
+import nsmo
+from nsmo.design import ObserverGains, design_observer
+from nsmo.estimation.observer import SlidingModeObserver, discretize_foh
+from nsmo.sim import drive_open_loop
+
+DT = 1e-3
+
+
+def paper_reference(t):
+    w1, w2 = np.pi / 5, np.pi / 4
+    return np.array([0.8 * np.sin(w1 * t), 1.5 * np.sin(w2 * t)]), np.array([0.8 * w1 * np.cos(w1 * t), 1.5 * w2 * np.cos(w2 * t)])
+
+
+def step_and_pulse(t):
+    d = np.zeros(2)
+    if 1.5 <= t < 4.0:
+        d += [1.5, -1.0]
+    if 5.0 <= t < 5.1:
+        d[0] += 2.0
+    return d
+
+
+@pytest.fixture(scope="module")
+def recommended_log():
+    robot = nsmo.load_robot("paper_2dof")
+    obs = SlidingModeObserver(robot, design_observer(robot, DT), DT)
+    return drive_open_loop(robot, obs, step_and_pulse, 5.6, reference=paper_reference)
+
+
+def test_recommended_meets_accuracy_targets(recommended_log):
+    L = recommended_log
+    t, dh = L["t"], L["dh"]
+    steady = (t > 3.0) & (t < 4.0)
+    err = np.abs(dh[steady].mean(0) - [1.5, -1.0]) / [1.5, 1.0]
+    assert np.all(err <= 0.02)                                   # steady-state error ≤ 2 %
+    quiet = (t > 0.5) & (t < 1.5) | (t > 4.5) & (t < 5.0)
+    assert np.all(dh[quiet].std(0) <= 0.03)                      # quiet-time std ≤ 0.03 N m
+    on = np.searchsorted(t, 5.0)
+    latency = (np.argmax(dh[on:, 0] >= 1.0)) * DT
+    assert 0.005 < latency <= 0.030                               # half-pulse latency ≤ 30 ms
+    assert np.all(np.sqrt(((L["vh"] - L["v"])[t > 0.5] ** 2).mean(0)) <= 0.02)   # velocity RMS
+
+
+def steady_state_fraction(gains, i=0):
+    """Fraction of a constant f_d that the observer recovers with its switching term in the linear regime.
+
+    Per joint, with L2' = L2 − L3/φ and the boundary layer acting as the gain φρH/ε on e_q,
+    the steady state of the error dynamics gives f̂/f = 1 − φL2' / (φL2' + L3 + φρH/ε).
+    """
+    phi, L, n = gains.Phi[i, i], gains.L, gains.n
+    L2p = L[n + i, i] - L[2 * n + i, i] / phi
+    sw = phi * gains.rho[i] * gains.H[i, i] / gains.boundary_layer
+    return 1 - phi * L2p / (phi * L2p + L[2 * n + i, i] + sw)
+
+
+@pytest.mark.parametrize("gains", [
+    ObserverGains.paper(switching="sat", boundary_layer=5e-5),
+    ObserverGains.paper(switching="sat", boundary_layer=5e-5, substeps=4),   # same steady state, finer steps
+    design_observer(nsmo.load_robot("paper_2dof"), DT, boundary_layer=1.0),
+])
+def test_constant_disturbance_steady_state_matches_theory(gains):
+    """With exact encoders the estimate settles where the linear error dynamics put it.
+
+    For the paper's gains that is only 57 % of the disturbance (Φ = 36 is large); for the
+    recommended design 99.4 % (see docs/reproduction.md).
+    """
+    robot = nsmo.load_robot("paper_2dof")
+    obs = SlidingModeObserver(robot, gains, DT)
+    dist = lambda t: np.array([0.8, -0.5]) * (t >= 0.3)  # noqa: E731
+    L = drive_open_loop(robot, obs, dist, 2.0, counts_per_rev=None)
+    late = L["t"] > 1.5
+    frac = [steady_state_fraction(gains, i) for i in range(2)]
+    np.testing.assert_allclose(L["dh"][late].mean(0), np.array([0.8, -0.5]) * frac, rtol=2e-3)
+    assert 0.5 < frac[0] < 0.6 or frac[0] > 0.99
+
+
+def test_n_joint_observer_on_ur5():
+    robot = nsmo.load_robot("ur5")
+    obs = SlidingModeObserver(robot, design_observer(robot, DT), DT)
+    tau = np.array([0.0, 4.0, -3.0, 1.0, 0.0, 0.5])
+    q0 = np.array([0.0, -1.2, 1.0, -1.0, 0.5, 0.3])
+    L = drive_open_loop(robot, obs, lambda t: tau * (t >= 0.5), 2.0, reference=lambda t: (q0, np.zeros(6)))
+    late = L["t"] > 1.5
+    err = np.abs(L["dh"][late].mean(0) - tau)
+    assert np.all(err <= 0.02 * np.abs(tau) + 0.02)
+
+
+def test_update_semantics_and_reset(paper_arm):
+    obs = SlidingModeObserver(paper_arm, design_observer(paper_arm, DT), DT)
+    assert not obs.initialized
+    est = obs.update([0.1, 0.2], [0.0, 0.0])  # first call starts at x̂ = [q; 0; 0]
+    np.testing.assert_array_equal(est.q, [0.1, 0.2])
+    np.testing.assert_array_equal(est.v, 0.0)
+    np.testing.assert_array_equal(est.tau_d, 0.0)
+    obs.update([0.1001, 0.2], [1.0, 0.0])
+    assert obs.state[2] != 0.0
+    est = obs.reset([0.0, 0.0])
+    np.testing.assert_array_equal(obs.state, 0.0)
+
+
+def test_bad_measurement_leaves_state(paper_arm):
+    obs = SlidingModeObserver(paper_arm, ObserverGains.paper(), DT)
+    obs.update([0.1, 0.2], [0, 0])
+    obs.update([0.1002, 0.2], [0.3, 0])
+    before = obs.state
+    for q, u, match in [
+        ([np.nan, 0.2], [0, 0], r"q: contains NaN or inf at index \[0\]"),
+        ([0.1, 0.2, 0.3], [0, 0], r"q: expected shape \(2,\), got shape \(3,\)"),
+        ([0.1, 0.2], [0, np.inf], r"u_prev: contains NaN or inf at index \[1\]"),
+        ([0.1, 0.2], [0], r"u_prev: expected shape \(2,\)"),
+    ]:
+        with pytest.raises(nsmo.InputError, match=match):
+            obs.update(q, u)
+        np.testing.assert_array_equal(obs.state, before)
+
+
+@pytest.mark.parametrize("gains", [ObserverGains.paper(), ObserverGains.paper(switching="tanh", boundary_layer=1e-4)])
+def test_no_divergence_on_absurd_finite_input(paper_arm, gains, rng):
+    obs = SlidingModeObserver(paper_arm, gains, DT)
+    obs.update([0, 0], [0, 0])
+    for k in range(3000):
+        q = rng.uniform(-1e3, 1e3, 2) if k % 7 == 0 else rng.normal(size=2)
+        u = rng.uniform(-1e12, 1e12, 2)
+        est = obs.update(q, u)
+        assert np.isfinite(est.q).all() and np.isfinite(est.v).all() and np.isfinite(est.tau_d).all()
+
+
+def test_as_printed_gains_are_refused_unless_allowed(paper_arm):
+    with pytest.raises(nsmo.DesignError, match="positive definite"):
+        SlidingModeObserver(paper_arm, ObserverGains.paper(as_printed=True), DT)
+    obs = SlidingModeObserver(paper_arm, ObserverGains.paper(as_printed=True), DT, allow_unstable=True)
+    assert np.max(obs.poles.real) > 35
+
+
+def test_wrong_size_gains(panda):
+    with pytest.raises(nsmo.InputError, match=r"gains.Phi: expected shape \(7, 7\)"):
+        SlidingModeObserver(panda, ObserverGains.paper(), DT)
+
+
+def test_foh_discretization_is_exact():
+    """x' = a x + b w with w linear in t: compare with the closed form."""
+    a, b, h = -3.0, 2.0, 0.05
+    Phi, G0, G1 = discretize_foh(np.array([[a]]), np.array([[b]]), h)
+    x0, w0, w1 = 0.7, 1.3, -0.4
+    r = (w1 - w0) / h
+    # x(h) = e^{ah} x0 + b w0 (e^{ah} − 1)/a + b r (e^{ah} − 1 − a h)/a²
+    e = np.exp(a * h)
+    exact = e * x0 + b * w0 * (e - 1) / a + b * r * (e - 1 - a * h) / a**2
+    assert (Phi[0, 0] * x0 + G0[0, 0] * w0 + G1[0, 0] * (w1 - w0)) == pytest.approx(exact, rel=1e-12)

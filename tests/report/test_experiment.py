@@ -1,0 +1,80 @@
+"""Whole runs: output files and metrics schema, the paper's experiment, and the 7-joint scenario."""
+
+import json
+
+import numpy as np
+import pytest
+
+from nsmo.cli import main
+from nsmo.report.experiment import run_experiment
+from nsmo.report.plots import FIGURES
+from nsmo.sim import load_scenario
+
+EVENT_KEYS = {"name": str, "kind": str, "detected": bool, "peak_force_N": float}
+
+
+def check_schema(m):
+    assert set(m["runs"]) == {"protected", "unprotected"}
+    for run in m["runs"].values():
+        assert isinstance(run["false_alarm_s"], float)
+        for k in ("q", "v", "tau_d"):
+            assert len(run["rms"][k]) == len(m["tau_s"])
+        assert run["tracking_rms_weak"] is None or len(run["tracking_rms_weak"]) == len(m["tau_s"])
+        for e in run["events"]:
+            for key, typ in EVENT_KEYS.items():
+                assert isinstance(e[key], typ), key
+            assert e["kind"] in ("rope", "ball", "torque")
+            for key in ("start", "end", "latency_s"):
+                assert e[key] is None or isinstance(e[key], float)
+            assert e["label"] in (None, "ball pushing", "rope pulling")
+
+
+def test_short_run_writes_files(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "paper-2dof", "--duration", "6", "--out", str(out)]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert {"metrics.json", "log.npz", *FIGURES} <= names
+    assert not any(n.startswith(".nsmo-") for n in (p.name for p in tmp_path.iterdir()))
+    m = json.loads((out / "metrics.json").read_text())
+    check_schema(m)
+    log = np.load(out / "log.npz")
+    for tag in ("protected", "unprotected"):
+        for sig in ("t", "q", "q_hat", "v", "v_hat", "tau_d", "tau_d_hat", "flags", "u", "u_bound", "q_ref", "q_cmd"):
+            assert log[f"{tag}/{sig}"].shape[0] == 6000
+    assert list(log["event_names"][:2]) == ["t2 rope pull", "t4 ball hit"]
+
+
+@pytest.fixture(scope="module")
+def paper_metrics():
+    metrics, _ = run_experiment(load_scenario("paper-2dof"))
+    return metrics
+
+
+def test_paper_experiment_detects_and_protects(paper_metrics):
+    m = paper_metrics
+    check_schema(m)
+    P, U = m["runs"]["protected"], m["runs"]["unprotected"]
+    assert [e["kind"] for e in P["events"]] == ["rope", "ball", "ball", "rope", "ball"]
+    for e, eu in zip(P["events"], U["events"]):
+        assert e["detected"], e["name"]
+        assert e["latency_s"] <= (0.030 if e["kind"] == "ball" else 0.050), e["name"]
+        assert e["label"] == ("ball pushing" if e["kind"] == "ball" else "rope pulling"), e["name"]
+        # Each event is sized near the threshold: 1.5 to 4 times tau_s on the most loaded joint, unprotected.
+        assert 1.5 <= eu["peak_ratio_to_tau_s"] <= 4.0, e["name"]
+        if e["kind"] == "rope":
+            assert e["peak_force_N"] <= 0.5 * eu["peak_force_N"], e["name"]
+        else:
+            assert e["peak_force_N"] <= eu["peak_force_N"] * (1 + 1e-9), e["name"]
+    assert P["false_alarm_s"] <= 0.05
+    # Estimation quality while it all happens.
+    assert max(P["rms"]["v"]) < 0.02
+    assert max(P["tracking_rms_weak"]) < 0.005
+
+
+def test_seven_joint_scenario_detects_its_events():
+    metrics, _ = run_experiment(load_scenario("panda-rope-ball"))
+    P = metrics["runs"]["protected"]
+    assert len(metrics["tau_s"]) == 7
+    assert all(e["detected"] for e in P["events"])
+    assert [e["label"] for e in P["events"]] == ["rope pulling", "ball pushing"]
+    assert P["false_alarm_s"] <= 0.05

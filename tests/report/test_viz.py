@@ -1,0 +1,146 @@
+"""Visualization: the HTML replay drawn by a real (headless) Chromium, figures, no server unless asked."""
+
+import os
+import shutil
+import subprocess
+import tempfile
+
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+
+import nsmo
+from nsmo.report.plots import FIGURES
+from nsmo.report.viz import SceneRecorder, show_configuration, write_replay_html
+from nsmo.sim import load_scenario, run_scenario
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def screenshot(url: str, out: str) -> np.ndarray:
+    """A 900 x 700 screenshot of ``url`` by headless Chromium (software WebGL), as an RGB float array."""
+    profile = tempfile.mkdtemp(prefix="nsmo-chrome-")
+    try:
+        subprocess.run(
+            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             "--enable-unsafe-swiftshader", "--use-angle=swiftshader", f"--user-data-dir={profile}",
+             "--window-size=900,700", "--virtual-time-budget=10000", f"--screenshot={out}", url],
+            check=True, capture_output=True, timeout=120)
+    finally:
+        shutil.rmtree(profile, ignore_errors=True)
+    return mpimg.imread(out)[..., :3]
+
+
+needs_chromium = pytest.mark.skipif(CHROMIUM is None and not os.environ.get("CI"),
+                                    reason="Chromium not installed (.ci/run installs it)")
+
+
+def orange_mask(img):
+    """The paper arm's link 2 is orange (0.95, 0.55, 0.15): far from the blue sky background."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (r > 0.7) & (r - b > 0.35) & (g > 0.3)
+
+
+def white_mask(img):
+    """Panda's white shells: bright and grey, unlike the blue background."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (r > 0.75) & (g > 0.75) & (b > 0.75) & (np.abs(r - b) < 0.12)
+
+
+def _replay(tmp_path, scenario, duration, name):
+    sc = load_scenario(scenario)
+    sc.duration = duration
+    log = run_scenario(sc, protected=True)
+    return write_replay_html(sc.robot, log, tmp_path / name), log
+
+
+@needs_chromium
+def test_paper_arm_replay_is_drawn_and_moves(tmp_path):
+    assert CHROMIUM, "Chromium is required in CI"
+    html, log = _replay(tmp_path, "paper-2dof", 3.0, "replay.html")
+    import re
+
+    text = html.read_text()
+    # Self-contained: no script, stylesheet or image is fetched from anywhere.
+    assert not re.search(r"<(script|link|img)[^>]*(src|href)=", text)
+    a = screenshot(html.as_uri() + "#t=0.2", str(tmp_path / "a.png"))
+    b = screenshot(html.as_uri() + "#t=2.5", str(tmp_path / "b.png"))
+    assert a.shape[:2] == (700, 900)
+    ma, mb = orange_mask(a), orange_mask(b)
+    # The arm is drawn (hundreds of orange pixels of link 2) near the middle of the view ...
+    assert ma.sum() > 300 and mb.sum() > 300
+    ys, xs = np.nonzero(ma)
+    assert 150 < xs.mean() < 750 and 150 < ys.mean() < 650
+    # ... and it has moved between the two replay times (q2 went from 0.1 to 1.5 rad).
+    assert (ma ^ mb).sum() > 0.3 * ma.sum()
+
+
+@needs_chromium
+def test_panda_replay_with_meshes(tmp_path):
+    assert CHROMIUM, "Chromium is required in CI"
+    html, _ = _replay(tmp_path, "panda-rope-ball", 3.2, "panda.html")
+    a = screenshot(html.as_uri() + "#t=0.5", str(tmp_path / "a.png"))
+    b = screenshot(html.as_uri() + "#t=3.1", str(tmp_path / "b.png"))
+    wa, wb = white_mask(a), white_mask(b)
+    assert wa.sum() > 1500 and wb.sum() > 1500      # the white mesh shells are drawn
+    assert (wa ^ wb).sum() > 200                      # and the arm moved
+
+
+def test_figures_are_sensible_pngs(tmp_path):
+    from nsmo.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", "paper-2dof", "--duration", "4", "--out", str(out), "--no-html"]) == 0
+    assert not (out / "replay.html").exists()
+    for name in FIGURES:
+        img = mpimg.imread(out / name)
+        h, w = img.shape[:2]
+        assert w >= 800 and h >= 250, name
+        rgb = img[..., :3]
+        assert rgb.std() > 0.05, f"{name} looks blank"
+        # Lines of several colours were drawn (not a single-colour image).
+        colours = np.unique((rgb.reshape(-1, 3) * 8).astype(int), axis=0)
+        assert len(colours) > 20, name
+
+
+def test_no_server_unless_asked(tmp_path, monkeypatch, paper_arm):
+    import meshcat.visualizer
+
+    def refuse(*a, **k):
+        raise AssertionError("a meshcat server was started")
+
+    monkeypatch.setattr(meshcat.visualizer, "ViewerWindow", refuse)
+    sc = load_scenario("paper-2dof")
+    sc.duration = 0.5
+    log = run_scenario(sc)
+    write_replay_html(sc.robot, log, tmp_path / "r.html")     # recording only
+    rec = SceneRecorder()
+    show_configuration(paper_arm, [0.3, 0.5], vis=meshcat.Visualizer(window=rec))
+    assert len(rec.commands) > 5
+    with pytest.raises(AssertionError, match="server was started"):
+        show_configuration(paper_arm)   # without a visualizer, it would start one
+
+
+def test_scene_of_robot_with_missing_meshes(tmp_path):
+    """A URDF whose meshes are missing is drawn with primitives (capsules between its joints)."""
+    import meshcat
+
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text("""<robot name="arm"><link name="base"/>
+      <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
+        <limit lower="-3" upper="3" effort="5" velocity="3"/></joint>
+      <link name="l1"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>
+        <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+        <visual><geometry><mesh filename="meshes/gone.stl"/></geometry></visual></link>
+      <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0.2 0 0"/>
+        <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="5" velocity="3"/></joint>
+      <link name="l2"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>
+        <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+    </robot>""")
+    with pytest.warns(nsmo.MissingMeshWarning):
+        robot = nsmo.Robot.from_urdf(urdf)
+    rec = SceneRecorder()
+    with pytest.warns(UserWarning, match="1 visual mesh"):
+        show_configuration(robot, [0.2, 0.4], vis=meshcat.Visualizer(window=rec))
+    assert any(b"capsule" in c.lower() or b"Cylinder" in c for c in rec.commands)

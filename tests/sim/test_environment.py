@@ -1,0 +1,115 @@
+"""Environment: the rope pulls only when taut, the ball pushes only in contact, friction states."""
+
+import numpy as np
+import pytest
+
+import nsmo
+from nsmo.sim.environment import Ball, Environment, PlantFriction, Rope, TorqueEvent
+
+
+def make_rope(robot, anchor, length=0.3, k=100.0):
+    rope = Rope("r", "end_effector", start=0.0, end=10.0, stiffness=k, damping=0.0, length=length,
+                anchor=np.asarray(anchor, float))
+    env = Environment(robot, [rope])
+    env.discrete_update(0.0, 1e-3, np.zeros(2), np.zeros(2))
+    return rope, env
+
+
+def test_rope_pulls_only_when_taut(paper_arm):
+    q, v = np.array([0.3, 0.4]), np.zeros(2)
+    p = paper_arm.frame_position(q)
+    # Anchor 0.5 m away along x: stretch 0.2 m beyond the 0.3 m rest length.
+    rope, env = make_rope(paper_arm, p + [0.5, 0.0, 0.0])
+    tau, _ = env.evaluate(0.1, q, v, env.z, record=True)
+    f = np.array([100.0 * 0.2, 0.0, 0.0])
+    np.testing.assert_allclose(tau, paper_arm.frame_jacobian(q).T @ f, atol=1e-10)
+    assert env.forces[0] == pytest.approx(20.0)
+    # Slack (anchor closer than the rest length): no force.
+    rope, env = make_rope(paper_arm, p + [0.2, 0.0, 0.0])
+    tau, _ = env.evaluate(0.1, q, v, env.z, record=True)
+    np.testing.assert_array_equal(tau, 0.0)
+    assert env.forces[0] == 0.0
+    # Outside its time window: no force either.
+    rope, env = make_rope(paper_arm, p + [0.5, 0.0, 0.0])
+    rope.end = 0.05
+    tau, _ = env.evaluate(0.1, q, v, env.z)
+    np.testing.assert_array_equal(tau, 0.0)
+
+
+def test_rope_never_pushes(paper_arm):
+    """Moving towards the anchor with damping would give a negative tension: clipped at zero."""
+    q = np.array([0.0, 0.0])
+    p = paper_arm.frame_position(q)
+    rope = Rope("r", "end_effector", start=0.0, end=1.0, stiffness=100.0, damping=1e4, length=0.3,
+                anchor=p + [0.3001, 0.0, 0.0])
+    env = Environment(paper_arm, [rope])
+    env.discrete_update(0.0, 1e-3, q, np.zeros(2))
+    v = np.array([5.0, 0.0])  # the tip moves towards +y; use a velocity towards the anchor instead
+    J = paper_arm.frame_jacobian(q)
+    v = np.linalg.lstsq(J[:2], np.array([1.0, 0.0]), rcond=None)[0]
+    tau, _ = env.evaluate(0.1, q, v, env.z, record=True)
+    np.testing.assert_array_equal(tau, 0.0)
+
+
+def test_ball_pushes_only_in_contact_and_bounces(paper_arm):
+    q = np.array([0.0, 0.0])
+    ball = Ball("b", "link2", start=0.0, direction=np.array([0.0, 1.0, 0.0]), segment=([0, 0, 0], [0.26, 0, 0]),
+                speed=1.0, mass=0.5, radius=0.04, link_radius=0.02, at=0.5, gap=0.01, stiffness=3000.0, damping=0.5)
+    env = Environment(paper_arm, [ball])
+    env.discrete_update(0.0, 1e-3, q, np.zeros(2))
+    # Launched 1 cm before contact, moving +y towards link 2 (which lies along x).
+    tau, zdot = env.evaluate(0.0, q, np.zeros(2), env.z, record=True)
+    np.testing.assert_array_equal(tau, 0.0)
+    assert env.forces[0] == 0.0
+    np.testing.assert_allclose(zdot[:3], [0.0, 1.0, 0.0], atol=1e-12)
+    # Push it 5 mm into the link: the force pushes the link towards +y (positive joint torques)
+    # and the ball back towards -y.
+    z = env.z.copy()
+    z[1] += 0.015
+    tau, zdot = env.evaluate(0.0, q, np.zeros(2), z, record=True)
+    F = 3000.0 * 0.005**1.5 * (1 + 0.5 * 1.0)
+    assert env.forces[0] == pytest.approx(F, rel=1e-9)
+    assert tau[0] > 0 and tau[1] > 0
+    assert zdot[4] == pytest.approx(-F / 0.5, rel=1e-9)
+    # The contact point's Jacobian maps the force: τ = Jᵀ(0, F, 0) at x = 0.25 + 0.13 on the arm.
+    J = paper_arm.frame_jacobian(q, "link2", [0.13, 0.0, 0.0])
+    np.testing.assert_allclose(tau, J.T @ np.array([0.0, F, 0.0]), rtol=1e-9)
+
+
+def test_plant_friction_static_then_coulomb(paper_arm):
+    fr = PlantFriction(coulomb=[0.1, 0.1], static=[1.0, 0.5], stick_time=0.2, stick_velocity=0.01)
+    fr.bind(paper_arm)
+    np.testing.assert_allclose(fr.level, [1.0, 0.5])          # starts at rest: stuck
+    fr.update(1e-3, np.array([0.5, 0.0]))
+    np.testing.assert_allclose(fr.level, [0.1, 0.5])          # joint 1 broke away
+    for _ in range(199):
+        fr.update(1e-3, np.array([0.0, 0.0]))
+    np.testing.assert_allclose(fr.level, [0.1, 0.5])
+    fr.update(1e-3, np.array([0.0, 0.0]))                     # 0.2 s at rest: stuck again
+    np.testing.assert_allclose(fr.level, [1.0, 0.5])
+    np.testing.assert_allclose(fr.torque(np.array([1.0, -1.0])), [-1.0 * np.tanh(50), 0.5 * np.tanh(50)])
+
+
+def test_torque_event_shapes(paper_arm):
+    for shape, mid in (("constant", 1.0), ("pulse", 1.0), ("ramp", 0.5)):
+        e = TorqueEvent("x", start=1.0, end=2.0, torque=np.array([2.0, -1.0]), shape=shape)
+        e.bind(paper_arm)
+        np.testing.assert_allclose(e.value(1.5), mid * np.array([2.0, -1.0]))
+        assert e.value(0.5) is None and e.value(2.0) is None
+    with pytest.raises(nsmo.ConfigError, match="torque"):
+        TorqueEvent("x", 0.0, 1.0, np.array([1.0])).bind(paper_arm)
+
+
+def test_negative_stiffness_refused(paper_arm):
+    with pytest.raises(nsmo.ConfigError, match="key 'stiffness' = -5"):
+        Environment(paper_arm, [Rope("r", "end_effector", 0.0, 1.0, stiffness=-5.0)])
+
+
+def test_plant_clock_has_no_drift(paper_arm):
+    """Events start on their sample: the plant's time is steps x dt exactly, not a sum of sub-steps."""
+    from nsmo.sim import Plant
+
+    plant = Plant(paper_arm, 1e-3, substeps=3)
+    for _ in range(1500):
+        plant.step(np.zeros(2))
+    assert plant.t == 1.5

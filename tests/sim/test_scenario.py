@@ -1,0 +1,118 @@
+"""Scenario files: bundled ones load; bad files are refused with the file, key and value."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import nsmo
+from nsmo.sim import bundled_scenarios, load_scenario
+
+GOOD = """
+name = "tiny"
+robot = "paper_2dof"
+duration = 2.0
+[reference]
+amplitude = [0.5, 0.5]
+omega = [1.0, 1.0]
+[protection]
+strategy = 1
+tau_s = [0.9, 1.9]
+[[events]]
+name = "push"
+kind = "torque"
+start = 0.5
+end = 0.7
+torque = [2.0, 0.0]
+shape = "pulse"
+"""
+
+
+def write(tmp_path, text, name="s.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_bundled_scenarios_load():
+    names = bundled_scenarios()
+    assert {"paper-2dof", "panda-rope-ball", "generic-rope-ball"} <= set(names)
+    sc = load_scenario("paper-2dof")
+    assert sc.robot.n == 2 and len(sc.events) == 5
+    assert [e["kind"] for e in sc.events] == ["rope", "ball", "ball", "rope", "ball"]
+    q, v, a = sc.reference(1.0)
+    np.testing.assert_allclose(q, [1.5 * np.sin(np.pi / 5), 5 * np.sin(np.pi / 12)])
+    assert load_scenario("panda-rope-ball").robot.n == 7
+
+
+def test_generic_scenario_on_another_robot():
+    for robot, n in (("ur5", 6), ("panda", 7), ("kinova", 6)):
+        sc = load_scenario("generic-rope-ball", robot=robot)
+        assert sc.robot.n == n
+        ball = [e for e in sc.events if e["kind"] == "ball"][0]
+        assert ball["frame"] == sc.robot.link_names[n // 2]   # "@link:mid"
+    # A robot-specific scenario names what does not fit.
+    with pytest.raises(nsmo.ConfigError, match=r"panda-rope-ball.toml: key 'reference.amplitude'.*list of 6"):
+        load_scenario("panda-rope-ball", robot="ur5")
+
+
+def test_waypoint_reference(tmp_path):
+    p = write(tmp_path, GOOD.replace('[reference]\namplitude = [0.5, 0.5]\nomega = [1.0, 1.0]',
+                                     '[reference]\nkind = "waypoints"\ntimes = [0.0, 1.0]\npositions = [[0, 0], [1, -1]]'))
+    sc = load_scenario(p)
+    q, v, a = sc.reference(0.5)
+    np.testing.assert_allclose(q, [0.5, -0.5])
+    np.testing.assert_allclose(v, [1.875, -1.875])    # quintic: peak speed 15/8 per unit
+    np.testing.assert_allclose(sc.reference(1.0)[1], 0.0)
+    # Sampled for a whole run at once: held at the ends, the same values as one time at a time.
+    t = np.array([-0.5, 0.0, 0.25, 0.5, 1.0, 3.0])
+    Q, V, A = sc.reference.sample(t)
+    np.testing.assert_allclose(Q[[0, 1]], 0.0)
+    np.testing.assert_allclose(Q[[4, 5]], [[1.0, -1.0]] * 2)
+    np.testing.assert_allclose(V[[0, 5]], 0.0)
+    np.testing.assert_allclose(A[[0, 5]], 0.0)
+    for k, tk in enumerate(t):
+        for got, want in zip((Q[k], V[k], A[k]), sc.reference(tk)):
+            np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize("edit, match", [
+    (("duration = 2.0", "duraton = 2.0"), r"s.toml: key 'duraton' = 2.0: expected one of the keys"),
+    (("duration = 2.0", 'duration = "long"'), r"key 'duration' = 'long': expected a positive number"),
+    (('robot = "paper_2dof"', 'robot = "paper_3dof"'), r"key 'robot' = 'paper_3dof': expected a robot name"),
+    (("torque = [2.0, 0.0]", "torque = [2.0]"), r"key 'events\[0\].torque' = \[2.0\]: expected a number or a list of 2"),
+    (('kind = "torque"', 'kind = "laser"'), r"key 'events\[0\].kind' = 'laser'"),
+    (("strategy = 1", "strategy = 4"), r"key 'protection.strategy' = 4"),
+    (("tau_s = [0.9, 1.9]", "tau_s = [0.9, -1.9]"), r"key 'protection.tau_s'"),
+    (("end = 0.7", "end = 0.2"), r"key 'events\[0\].end' = 0.2: expected a time after start"),
+])
+def test_bad_scenarios(tmp_path, edit, match):
+    p = write(tmp_path, GOOD.replace(*edit))
+    with pytest.raises(nsmo.NsmoError, match=match):
+        load_scenario(p)
+
+
+def test_negative_rope_stiffness(tmp_path):
+    text = GOOD + '\n[[events]]\nname = "r"\nkind = "rope"\nstart = 1.0\nend = 1.5\nstiffness = -10.0\n'
+    with pytest.raises(nsmo.ConfigError, match=r"s.toml: key 'events\[1\].stiffness' = -10.0: expected a non-negative number"):
+        load_scenario(write(tmp_path, text))
+
+
+def test_unknown_scenario_name_and_frame(tmp_path):
+    with pytest.raises(nsmo.UnknownNameError, match="unknown scenario 'paper-3dof'.*paper-2dof"):
+        load_scenario("paper-3dof")
+    text = GOOD + '\n[[events]]\nname = "r"\nkind = "rope"\nstart = 1.0\nend = 1.5\nframe = "hand"\n'
+    with pytest.raises(nsmo.UnknownNameError, match="unknown frame 'hand'.*events\\[1\\].frame"):
+        load_scenario(write(tmp_path, text))
+
+
+def test_cli_bad_scenario_exits_2(tmp_path):
+    p = write(tmp_path, GOOD.replace("duration = 2.0", "duration = -1.0"))
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "nsmo.cli", "run", "--scenario", str(p), "--out", str(out)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "key 'duration' = -1.0: expected a positive number" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not out.exists()   # nothing written

@@ -84,6 +84,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
     n = robot.n
     L = np.array(o["L"])
     print(f"{robot.name} (n = {n}), observer '{o['name']}', controller '{c['name']}', dt = {args.dt:g} s")
+    if np.isfinite(og.bandwidth):
+        print(f"  observer bandwidth omega = {og.bandwidth:.4g} rad/s ({og.note}); omega*dt = {og.bandwidth * args.dt:.3g}")
     print(f"  Phi = diag{np.diag(np.array(o['Phi'])).round(5).tolist()}")
     blocks = [[round(float(L[k * n + i, i]), 4) for k in range(3)] for i in range(min(n, 3))]
     print(f"  L (per joint: L1, L2, L3) = {blocks}"
@@ -137,17 +139,90 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     print(f"running '{sc.name}' on {sc.robot.name} ({sc.robot.n} joints), {sc.duration:g} s, protected and unprotected ...",
           flush=True)
-    metrics, (protected, _) = run_experiment(sc, out, extra_outputs=write_html)
+    metrics, (protected, _) = run_experiment(sc, out, extra_outputs=write_html, csv=args.csv)
     if html_path is not None and html_path.parent.resolve() != out.resolve():
         html_path.parent.mkdir(parents=True, exist_ok=True)
         write_replay_html(sc.robot, protected, html_path, ball_radii=radii)
     print(summary_table(metrics))
-    print(f"\nwrote {out}/: metrics.json, log.npz, fig3_state.png ... fig7_trajectory.png"
+    print(f"\nwrote {out}/: metrics.json, log.npz, gains.json{', log.csv' if args.csv else ''}, "
+          "fig3_state.png ... fig7_trajectory.png"
           + (f"; replay {html_path}" if html_path is not None else ""))
     if args.meshcat:
         from .report.viz import live_replay
 
         live_replay(sc.robot, protected, speed=args.speed, ball_radii=radii)
+    return 0
+
+
+def _per_joint_option(text: str | None, option: str):
+    """A number, or comma-separated numbers, from the command line (None stays None)."""
+    if text is None:
+        return None
+    try:
+        vals = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise NsmoError(f"{option} {text!r}: expected a number or comma-separated numbers, one per joint") from None
+    return vals[0] if len(vals) == 1 else vals
+
+
+def _cmd_estimate(args: argparse.Namespace) -> int:
+    import json
+    from pathlib import Path
+
+    import numpy as np
+
+    from .control import ProtectionParams
+    from .control.offline import estimate_log
+    from .design import ObserverGains
+    from .errors import ConfigError
+    from .io import prepare_log
+    from .model import load_robot
+    from .report._folder import check_out_dir
+    from .report.estimate import write_estimate
+
+    robot = load_robot(args.robot)
+    out = check_out_dir(args.out)
+    if args.counts <= 0:
+        raise NsmoError(f"--counts {args.counts}: expected a positive number of encoder counts per revolution")
+    gains = None
+    if args.gains:
+        try:
+            doc = json.loads(Path(args.gains).read_text())
+        except (OSError, ValueError) as exc:
+            raise NsmoError(f"--gains {args.gains}: cannot read JSON gains ({exc})") from None
+        gains = ObserverGains.from_dict(doc.get("observer", doc) if isinstance(doc, dict) else doc, args.gains)
+    tau_s = _per_joint_option(args.tau_s, "--tau-s")
+    try:
+        pp = ProtectionParams(n=robot.n, strategy=0, **({} if tau_s is None else {"tau_s": tau_s}))
+    except ConfigError as exc:
+        raise NsmoError(f"--tau-s {args.tau_s}: {exc.expected}") from None
+    pieces = prepare_log(args.log, robot, rate=args.rate, gaps=args.gaps, max_gap=args.max_gap,
+                         drive_gain=_per_joint_option(args.drive_gain, "--drive-gain"),
+                         torque_sign=_per_joint_option(args.torque_sign, "--torque-sign"),
+                         columns=args.columns, topic=args.topic, run=args.run, time_unit=args.time_unit,
+                         effort=args.effort)
+    est = estimate_log(robot, pieces, gains=gains, protection=pp, bandwidth=args.bandwidth,
+                       encoder_resolution=2 * np.pi / args.counts)
+    g = est.gains
+    print(f"{args.log}: {robot.name}, {len(pieces)} piece(s), {est.t.shape[0]} samples at {1 / est.dt:.6g} Hz, "
+          f"{est.t[-1] - est.t[0]:.3f} s")
+    for note in est.notes:
+        print(f"  {note}")
+    how = f" ({g.note})" if g.note else ""
+    print(f"observer '{g.name}', bandwidth {g.bandwidth:.4g} rad/s{how}; thresholds tau_s = {pp.tau_s.tolist()}")
+    units = ["N" if t == "prismatic" else "N m" for t in robot.joint_types]
+    for j, name in enumerate(robot.joint_names):
+        d = est.tau_d_hat[:, j]
+        print(f"  {name:24s} tau_d_hat mean {d.mean():+9.3f}  std {d.std():8.3f}  max |.| {np.abs(d).max():8.3f} "
+              f"{units[j]}   flagged {est.flags[:, j].sum() * est.dt:7.3f} s")
+    intervals = est.flagged_intervals()
+    print(f"{len(intervals)} flagged interval(s)" + (":" if intervals else ""))
+    for r in intervals[:20]:
+        print(f"  {r['joint']:24s} {r['start']:10.3f} .. {r['end']:10.3f} s   peak |tau_d_hat| {r['peak_tau_d_hat']:.3f}")
+    if len(intervals) > 20:
+        print(f"  ... ({len(intervals) - 20} more in summary.json)")
+    names = write_estimate(robot, est, out, html=args.html)
+    print(f"wrote {out}/: {', '.join(names)}")
     return 0
 
 
@@ -235,7 +310,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-html", action="store_true", help="do not write the HTML replay")
     p.add_argument("--meshcat", action="store_true", help="stream the protected run to a live meshcat viewer (prints its URL)")
     p.add_argument("--speed", type=float, default=1.0, help="playback speed of --meshcat (1 = real time)")
+    p.add_argument("--csv", action="store_true", help="also write the protected run as a joint log, OUT/log.csv "
+                                                      "(readable by `nsmo estimate`)")
     p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("estimate", help="run the observer and the flags offline over a recorded log (CSV, NPZ, ROS bag)")
+    p.add_argument("log", help="the log: .csv (header t, q.<joint>, tau.<joint> or current.<joint>), .npz, "
+                               "a ROS 1 .bag or a ROS 2 bag (folder, .db3, .mcap)")
+    p.add_argument("--robot", required=True, help="catalog name or URDF path (its sidecar gives drive_gain, torque_sign)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--rate", type=float, help="resample to this rate, Hz (default: the log's median rate)")
+    p.add_argument("--gaps", choices=["error", "split"], default="error",
+                   help="a gap longer than --max-gap periods: refuse the log (default) or estimate the pieces apart")
+    p.add_argument("--max-gap", type=float, default=5.0, help="longest tolerated interval, in periods (default 5)")
+    p.add_argument("--topic", default="/joint_states", help="JointState topic of a bag (default /joint_states)")
+    p.add_argument("--effort", choices=["tau", "current"], default="tau",
+                   help="what a bag's effort field holds: joint torques (default) or motor currents")
+    p.add_argument("--drive-gain", help="N m/A per joint (one number, or comma-separated), for logs of currents")
+    p.add_argument("--torque-sign", help="+1/-1 per joint (comma-separated) from the logged torque to the URDF axis")
+    p.add_argument("--columns", help="column map of a CSV not in nsmo's format, e.g. 't,q:1-6,current:13-18' (0-based), "
+                                     "or a TOML file with a [columns] table")
+    p.add_argument("--time-unit", choices=["s", "ms", "us", "ns"], help="unit of the CSV's time column (default s)")
+    p.add_argument("--run", choices=["protected", "unprotected"], default="protected",
+                   help="which run of an `nsmo run` log.npz")
+    p.add_argument("--tau-s", help="flag thresholds, N m (one number, or comma-separated per joint; default 1)")
+    p.add_argument("--bandwidth", type=float, help="observer bandwidth, rad/s (default: the largest the rate carries)")
+    p.add_argument("--counts", type=float, default=2**16, help="encoder counts per revolution, for the design (default 65536)")
+    p.add_argument("--gains", help="observer gains as JSON (e.g. the gains.json of an `nsmo run` folder)")
+    p.add_argument("--html", action=argparse.BooleanOptionalAction, default=True,
+                   help="write the meshcat replay.html of the recorded motion (default: yes)")
+    p.set_defaults(func=_cmd_estimate)
     p = sub.add_parser("bench", help="speed of the control cycle and detection quality against the momentum observer")
     p.add_argument("--json", help="write the figures to this JSON file")
     p.add_argument("--quick", action="store_true", help="fewer repetitions, 2^16 encoders only")

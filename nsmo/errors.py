@@ -77,6 +77,18 @@ class InputError(NsmoError, ValueError):
         super().__init__(f"{name}: {message}")
 
 
+class LogError(NsmoError, ValueError):
+    """A recorded log (CSV, NPZ, ROS bag) cannot be used: a missing column, joint or topic, bad time stamps, NaN.
+
+    Attributes:
+        source: The file (and, where it helps, the column, row or topic), as text.
+    """
+
+    def __init__(self, source: Any, message: str):
+        self.source = str(source)
+        super().__init__(f"{self.source}: {message}")
+
+
 class DesignError(NsmoError, ValueError):
     """A design request is infeasible or ill-posed.
 

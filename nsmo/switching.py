@@ -10,7 +10,7 @@ inside a boundary layer of half-width :math:`\varepsilon` (in the units of s):
 
 Both tend to ``"sign"`` as :math:`\varepsilon \to 0`; inside the layer the
 switching term is a high-gain linear feedback of gain :math:`\rho/\varepsilon`.
-They are evaluated inside the compiled step kernels (:mod:`nsmo._kernels`), which
+They are evaluated inside the compiled step kernels (the observer's and the controller's ``_kernels``), which
 take the code and :math:`1/\varepsilon` returned by :func:`switching_code`.
 """
 

@@ -65,3 +65,16 @@ def test_control_loop_example_detects_the_push():
     latency = int(re.search(r"detected (\d+) ms after the push began", proc.stdout).group(1))
     assert 0 < latency < 100
     assert float(re.search(r"final tracking error ([\d.]+) rad", proc.stdout).group(1)) < 0.01
+
+
+def test_estimate_from_log_example_finds_the_push():
+    import re
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parent.parent / "examples" / "estimate_from_log.py"
+    proc = subprocess.run([sys.executable, str(example)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "750 samples at 125 Hz" in proc.stdout and "capped by the rate" in proc.stdout
+    flagged = re.findall(r"flagged (\w+) from ([\d.]+) s to ([\d.]+) s", proc.stdout)
+    assert [f[0] for f in flagged] == ["shoulder_lift_joint"]              # the pushed joint, and only it
+    assert 3.0 < float(flagged[0][1]) < 3.1                               # the push starts at 3 s

@@ -7,7 +7,7 @@ Per sample k, with the encoder reading :math:`y_k` and the nominal reference
    :math:`u_{k-1}` it commanded one period before, giving :math:`\hat q, \dot{\hat q}, \hat\tau_d`;
 2. updates the strong-disturbance flags (Fig. 5) and, when one is up, replaces the
    reference (Strategy 2, eqs. 37–39) or keeps it (Strategy 1), then blends back
-   (:class:`nsmo.protection.Protection`);
+   (:class:`nsmo.control.protection.Protection`);
 3. computes the sliding mode torque (eqs. 24–30) on that reference;
 4. bounds it (eqs. 35–36; centred on :math:`G(\hat q)` on arms that carry their weight).
 
@@ -42,7 +42,7 @@ class ControlCycle:
         robot: The :class:`nsmo.Robot`.
         observer_gains: :class:`~nsmo.design.ObserverGains` (e.g. ``nsmo.design_observer(robot, dt)``).
         controller_gains: :class:`~nsmo.design.ControllerGains` (e.g. ``nsmo.design_controller(robot, og)``).
-        protection: :class:`~nsmo.protection.ProtectionParams`; ``None`` for the defaults
+        protection: :class:`~nsmo.control.protection.ProtectionParams`; ``None`` for the defaults
             with ``strategy=0`` (flags computed, no reaction).
         dt: Control period, s.
 
@@ -51,7 +51,7 @@ class ControlCycle:
         u: The torque commanded at the last step (also the u_{k−1} of the next observer update).
         u_ctrl: The controller's torque before the bounds.
         estimate: The observer's :class:`~nsmo.Estimate` (read-only views).
-        reference: The :class:`~nsmo.protection.ProtectionOutput` tracked at the last step.
+        reference: The :class:`~nsmo.control.protection.ProtectionOutput` tracked at the last step.
     """
 
     def __init__(self, robot, observer_gains: ObserverGains, controller_gains: ControllerGains,
@@ -83,7 +83,7 @@ class ControlCycle:
             y: Measured joint positions (encoders), rad.
             q_d, v_d, a_d: The nominal reference and its first two derivatives at this sample.
             phi_p: Obstacle side per joint if known, or a callable returning it (evaluated only
-                while a flag is up); see :meth:`nsmo.protection.Protection.reference`.
+                while a flag is up); see :meth:`nsmo.control.protection.Protection.reference`.
             u_applied: The torque the drives actually applied over the last period, if it
                 differs from what this cycle commanded (a drive that saturates at its effort
                 limit, a torque measured at the joint). The observer's model needs the torque

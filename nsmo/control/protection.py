@@ -139,7 +139,7 @@ class ProtectionParams:
             assumes φ_p,i > 0 for all joints, which is the default. Table I uses it only for
             the label: the reaction (l_s, k_s) depends on the signs of τ̂ and q̂̇ alone.
             ``"geometry"``: the simulation computes φ_p from the known obstacle positions
-            (:meth:`nsmo.environment.Environment.obstacle_side`); +1 where none is known.
+            (:meth:`nsmo.sim.environment.Environment.obstacle_side`); +1 where none is known.
     """
 
     n: int

@@ -26,14 +26,17 @@ from .placement import (
     place_controller,
     place_observer,
 )
-from .recommended import design_controller, design_observer, design_report
+from .recommended import LAYER_GAIN_RATIO, RATE_CAP, RATE_LIMIT, design_controller, design_observer, design_report
 
 __all__ = [
     "ControllerGains",
     "Descriptor",
+    "LAYER_GAIN_RATIO",
     "LipschitzEstimate",
     "LmiResult",
     "ObserverGains",
+    "RATE_CAP",
+    "RATE_LIMIT",
     "appendix1_lmi",
     "certify_gamma",
     "check_observer",

@@ -8,7 +8,8 @@ values, read as docs/reproduction.md explains.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
+from typing import Any
 
 import numpy as np
 
@@ -17,6 +18,39 @@ from ..switching import switching_code
 from .descriptor import descriptor_form, state_space
 
 __all__ = ["ControllerGains", "ObserverGains", "controller_injection_gain"]
+
+def _to_dict(gains) -> dict[str, Any]:
+    """The gain record as JSON-ready values (arrays as nested lists; floats keep every digit)."""
+    out = {}
+    for f in fields(gains):
+        v = getattr(gains, f.name)
+        out[f.name] = v.tolist() if isinstance(v, np.ndarray) else (float(v) if isinstance(v, np.floating) else v)
+    return out
+
+
+def _from_dict(cls, data: Any, source: str):
+    """A gain record from :func:`_to_dict`'s output; a missing, unknown or malformed entry raises :class:`InputError`."""
+    if not isinstance(data, dict):
+        raise InputError(source, f"expected a table of {cls.__name__} fields, got {type(data).__name__}")
+    names = {f.name: f for f in fields(cls)}
+    unknown = sorted(set(data) - set(names))
+    if unknown:
+        raise InputError(source, f"unknown {cls.__name__} field(s) {unknown}; known: {sorted(names)}")
+    kw = {}
+    for name, f in names.items():
+        if name not in data:
+            if f.default is f.default_factory:   # no default: required
+                raise InputError(source, f"missing {cls.__name__} field '{name}'")
+            continue
+        v = data[name]
+        if isinstance(v, list):
+            try:
+                v = np.array(v, dtype=float)
+            except (TypeError, ValueError):
+                raise InputError(f"{source}.{name}", f"expected numbers, got {data[name]!r}") from None
+        kw[name] = v
+    return cls(**kw)
+
 
 # The paper's Section IV numbers (n = 2). See docs/reproduction.md for what is inconsistent.
 PAPER_PHI = 36.0                         # printed as Φ = −36 I_n; the text requires Φ > 0
@@ -47,6 +81,8 @@ class ObserverGains:
         substeps: Internal integration steps per sample (≥ 1); the switching term and
             g(x̂, u) are re-evaluated at every sub-step.
         name: Label used in reports.
+        bandwidth: The observer bandwidth ω the gains were designed for, rad/s (NaN if unknown).
+        note: How the design chose it (e.g. "capped by the rate"), for reports.
     """
 
     Phi: np.ndarray
@@ -57,6 +93,8 @@ class ObserverGains:
     boundary_layer: float = 1e-6
     substeps: int = 1
     name: str = "custom"
+    bandwidth: float = float("nan")
+    note: str = ""
 
     @property
     def n(self) -> int:
@@ -79,6 +117,15 @@ class ObserverGains:
         if not isinstance(self.substeps, (int, np.integer)) or self.substeps < 1:
             raise InputError("gains.substeps", f"expected an integer >= 1, got {self.substeps!r}")
         return self
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready values (:meth:`from_dict` gives the same gains back, bit for bit)."""
+        return _to_dict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict, source: str = "observer gains") -> "ObserverGains":
+        """Gains from :meth:`to_dict`'s output (e.g. a run folder's ``gains.json``)."""
+        return _from_dict(cls, data, source)
 
     def with_switching(self, switching: str, boundary_layer: float | None = None) -> "ObserverGains":
         """A copy with another switching function (and boundary layer)."""
@@ -113,7 +160,7 @@ class ObserverGains:
         H = sgn * PAPER_H * np.eye(n)
         rho = np.full(n, PAPER_F_M + PAPER_F_m / PAPER_PHI + zeta)
         name = "paper" + ("-as-printed" if as_printed else "") + ("" if switching == "sign" else f"/{switching}")
-        return cls(Phi, L, H, rho, switching, boundary_layer, substeps, name)
+        return cls(Phi, L, H, rho, switching, boundary_layer, substeps, name, note="the paper's Section IV gains")
 
 
 @dataclass(frozen=True)
@@ -166,6 +213,15 @@ class ControllerGains:
         if np.min(np.linalg.eigvalsh(0.5 * (self.G + self.G.T))) <= 0:
             raise DesignError("G must be positive definite (eq. 24)", eigenvalues=np.linalg.eigvalsh(self.G))
         return self
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready values (:meth:`from_dict` gives the same gains back, bit for bit)."""
+        return _to_dict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict, source: str = "controller gains") -> "ControllerGains":
+        """Gains from :meth:`to_dict`'s output (e.g. a run folder's ``gains.json``)."""
+        return _from_dict(cls, data, source)
 
     @classmethod
     def paper(cls, observer: ObserverGains | None = None, *, switching: str = "sign",

@@ -18,7 +18,14 @@ from .lipschitz import lipschitz_constant
 from .lmi import appendix1_lmi, certify_gamma
 from .placement import observer_poles, place_controller, place_observer
 
-__all__ = ["design_controller", "design_observer", "design_report"]
+__all__ = ["LAYER_GAIN_RATIO", "RATE_CAP", "RATE_LIMIT", "design_controller", "design_observer", "design_report"]
+
+#: Largest ω·dt the recommended observer chooses by itself.
+RATE_CAP = 0.5
+#: Largest ω·dt accepted for an explicit bandwidth.
+RATE_LIMIT = 1.0
+#: β: the boundary layer's linear gain Φρ/ε is at most β ω³ (the observer's own gain from q̂ − q to f̂_d).
+LAYER_GAIN_RATIO = 0.5
 
 
 def design_observer(robot, dt: float, *, bandwidth: float | None = None, phi_ratio: float = 0.002,
@@ -39,18 +46,31 @@ def design_observer(robot, dt: float, *, bandwidth: float | None = None, phi_rat
       step Δ reaches f̂_d with a gain ~ω³, so ω is set by the encoder: 110 rad/s at
       2¹⁶ counts/rev (on the paper arm: half of a pulse reached in 22 ms, quiet τ̂_d noise
       0.025 N m, by ``benchmarks/observer_accuracy.py``),
-      scaled by (Δ/Δ₁₆)^(−0.4) for other encoders and clipped to [60, 400] rad/s.
+      scaled by (Δ/Δ₁₆)^(−0.4) for other encoders and clipped to [60, 400] rad/s; and by the
+      sample rate: at most ω·dt = 0.5 (:data:`RATE_CAP`), so a 100 Hz log gets ω = 50 rad/s
+      (half of a pulse in 50 ms on the paper arm; ``benchmarks/low_rate.py``). The observer is
+      discretized exactly, so a larger ω·dt stays stable (measured up to 3), but beyond the
+      cap the estimate is mostly quantization noise and model error amplified; an explicit
+      ``bandwidth`` is refused above ω·dt = 1 (:data:`RATE_LIMIT`).
     * **The switching term of eq. (14)** with its gain from the disturbance bounds,
       :math:`\rho = f_M + \max|\lambda(\Phi^{-1})| f_m + \zeta` (large, since Φ is small:
       Φρ ≈ f_m is the rate at which it may move f̂_d), through a boundary layer
-      (``"sat"``) of half-width ε = 4Δ on s = q̂ − q (H = I): inside the quantization band
-      it is a linear gain, outside it restores like sgn. It shortens the detection
-      latency and removes part of the remaining steady-state bias.
+      (``"sat"``) on s = q̂ − q (H = I): inside the layer it is a linear gain Φρ/ε on the
+      position error, outside it restores like sgn. It shortens the detection latency and
+      removes part of the remaining steady-state bias. The half-width is
+      ε = max(4Δ, Φρ / (β ω³)) with β = 0.5 (:data:`LAYER_GAIN_RATIO`): the layer's gain is at most
+      half the observer's own gain ω³ from position error to f̂_d. At 1 kHz with a 2¹⁶
+      encoder the first term wins (ε = 4Δ, as before); at low rates, where ω is small, the
+      second does. Without it the switching term's gain f_m/4Δ ≈ 2.6·10⁵ dwarfs ω³
+      (1.25·10⁵ at ω = 50, 2.7·10⁴ at ω = 30) and, on a plant whose model is off (rotor
+      inertia and friction missing), τ̂_d rings by ±20 N m at ω = 30 (2.5 N m with the sized
+      layer; ``benchmarks/low_rate.py``).
 
     Args:
         robot: The robot (its n is used).
         dt: Control period, s.
-        bandwidth: ω in rad/s (default from the encoder resolution, see above).
+        bandwidth: ω in rad/s (default: from the encoder resolution and the rate, see above;
+            the gains record it and how it was chosen in ``bandwidth`` and ``note``).
         phi_ratio: φ/ω.
         f_M, f_m, zeta: Bounds of eq. (7) on |f_d| (rad/s²) and |ḟ_d| (rad/s³), and ζ of eq. (14).
         switching, boundary_layer, substeps: See :class:`ObserverGains`.
@@ -59,7 +79,7 @@ def design_observer(robot, dt: float, *, bandwidth: float | None = None, phi_rat
             effective step max(Δ, √12 σ): the step whose quantization noise has that σ.
 
     Raises:
-        DesignError: ω·dt > 0.5 (the sample rate cannot carry the bandwidth), or a bad bound.
+        DesignError: an explicit ω with ω·dt > 1 (the sample rate cannot carry it), or a bad bound.
     """
     n = robot.n
     if not dt > 0:
@@ -70,19 +90,30 @@ def design_observer(robot, dt: float, *, bandwidth: float | None = None, phi_rat
         raise InputError("noise_std", f"expected a non-negative noise level in rad, got {noise_std!r}")
     encoder_resolution = max(float(encoder_resolution), np.sqrt(12.0) * float(noise_std))
     if bandwidth is None:
-        bandwidth = float(np.clip(110.0 * (encoder_resolution / (2 * np.pi / 2**16)) ** -0.4, 60.0, 400.0))
-    w = float(bandwidth)
-    if not w > 0 or w * dt > 0.5:
-        raise DesignError(f"observer bandwidth {w:g} rad/s is not in (0, 0.5/dt = {0.5 / dt:g}]")
+        w_enc = float(np.clip(110.0 * (encoder_resolution / (2 * np.pi / 2**16)) ** -0.4, 60.0, 400.0))
+        w = min(w_enc, RATE_CAP / dt)
+        note = (f"from the encoder ({w_enc:.4g} rad/s)" if w == w_enc else
+                f"capped by the rate: omega*dt = {RATE_CAP:g} (the encoder alone would allow {w_enc:.4g} rad/s)")
+    else:
+        w = float(bandwidth)
+        note = "given"
+        if not w > 0 or w * dt > RATE_LIMIT:
+            raise DesignError(f"observer bandwidth {w:g} rad/s is not in (0, {RATE_LIMIT:g}/dt = {RATE_LIMIT / dt:g}] "
+                              f"for dt = {dt:g} s; leave it unset to get the largest the rate carries "
+                              f"({min(RATE_CAP / dt, 400.0):g} rad/s or less)")
     for name, val in (("f_M", f_M), ("f_m", f_m), ("zeta", zeta), ("phi_ratio", phi_ratio)):
         if not np.isfinite(val) or val < 0 or (name == "phi_ratio" and val == 0):
             raise InputError(name, f"expected a finite {'positive' if name == 'phi_ratio' else 'non-negative'} number, got {val!r}")
     phi = phi_ratio * w
     desc = descriptor_form(n, phi)
     L = place_observer(desc, [-w, -w, -w])
-    eps = 4 * encoder_resolution if boundary_layer is None else float(boundary_layer)
     rho = np.full(n, f_M + f_m / phi + zeta)                     # eq. (14)
-    return ObserverGains(desc.Phi, L, np.eye(n), rho, switching, eps, substeps, f"recommended(w={w:g})").validate(n)
+    if boundary_layer is None:
+        eps = max(4 * encoder_resolution, phi * float(rho.max()) / (LAYER_GAIN_RATIO * w**3))
+    else:
+        eps = float(boundary_layer)
+    return ObserverGains(desc.Phi, L, np.eye(n), rho, switching, eps, substeps, f"recommended(w={w:g})",
+                         bandwidth=w, note=note).validate(n)
 
 
 def design_controller(robot, observer: ObserverGains, *, poles: Sequence[float] = (-20.0, -40.0),

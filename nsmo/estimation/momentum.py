@@ -60,7 +60,7 @@ class MomentumObserver:
         Tf = 1.0 / (4.0 * K.max()) if filter_time_constant is None else positive_scalar(
             filter_time_constant, "filter_time_constant")
         self.filter_time_constant = Tf
-        # Every vector of the step in one buffer (rows as documented in nsmo._kernels).
+        # Every vector of the step in one buffer (rows as documented in nsmo.estimation._kernels).
         self._V = np.zeros((9, n))
         self._V[5], self._V[6], self._V[7] = K, robot.viscous, robot.coulomb
         self._L = np.zeros((n, n))

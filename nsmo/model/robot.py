@@ -37,7 +37,7 @@ import pinocchio as pin
 
 from .._checks import as_vector
 from ..errors import ConfigError, MissingMeshWarning, UnknownNameError, UrdfError
-from .sidecar import nonneg, per_joint, read_sidecar
+from .sidecar import nonneg, per_joint, positive, read_sidecar, unit_sign
 from .urdf import _ParsedUrdf, parse_urdf, resolve_mesh_path
 
 __all__ = ["Robot"]
@@ -65,6 +65,9 @@ class Robot:
         viscous: Viscous friction coefficients F_v.
         coulomb: Coulomb friction levels F_c.
         coulomb_velocity: Smoothing velocity v_c of the Coulomb term.
+        drive_gain: Joint torque per unit of logged motor current (N m/A), NaN where unknown;
+            logs of currents are converted with τ = torque_sign · drive_gain · current.
+        torque_sign: +1 or −1 per joint: the sign from a logged torque or current to the URDF axis.
         gravity_vector: Gravity in the world frame (3,).
         end_effector: Name of the end-effector frame.
         source: The URDF path the robot came from (``None`` if built from a model).
@@ -80,6 +83,8 @@ class Robot:
         viscous: Any = None,
         coulomb: Any = None,
         coulomb_velocity: float = 0.01,
+        drive_gain: Any = None,
+        torque_sign: Any = None,
         gravity: Sequence[float] | None = None,
         end_effector: str | None = None,
         source: Path | str | None = None,
@@ -105,6 +110,8 @@ class Robot:
         self.viscous = per_joint(viscous, self.joint_names, "viscous", origin, np.array(model.damping))
         self.coulomb = per_joint(coulomb, self.joint_names, "coulomb", origin, np.array(model.friction))
         self._has_coulomb = bool(self.coulomb.any())  # hot-path shortcut; coulomb is fixed after construction
+        self.drive_gain = per_joint(drive_gain, self.joint_names, "drive_gain", origin, np.full(self.n, np.nan), positive)
+        self.torque_sign = per_joint(torque_sign, self.joint_names, "torque_sign", origin, np.ones(self.n), unit_sign)
         self.coulomb_velocity = nonneg(coulomb_velocity, "coulomb_velocity", origin)
         if self.coulomb_velocity == 0:
             raise ConfigError(origin, "coulomb_velocity", coulomb_velocity, "a positive number")
@@ -147,6 +154,8 @@ class Robot:
         viscous: Any = None,
         coulomb: Any = None,
         coulomb_velocity: float | None = None,
+        drive_gain: Any = None,
+        torque_sign: Any = None,
         gravity: Sequence[float] | None = None,
         end_effector: str | None = None,
         name: str | None = None,
@@ -164,6 +173,8 @@ class Robot:
                 ``viscous`` and ``coulomb`` default to the URDF's ``<dynamics
                 damping/friction>``; ``armature`` to 0.
             coulomb_velocity: Smoothing velocity of the Coulomb term (rad/s).
+            drive_gain, torque_sign: Per joint, for logs of motor currents: τ = torque_sign ·
+                drive_gain · current (drive_gain in N m/A: motor constant × gear ratio; sign ±1).
             gravity: Gravity vector in the world frame; default ``(0, 0, -9.81)``.
             end_effector: Frame used as end effector; default the chain's last frame.
             name: Robot name; default the URDF's ``<robot name>``.
@@ -189,7 +200,7 @@ class Robot:
             side, side_src = read_sidecar(Path(sidecar)), Path(sidecar)
         params = dict(side)
         given = dict(joints=joints, locked=locked, armature=armature, viscous=viscous, coulomb=coulomb,
-                     coulomb_velocity=coulomb_velocity, gravity=gravity, end_effector=end_effector, name=name)
+                     coulomb_velocity=coulomb_velocity, drive_gain=drive_gain, torque_sign=torque_sign, gravity=gravity, end_effector=end_effector, name=name)
         sources = {k: side_src for k in side}
         for key, val in given.items():
             if val is not None:
@@ -263,6 +274,8 @@ class Robot:
                 viscous=params.get("viscous"),
                 coulomb=params.get("coulomb"),
                 coulomb_velocity=params.get("coulomb_velocity", 0.01),
+                drive_gain=params.get("drive_gain"),
+                torque_sign=params.get("torque_sign"),
                 gravity=params.get("gravity"),
                 end_effector=params.get("end_effector"),
                 source=path,

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import sys
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -20,7 +20,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["SIDECAR_KEYS", "per_joint", "read_sidecar"]
+__all__ = ["SIDECAR_KEYS", "nonneg", "per_joint", "positive", "read_sidecar", "unit_sign"]
 
 #: Keys accepted in a robot's TOML sidecar (and, for the per-joint ones, as keyword arguments).
 SIDECAR_KEYS: dict[str, str] = {
@@ -33,6 +33,8 @@ SIDECAR_KEYS: dict[str, str] = {
     "viscous": "viscous friction coefficient F_v, N m s/rad; default: URDF <dynamics damping>",
     "coulomb": "Coulomb friction F_c, N m; default: URDF <dynamics friction>",
     "coulomb_velocity": "velocity v_c of the tanh smoothing of Coulomb friction, rad/s; default 0.01",
+    "drive_gain": "joint torque per unit of logged motor current, N m/A (motor constant x gear ratio); for logs of currents",
+    "torque_sign": "+1 or -1 per joint: sign from a logged torque or current to the URDF joint axis; default +1",
 }
 
 
@@ -50,8 +52,13 @@ def read_sidecar(path: Path) -> dict[str, Any]:
     return data
 
 
-def per_joint(value: Any, names: Sequence[str], key: str, source: Any, default: np.ndarray) -> np.ndarray:
-    """Turn a scalar, a list in joint order, or a {joint: value} table into a per-joint array."""
+def per_joint(value: Any, names: Sequence[str], key: str, source: Any, default: np.ndarray,
+              check: Callable[[Any, str, Any], float] | None = None) -> np.ndarray:
+    """Turn a scalar, a list in joint order, or a {joint: value} table into a per-joint array.
+
+    Each value goes through ``check(value, key, source)`` (default :func:`nonneg`).
+    """
+    nonneg_ = check or nonneg
     n = len(names)
     out = default.astype(float).copy()
     if value is None:
@@ -60,12 +67,12 @@ def per_joint(value: Any, names: Sequence[str], key: str, source: Any, default: 
         for jname, val in value.items():
             if jname not in names:
                 raise UnknownNameError("joint", f"{jname}' in '{key}' of '{source}", names)
-            out[names.index(jname)] = nonneg(val, f"{key}.{jname}", source)
+            out[names.index(jname)] = nonneg_(val, f"{key}.{jname}", source)
         return out
     if isinstance(value, (int, float)) and not isinstance(value, bool):
-        return np.full(n, nonneg(value, key, source))
+        return np.full(n, nonneg_(value, key, source))
     if isinstance(value, (list, tuple, np.ndarray)) and len(value) == n:
-        return np.array([nonneg(v, f"{key}[{i}]", source) for i, v in enumerate(value)])
+        return np.array([nonneg_(v, f"{key}[{i}]", source) for i, v in enumerate(value)])
     raise ConfigError(source, key, value, f"a number, a list of {n} numbers (joints {list(names)}) or a {{joint = number}} table")
 
 
@@ -74,4 +81,19 @@ def nonneg(val: Any, key: str, source: Any) -> float:
         raise ConfigError(source, key, val, "a non-negative number")
     if not math.isfinite(val) or val < 0:
         raise ConfigError(source, key, val, "a finite non-negative number")
+    return float(val)
+
+
+def positive(val: Any, key: str, source: Any) -> float:
+    """A finite positive number, or :class:`ConfigError`."""
+    out = nonneg(val, key, source)
+    if out == 0:
+        raise ConfigError(source, key, val, "a positive number")
+    return out
+
+
+def unit_sign(val: Any, key: str, source: Any) -> float:
+    """+1 or -1, or :class:`ConfigError`."""
+    if isinstance(val, bool) or val not in (1, -1):
+        raise ConfigError(source, key, val, "+1 or -1")
     return float(val)

@@ -3,29 +3,32 @@
 Outputs, written atomically (into a temporary folder beside the target, then moved
 in file by file, so an interrupted run leaves no half-written file):
 
-* ``metrics.json`` — see :mod:`nsmo.metrics`;
+* ``metrics.json`` — see :mod:`nsmo.report.metrics`;
 * ``log.npz`` — every signal of Figs. 3–7 against time, both runs, keys
   ``protected/<signal>`` and ``unprotected/<signal>`` (signals listed in
   :class:`nsmo.sim.RunLog`), plus ``event_names``, ``event_kinds``, ``joint_names``;
+* ``gains.json`` — the observer and controller gains of both runs (``ObserverGains.from_dict``
+  reads them back, e.g. for ``nsmo estimate --gains``);
+* ``log.csv`` (with ``csv=True``) — the protected run as a joint log a real arm would have
+  recorded (:mod:`nsmo.io`): the encoder reading as q, the applied torque as tau, the
+  plant's velocity as v;
 * ``fig3_state.png`` … ``fig7_trajectory.png`` — the paper's figures.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from ..control import ProtectionParams
-from ..errors import NsmoError
+from ..io import JointLog, write_csv
 from ..sim import run_scenario
+from ._folder import atomic_folder
 from .metrics import scenario_metrics
 
-__all__ = ["run_experiment", "summary_table"]
+__all__ = ["run_experiment", "run_log", "summary_table"]
 
 
 def _write_npz(path: Path, protected, unprotected, joint_names) -> None:
@@ -40,7 +43,14 @@ def _write_npz(path: Path, protected, unprotected, joint_names) -> None:
     np.savez_compressed(path, **arrays)
 
 
-def run_experiment(scenario, out_dir: str | Path | None = None, *, extra_outputs=None) -> tuple[dict, tuple]:
+def run_log(log, joint_names):
+    """A run as the joint log a real arm would have recorded: encoder reading, applied torque, velocity."""
+    S = log.signals
+    return JointLog(S["t"], S["y"], joint_names, tau=S["u"], v=S["v"], source=f"nsmo run {log.scenario}")
+
+
+def run_experiment(scenario, out_dir: str | Path | None = None, *, extra_outputs=None,
+                   csv: bool = False) -> tuple[dict, tuple]:
     """Run ``scenario`` protected and unprotected; write the outputs if ``out_dir`` is given.
 
     Args:
@@ -49,6 +59,7 @@ def run_experiment(scenario, out_dir: str | Path | None = None, *, extra_outputs
             are replaced).
         extra_outputs: Optional callable ``(tmp_dir, protected_log, unprotected_log, metrics)``
             that writes more files into the temporary folder (e.g. the meshcat replay).
+        csv: Also write the protected run as ``log.csv`` (:func:`run_log`).
 
     Returns:
         (metrics dict, (protected log, unprotected log))
@@ -61,22 +72,16 @@ def run_experiment(scenario, out_dir: str | Path | None = None, *, extra_outputs
     unprotected = run_scenario(scenario, protected=False)
     metrics = scenario_metrics(scenario, protected, unprotected, tau_s)
     if out_dir is not None:
-        out = Path(out_dir)
-        if out.exists() and not out.is_dir():
-            raise NsmoError(f"--out {out}: exists and is not a folder")
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=".nsmo-", dir=out.parent))
-        try:
+        with atomic_folder(out_dir) as tmp:
             (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2))
             _write_npz(tmp / "log.npz", protected, unprotected, scenario.robot.joint_names)
+            gains = {"observer": scenario.observer.to_dict(), "controller": scenario.controller.to_dict()}
+            (tmp / "gains.json").write_text(json.dumps(gains, indent=1))
+            if csv:
+                write_csv(run_log(protected, scenario.robot.joint_names), tmp / "log.csv")
             plot_all(protected, unprotected, metrics, tmp, scenario.robot.joint_names)
             if extra_outputs is not None:
                 extra_outputs(tmp, protected, unprotected, metrics)
-            out.mkdir(exist_ok=True)
-            for f in tmp.iterdir():
-                os.replace(f, out / f.name)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
     return metrics, (protected, unprotected)
 
 

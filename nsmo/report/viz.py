@@ -358,7 +358,7 @@ def replay_html(robot, log, *, fps: float = 40.0, title: str | None = None, ball
 
 
 def write_replay_html(robot, log, path: str | Path, **kw) -> Path:
-    """Write the self-contained HTML replay of ``log`` (a :class:`nsmo.simulation.RunLog`) to ``path``."""
+    """Write the self-contained HTML replay of ``log`` (a :class:`nsmo.sim.RunLog`) to ``path``."""
     path = Path(path)
     text = replay_html(robot, log, **kw)
     tmp = path.with_name(path.name + ".tmp")

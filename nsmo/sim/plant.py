@@ -168,7 +168,8 @@ def drive_open_loop(robot, observer, disturbance: Callable[[float], np.ndarray],
     reading (quantized, plus optional Gaussian noise ``noise_std`` rad) and u.
 
     Returns:
-        Arrays ``t``, ``q``, ``v`` (truth), ``d`` (true τ_d), ``qh``, ``vh``, ``dh`` (estimates).
+        Arrays ``t``, ``q``, ``v`` (truth), ``d`` (true τ_d), ``u`` (the torque applied from t on),
+        ``qh``, ``vh``, ``dh`` (estimates).
     """
     n = robot.n
     dt = observer.dt
@@ -176,7 +177,7 @@ def drive_open_loop(robot, observer, disturbance: Callable[[float], np.ndarray],
     plant = Plant(robot, dt, substeps=substeps, q0=q0)
     rng = np.random.default_rng(seed)
     steps = int(round(duration / dt))
-    out = {k: np.zeros((steps, n)) for k in ("q", "v", "d", "qh", "vh", "dh")}
+    out = {k: np.zeros((steps, n)) for k in ("q", "v", "d", "u", "qh", "vh", "dh")}
     out["t"] = np.arange(steps) * dt
     u = np.zeros(n)
     hold = (q0, np.zeros(n))
@@ -191,7 +192,8 @@ def drive_open_loop(robot, observer, disturbance: Callable[[float], np.ndarray],
         e, ed = qd - plant.q, vd - plant.v
         u = robot._mass_matrix(plant.q) @ (kp * e + kd * ed) + robot.nonlinear_effects(plant.q, plant.v)
         d = disturbance(t)
-        for key, val in (("q", plant.q), ("v", plant.v), ("d", d), ("qh", est.q), ("vh", est.v), ("dh", est.tau_d)):
+        for key, val in (("q", plant.q), ("v", plant.v), ("d", d), ("u", u), ("qh", est.q), ("vh", est.v),
+                         ("dh", est.tau_d)):
             out[key][k] = val
         plant.step(u, env)
     return out

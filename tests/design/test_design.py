@@ -176,8 +176,8 @@ def test_design_observer_properties(paper_arm, panda):
         np.testing.assert_allclose(ev.real, -110.0, rtol=2e-3)  # triple pole, numerically split
         phi = g.Phi[0, 0]
         np.testing.assert_allclose(g.rho, 20.0 + 100.0 / phi + 0.1)  # eq. (14)
-    with pytest.raises(nsmo.DesignError, match="bandwidth 600"):
-        design_observer(paper_arm, 1e-3, bandwidth=600)
+    with pytest.raises(nsmo.DesignError, match="bandwidth 1100"):
+        design_observer(paper_arm, 1e-3, bandwidth=1100)
     # A 2^20-count encoder: ω = 110 · 16^0.4 rad/s.
     assert design_observer(paper_arm, 1e-3, encoder_resolution=2 * np.pi / 2**20).name == f"recommended(w={110 * 16**0.4:g})"
 

@@ -1,0 +1,141 @@
+r"""The observer and the disturbance flags run offline over a recorded log (``nsmo estimate``).
+
+For every piece of the log (one, or one per stretch between gaps) the sliding mode observer
+(eqs. 12–18) is started at the first reading and advanced sample by sample exactly as
+:class:`nsmo.ControlCycle` does on line: at t_k it gets the position q_k and the torque
+that acted over the period that just ended, τ_{k−1}. The flags are Fig. 5's, with the
+thresholds, debounce, hysteresis and hold of a :class:`~nsmo.ProtectionParams`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..design import ObserverGains, design_observer
+from ..errors import InputError
+from ..estimation import SlidingModeObserver
+from .protection import DisturbanceFlag, ProtectionParams
+
+__all__ = ["LogEstimate", "estimate_log"]
+
+
+@dataclass
+class LogEstimate:
+    """What :func:`estimate_log` returns: the estimate at every sample of the log.
+
+    Attributes:
+        t: Sample times, s (m,).
+        q: Logged positions (m, n); v: logged velocities or ``None``; tau: logged torques (m, n).
+        q_hat, v_hat, tau_d_hat: The observer's q̂, q̂̇ and τ̂_d (eq. 18) (m, n).
+        flags: The strong-disturbance flags (m, n), bool.
+        piece: Index of the log piece each sample belongs to (m,).
+        joint_names: The robot's joints.
+        gains: The observer gains used.
+        protection: The thresholds' parameters.
+        dt: The sample period, s.
+        notes: What was done to the log (resampling, gaps, conversions).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray | None
+    tau: np.ndarray
+    q_hat: np.ndarray
+    v_hat: np.ndarray
+    tau_d_hat: np.ndarray
+    flags: np.ndarray
+    piece: np.ndarray
+    joint_names: tuple
+    gains: ObserverGains
+    protection: ProtectionParams
+    dt: float
+    notes: list = field(default_factory=list)
+
+    def flagged_intervals(self) -> list[dict]:
+        """Every interval during which a joint was flagged: joint, start, end (s), peak |τ̂_d|."""
+        out = []
+        for j, name in enumerate(self.joint_names):
+            f = self.flags[:, j].astype(np.int8)
+            edges = np.diff(np.concatenate([[0], f, [0]]))
+            for a, b in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]):
+                out.append({"joint": name, "start": float(self.t[a]), "end": float(self.t[b - 1]),
+                            "peak_tau_d_hat": float(np.abs(self.tau_d_hat[a:b, j]).max())})
+        return sorted(out, key=lambda r: (r["start"], r["joint"]))
+
+    def summary(self) -> dict:
+        """The figures of ``summary.json``: rate, duration, per-joint τ̂_d statistics, flagged intervals, gains."""
+        d = self.tau_d_hat
+        return {
+            "rate_hz": 1.0 / self.dt,
+            "duration_s": float(self.t[-1] - self.t[0]),
+            "samples": int(self.t.shape[0]),
+            "pieces": int(self.piece.max()) + 1,
+            "joints": list(self.joint_names),
+            "tau_d_hat": {"mean": d.mean(axis=0).tolist(), "std": d.std(axis=0).tolist(),
+                          "max_abs": np.abs(d).max(axis=0).tolist()},
+            "tau_s": self.protection.tau_s.tolist(),
+            "flagged_s": float(self.flags.any(axis=1).sum() * self.dt),
+            "flagged_intervals": self.flagged_intervals(),
+            "observer": {"name": self.gains.name, "bandwidth_rad_s": self.gains.bandwidth, "bandwidth_note": self.gains.note,
+                         "gains": self.gains.to_dict()},
+            "notes": list(self.notes),
+        }
+
+
+def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection: ProtectionParams | None = None,
+                 bandwidth: float | None = None, encoder_resolution: float = 2 * np.pi / 2**16) -> LogEstimate:
+    """Run the sliding mode observer and the flags over a recorded log.
+
+    Args:
+        robot: The :class:`nsmo.Robot` (the model the observer uses).
+        logs: A :class:`nsmo.io.JointLog` fitted to the robot and uniform in time
+            (:func:`nsmo.io.prepare_log`), or a list of such pieces at one rate.
+        gains: Observer gains (e.g. a run's ``gains.json``); default
+            ``design_observer(robot, dt, bandwidth=..., encoder_resolution=...)`` at the log's rate.
+        protection: Thresholds and flag settings; default ``ProtectionParams(n=robot.n, strategy=0)``.
+
+    Raises:
+        InputError: A log whose joints are not the robot's, logs of different rates, or not uniform.
+    """
+    pieces = list(logs) if isinstance(logs, (list, tuple)) else [logs]
+    n = robot.n
+    for p in pieces:
+        if tuple(p.joint_names) != tuple(robot.joint_names) or p.tau is None:
+            raise InputError("log", f"{p.source}: not fitted to robot '{robot.name}' (use nsmo.io.prepare_log or "
+                                    "JointLog.for_robot)")
+        if not p.uniform:
+            raise InputError("log", f"{p.source}: time stamps are not uniform (use JointLog.resample)")
+    dt = pieces[0].period
+    if any(abs(p.period - dt) > 1e-6 * dt for p in pieces):
+        raise InputError("log", f"pieces have different periods {[p.period for p in pieces]}")
+    if gains is None:
+        gains = design_observer(robot, dt, bandwidth=bandwidth, encoder_resolution=encoder_resolution)
+    pp = ProtectionParams(n=n, strategy=0) if protection is None else protection
+    obs = SlidingModeObserver(robot, gains, dt)
+    est = obs._estimate_view
+    m = sum(len(p) for p in pieces)
+    out = {k: np.empty((m, n)) for k in ("q_hat", "v_hat", "tau_d_hat")}
+    flags = np.zeros((m, n), dtype=bool)
+    piece = np.empty(m, dtype=np.int64)
+    k0 = 0
+    for ip, p in enumerate(pieces):
+        flag = DisturbanceFlag(pp.tau_s, dt, debounce=pp.debounce, hysteresis=pp.hysteresis, hold=pp.hold)
+        q, tau = np.ascontiguousarray(p.q), np.ascontiguousarray(p.tau)
+        obs.reset(q[0])
+        for k in range(len(p)):
+            if k:
+                obs._advance(q[k], tau[k - 1])     # the torque that acted over the period that just ended
+            i = k0 + k
+            out["q_hat"][i], out["v_hat"][i], out["tau_d_hat"][i] = est.q, est.v, est.tau_d
+            flags[i] = flag.update(est.tau_d)
+        piece[k0:k0 + len(p)] = ip
+        k0 += len(p)
+    def cat(name):
+        return None if getattr(pieces[0], name) is None else np.concatenate([getattr(p, name) for p in pieces])
+
+    notes = [note for p in pieces for note in p.notes]
+    return LogEstimate(t=cat("t"), q=cat("q"), v=cat("v"), tau=cat("tau"), flags=flags, piece=piece,
+                       joint_names=tuple(robot.joint_names), gains=gains, protection=pp, dt=dt,
+                       notes=list(dict.fromkeys(notes)), **out)

@@ -1,0 +1,100 @@
+"""The outputs of ``nsmo estimate``: a log's estimate written to a folder, whole or not at all.
+
+* ``estimate.csv`` — header ``t, q_hat.<joint>..., v_hat.<joint>..., tau_d_hat.<joint>..., flag.<joint>...``;
+* ``estimate.npz`` — the same signals (keys ``t``, ``q_hat``, ``v_hat``, ``tau_d_hat``, ``flags``,
+  ``piece``, ``joint_names``) plus the log's ``q``, ``tau`` (and ``v``);
+* ``summary.json`` — rate, duration, per-joint τ̂_d mean/std/max, flagged intervals, the gains;
+* ``fig_tau_d_hat.png`` — τ̂_d per joint against ±τ_s, flagged intervals shaded;
+  ``fig_velocity.png`` — q̂̇ against the logged velocity, when the log has one;
+* ``replay.html`` — the recorded motion in meshcat, with the flags (optional).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ._folder import atomic_folder
+
+__all__ = ["write_estimate"]
+
+
+def _csv(est, path: Path) -> None:
+    names = est.joint_names
+    header = ["t"] + [f"{k}.{j}" for k in ("q_hat", "v_hat", "tau_d_hat", "flag") for j in names]
+    table = np.column_stack([est.t, est.q_hat, est.v_hat, est.tau_d_hat, est.flags.astype(float)])
+    np.savetxt(path, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
+
+
+def _figures(est, out: Path, units) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n, t = len(est.joint_names), est.t
+    tau_s = est.protection.tau_s
+    paths = []
+
+    def save(fig, axes, name, title):
+        axes[0, 0].legend(fontsize=7, loc="upper right", ncol=2)
+        fig.suptitle(title, fontsize=11)
+        fig.supxlabel("t [s]")
+        fig.tight_layout()
+        paths.append(out / name)
+        fig.savefig(paths[-1], dpi=90)
+        plt.close(fig)
+
+    fig, axes = plt.subplots(n, 1, figsize=(11, max(2.6, 1.8 * n)), sharex=True, squeeze=False)
+    for i, name in enumerate(est.joint_names):
+        a = axes[i, 0]
+        f = est.flags[:, i].astype(np.int8)
+        edges = np.diff(np.concatenate([[0], f, [0]]))
+        for s, e in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]):
+            a.axvspan(t[s], t[e - 1], color="#f4a6a6", alpha=0.5, lw=0)
+        a.plot(t, est.tau_d_hat[:, i], color="tab:red", lw=0.8, label="τ̂_d")
+        for sgn in (-1, 1):
+            a.axhline(sgn * tau_s[i], color="tab:purple", lw=0.8, ls=":", label="±τ_s" if sgn > 0 else None)
+        a.set_ylabel(f"{name}\n[{units[i]}]", fontsize=8)
+    save(fig, axes, "fig_tau_d_hat.png", "τ̂_d from the log; flagged intervals shaded")
+    if est.v is not None:
+        fig, axes = plt.subplots(n, 1, figsize=(11, max(2.6, 1.8 * n)), sharex=True, squeeze=False)
+        for i, name in enumerate(est.joint_names):
+            a = axes[i, 0]
+            a.plot(t, est.v[:, i], color="k", lw=1.0, label="v (logged)")
+            a.plot(t, est.v_hat[:, i], color="tab:red", lw=0.8, ls="--", label="v̂ (observer)")
+            a.set_ylabel(f"{name}\n[{units[i]}/s]".replace("N m", "rad").replace("[N/s]", "[m/s]"), fontsize=8)
+        save(fig, axes, "fig_velocity.png", "Estimated joint velocity against the logged one")
+    return paths
+
+
+def _replay(robot, est, path: Path) -> None:
+    from ..sim import RunLog
+    from .viz import write_replay_html
+
+    m = est.t.shape[0]
+    signals = {"t": est.t - est.t[0], "q": est.q, "q_ref": est.q, "flags": est.flags, "tau_d_hat": est.tau_d_hat,
+               "force": np.zeros((m, 0)), "event_a": np.zeros((m, 0, 3)), "event_b": np.zeros((m, 0, 3))}
+    log = RunLog("estimate", True, [], [], signals, [None] * m, 0.0)
+    write_replay_html(robot, log, path, title=f"{robot.name}: recorded motion, flags from nsmo estimate")
+
+
+def write_estimate(robot, est, out_dir: str | Path, *, html: bool = True) -> list[str]:
+    """Write every output of ``est`` (a :class:`nsmo.control.offline.LogEstimate`) into ``out_dir``; returns the file names."""
+    units = ["N" if t == "prismatic" else "N m" for t in robot.joint_types]
+    with atomic_folder(out_dir) as tmp:
+        _csv(est, tmp / "estimate.csv")
+        arrays = dict(t=est.t, q_hat=est.q_hat, v_hat=est.v_hat, tau_d_hat=est.tau_d_hat, flags=est.flags,
+                      piece=est.piece, joint_names=np.array(est.joint_names), q=est.q, tau=est.tau)
+        if est.v is not None:
+            arrays["v"] = est.v
+        np.savez_compressed(tmp / "estimate.npz", **arrays)
+        summary = {"robot": robot.name, **est.summary()}
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2))
+        _figures(est, tmp, units)
+        if html:
+            _replay(robot, est, tmp / "replay.html")
+        names = sorted(p.name for p in tmp.iterdir())
+    return names

@@ -15,6 +15,7 @@ from .design import ControllerGains, ObserverGains, design_controller, design_ob
 from .errors import (
     ConfigError,
     DesignError,
+    IdentificationError,
     InputError,
     LogError,
     MissingMeshWarning,
@@ -37,6 +38,7 @@ __all__ = [
     "ProtectionParams",
     "SlidingModeController",
     "SlidingModeObserver",
+    "IdentificationError",
     "InputError",
     "LogError",
     "MissingMeshWarning",

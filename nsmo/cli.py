@@ -196,11 +196,7 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
         pp = ProtectionParams(n=robot.n, strategy=0, **({} if tau_s is None else {"tau_s": tau_s}))
     except ConfigError as exc:
         raise NsmoError(f"--tau-s {args.tau_s}: {exc.expected}") from None
-    pieces = prepare_log(args.log, robot, rate=args.rate, gaps=args.gaps, max_gap=args.max_gap,
-                         drive_gain=_per_joint_option(args.drive_gain, "--drive-gain"),
-                         torque_sign=_per_joint_option(args.torque_sign, "--torque-sign"),
-                         columns=args.columns, topic=args.topic, run=args.run, time_unit=args.time_unit,
-                         effort=args.effort)
+    pieces = prepare_log(args.log, robot, **_log_options(args))
     est = estimate_log(robot, pieces, gains=gains, protection=pp, bandwidth=args.bandwidth,
                        encoder_resolution=2 * np.pi / args.counts)
     g = est.gains
@@ -223,6 +219,79 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
         print(f"  ... ({len(intervals) - 20} more in summary.json)")
     names = write_estimate(robot, est, out, html=args.html)
     print(f"wrote {out}/: {', '.join(names)}")
+    return 0
+
+
+def _log_options(args) -> dict:
+    """The log-reading options shared by estimate, identify and calibrate."""
+    return dict(rate=args.rate, gaps=args.gaps, max_gap=args.max_gap,
+                drive_gain=_per_joint_option(args.drive_gain, "--drive-gain"),
+                torque_sign=_per_joint_option(args.torque_sign, "--torque-sign"),
+                columns=args.columns, topic=args.topic, run=args.run, time_unit=args.time_unit, effort=args.effort)
+
+
+def _cmd_excite(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    import numpy as np
+
+    from .identify.excite import excite, sinusoid_condition, write_trajectory
+    from .model import load_robot
+
+    robot = load_robot(args.robot)
+    out = Path(args.out)
+    if out.suffix != ".csv":
+        raise NsmoError(f"--out {out}: expected a .csv file name")
+    if out.exists() and out.is_dir():
+        raise NsmoError(f"--out {out}: is a folder")
+    q0 = None if args.pose is None else _per_joint_option(args.pose, "--pose")
+    if q0 is not None:
+        q0 = np.broadcast_to(np.asarray(q0, dtype=float), (robot.n,)).copy()
+    print(f"optimizing a {args.duration:g} s excitation of {robot.name} ({args.harmonics} harmonics, "
+          f"at most {args.iterations} iterations) ...", flush=True)
+    traj, cond = excite(robot, args.duration, harmonics=args.harmonics, q0=q0, max_excursion=args.max_excursion,
+                        margin=args.margin, iterations=args.iterations, seed=args.seed)
+    base = sinusoid_condition(robot, args.duration, q0=q0, max_excursion=args.max_excursion, margin=args.margin)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_trajectory(traj, robot.joint_names, out, rate=args.rate)
+    q, v, _ = traj.sample(np.linspace(0, args.duration, 2001))
+    print(f"condition number of the base regressor: {cond:.4g} (a single-frequency sinusoid within the same "
+          f"bounds: {base:.4g}; {base / cond:.3g} times lower)")
+    print(f"largest excursion {np.round(np.abs(q - q[0]).max(axis=0), 3).tolist()}, "
+          f"largest speed {np.round(np.abs(v).max(axis=0), 3).tolist()}")
+    print(f"wrote {out}: t, q.<joint>, v.<joint>, a.<joint> at {args.rate:g} Hz; in a scenario:\n"
+          f"  [reference]\n  kind = \"trajectory\"\n  file = \"{out.name}\"")
+    return 0
+
+
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from .identify import identify, samples_from_log
+    from .io import prepare_log
+    from .model import load_robot
+    from .report._folder import check_out_dir
+    from .report.identification import report_table, write_identification
+
+    robot = load_robot(args.robot)
+    check_out_dir(args.out)
+    opts = _log_options(args)
+
+    def samples(paths):
+        return [samples_from_log(p, cutoff=args.cutoff) for path in paths for p in prepare_log(path, robot, **opts)]
+
+    ident_s = samples(args.logs)
+    valid_s = samples(args.validate) if args.validate else None
+    print(f"identifying {robot.name} ({args.method}{', payload on ' + args.payload if args.payload else ''}) from "
+          f"{sum(len(s) for s in ident_s)} samples (cutoff {ident_s[0].cutoff_hz:g} Hz, every {ident_s[0].step}) ...",
+          flush=True)
+    ident = identify(robot, ident_s, method=args.method, payload=args.payload)
+    report = write_identification(robot, ident, ident_s, args.out, validation=valid_s)
+    print(report_table(report))
+    if ident.payload is not None:
+        p = ident.payload
+        print(f"payload on {p['frame']}: mass {p['mass']:.4f} kg, com {[round(c, 4) for c in p['com']]} m")
+    for note in ident.notes:
+        print(f"note: {note}")
+    print(f"wrote {args.out}/: {report['files']['urdf']}, {report['files']['sidecar']}, report.json, fig_torque.png")
     return 0
 
 
@@ -281,6 +350,24 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_log_options(p: argparse.ArgumentParser) -> None:
+    """The options that say how to read a log (estimate, identify)."""
+    p.add_argument("--rate", type=float, help="resample to this rate, Hz (default: the log's median rate)")
+    p.add_argument("--gaps", choices=["error", "split"], default="error",
+                   help="a gap longer than --max-gap periods: refuse the log (default) or estimate the pieces apart")
+    p.add_argument("--max-gap", type=float, default=5.0, help="longest tolerated interval, in periods (default 5)")
+    p.add_argument("--topic", default="/joint_states", help="JointState topic of a bag (default /joint_states)")
+    p.add_argument("--effort", choices=["tau", "current"], default="tau",
+                   help="what a bag's effort field holds: joint torques (default) or motor currents")
+    p.add_argument("--drive-gain", help="N m/A per joint (one number, or comma-separated), for logs of currents")
+    p.add_argument("--torque-sign", help="+1/-1 per joint (comma-separated) from the logged torque to the URDF axis")
+    p.add_argument("--columns", help="column map of a CSV not in nsmo's format, e.g. 't,q:1-6,current:13-18' (0-based), "
+                                     "or a TOML file with a [columns] table")
+    p.add_argument("--time-unit", choices=["s", "ms", "us", "ns"], help="unit of the CSV's time column (default s)")
+    p.add_argument("--run", choices=["protected", "unprotected"], default="protected",
+                   help="which run of an `nsmo run` log.npz")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nsmo", description="Sensorless protective control of manipulators (sliding mode observer).")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -318,20 +405,7 @@ def build_parser() -> argparse.ArgumentParser:
                                "a ROS 1 .bag or a ROS 2 bag (folder, .db3, .mcap)")
     p.add_argument("--robot", required=True, help="catalog name or URDF path (its sidecar gives drive_gain, torque_sign)")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--rate", type=float, help="resample to this rate, Hz (default: the log's median rate)")
-    p.add_argument("--gaps", choices=["error", "split"], default="error",
-                   help="a gap longer than --max-gap periods: refuse the log (default) or estimate the pieces apart")
-    p.add_argument("--max-gap", type=float, default=5.0, help="longest tolerated interval, in periods (default 5)")
-    p.add_argument("--topic", default="/joint_states", help="JointState topic of a bag (default /joint_states)")
-    p.add_argument("--effort", choices=["tau", "current"], default="tau",
-                   help="what a bag's effort field holds: joint torques (default) or motor currents")
-    p.add_argument("--drive-gain", help="N m/A per joint (one number, or comma-separated), for logs of currents")
-    p.add_argument("--torque-sign", help="+1/-1 per joint (comma-separated) from the logged torque to the URDF axis")
-    p.add_argument("--columns", help="column map of a CSV not in nsmo's format, e.g. 't,q:1-6,current:13-18' (0-based), "
-                                     "or a TOML file with a [columns] table")
-    p.add_argument("--time-unit", choices=["s", "ms", "us", "ns"], help="unit of the CSV's time column (default s)")
-    p.add_argument("--run", choices=["protected", "unprotected"], default="protected",
-                   help="which run of an `nsmo run` log.npz")
+    _add_log_options(p)
     p.add_argument("--tau-s", help="flag thresholds, N m (one number, or comma-separated per joint; default 1)")
     p.add_argument("--bandwidth", type=float, help="observer bandwidth, rad/s (default: the largest the rate carries)")
     p.add_argument("--counts", type=float, default=2**16, help="encoder counts per revolution, for the design (default 65536)")
@@ -339,6 +413,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--html", action=argparse.BooleanOptionalAction, default=True,
                    help="write the meshcat replay.html of the recorded motion (default: yes)")
     p.set_defaults(func=_cmd_estimate)
+    p = sub.add_parser("excite", help="an excitation trajectory for identification (Fourier series, optimized)")
+    p.add_argument("robot", help="catalog name or URDF path")
+    p.add_argument("--duration", type=float, default=20.0, help="period of the trajectory, s (default 20)")
+    p.add_argument("--harmonics", type=int, default=5, help="harmonics per joint (default 5)")
+    p.add_argument("--out", required=True, help="CSV file to write (t, q.<joint>, v.<joint>, a.<joint>)")
+    p.add_argument("--pose", help="start and end pose, comma-separated per joint (default the neutral pose)")
+    p.add_argument("--max-excursion", type=float, default=1.0, help="largest distance from the pose, rad or m (default 1)")
+    p.add_argument("--margin", type=float, default=0.1, help="fraction of the limits kept free (default 0.1)")
+    p.add_argument("--rate", type=float, default=1000.0, help="sample rate of the CSV, Hz (default 1000)")
+    p.add_argument("--iterations", type=int, default=60, help="largest number of optimizer iterations (default 60)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the optimizer's starting point (default 0)")
+    p.set_defaults(func=_cmd_excite)
+    p = sub.add_parser("identify", help="identify the arm's dynamics (or a payload) from logs; write URDF + sidecar")
+    p.add_argument("logs", nargs="+", help="logs of an excitation (stacked)")
+    p.add_argument("--robot", required=True, help="the nominal robot (catalog name or URDF path)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--validate", nargs="+", help="logs of another motion, to measure the prediction on")
+    p.add_argument("--method", choices=["ols", "wls", "consistent"], default="consistent",
+                   help="least squares, weighted, or physically consistent (SDP; default)")
+    p.add_argument("--payload", metavar="FRAME", help="identify only a load attached to this frame (the arm known)")
+    p.add_argument("--cutoff", type=float, help="low-pass cutoff of the data, Hz (default min(20, rate/10))")
+    _add_log_options(p)
+    p.set_defaults(func=_cmd_identify)
     p = sub.add_parser("bench", help="speed of the control cycle and detection quality against the momentum observer")
     p.add_argument("--json", help="write the figures to this JSON file")
     p.add_argument("--quick", action="store_true", help="fewer repetitions, 2^16 encoders only")

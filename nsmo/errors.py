@@ -89,6 +89,18 @@ class LogError(NsmoError, ValueError):
         super().__init__(f"{self.source}: {message}")
 
 
+class IdentificationError(NsmoError, ValueError):
+    """Identification cannot give a trustworthy model: the data does not excite the arm, a solver failed.
+
+    Attributes:
+        status: Solver status, if a solver was involved.
+    """
+
+    def __init__(self, message: str, *, status: str | None = None):
+        self.status = status
+        super().__init__(message + ("" if status is None else f" (solver status: {status})"))
+
+
 class DesignError(NsmoError, ValueError):
     """A design request is infeasible or ill-posed.
 

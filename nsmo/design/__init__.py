@@ -26,7 +26,14 @@ from .placement import (
     place_controller,
     place_observer,
 )
-from .recommended import LAYER_GAIN_RATIO, RATE_CAP, RATE_LIMIT, design_controller, design_observer, design_report
+from .recommended import (
+    LAYER_GAIN_RATIO,
+    RATE_CAP,
+    RATE_LIMIT,
+    design_controller,
+    design_observer,
+    design_report,
+)
 
 __all__ = [
     "ControllerGains",

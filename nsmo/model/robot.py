@@ -37,7 +37,14 @@ import pinocchio as pin
 
 from .._checks import as_vector
 from ..errors import ConfigError, MissingMeshWarning, UnknownNameError, UrdfError
-from .sidecar import nonneg, per_joint, positive, read_sidecar, unit_sign
+from .sidecar import (
+    nonneg,
+    payload_inertia,
+    per_joint,
+    positive,
+    read_sidecar,
+    unit_sign,
+)
 from .urdf import _ParsedUrdf, parse_urdf, resolve_mesh_path
 
 __all__ = ["Robot"]
@@ -68,6 +75,7 @@ class Robot:
         drive_gain: Joint torque per unit of logged motor current (N m/A), NaN where unknown;
             logs of currents are converted with τ = torque_sign · drive_gain · current.
         torque_sign: +1 or −1 per joint: the sign from a logged torque or current to the URDF axis.
+        payload: The payload added to the model (``{frame, mass, com, inertia}``), or ``None``.
         gravity_vector: Gravity in the world frame (3,).
         end_effector: Name of the end-effector frame.
         source: The URDF path the robot came from (``None`` if built from a model).
@@ -85,6 +93,7 @@ class Robot:
         coulomb_velocity: float = 0.01,
         drive_gain: Any = None,
         torque_sign: Any = None,
+        payload: Mapping | None = None,
         gravity: Sequence[float] | None = None,
         end_effector: str | None = None,
         source: Path | str | None = None,
@@ -130,6 +139,13 @@ class Robot:
         elif not model.existFrame(end_effector):
             raise UnknownNameError("frame", end_effector, frames)
         self.end_effector = end_effector
+        self.payload = None
+        if payload is not None:
+            frame, mass, com, inertia = payload_inertia(payload, origin)
+            fid = self.frame_id(frame)
+            f = model.frames[fid]
+            model.inertias[f.parentJoint] += f.placement.act(pin.Inertia(mass, com, inertia))
+            self.payload = {"frame": frame, "mass": mass, "com": com.tolist(), "inertia": inertia.tolist()}
         self.q_min = np.array(model.lowerPositionLimit, dtype=float)
         self.q_max = np.array(model.upperPositionLimit, dtype=float)
         cont = [i for i, t in enumerate(self.joint_types) if t == "continuous"]
@@ -156,6 +172,7 @@ class Robot:
         coulomb_velocity: float | None = None,
         drive_gain: Any = None,
         torque_sign: Any = None,
+        payload: Mapping | None = None,
         gravity: Sequence[float] | None = None,
         end_effector: str | None = None,
         name: str | None = None,
@@ -175,6 +192,9 @@ class Robot:
             coulomb_velocity: Smoothing velocity of the Coulomb term (rad/s).
             drive_gain, torque_sign: Per joint, for logs of motor currents: τ = torque_sign ·
                 drive_gain · current (drive_gain in N m/A: motor constant × gear ratio; sign ±1).
+            payload: A load rigidly attached to a frame, ``{frame, mass, com, inertia}`` (com in
+                the frame, inertia about the com in the frame's axes); added to the body of the
+                frame's joint (what ``nsmo identify --payload`` finds).
             gravity: Gravity vector in the world frame; default ``(0, 0, -9.81)``.
             end_effector: Frame used as end effector; default the chain's last frame.
             name: Robot name; default the URDF's ``<robot name>``.
@@ -200,7 +220,7 @@ class Robot:
             side, side_src = read_sidecar(Path(sidecar)), Path(sidecar)
         params = dict(side)
         given = dict(joints=joints, locked=locked, armature=armature, viscous=viscous, coulomb=coulomb,
-                     coulomb_velocity=coulomb_velocity, drive_gain=drive_gain, torque_sign=torque_sign, gravity=gravity, end_effector=end_effector, name=name)
+                     coulomb_velocity=coulomb_velocity, drive_gain=drive_gain, torque_sign=torque_sign, payload=payload, gravity=gravity, end_effector=end_effector, name=name)
         sources = {k: side_src for k in side}
         for key, val in given.items():
             if val is not None:
@@ -276,6 +296,7 @@ class Robot:
                 coulomb_velocity=params.get("coulomb_velocity", 0.01),
                 drive_gain=params.get("drive_gain"),
                 torque_sign=params.get("torque_sign"),
+                payload=params.get("payload"),
                 gravity=params.get("gravity"),
                 end_effector=params.get("end_effector"),
                 source=path,
@@ -421,6 +442,35 @@ class Robot:
         r = self.data.oMf[fid].rotation @ self._offset(offset)
         # v_p = v_o + ω × r  =>  J_p = J_lin − [r]× J_ang
         return J6[:3] - _skew(r) @ J6[3:]
+
+    def modified(self, *, inertias: Sequence | None = None, armature=None, viscous=None, coulomb=None,
+                 payload: Mapping | None = None, name: str | None = None) -> "Robot":
+        """A new Robot on a copy of this one's model, with other dynamic parameters (kinematics, limits unchanged).
+
+        Args:
+            inertias: One ``pinocchio.Inertia`` per body (joint order), or ``None`` to keep them.
+            armature, viscous, coulomb: Per-joint values as for :meth:`from_urdf` (default: this robot's).
+            payload: A payload table added on top (see :meth:`from_urdf`).
+            name: The new robot's name (default: this one's).
+        """
+        model = self.model.copy()
+        if inertias is not None:
+            if len(inertias) != self.n:
+                raise ConfigError("argument", "inertias", len(inertias), f"{self.n} inertias, one per body")
+            for j, inertia in enumerate(inertias, start=1):
+                model.inertias[j] = inertia
+        model.armature[:] = self.armature
+        robot = Robot(model, name=name or self.name, joint_types=self.joint_types,
+                      armature=self.armature if armature is None else armature,
+                      viscous=self.viscous if viscous is None else viscous,
+                      coulomb=self.coulomb if coulomb is None else coulomb, coulomb_velocity=self.coulomb_velocity,
+                      drive_gain=self.drive_gain if np.isfinite(self.drive_gain).all() else None,
+                      torque_sign=self.torque_sign, payload=payload, gravity=self.gravity_vector,
+                      end_effector=self.end_effector, source=self.source, _urdf=self._urdf,
+                      _package_dirs=self._package_dirs, _locked=self._locked)
+        if payload is None:
+            robot.payload = self.payload
+        return robot
 
     def __repr__(self) -> str:
         return f"Robot(name={self.name!r}, n={self.n}, joints={list(self.joint_names)})"

@@ -20,7 +20,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["SIDECAR_KEYS", "nonneg", "per_joint", "positive", "read_sidecar", "unit_sign"]
+__all__ = ["SIDECAR_KEYS", "nonneg", "payload_inertia", "per_joint", "positive", "read_sidecar", "unit_sign"]
 
 #: Keys accepted in a robot's TOML sidecar (and, for the per-joint ones, as keyword arguments).
 SIDECAR_KEYS: dict[str, str] = {
@@ -35,6 +35,8 @@ SIDECAR_KEYS: dict[str, str] = {
     "coulomb_velocity": "velocity v_c of the tanh smoothing of Coulomb friction, rad/s; default 0.01",
     "drive_gain": "joint torque per unit of logged motor current, N m/A (motor constant x gear ratio); for logs of currents",
     "torque_sign": "+1 or -1 per joint: sign from a logged torque or current to the URDF joint axis; default +1",
+    "payload": "a load rigidly attached to a frame: {frame, mass (kg), com (m, in the frame), inertia (kg m^2 about "
+               "the com, frame axes: 3 principal, 6 as ixx, ixy, ixz, iyy, iyz, izz, or 3x3)}",
 }
 
 
@@ -97,3 +99,38 @@ def unit_sign(val: Any, key: str, source: Any) -> float:
     if isinstance(val, bool) or val not in (1, -1):
         raise ConfigError(source, key, val, "+1 or -1")
     return float(val)
+
+
+def payload_inertia(spec: Any, source: Any, key: str = "payload"):
+    """(frame, mass, com (3,), inertia (3, 3)) from a payload table; :class:`ConfigError` names the bad entry."""
+    if not isinstance(spec, Mapping):
+        raise ConfigError(source, key, spec, "a table {frame, mass, com, inertia}")
+    unknown = sorted(set(spec) - {"frame", "mass", "com", "inertia"})
+    if unknown:
+        raise ConfigError(source, f"{key}.{unknown[0]}", spec[unknown[0]], "one of frame, mass, com, inertia")
+    frame = spec.get("frame")
+    if not isinstance(frame, str):
+        raise ConfigError(source, f"{key}.frame", frame, "the name of the frame the load is attached to")
+    mass = positive(spec.get("mass"), f"{key}.mass", source)
+    try:
+        com = np.array(spec.get("com", [0.0, 0.0, 0.0]), dtype=float).reshape(3)
+    except (TypeError, ValueError):
+        raise ConfigError(source, f"{key}.com", spec.get("com"), "3 numbers (m, in the frame)") from None
+    raw = spec.get("inertia", [0.0, 0.0, 0.0])
+    try:
+        arr = np.array(raw, dtype=float)
+    except (TypeError, ValueError):
+        arr = np.array([np.nan])
+    if arr.shape == (3,):
+        inertia = np.diag(arr)
+    elif arr.shape == (6,):
+        ixx, ixy, ixz, iyy, iyz, izz = arr
+        inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    elif arr.shape == (3, 3):
+        inertia = 0.5 * (arr + arr.T)
+    else:
+        inertia = np.full((3, 3), np.nan)
+    if not (np.isfinite(com).all() and np.isfinite(inertia).all()) or np.linalg.eigvalsh(inertia).min() < -1e-12:
+        raise ConfigError(source, f"{key}.inertia" if np.isfinite(com).all() else f"{key}.com", raw,
+                          "finite values; inertia about the com positive semidefinite (3, 6 or 3x3 numbers)")
+    return frame, mass, com, inertia

@@ -16,7 +16,8 @@ The schema of ``metrics.json`` (documented in docs/scenarios.md)::
           "realtime_factor": float
         }
       },
-      "comparison": {"<event name>": {"peak_force_protected_N", "peak_force_unprotected_N", "ratio"}}
+      "comparison": {"<event name>": {"peak_force_protected_N", "peak_force_unprotected_N", "ratio"}},
+      "plant": {...}   (only with a [plant] table: how the simulated plant differs from the model)
     }
 """
 
@@ -104,7 +105,7 @@ def scenario_metrics(scenario, protected_log, unprotected_log, tau_s: np.ndarray
             "peak_force_unprotected_N": fu,
             "ratio": ep["peak_force_N"] / fu if fu > 0 else None,
         }
-    return {
+    out = {
         "scenario": scenario.name,
         "robot": scenario.robot.name,
         "dt": scenario.dt,
@@ -113,3 +114,6 @@ def scenario_metrics(scenario, protected_log, unprotected_log, tau_s: np.ndarray
         "runs": runs,
         "comparison": comparison,
     }
+    if getattr(scenario, "plant", None):
+        out["plant"] = scenario.plant          # how the simulated plant differs from the model
+    return out

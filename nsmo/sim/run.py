@@ -12,6 +12,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from .._numba import all_finite
 from ..control import ControlCycle, ProtectionParams
@@ -28,7 +29,8 @@ class RunLog:
     """Every signal of a run against time (what Figs. 3–7 plot), as arrays of shape (steps, ...).
 
     Keys of :attr:`signals`: ``t``; ``q``, ``v`` (truth); ``y`` (encoder reading); ``q_hat``, ``v_hat``, ``tau_d_hat``;
-    ``tau_d`` (the true disturbance: environment plus unmodelled friction); ``flags``;
+    ``tau_d`` (the true disturbance: environment plus unmodelled friction, plus, with a ``[plant]``
+    table, the torque the model lacks at the plant's state, τ_model(q, q̇, q̈) − τ_plant(q, q̇, q̈)); ``flags``;
     ``u`` (torque applied), ``u_ctrl`` (before the bounds), ``u_bound``; ``q_ref``, ``v_ref``
     (nominal reference), ``q_cmd``, ``v_cmd`` (the reference after protection);
     ``mode`` (0 track, 1 react, 2 return); ``force`` (one column per event, N or N m);
@@ -66,8 +68,11 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
         kind = e.pop("kind")
         events.append({"rope": Rope, "ball": Ball, "torque": TorqueEvent}[kind](**e))
     friction = PlantFriction(**sc.friction) if sc.friction else None
-    env = Environment(robot, events, friction)
-    plant = Plant(robot, dt, substeps=sc.substeps, q0=sc.q0)
+    truth = sc.true_robot            # the [plant] table's robot, or the model itself
+    model_error = sc.plant_robot is not None
+    truth_data, model_data = truth.model.createData(), robot.model.createData()
+    env = Environment(truth, events, friction)
+    plant = Plant(truth, dt, substeps=sc.substeps, q0=sc.q0)
     steps = int(round(sc.duration / dt))
     m = len(events)
     S = {"t": np.arange(steps) * dt}
@@ -118,7 +123,14 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
         if prot.flagger.any and protected:
             ratio = np.where(ref.flags, np.abs(est.tau_d) / prot.p.tau_s, -1.0)
             labels[k] = ref.labels[int(np.argmax(ratio))]
+        if model_error:                      # what the model lacks at this state: τ_model(q, q̇, q̈) − (u + τ_env)
+            q_now, v_now = plant.q.copy(), plant.v.copy()
         S["tau_d"][k] = plant.step(u, env)   # the environment's torque at t_k, from the step's first stage
+        if model_error:
+            applied = u + S["tau_d"][k]
+            acc = pin.aba(truth.model, truth_data, q_now, v_now, applied - truth._friction(v_now))
+            S["tau_d"][k] = S["tau_d"][k] + (pin.rnea(robot.model, model_data, q_now, v_now, acc)
+                                             + robot._friction(v_now) - applied)
         if env.live:
             S["force"][k] = env.forces
         if not all_finite(plant.q, plant.v):

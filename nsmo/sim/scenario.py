@@ -22,14 +22,16 @@ import numpy as np
 from .._toml import Reader, load_toml
 from ..design import ControllerGains, ObserverGains, design_controller, design_observer
 from ..errors import ConfigError, UnknownNameError
+from ..identify.excite import FourierTrajectory
 from ..model import load_robot
-from .reference import Reference
+from .reference import Reference, read_trajectory
+from .truth import PLANT_KEYS, read_plant
 
 __all__ = ["Scenario", "bundled_scenarios", "load_scenario"]
 
 _TOP = {"name", "description", "robot", "dt", "duration", "substeps", "encoder_counts", "q0",
-        "reference", "observer", "controller", "protection", "friction", "events"}
-_REFERENCE = {"kind", "amplitude", "omega", "phase", "offset", "times", "positions"}
+        "reference", "observer", "controller", "protection", "friction", "plant", "events"}
+_REFERENCE = {"kind", "amplitude", "omega", "phase", "offset", "times", "positions", "file", "period", "a", "b"}
 _OBSERVER = {"preset", "bandwidth", "phi_ratio", "f_M", "f_m", "zeta", "switching", "boundary_layer", "substeps"}
 _CONTROLLER = {"preset", "poles", "rho", "switching", "boundary_layer", "injection"}
 _PROTECTION = {"strategy", "tau_s", "delta", "k", "k_s", "delta_t", "debounce", "hysteresis", "hold", "bounds",
@@ -73,6 +75,13 @@ class Scenario:
     friction: dict | None
     events: list = field(default_factory=list)
     description: str = ""
+    plant_robot: Any = None
+    plant: dict | None = None
+
+    @property
+    def true_robot(self):
+        """The robot the simulation integrates: the ``[plant]`` table's, or the model itself."""
+        return self.robot if self.plant_robot is None else self.plant_robot
 
 
 def _resolve_frame(robot, name: str, src, key: str) -> str:
@@ -133,7 +142,8 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None) -> Scen
     duration = top.number("duration", positive=True)
     substeps = top.number("substeps", 10, positive=True, integer=True)
     counts = top.number("encoder_counts", 2.0**16, positive=True) if top.has("encoder_counts") else 2.0**16
-    ref = _read_reference(Reader(src, data.get("reference", {"kind": "sinusoid"}), "reference.", _REFERENCE), rb)
+    ref = _read_reference(Reader(src, data.get("reference", {"kind": "sinusoid"}), "reference.", _REFERENCE), rb,
+                          path.parent)
     q0 = top.vector("q0", n, None)
     if q0 is None:
         q0 = ref(0.0)[0]
@@ -141,6 +151,9 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None) -> Scen
     cg = _read_controller(Reader(src, data.get("controller", {}), "controller.", _CONTROLLER), rb, og)
     prot = _read_protection(Reader(src, data.get("protection", {}), "protection.", _PROTECTION), n)
     fric = _read_friction(Reader(src, data["friction"], "friction.", _FRICTION), n) if "friction" in data else None
+    plant_robot, plant = None, None
+    if "plant" in data:
+        plant_robot, plant = read_plant(Reader(src, data["plant"], "plant.", PLANT_KEYS), rb, path.parent)
     events = _read_events(src, data.get("events", []), rb)
     for e in events:
         if e["start"] >= duration:
@@ -148,13 +161,32 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None) -> Scen
     return Scenario(name=top.string("name", path.stem), source=src, robot_name=robot_name, robot=rb, dt=dt,
                     duration=duration, substeps=substeps, encoder_counts=counts, reference=ref, q0=q0, observer=og,
                     controller=cg, protection=prot, friction=fric, events=events,
-                    description=top.string("description", ""))
+                    description=top.string("description", ""), plant_robot=plant_robot, plant=plant)
 
 
-def _read_reference(rr: Reader, rb) -> Reference:
-    """``[reference]``: a sinusoid per joint, or waypoints joined by quintic segments."""
+def _read_reference(rr: Reader, rb, base_dir: Path) -> Reference:
+    """``[reference]``: a sinusoid per joint, waypoints joined by quintic segments, a sampled trajectory
+    (``file``: an ``nsmo excite`` CSV, relative to the scenario file) or a Fourier series (``period``, ``a``,
+    ``b``, ``offset``)."""
     n, src = rb.n, rr.src
-    kind = rr.string("kind", "sinusoid", ("sinusoid", "waypoints"))
+    kind = rr.string("kind", "sinusoid", ("sinusoid", "waypoints", "trajectory", "fourier"))
+    if kind == "trajectory":
+        f = Path(rr.string("file"))
+        return read_trajectory(f if f.is_absolute() else base_dir / f, rb.joint_names, source=(src, "reference.file"))
+    if kind == "fourier":
+        coef = {}
+        for k in ("a", "b"):
+            try:
+                coef[k] = np.array(rr.t.get(k), dtype=float)
+            except (TypeError, ValueError):
+                coef[k] = None
+            if coef[k] is None or coef[k].ndim != 2 or coef[k].shape[0] != n or not np.isfinite(coef[k]).all():
+                raise ConfigError(src, f"reference.{k}", rr.t.get(k), f"{n} lists (one per joint) of the harmonics' coefficients")
+        if coef["a"].shape != coef["b"].shape:
+            raise ConfigError(src, "reference.b", rr.t.get("b"), f"the shape of reference.a, {coef['a'].shape}")
+        series = FourierTrajectory(coef["a"], coef["b"], rr.vector("offset", n, rb.neutral()),
+                                   rr.number("period", positive=True))
+        return Reference("fourier", series=series)
     if kind == "sinusoid":
         return Reference("sinusoid", amplitude=rr.vector("amplitude", n, np.zeros(n)),
                          omega=rr.vector("omega", n, np.ones(n)), phase=rr.vector("phase", n, np.zeros(n)),

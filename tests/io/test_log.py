@@ -4,7 +4,15 @@ import numpy as np
 import pytest
 
 import nsmo
-from nsmo.io import JointLog, prepare_log, read_csv, read_log, read_npz, write_csv, write_npz
+from nsmo.io import (
+    JointLog,
+    prepare_log,
+    read_csv,
+    read_log,
+    read_npz,
+    write_csv,
+    write_npz,
+)
 from nsmo.io.csv import parse_columns
 
 

@@ -1,0 +1,22 @@
+"""Identification of a real arm's dynamics from recorded data, for a model the observer can trust.
+
+* :mod:`~nsmo.identify.regressor` — τ = Y(q, q̇, q̈) π with Pinocchio's joint-torque regressor,
+  rotor inertia, friction and offsets; base parameters by pivoted QR;
+* :mod:`~nsmo.identify.data` — filtering, differentiation and decimation of a log;
+* :mod:`~nsmo.identify.fit` — OLS, WLS and physically consistent (SDP) estimates, payload mode;
+* :mod:`~nsmo.identify.excite` — optimized excitation trajectories (Swevers et al. 1997).
+"""
+
+from .data import Samples, samples_from_log
+from .fit import METHODS, Identification, identify, stack_samples
+from .regressor import (
+           BaseParameters,
+           base_parameters,
+           parameter_names,
+           pseudo_inertia,
+           regressor,
+           standard_parameters,
+)
+
+__all__ = ["METHODS", "BaseParameters", "Identification", "Samples", "base_parameters", "identify", "parameter_names",
+           "pseudo_inertia", "regressor", "samples_from_log", "stack_samples", "standard_parameters"]

@@ -1,0 +1,117 @@
+"""The identified model written as a URDF + TOML sidecar pair that ``nsmo.Robot.from_urdf`` loads.
+
+The URDF is the original with, for every actuated joint, its child link's ``<inertial>``
+set to the identified body (mass, centre of mass, inertia about it) and the ``<inertial>`` of
+the links rigidly attached to that link removed (their mass is part of the identified body;
+the regressor cannot tell them apart). Mesh file names become absolute paths, so the copy
+draws from anywhere. The sidecar carries the identified armature, viscous and Coulomb
+friction (and, in payload mode, the payload), plus what the robot was loaded with (joints
+kept, end effector, gravity, drive gains).
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from ..model.urdf import resolve_mesh_path
+from .regressor import INERTIAL
+
+__all__ = ["toml_text", "write_model"]
+
+
+def _value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v)) if math.isfinite(v) else "nan"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items()) + " }"
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} as TOML")
+
+
+def _key(k: str) -> str:
+    return k if k.replace("_", "").replace("-", "").isalnum() else _value(k)
+
+
+def toml_text(doc: dict, comment: str = "") -> str:
+    """A flat TOML document (values: numbers, strings, lists, inline tables)."""
+    head = "".join(f"# {line}\n" for line in comment.splitlines())
+    return head + "".join(f"{_key(k)} = {_value(v)}\n" for k, v in doc.items() if v is not None)
+
+
+def _sidecar(robot, ident) -> dict:
+    n = robot.n
+    doc = {"name": robot.name, "gravity": robot.gravity_vector.tolist(), "end_effector": robot.end_effector}
+    if robot._locked is not None:
+        doc["joints"] = list(robot.joint_names)
+    doc["coulomb_velocity"] = robot.coulomb_velocity
+    if np.isfinite(robot.drive_gain).all():
+        doc["drive_gain"] = robot.drive_gain.tolist()
+    if np.any(robot.torque_sign != 1):
+        doc["torque_sign"] = robot.torque_sign.astype(int).tolist()
+    if ident.payload is None:
+        o = 10 * n
+        doc["armature"] = ident.pi[o:o + n].tolist()
+        doc["viscous"] = ident.pi[o + n:o + 2 * n].tolist()
+        doc["coulomb"] = ident.pi[o + 2 * n:o + 3 * n].tolist()
+    else:
+        doc.update(armature=robot.armature.tolist(), viscous=robot.viscous.tolist(), coulomb=robot.coulomb.tolist(),
+                   payload=ident.payload)
+    return doc
+
+
+def _inertial(p) -> ET.Element:
+    m = float(p[0])
+    c = np.asarray(p[1:4]) / m
+    I_o = np.array([[p[4], p[5], p[7]], [p[5], p[6], p[8]], [p[7], p[8], p[9]]])
+    I_c = I_o - m * (c @ c * np.eye(3) - np.outer(c, c))
+    el = ET.Element("inertial")
+    ET.SubElement(el, "origin", {"xyz": " ".join(repr(float(x)) for x in c), "rpy": "0 0 0"})
+    ET.SubElement(el, "mass", {"value": repr(m)})
+    ET.SubElement(el, "inertia", {k: repr(float(v)) for k, v in zip(
+        ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"), (I_c[0, 0], I_c[0, 1], I_c[0, 2], I_c[1, 1], I_c[1, 2], I_c[2, 2]))})
+    return el
+
+
+def write_model(robot, ident, out_dir: str | Path, name: str) -> tuple[Path, Path]:
+    """Write ``out_dir/<name>.urdf`` and ``out_dir/<name>.toml`` from an :class:`~nsmo.identify.Identification`."""
+    out = Path(out_dir)
+    root = ET.parse(robot.source).getroot()
+    links = {link.get("name"): link for link in root.iter("link")}
+    if ident.payload is None:
+        model = robot.model
+        n = robot.n
+        for jb in range(n):
+            jid = jb + 1
+            child = robot.link_names[jb]
+            attached = [f.name for f in model.frames if f.parentJoint == jid and str(f.type) == "BODY" and f.name != child]
+            for lk in attached:
+                el = links.get(lk)
+                if el is not None and el.find("inertial") is not None:
+                    el.remove(el.find("inertial"))
+            el = links[child]
+            if el.find("inertial") is not None:
+                el.remove(el.find("inertial"))
+            el.insert(0, _inertial(ident.pi[10 * jb:10 * jb + 10]))
+    for mesh in root.iter("mesh"):
+        path = resolve_mesh_path(mesh.get("filename", ""), robot.source.parent, robot._package_dirs)
+        if path is not None:
+            mesh.set("filename", str(Path(path).resolve()))
+    urdf = out / f"{name}.urdf"
+    ET.ElementTree(root).write(urdf, encoding="unicode", xml_declaration=False)
+    params = ", ".join(INERTIAL)
+    side = out / f"{name}.toml"
+    side.write_text(toml_text(_sidecar(robot, ident), comment=(
+        f"Identified by nsmo identify ({ident.method}) from the model of {robot.source}.\n"
+        f"Inertial parameters per body ({params}) are in {urdf.name}.")))
+    return urdf, side

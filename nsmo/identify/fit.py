@@ -1,0 +1,293 @@
+r"""Least-squares identification of the base parameters, and its physically consistent form.
+
+With the samples' regressors stacked, :math:`\tau = Y\pi` (:mod:`nsmo.identify.regressor`),
+the torques only see the base parameters :math:`\beta = P\pi`, :math:`Y\pi = Y_b\beta`:
+
+* ``"ols"`` — :math:`\hat\beta = \arg\min\|Y_b\beta - \tau\|^2`, standard errors from
+  :math:`\hat\sigma^2 (Y_b^TY_b)^{-1}` (Gautier's base-parameter least squares);
+* ``"wls"`` — the same with each joint's rows weighted by 1/σ̂ᵢ, σ̂ᵢ its OLS residual's
+  standard deviation;
+* ``"consistent"`` — a semidefinite program over the standard parameters (Wensing, Kim,
+  Slotine, "Linear Matrix Inequalities for Physically Consistent Inertial Parameter
+  Identification", IEEE RA-L 2017): the WLS cost, each body's pseudo-inertia
+  :math:`J(\pi_j) \succeq 0` and its mass > 0, armature, viscous and Coulomb friction ≥ 0,
+  plus a small pull :math:`\lambda\|C(\pi - \pi_{URDF})\|^2` towards the URDF's values
+  (C: each parameter's column norm, floored), so that what the data cannot see stays at the
+  CAD values. Solved with cvxpy (Clarabel), on the R factor of the stacked regressor.
+
+:func:`identify` fits the whole arm; with ``payload=FRAME`` only a load attached to that
+frame (its 10 parameters in the frame), the arm known.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+import scipy.linalg as sla
+
+from ..errors import IdentificationError, InputError
+from .regressor import (
+    INERTIAL,
+    BaseParameters,
+    base_parameters,
+    parameter_names,
+    pseudo_inertia,
+    regressor,
+    standard_parameters,
+)
+
+__all__ = ["METHODS", "Identification", "identify", "stack_samples"]
+
+METHODS = ("ols", "wls", "consistent")
+_MIN_MASS = 1e-6
+
+
+@dataclass
+class Identification:
+    """The result of :func:`identify`.
+
+    Attributes:
+        method: ``"ols"``, ``"wls"`` or ``"consistent"``.
+        names: Names of the parameters ``pi`` (standard parameters, or the payload's 10).
+        pi: The identified parameters (for ``"ols"``/``"wls"`` on the whole arm: the URDF's
+            values changed as little as possible to give the identified base parameters).
+        pi_nominal: The same parameters of the model before identification.
+        base: The base parameters (``None`` in payload mode, where all 10 are identified).
+        beta, beta_std: The base parameters' estimate and standard errors (OLS/WLS).
+        condition_number: Of the stacked base regressor with unit-norm columns.
+        rms_nominal, rms_identified: Torque prediction RMS per joint on the identification data.
+        robot: The identified :class:`nsmo.Robot` (``None`` if the parameters are not physical).
+        payload: In payload mode: ``{frame, mass, com, inertia}`` (com in the frame, inertia
+            about the com); ``None`` otherwise.
+        pseudo_inertia_min_eig: Smallest eigenvalue of each body's pseudo-inertia (≥ 0: physical).
+        notes: Warnings and what was done.
+    """
+
+    method: str
+    names: tuple
+    pi: np.ndarray
+    pi_nominal: np.ndarray
+    base: BaseParameters | None
+    beta: np.ndarray
+    beta_std: np.ndarray
+    condition_number: float
+    rms_nominal: np.ndarray
+    rms_identified: np.ndarray
+    robot: object
+    payload: dict | None
+    pseudo_inertia_min_eig: list
+    notes: list = field(default_factory=list)
+
+
+def stack_samples(robot, samples) -> tuple[np.ndarray, np.ndarray]:
+    """The regressor Y and the torques τ of every sample, stacked (rows k n .. k n + n − 1 for sample k)."""
+    d = robot.model.createData()
+    Y = np.vstack([regressor(robot, s.q[k], s.v[k], s.a[k], d) for s in samples for k in range(len(s))])
+    tau = np.concatenate([s.tau.reshape(-1) for s in samples])
+    return Y, tau
+
+
+def _payload_map(robot, frame: str) -> tuple[int, np.ndarray]:
+    """The frame's joint j and T (10 × 10): joint-frame parameters = T · frame parameters (exactly linear)."""
+    fid = robot.frame_id(frame)
+    f = robot.model.frames[fid]
+    base = np.array([1.0, 0, 0, 0, 1.0, 0, 1.0, 0, 0, 1.0])
+
+    def to_joint(p):
+        return f.placement.act(pin.Inertia.FromDynamicParameters(p)).toDynamicParameters()
+
+    b0 = to_joint(base)
+    T = np.column_stack([to_joint(base + np.eye(10)[k]) - b0 for k in range(10)])
+    return f.parentJoint, T
+
+
+#: Smallest singular value of the base regressor, relative to its largest, with each column scaled to what a
+#: typical motion gives it, that counts as excited (a 60 s, 5-harmonic excitation of a UR5: 0.0099; the same
+#: arm with one joint held still: 0.0019 or less; ``benchmarks/identification.py``).
+MIN_EXCITATION = 3e-3
+
+
+def _lstsq(A, b, names, what, typical=None):
+    """OLS with standard errors; refuses data that does not excite every parameter.
+
+    With ``typical`` (each column's RMS per state over random motions), the columns are scaled by
+    it and a singular value below :data:`MIN_EXCITATION` times the largest counts as not excited: a
+    joint that barely moves is refused, not fitted to noise. Without it, only an exactly
+    rank-deficient A is.
+    """
+    col = np.linalg.norm(A, axis=0)
+    zero = col <= 1e-12 * max(col.max(), 1e-300)
+    unit = np.where(zero, 1.0, col)
+    s = np.linalg.svd(A / unit, compute_uv=False)
+    cond = float(s[0] / s[-1]) if s[-1] > 0 else np.inf
+    if typical is not None:
+        st = np.linalg.svd(A / typical, compute_uv=False)
+        excited = int((st >= MIN_EXCITATION * st[0]).sum())
+    else:
+        excited = int((s > 1e-8 * s[0]).sum())
+    excited = min(excited, int((~zero).sum()))
+    if excited < A.shape[1]:
+        raise IdentificationError(f"the data excites only {excited} of the {A.shape[1]} {what}: run a longer or "
+                                  "richer excitation (nsmo excite), moving every joint"
+                                  + (f"; unexcited: {[names[i] for i in np.nonzero(zero)[0]][:8]}" if zero.any() else ""))
+    Q, R = np.linalg.qr(A)
+    x = sla.solve_triangular(R, Q.T @ b)
+    res = b - A @ x
+    dof = max(A.shape[0] - A.shape[1], 1)
+    sigma2 = float(res @ res) / dof
+    Rinv = sla.solve_triangular(R, np.eye(R.shape[0]))
+    std = np.sqrt(sigma2 * (Rinv ** 2).sum(axis=1))
+    return x, std, cond
+
+
+def _weights(A, b, x, n):
+    """Per-joint weights 1/σᵢ from the residual of a first fit (rows of joint i are i, i + n, ...)."""
+    res = (b - A @ x).reshape(-1, n)
+    sd = res.std(axis=0)
+    sd = np.where(sd > 0, sd, max(sd.max(), 1e-12))
+    return np.tile(1.0 / sd, res.shape[0])
+
+
+def identify(robot, samples, *, method: str = "consistent", payload: str | None = None,
+             regularization: float = 1e-4) -> Identification:
+    """Identify the arm's dynamic parameters (or a payload's) from samples of (q, q̇, q̈, τ).
+
+    Args:
+        robot: The nominal :class:`nsmo.Robot` (its URDF values are the prior and the start).
+        samples: :class:`~nsmo.identify.data.Samples` (one per log), e.g. from
+            :func:`~nsmo.identify.data.samples_from_log`.
+        method: ``"ols"``, ``"wls"`` or ``"consistent"`` (module docstring).
+        payload: A frame name: identify only a load rigidly attached there (10 parameters).
+        regularization: λ of the consistent method's pull towards the URDF.
+
+    Raises:
+        IdentificationError: The data does not excite every base parameter, or the SDP fails.
+    """
+    if method not in METHODS:
+        raise InputError("method", f"expected one of {METHODS}, got {method!r}")
+    samples = list(samples) if isinstance(samples, (list, tuple)) else [samples]
+    n = robot.n
+    Y, tau = stack_samples(robot, samples)
+    pi0 = standard_parameters(robot)
+    nominal_res = (tau - Y @ pi0).reshape(-1, n)
+    notes = []
+    if payload is not None:
+        j, T = _payload_map(robot, payload)
+        cols = slice(10 * (j - 1), 10 * j)
+        A = Y[:, cols] @ T                                       # frame parameters → torque
+        b = tau - Y @ pi0
+        names = tuple(f"{payload}.{p}" for p in INERTIAL)
+        x, std, cond = _lstsq(A, b, names, "payload parameters")
+        if method != "ols":
+            w = _weights(A, b, x, n)
+            x, std, cond = _lstsq(A * w[:, None], b * w, names, "payload parameters")
+        if method == "consistent":
+            _, R = np.linalg.qr(np.column_stack([A * w[:, None], b * w]))
+            x, status = _sdp(R[:10, :10], R[:10, 10], x, np.arange(10), [list(range(10))], [], 0.0)
+            notes.append(f"SDP status {status}")
+        mass = float(x[0])
+        com = x[1:4] / mass if mass > 0 else np.full(3, np.nan)
+        I_o = np.array([[x[4], x[5], x[7]], [x[5], x[6], x[8]], [x[7], x[8], x[9]]])   # about the frame's origin
+        I_c = I_o - mass * (com @ com * np.eye(3) - np.outer(com, com)) if mass > 0 else I_o
+        spec = {"frame": payload, "mass": mass, "com": com.tolist(), "inertia": I_c.tolist()}
+        eig = [float(np.linalg.eigvalsh(pseudo_inertia(x)).min())]
+        ident = None
+        try:
+            ident = robot.modified(payload=spec)
+        except Exception as exc:  # a non-physical OLS payload (negative mass, ...)
+            notes.append(f"the identified payload is not physical ({exc}); use --method consistent")
+        res = (b - A @ x).reshape(-1, n)
+        return Identification(method, names, x, np.zeros(10), None, x, std, cond, _rms(nominal_res), _rms(res),
+                              ident, spec, eig, notes)
+
+    base = base_parameters(robot)
+    unident = set(base.unidentifiable)
+    Yb = Y[:, base.independent]
+    names = tuple(parameter_names(robot))
+    base_names = [names[i] for i in base.independent]
+    beta, std, cond = _lstsq(Yb, tau, base_names, "base parameters", base.scale)
+    if method != "ols":
+        w = _weights(Yb, tau, beta, n)
+        beta, std, cond = _lstsq(Yb * w[:, None], tau * w, base_names, "base parameters")
+    P = base.P
+    if method == "consistent":
+        # unidentifiable parameters stay at the URDF's values (constants in the SDP)
+        keep = np.array([i for i in range(Y.shape[1]) if i not in unident])
+        _, R = np.linalg.qr(np.column_stack([(Y * w[:, None])[:, keep], tau * w]))
+        k = len(keep)
+        bodies = [[10 * jb + i for i in range(10)] for jb in range(n)]
+        nonneg = list(range(10 * n, 13 * n))                               # armature, viscous, Coulomb
+        pi = pi0.copy()
+        pi[keep], status = _sdp(R[:k, :k], R[:k, k], pi0, keep, bodies, nonneg, regularization)
+        notes.append(f"SDP status {status}")
+    else:
+        # the URDF's values changed as little as possible (least norm) to give the identified base parameters
+        pi = pi0 + np.linalg.pinv(P) @ (beta - P @ pi0)
+    res = (tau - Y @ pi).reshape(-1, n)
+    eig = [float(np.linalg.eigvalsh(pseudo_inertia(pi[10 * jb:10 * jb + 10])).min()) for jb in range(n)]
+    ident = None
+    try:
+        inertias = [pin.Inertia.FromDynamicParameters(pi[10 * jb:10 * jb + 10]) for jb in range(n)]
+        o = 10 * n
+        ident = robot.modified(inertias=inertias, armature=pi[o:o + n], viscous=pi[o + n:o + 2 * n],
+                               coulomb=pi[o + 2 * n:o + 3 * n], name=robot.name)
+    except Exception as exc:  # negative mass or friction from an unconstrained fit
+        notes.append(f"the identified parameters are not physical ({exc}); use --method consistent")
+    if min(eig) < -1e-9:
+        notes.append(f"bodies with a pseudo-inertia that is not positive semidefinite: "
+                     f"{[robot.link_names[jb] for jb in range(n) if eig[jb] < -1e-9]} (not physical)")
+    offsets = pi[13 * n:]
+    if np.any(np.abs(offsets) > 0):
+        notes.append(f"torque offsets {np.round(offsets, 4).tolist()} N m (in the prediction; not part of the robot model)")
+    return Identification(method, names, pi, pi0, base, beta, std, cond, _rms(nominal_res), _rms(res), ident, None,
+                          eig, notes)
+
+
+def _sdp(Rk, z, pi0, keep, body_cols, nonneg, reg):
+    """min ‖R x − z‖² + reg ‖C (x − π₀)‖² over the parameters ``keep`` (the others fixed at π₀), with every
+    body's pseudo-inertia J ⪰ 0 and mass ≥ ε, and the ``nonneg`` parameters ≥ 0 (cvxpy: Clarabel, then SCS).
+    C holds each parameter's column norm of R (floored at 10⁻³ of the largest)."""
+    import cvxpy as cp
+
+    index = {int(c): i for i, c in enumerate(keep)}
+    A = [pseudo_inertia(np.eye(10)[k]) for k in range(10)]
+    col = np.linalg.norm(Rk, axis=0)
+    c = np.maximum(col, 1e-3 * col.max())
+    x = cp.Variable(len(keep))
+    x0 = np.asarray(pi0, dtype=float)[keep] if len(pi0) != len(keep) else np.asarray(pi0, dtype=float)
+
+    def entry(i):
+        return x[index[i]] if i in index else float(pi0[i])
+
+    cons = []
+    for cols in body_cols:
+        S = cp.Variable((4, 4), PSD=True)
+        cons += [S == sum(entry(cols[k]) * A[k] for k in range(10))]
+        if cols[0] in index:
+            cons.append(x[index[cols[0]]] >= _MIN_MASS)
+    nn = [index[i] for i in nonneg if i in index]
+    if nn:
+        cons.append(x[nn] >= 0)
+    s = max(float(np.linalg.norm(z)), 1e-12)
+    cost = (cp.sum_squares(Rk @ x - z) + reg * cp.sum_squares(cp.multiply(c, x - x0))) / s**2
+    prob = cp.Problem(cp.Minimize(cost), cons)
+    status = "not solved"
+    for solver in ("CLARABEL", "SCS"):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)
+                prob.solve(solver=solver)
+            status = prob.status
+            if prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and x.value is not None:
+                return np.asarray(x.value), status
+        except cp.error.SolverError as exc:
+            status = f"{solver}: {exc}"
+    raise IdentificationError("the physically consistent identification (SDP) could not be solved; try "
+                              "--method wls, or more and richer data", status=status)
+
+
+def _rms(res: np.ndarray) -> np.ndarray:
+    return np.sqrt((res ** 2).mean(axis=0))

@@ -1,0 +1,127 @@
+"""The outputs of ``nsmo identify``: the identified URDF + sidecar, ``report.json``, a table and a figure.
+
+Written whole or not at all into the output folder:
+
+* ``<name>.urdf``, ``<name>.toml`` — the identified model (:func:`nsmo.identify.export.write_model`);
+* ``report.json`` — method; per joint the torque prediction RMS of the nominal and the identified
+  model on the identification data and on the validation data; the base regressor's condition
+  number; the base parameters with standard errors and what each combines; unidentifiable
+  parameters; payload; the bodies' smallest pseudo-inertia eigenvalues; notes;
+* ``fig_torque.png`` — measured against predicted torque per joint (validation data if given).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..identify.export import write_model
+from ..identify.fit import stack_samples
+from ._folder import atomic_folder
+
+__all__ = ["identification_report", "prediction_rms", "report_table", "write_identification"]
+
+
+def prediction_rms(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(nominal RMS, identified RMS) per joint on ``samples``, and the measured and identified torques."""
+    Y, tau = stack_samples(robot, samples)
+    n = robot.n
+    if ident.payload is None:
+        nominal, pred = Y @ ident.pi_nominal, Y @ ident.pi
+    else:
+        from ..identify.regressor import standard_parameters
+
+        nominal = Y @ standard_parameters(robot)
+        pred = Y @ standard_parameters(ident.robot) if ident.robot is not None else nominal
+    meas = tau.reshape(-1, n)
+
+    def rms(x):
+        return np.sqrt(((meas - x.reshape(-1, n)) ** 2).mean(axis=0))
+
+    return rms(nominal), rms(pred), meas, pred.reshape(-1, n)
+
+
+def identification_report(robot, ident, samples, validation=None) -> dict:
+    """The content of ``report.json``."""
+    nom_i, id_i, _, _ = prediction_rms(robot, ident, samples)
+    out = {"robot": robot.name, "method": ident.method, "joints": list(robot.joint_names),
+           "identification": {"logs": [s.source for s in samples], "samples": int(sum(len(s) for s in samples)),
+                              "cutoff_hz": samples[0].cutoff_hz, "decimation": samples[0].step,
+                              "rms_nominal": nom_i.tolist(), "rms_identified": id_i.tolist()},
+           "condition_number": ident.condition_number}
+    if validation:
+        nom_v, id_v, _, _ = prediction_rms(robot, ident, validation)
+        out["validation"] = {"logs": [s.source for s in validation], "rms_nominal": nom_v.tolist(),
+                             "rms_identified": id_v.tolist(), "ratio": (id_v / np.maximum(nom_v, 1e-300)).tolist()}
+    if ident.base is not None:
+        base = ident.base
+        combos = base.combinations()
+        out["base_parameters"] = [{"name": ident.names[base.independent[i]], "combines": combos[i],
+                                   "value": float(ident.beta[i]), "std_error": float(ident.beta_std[i])}
+                                  for i in range(base.rank)]
+        out["unidentifiable"] = [ident.names[i] for i in base.unidentifiable]
+        out["standard_parameters"] = {nm: [float(v), float(v0)] for nm, v, v0 in zip(ident.names, ident.pi, ident.pi_nominal)}
+    else:
+        out["payload"] = ident.payload
+        out["payload_parameters"] = [{"name": nm, "value": float(v), "std_error": float(s)}
+                                     for nm, v, s in zip(ident.names, ident.beta, ident.beta_std)]
+    out["pseudo_inertia_min_eig"] = ident.pseudo_inertia_min_eig
+    out["physically_consistent"] = bool(min(ident.pseudo_inertia_min_eig) >= -1e-9)
+    out["notes"] = ident.notes
+    return out
+
+
+def report_table(report: dict) -> str:
+    """The per-joint table ``nsmo identify`` prints."""
+    val = report.get("validation")
+    hdr = f"{'joint':24s} {'ident. nominal':>14s} {'ident. identified':>17s}"
+    if val:
+        hdr += f" {'valid. nominal':>14s} {'valid. identified':>17s} {'ratio':>6s}"
+    lines = ["torque prediction RMS, N m (N for prismatic joints)", hdr, "-" * len(hdr)]
+    for i, j in enumerate(report["joints"]):
+        row = f"{j:24s} {report['identification']['rms_nominal'][i]:14.4f} {report['identification']['rms_identified'][i]:17.4f}"
+        if val:
+            row += f" {val['rms_nominal'][i]:14.4f} {val['rms_identified'][i]:17.4f} {val['ratio'][i]:6.3f}"
+        lines.append(row)
+    lines.append(f"condition number of the base regressor (unit columns): {report['condition_number']:.4g}; "
+                 f"physically consistent: {report['physically_consistent']}")
+    return "\n".join(lines)
+
+
+def _figure(robot, ident, samples, path: Path, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    _, _, meas, pred = prediction_rms(robot, ident, samples)
+    t = np.concatenate([s.t for s in samples])
+    n = robot.n
+    fig, axes = plt.subplots(n, 1, figsize=(11, max(2.6, 1.7 * n)), sharex=True, squeeze=False)
+    for i, j in enumerate(robot.joint_names):
+        a = axes[i, 0]
+        a.plot(t, meas[:, i], color="k", lw=0.9, label="measured")
+        a.plot(t, pred[:, i], color="tab:red", lw=0.8, ls="--", label="identified model")
+        a.set_ylabel(f"{j}\n[{'N' if robot.joint_types[i] == 'prismatic' else 'N m'}]", fontsize=8)
+    axes[0, 0].legend(fontsize=7, loc="upper right", ncol=2)
+    fig.suptitle(title, fontsize=11)
+    fig.supxlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def write_identification(robot, ident, samples, out_dir, *, validation=None, name: str | None = None) -> dict:
+    """Write every output into ``out_dir``; returns the report."""
+    report = identification_report(robot, ident, samples, validation)
+    name = name or f"{Path(robot.source).stem}_identified"
+    with atomic_folder(out_dir) as tmp:
+        urdf, side = write_model(robot, ident, tmp, name)
+        report["files"] = {"urdf": urdf.name, "sidecar": side.name}
+        (tmp / "report.json").write_text(json.dumps(report, indent=2))
+        which = validation or samples
+        _figure(robot, ident, which, tmp / "fig_torque.png",
+                f"Measured and predicted torque ({'validation' if validation else 'identification'} data)")
+    return report

@@ -1,0 +1,158 @@
+"""Identification: the regressor is the model, base parameters, consistent estimates, payload, excitation, export;
+end to end on a simulated UR5 whose plant differs from its URDF (heavier links, payload, rotor inertia, friction)."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import nsmo
+from nsmo.identify import (
+    base_parameters,
+    identify,
+    pseudo_inertia,
+    regressor,
+    samples_from_log,
+    standard_parameters,
+)
+from nsmo.identify.excite import excite, sinusoid_condition
+from nsmo.identify.export import write_model
+from nsmo.io import JointLog
+
+ROOT = Path(__file__).resolve().parents[2]
+_spec = importlib.util.spec_from_file_location("identification_bench", ROOT / "benchmarks" / "identification.py")
+bench = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(bench)
+
+
+@pytest.mark.parametrize("name", ["paper_2dof", "ur5"])
+def test_the_regressor_is_the_model(name, rng):
+    """Y(q, q̇, q̈) π = M q̈ + C q̇ + G + F (eq. 1), rotor inertia and Coulomb friction included."""
+    robot = nsmo.load_robot(name, coulomb=0.7, viscous=0.3) if name == "ur5" else nsmo.load_robot(name)
+    pi = standard_parameters(robot)
+    for _ in range(5):
+        q, v, a = robot.random_configuration(rng), rng.normal(size=robot.n), rng.normal(size=robot.n)
+        np.testing.assert_allclose(regressor(robot, q, v, a) @ pi, robot.inverse_dynamics(q, v, a), atol=1e-10)
+
+
+def test_base_parameters_reproduce_the_torques_and_name_the_unidentifiable(paper_arm, rng):
+    base = base_parameters(paper_arm)
+    assert base.rank < len(base.names)
+    names = [base.names[i] for i in base.unidentifiable]
+    assert "link1.m" in names                      # a horizontal arm's first link mass changes no torque
+    pi = standard_parameters(paper_arm) * rng.uniform(0.5, 1.5, len(base.names))
+    for _ in range(5):
+        q, v, a = paper_arm.random_configuration(rng), rng.normal(size=2), rng.normal(size=2)
+        Y = regressor(paper_arm, q, v, a)
+        np.testing.assert_allclose(Y[:, base.independent] @ (base.P @ pi), Y @ pi, atol=1e-10)
+    assert any(" + " in c or " - " in c for c in base.combinations())
+
+
+def test_pseudo_inertia_is_pinocchios(ur5):
+    for j in range(1, ur5.model.njoints):
+        p = ur5.model.inertias[j].toDynamicParameters()
+        np.testing.assert_allclose(pseudo_inertia(p), pin.PseudoInertia.FromDynamicParameters(p).toMatrix(), atol=1e-14)
+
+
+@pytest.fixture(scope="module")
+def pipeline():
+    return bench.run(quick=True)
+
+
+def test_end_to_end_on_a_plant_that_differs_from_the_urdf(pipeline):
+    e = pipeline["excitation"]
+    assert e["sinusoid_condition_number"] >= 5 * e["condition_number"]
+    for method in ("ols", "wls", "consistent"):
+        r = pipeline["methods"][method]
+        ok = [ratio <= 0.05 or rms <= 0.1 for ratio, rms in zip(r["ratio"], r["validation_rms_identified"])]
+        assert all(ok), (method, r["ratio"])
+        assert max(r["validation_rms_nominal"]) > 5.0          # the nominal model is far off
+    assert min(pipeline["methods"]["consistent"]["pseudo_inertia_min_eig"]) >= -1e-9
+    assert min(pipeline["methods"]["ols"]["pseudo_inertia_min_eig"]) < 0      # unconstrained LS is not physical here
+    p = pipeline["payload"]
+    assert p["mass_error_pct"] <= 2.0 and p["com_error_mm"] <= 5.0
+
+
+def _excitation_log(robot, tmp_path, duration=8.0, frozen=None):
+    traj, _ = excite(robot, duration, harmonics=4, q0=np.array(bench.POSE), iterations=8)
+    if frozen is not None:                           # a joint held still: the data cannot see its parameters
+        traj.a[frozen] = 0.0
+        traj.b[frozen] = 0.0
+    return bench.simulate(robot, traj, "e", tmp_path)
+
+
+def test_a_log_that_does_not_move_a_joint_is_refused(ur5, tmp_path):
+    log = _excitation_log(ur5, tmp_path, frozen=2)
+    with pytest.raises(nsmo.IdentificationError, match=r"the data excites only \d+ of the \d+ base parameters: "
+                                                       r"run a longer or richer excitation"):
+        identify(ur5, samples_from_log(log), method="ols")
+
+
+def test_the_identified_model_loads_and_predicts_as_identified(ur5, tmp_path):
+    log = _excitation_log(ur5, tmp_path)
+    S = samples_from_log(log)
+    ident = identify(ur5, S, method="consistent")
+    urdf, side = write_model(ur5, ident, tmp_path, "ur5_id")
+    loaded = nsmo.Robot.from_urdf(urdf)
+    assert loaded.joint_names == ur5.joint_names and loaded.end_effector == "tool0"
+    n = ur5.n
+    no_offset = ident.pi.copy()
+    no_offset[13 * n:] = 0.0
+    for k in range(0, len(S), 97):
+        np.testing.assert_allclose(regressor(loaded, S.q[k], S.v[k], S.a[k]) @ standard_parameters(loaded),
+                                   regressor(ur5, S.q[k], S.v[k], S.a[k]) @ no_offset, rtol=1e-7, atol=1e-7)
+    np.testing.assert_allclose(loaded.coulomb, ident.pi[12 * n:13 * n], rtol=1e-12)
+
+
+def test_excitation_starts_and_ends_at_rest_within_limits(ur5):
+    q0 = np.array(bench.POSE)
+    traj, cond = excite(ur5, 10.0, harmonics=4, q0=q0, max_excursion=0.5, iterations=5)
+    q, v, a = traj.sample(np.array([0.0, 10.0]))
+    np.testing.assert_allclose(q, [q0, q0], atol=1e-12)
+    np.testing.assert_allclose(v, 0.0, atol=1e-12)
+    np.testing.assert_allclose(a, 0.0, atol=1e-12)
+    qq, vv, _ = traj.sample(np.linspace(0, 10, 2001))
+    assert np.abs(qq - q0).max() <= 0.5 * 1.01 and np.all(np.abs(vv) <= ur5.v_max)
+    assert cond < sinusoid_condition(ur5, 10.0, q0=q0, max_excursion=0.5) / 5
+
+
+def test_payload_sidecar_key(tmp_path):
+    import shutil
+
+    from nsmo.model.catalog import bundled_urdf_dir
+
+    shutil.copy(bundled_urdf_dir() / "paper_2dof.urdf", tmp_path / "arm.urdf")
+    base = (bundled_urdf_dir() / "paper_2dof.toml").read_text()
+    (tmp_path / "arm.toml").write_text(base + '\npayload = { frame = "link2", mass = 0.5, com = [0.2, 0, 0] }\n')
+    arm = nsmo.Robot.from_urdf(tmp_path / "arm.urdf")
+    plain = nsmo.load_robot("paper_2dof")
+    q = np.array([0.0, 0.0])
+    # 0.5 kg at 0.2 m beyond link2's frame adds m (l1 + 0.2)² to M11 at q = 0 (link2's frame at l1 = 0.25 m)
+    dM = arm.mass_matrix(q) - plain.mass_matrix(q)
+    assert dM[0, 0] == pytest.approx(0.5 * (0.25 + 0.2) ** 2, rel=1e-9)
+    assert dM[1, 1] == pytest.approx(0.5 * 0.2**2, rel=1e-9)
+    (tmp_path / "arm.toml").write_text(base + '\npayload = { frame = "nope", mass = 0.5 }\n')
+    with pytest.raises(nsmo.UnknownNameError, match="unknown frame 'nope'"):
+        nsmo.Robot.from_urdf(tmp_path / "arm.urdf")
+    (tmp_path / "arm.toml").write_text(base + '\npayload = { frame = "link2", mass = -1 }\n')
+    with pytest.raises(nsmo.ConfigError, match="payload.mass"):
+        nsmo.Robot.from_urdf(tmp_path / "arm.urdf")
+
+
+def test_cli_excite_and_identify(tmp_path, capsys):
+    from nsmo.cli import main
+
+    assert main(["excite", "paper_2dof", "--duration", "6", "--harmonics", "3", "--iterations", "5",
+                 "--out", str(tmp_path / "t.csv")]) == 0
+    out = capsys.readouterr().out
+    assert "times lower" in out and "kind = \"trajectory\"" in out
+    header = (tmp_path / "t.csv").read_text().splitlines()[0]
+    assert header == "t,q.joint1,q.joint2,v.joint1,v.joint2,a.joint1,a.joint2"
+    log = JointLog(np.arange(50) * 0.01, np.zeros((50, 2)), ("joint1", "joint2"), tau=np.zeros((50, 2)))
+    from nsmo.io import write_csv
+
+    write_csv(log, tmp_path / "still.csv")
+    assert main(["identify", str(tmp_path / "still.csv"), "--robot", "paper_2dof", "--out", str(tmp_path / "id")]) == 2
+    assert "too short to filter" in capsys.readouterr().err and not (tmp_path / "id").exists()

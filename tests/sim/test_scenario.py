@@ -116,3 +116,70 @@ def test_cli_bad_scenario_exits_2(tmp_path):
     assert "key 'duration' = -1.0: expected a positive number" in proc.stderr
     assert "Traceback" not in proc.stderr
     assert not out.exists()   # nothing written
+
+
+PLANT = GOOD.replace('name = "tiny"', 'name = "tiny-plant"') + """
+[plant]
+mass_scale = [1.2, 1.1]
+armature = [0.5, 0.3]
+coulomb = 0.1
+payload = { frame = "link2", mass = 0.2, com = [0.2, 0.0, 0.0] }
+"""
+
+
+def test_plant_table_makes_the_simulated_arm_differ_from_the_model(tmp_path):
+    from nsmo.report.metrics import scenario_metrics
+    from nsmo.sim import run_scenario
+
+    sc = load_scenario(write(tmp_path, PLANT))
+    nominal, true = sc.robot, sc.true_robot
+    q = np.array([0.3, -0.4])
+    assert true is not nominal and true.payload["mass"] == 0.2
+    np.testing.assert_allclose(true.armature, [0.5, 0.3])
+    # the rotor inertia replaces the model's; heavier links and the payload add to M
+    dM = true.mass_matrix(q) - nominal.mass_matrix(q)
+    assert np.all(np.diag(dM) > np.array([0.5, 0.3]) - nominal.armature + 0.2 * 0.2**2)
+    log = run_scenario(sc, protected=False)
+    S = log.signals
+    quiet = (S["t"] > 0.3) & (S["t"] < 0.5)                    # before the push: only the model error acts
+    assert np.abs(S["tau_d"][quiet]).max() > 0.05                # the logged truth includes the model error ...
+    err = np.sqrt(((S["tau_d_hat"] - S["tau_d"])[quiet] ** 2).mean())
+    assert err < 0.2 * np.sqrt((S["tau_d"][quiet] ** 2).mean())  # ... and the observer reconstructs it
+    m = scenario_metrics(sc, log, log, np.array([0.9, 1.9]))
+    assert m["plant"]["mass_scale"] == [1.2, 1.1] and m["plant"]["coulomb"] == [0.1, 0.1]
+
+
+@pytest.mark.parametrize("line, match", [
+    ("mass_scale = -1", r"'plant.mass_scale' = -1"),
+    ("com_shift = [0.1, 0.2]", r"'plant.com_shift' = \[0.1, 0.2\]: expected a 3-vector"),
+    ("colour = 1", r"'plant.colour'"),
+    ('payload = { frame = "nope", mass = 1 }', r"unknown frame 'nope'"),
+    ('urdf = "missing.urdf"', r"missing.urdf"),
+])
+def test_bad_plant_table_is_named(tmp_path, line, match):
+    with pytest.raises(nsmo.NsmoError, match=match):
+        load_scenario(write(tmp_path, GOOD + "\n[plant]\n" + line + "\n"))
+
+
+def test_trajectory_and_fourier_references(tmp_path):
+    from nsmo.identify.excite import FourierTrajectory, write_trajectory
+
+    tr = FourierTrajectory(np.array([[0.3, -0.3], [0.2, -0.2]]), np.array([[0.2, -0.1], [0.0, 0.0]]),
+                           np.array([0.1, 0.05]), 4.0)
+    write_trajectory(tr, ("joint1", "joint2"), tmp_path / "traj.csv")
+    text = GOOD.replace("[reference]\namplitude = [0.5, 0.5]\nomega = [1.0, 1.0]",
+                        '[reference]\nkind = "trajectory"\nfile = "traj.csv"')
+    sc = load_scenario(write(tmp_path, text))
+    t = np.linspace(0.0, 4.0, 41)
+    for got, want in zip(sc.reference.sample(t), tr.sample(t)):
+        np.testing.assert_allclose(got, want, atol=1e-9)
+    q, v, a = sc.reference.sample(np.array([5.0]))               # held at rest after the end
+    np.testing.assert_allclose(q[0], tr.sample(np.array([4.0]))[0][0], atol=1e-12)
+    assert not v.any() and not a.any()
+    fourier = GOOD.replace("[reference]\namplitude = [0.5, 0.5]\nomega = [1.0, 1.0]",
+                           '[reference]\nkind = "fourier"\nperiod = 4.0\na = [[0.3, -0.3], [0.2, -0.2]]\n'
+                           'b = [[0.2, -0.1], [0.0, 0.0]]\noffset = [0.1, 0.05]')
+    sc2 = load_scenario(write(tmp_path, fourier, "f.toml"))
+    np.testing.assert_allclose(sc2.reference.sample(t)[0], tr.sample(t)[0], atol=1e-12)
+    with pytest.raises(nsmo.ConfigError, match="reference.file"):
+        load_scenario(write(tmp_path, text.replace("traj.csv", "nope.csv"), "g.toml"))

@@ -120,7 +120,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     source = args.scenario_file or args.scenario
     if source is None:
         raise NsmoError("no scenario: give a bundled name (see `nsmo scenarios`) or --scenario FILE")
-    sc = load_scenario(source, robot=args.robot)
+    sc = load_scenario(source, robot=args.robot, model=args.model, protection=args.thresholds)
     if args.duration is not None:
         if args.duration <= 0:
             raise NsmoError(f"--duration {args.duration}: expected a positive number of seconds")
@@ -166,14 +166,11 @@ def _per_joint_option(text: str | None, option: str):
 
 
 def _cmd_estimate(args: argparse.Namespace) -> int:
-    import json
-    from pathlib import Path
 
     import numpy as np
 
     from .control import ProtectionParams
     from .control.offline import estimate_log
-    from .design import ObserverGains
     from .errors import ConfigError
     from .io import prepare_log
     from .model import load_robot
@@ -184,18 +181,17 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
     out = check_out_dir(args.out)
     if args.counts <= 0:
         raise NsmoError(f"--counts {args.counts}: expected a positive number of encoder counts per revolution")
-    gains = None
-    if args.gains:
-        try:
-            doc = json.loads(Path(args.gains).read_text())
-        except (OSError, ValueError) as exc:
-            raise NsmoError(f"--gains {args.gains}: cannot read JSON gains ({exc})") from None
-        gains = ObserverGains.from_dict(doc.get("observer", doc) if isinstance(doc, dict) else doc, args.gains)
+    gains = _read_gains(args.gains)
     tau_s = _per_joint_option(args.tau_s, "--tau-s")
-    try:
-        pp = ProtectionParams(n=robot.n, strategy=0, **({} if tau_s is None else {"tau_s": tau_s}))
-    except ConfigError as exc:
-        raise NsmoError(f"--tau-s {args.tau_s}: {exc.expected}") from None
+    if args.thresholds and tau_s is not None:
+        raise NsmoError("give either --tau-s or --thresholds, not both")
+    if args.thresholds:
+        pp = ProtectionParams.from_toml(args.thresholds, n=robot.n, strategy=0)
+    else:
+        try:
+            pp = ProtectionParams(n=robot.n, strategy=0, **({} if tau_s is None else {"tau_s": tau_s}))
+        except ConfigError as exc:
+            raise NsmoError(f"--tau-s {args.tau_s}: {exc.expected}") from None
     pieces = prepare_log(args.log, robot, **_log_options(args))
     est = estimate_log(robot, pieces, gains=gains, protection=pp, bandwidth=args.bandwidth,
                        encoder_resolution=2 * np.pi / args.counts)
@@ -295,6 +291,89 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    import json
+    from pathlib import Path
+
+    import numpy as np
+
+    from .control.offline import estimate_log
+    from .control.thresholds import calibrate, false_alarm_seconds
+    from .identify.export import toml_text
+    from .io import prepare_log
+    from .model import load_robot
+
+    robot = load_robot(args.robot)
+    out = Path(args.out)
+    if out.suffix != ".toml" or out.is_dir():
+        raise NsmoError(f"--out {out}: expected a .toml file name")
+    opts = _log_options(args)
+    gains = _read_gains(args.gains)
+
+    def estimates(paths):
+        return [estimate_log(robot, prepare_log(p, robot, **opts), gains=gains, bandwidth=args.bandwidth,
+                             encoder_resolution=2 * np.pi / args.counts) for p in paths]
+
+    data = estimates(args.logs)
+    cal = calibrate(data, quantile=args.quantile, margin=args.margin, allow_outliers=args.allow_outliers)
+    valid = estimates(args.validate) if args.validate else []
+    det = cal.detectable()
+    print(f"calibrated on {cal.duration:.3g} s of contact-free data ({len(data)} log(s)), quantile {cal.quantile:g}, "
+          f"margin {cal.margin:g}; observer {data[0].gains.name}")
+    units = ["N" if t == "prismatic" else "N m" for t in robot.joint_types]
+    print(f"{'joint':24s} {'peak |tau_d_hat|':>16s} {'static tau_s':>12s} {'tau_0':>8s} {'c_v':>8s} {'c_a':>8s} "
+          f"{'c_u':>8s} {'at typical motion':>17s}")
+    for i, j in enumerate(robot.joint_names):
+        print(f"{j:24s} {cal.peak[i]:16.4g} {cal.tau_s[i]:12.4g} {cal.tau_0[i]:8.4g} {cal.c_v[i]:8.4g} {cal.c_a[i]:8.4g} "
+              f"{cal.c_u[i]:8.4g} {det['dynamic_at_typical_motion'][i]:13.4g} {units[i]}")
+    report = {"robot": robot.name, "logs": [str(p) for p in args.logs], "duration_s": cal.duration,
+              "quantile": cal.quantile, "margin": cal.margin, "peak_tau_d_hat": cal.peak.tolist(),
+              "typical_speed": cal.typical_speed.tolist(), "typical_acceleration": cal.typical_acceleration.tolist(),
+              "static": {"tau_s": cal.tau_s.tolist()},
+              "dynamic": {"tau_s": cal.tau_0.tolist(), "c_v": cal.c_v.tolist(), "c_a": cal.c_a.tolist(),
+                          "c_u": cal.c_u.tolist()},
+              "smallest_detectable": det, "notes": cal.notes}
+    for e, path in zip(valid, args.validate):
+        fa = {kind: false_alarm_seconds(robot, e, cal.params(robot.n, dynamic=kind == "dynamic", strategy=0))
+              for kind in ("static", "dynamic")}
+        report.setdefault("validation", []).append({"log": str(path), "duration_s": float(len(e.t) * e.dt),
+                                                    "false_alarm_s": fa})
+        print(f"validation {path}: false alarms {fa['static']:.3f} s (static), {fa['dynamic']:.3f} s (dynamic) "
+              f"in {len(e.t) * e.dt:.3g} s")
+    for note in cal.notes:
+        print(f"note: {note}")
+    table = ({"tau_s": cal.tau_0.tolist(), "c_v": cal.c_v.tolist(), "c_a": cal.c_a.tolist(), "c_u": cal.c_u.tolist()}
+             if not args.static
+             else {"tau_s": cal.tau_s.tolist()})
+    comment = (f"nsmo calibrate on {', '.join(str(p) for p in args.logs)} ({cal.duration:.3g} s), robot {robot.name};\n"
+               f"{'static' if args.static else 'dynamic'} thresholds, quantile {cal.quantile:g}, margin {cal.margin:g}.\n"
+               f"Static alternative: tau_s = {np.round(cal.tau_s, 4).tolist()}")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(toml_text({}, comment) + "[protection]\n" + toml_text(table))
+    tmp.replace(out)
+    out.with_suffix(".json").write_text(json.dumps(report, indent=2))
+    print(f"wrote {out} ([protection] table for a scenario, ProtectionParams.from_toml, nsmo estimate --thresholds) "
+          f"and {out.with_suffix('.json')}")
+    return 0
+
+
+def _read_gains(path):
+    """Observer gains from a JSON file (a run folder's gains.json, or ObserverGains.to_dict()), or None."""
+    import json
+    from pathlib import Path
+
+    from .design import ObserverGains
+
+    if path is None:
+        return None
+    try:
+        doc = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as exc:
+        raise NsmoError(f"--gains {path}: cannot read JSON gains ({exc})") from None
+    return ObserverGains.from_dict(doc.get("observer", doc) if isinstance(doc, dict) else doc, path)
+
+
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     from .sim import bundled_scenarios, load_scenario
 
@@ -391,6 +470,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", nargs="?", help="bundled scenario name (e.g. paper-2dof; see `nsmo scenarios`)")
     p.add_argument("--scenario", dest="scenario_file", help="a scenario TOML file")
     p.add_argument("--robot", help="run the scenario on another robot (catalog name or URDF path)")
+    p.add_argument("--model", help="the model the observer and controller use (e.g. an identified URDF); "
+                                   "the simulated arm stays the scenario's")
+    p.add_argument("--thresholds", help="a TOML [protection] table (e.g. from nsmo calibrate) over the scenario's")
     p.add_argument("--out", help="output folder (default nsmo-run-<scenario>)")
     p.add_argument("--duration", type=float, help="override the scenario's duration, s")
     p.add_argument("--html", help="write the meshcat replay of the protected run here (default OUT/replay.html)")
@@ -407,6 +489,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output folder")
     _add_log_options(p)
     p.add_argument("--tau-s", help="flag thresholds, N m (one number, or comma-separated per joint; default 1)")
+    p.add_argument("--thresholds", help="a TOML file with a [protection] table (e.g. from nsmo calibrate)")
     p.add_argument("--bandwidth", type=float, help="observer bandwidth, rad/s (default: the largest the rate carries)")
     p.add_argument("--counts", type=float, default=2**16, help="encoder counts per revolution, for the design (default 65536)")
     p.add_argument("--gains", help="observer gains as JSON (e.g. the gains.json of an `nsmo run` folder)")
@@ -436,6 +519,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cutoff", type=float, help="low-pass cutoff of the data, Hz (default min(20, rate/10))")
     _add_log_options(p)
     p.set_defaults(func=_cmd_identify)
+    p = sub.add_parser("calibrate", help="fit flag thresholds (static and dynamic) to contact-free logs")
+    p.add_argument("logs", nargs="+", help="contact-free logs (as for nsmo estimate)")
+    p.add_argument("--robot", required=True, help="the model the observer uses (e.g. an identified URDF)")
+    p.add_argument("--out", required=True, help="TOML file to write (a [protection] table); a .json report beside it")
+    p.add_argument("--validate", nargs="+", help="held-out contact-free logs: false alarms of the thresholds")
+    p.add_argument("--quantile", type=float, default=0.999, help="quantile of |tau_d_hat| for static thresholds")
+    p.add_argument("--margin", type=float, default=1.5, help="safety margin (default 1.5)")
+    p.add_argument("--static", action="store_true", help="write the static thresholds (default: the dynamic ones)")
+    p.add_argument("--allow-outliers", action="store_true", help="fit even if a log holds a clear outlier (a contact)")
+    p.add_argument("--bandwidth", type=float, help="observer bandwidth, rad/s (default: the largest the rate carries)")
+    p.add_argument("--counts", type=float, default=2**16, help="encoder counts per revolution (default 65536)")
+    p.add_argument("--gains", help="observer gains as JSON (e.g. the gains.json of an `nsmo run` folder)")
+    _add_log_options(p)
+    p.set_defaults(func=_cmd_calibrate)
     p = sub.add_parser("bench", help="speed of the control cycle and detection quality against the momentum observer")
     p.add_argument("--json", help="write the figures to this JSON file")
     p.add_argument("--quick", action="store_true", help="fewer repetitions, 2^16 encoders only")

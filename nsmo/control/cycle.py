@@ -110,7 +110,7 @@ class ControlCycle:
         else:
             obs.reset(y)
         est = self.estimate
-        ref = prot.reference(0.0, q_d, v_d, a_d, y, est, phi_p)   # (the reaction does not use the time)
+        ref = prot.reference(0.0, q_d, v_d, a_d, y, est, phi_p, self.u)   # (the reaction does not use the time)
         if prot.released:
             self.controller.reset()            # no integral wind-up carried out of the reaction
         u_ctrl = self.controller._update(ref.q_d, ref.v_d, ref.a_d, est.q, est.v, y, est.tau_d)

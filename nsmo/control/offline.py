@@ -4,7 +4,11 @@ For every piece of the log (one, or one per stretch between gaps) the sliding mo
 (eqs. 12–18) is started at the first reading and advanced sample by sample exactly as
 :class:`nsmo.ControlCycle` does on line: at t_k it gets the position q_k and the torque
 that acted over the period that just ended, τ_{k−1}. The flags are Fig. 5's, with the
-thresholds, debounce, hysteresis and hold of a :class:`~nsmo.ProtectionParams`.
+thresholds, debounce, hysteresis and hold of a :class:`~nsmo.ProtectionParams`. A dynamic
+threshold's terms use q̂̇ (as on line), the logged torque of the last period for c_u, and for
+c_a, in place of the reference acceleration q̈_d a log does not hold, the acceleration of the
+logged motion (second difference of q after a zero-phase 4th-order Butterworth at 20 Hz, or a
+tenth of the rate): an arm that tracks its reference has q̈ ≈ q̈_d.
 """
 
 from __future__ import annotations
@@ -16,9 +20,9 @@ import numpy as np
 from ..design import ObserverGains, design_observer
 from ..errors import InputError
 from ..estimation import SlidingModeObserver
-from .protection import DisturbanceFlag, ProtectionParams
+from .protection import ProtectionParams
 
-__all__ = ["LogEstimate", "estimate_log"]
+__all__ = ["LogEstimate", "estimate_log", "motion_acceleration"]
 
 
 @dataclass
@@ -76,12 +80,27 @@ class LogEstimate:
             "tau_d_hat": {"mean": d.mean(axis=0).tolist(), "std": d.std(axis=0).tolist(),
                           "max_abs": np.abs(d).max(axis=0).tolist()},
             "tau_s": self.protection.tau_s.tolist(),
+            **({"c_v": self.protection.c_v.tolist(), "c_a": self.protection.c_a.tolist(),
+                "c_u": self.protection.c_u.tolist()} if self.protection.dynamic else {}),
             "flagged_s": float(self.flags.any(axis=1).sum() * self.dt),
             "flagged_intervals": self.flagged_intervals(),
             "observer": {"name": self.gains.name, "bandwidth_rad_s": self.gains.bandwidth, "bandwidth_note": self.gains.note,
                          "gains": self.gains.to_dict()},
             "notes": list(self.notes),
         }
+
+
+def motion_acceleration(q: np.ndarray, dt: float) -> np.ndarray:
+    """q̈ of a logged motion: second central difference after a zero-phase Butterworth (4th order, 20 Hz or a
+    tenth of the rate); what stands in for q̈_d offline (:func:`estimate_log`, ``nsmo calibrate``)."""
+    from scipy import signal
+
+    fs = 1.0 / dt
+    if len(q) <= 30:
+        return np.gradient(np.gradient(q, dt, axis=0), dt, axis=0)
+    b, a = signal.butter(4, min(20.0, fs / 10.0) / (fs / 2))
+    qf = signal.filtfilt(b, a, q, axis=0)
+    return np.gradient(np.gradient(qf, dt, axis=0), dt, axis=0)
 
 
 def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection: ProtectionParams | None = None,
@@ -121,15 +140,17 @@ def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection:
     piece = np.empty(m, dtype=np.int64)
     k0 = 0
     for ip, p in enumerate(pieces):
-        flag = DisturbanceFlag(pp.tau_s, dt, debounce=pp.debounce, hysteresis=pp.hysteresis, hold=pp.hold)
+        flag = pp.flag(dt)
         q, tau = np.ascontiguousarray(p.q), np.ascontiguousarray(p.tau)
+        acc = motion_acceleration(q, dt) if flag.dynamic else np.zeros_like(q)
+        zero = np.zeros(n)
         obs.reset(q[0])
         for k in range(len(p)):
             if k:
                 obs._advance(q[k], tau[k - 1])     # the torque that acted over the period that just ended
             i = k0 + k
             out["q_hat"][i], out["v_hat"][i], out["tau_d_hat"][i] = est.q, est.v, est.tau_d
-            flags[i] = flag.update(est.tau_d)
+            flags[i] = flag.update(est.tau_d, est.v, acc[k], tau[k - 1] if k else zero)
         piece[k0:k0 + len(p)] = ip
         k0 += len(p)
     def cat(name):

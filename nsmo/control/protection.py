@@ -4,7 +4,11 @@ Three pieces, used once per control period after the observer:
 
 * :class:`DisturbanceFlag` — per joint, *strong* when :math:`|\hat\tau_{d,i}| > \tau_{s,i}`
   (Fig. 5's flag), with a debounce time before it rises and a hysteresis band and
-  hold time before it falls.
+  hold time before it falls. The threshold may move with the motion (not in the paper):
+  :math:`\tau_{s,i}(t) = \tau_{0,i} + c_{v,i}|\dot{\hat q}_i| + c_{a,i}|\ddot q_{d,i}| + c_{u,i}|u_i|`,
+  so that the residual model error of fast motions raises no alarm while a slow motion still
+  detects a light touch (state-dependent thresholds as in Cao et al. 2019; ``nsmo calibrate``
+  fits the coefficients). With c = 0 (the default) it is the paper's constant τ_s.
 * **Strategy 1** (eqs. 35–36, :func:`strategy1_bounds`, :func:`saturate`): the torque is
   saturated at :math:`u_{\delta,i} = \delta_i e^{-|k_i\hat\tau_{d,i}|}`.
 * **Strategy 2** (eqs. 37–39 and Table I, :func:`table1`, :func:`yield_velocity`): when
@@ -114,7 +118,9 @@ class ProtectionParams:
     Attributes:
         strategy: 0 (off: flags only), 1 (torque bounds, eqs. 35–36) or 2 (trajectory
             change of eqs. 37–39 plus the bounds).
-        tau_s: Thresholds τ_s,i of Fig. 5 / eq. (39), N m.
+        tau_s: Thresholds τ_s,i of Fig. 5 / eq. (39), N m (τ_0,i of a dynamic threshold).
+        c_v, c_a, c_u: Coefficients of the dynamic threshold τ_s,i(t) = τ_0,i + c_v,i |q̂̇_i|
+            + c_a,i |q̈_d,i| + c_u,i |u_i| (N m s/rad, N m s²/rad, per N m); default 0 (constant).
         delta, k: δ_i and k_i of eq. (36).
         k_s: |k_s,i| of eq. (39) and Table I.
         delta_t: Δt of eq. (38), s: how far ahead the yielding reference is placed. The paper
@@ -156,6 +162,9 @@ class ProtectionParams:
     return_time: float = 1.0
     v_zero: float = 0.01
     phi_p: np.ndarray | None = field(default=None)
+    c_v: np.ndarray = None
+    c_a: np.ndarray = None
+    c_u: np.ndarray = None
 
     def __post_init__(self):
         n = self.n
@@ -163,6 +172,8 @@ class ProtectionParams:
         self.delta = _vec("delta", [2.0, 4.0] if self.delta is None and n == 2 else 5.0 if self.delta is None else self.delta, n)
         self.k = _vec("k", [2.0, 1.1] if self.k is None and n == 2 else 1.0 if self.k is None else self.k, n)
         self.k_s = _vec("k_s", 1.0 if self.k_s is None else self.k_s, n)
+        for name in ("c_v", "c_a", "c_u"):
+            setattr(self, name, _vec(name, 0.0 if getattr(self, name) is None else getattr(self, name), n))
         if self.strategy not in (0, 1, 2):
             raise ConfigError("protection", "strategy", self.strategy, "0 (off), 1 (torque bounds) or 2 (trajectory change)")
         if self.bounds not in ("any", "flagged", "always"):
@@ -183,28 +194,114 @@ class ProtectionParams:
         if np.any(self.tau_s <= 0):
             raise ConfigError("protection", "tau_s", self.tau_s.tolist(), "positive thresholds")
 
+    @property
+    def dynamic(self) -> bool:
+        """Whether the thresholds move with the motion (any c_v, c_a, c_u non-zero)."""
+        return bool(self.c_v.any() or self.c_a.any() or self.c_u.any())
+
+    def flag(self, dt: float) -> "DisturbanceFlag":
+        """A :class:`DisturbanceFlag` with these thresholds and settings."""
+        return DisturbanceFlag(self.tau_s, dt, debounce=self.debounce, hysteresis=self.hysteresis, hold=self.hold,
+                               c_v=self.c_v, c_a=self.c_a, c_u=self.c_u)
+
+    @classmethod
+    def from_toml(cls, path, *, n: int, **overrides) -> "ProtectionParams":
+        """The ``[protection]`` table of a TOML file (a scenario, or what ``nsmo calibrate`` writes).
+
+        Every key is checked as in a scenario file; ``overrides`` (e.g. ``strategy=0``) win.
+        """
+        from pathlib import Path
+
+        from .._toml import Reader, load_toml
+
+        data = load_toml(Path(path))
+        if "protection" not in data:
+            raise ConfigError(str(path), "protection", None, "a [protection] table")
+        kw = read_protection_table(Reader(str(path), data["protection"], "protection.", PROTECTION_KEYS), n)
+        kw.update(overrides)
+        try:
+            return cls(n=n, **kw)
+        except ConfigError as exc:
+            raise ConfigError(str(path), f"protection.{exc.key}", exc.value, exc.expected) from None
+
+
+#: The keys of a ``[protection]`` table (scenario files, ``nsmo calibrate`` output).
+PROTECTION_KEYS = {"strategy", "tau_s", "delta", "k", "k_s", "delta_t", "debounce", "hysteresis", "hold", "bounds",
+                   "return_time", "v_zero", "phi_p", "c_v", "c_a", "c_u"}
+
+
+def read_protection_table(pr, n: int) -> dict:
+    """A ``[protection]`` table (a :class:`nsmo._toml.Reader`): the keyword arguments of :class:`ProtectionParams`
+    (which checks them again), every key checked and named with the file."""
+    src = pr.src
+    prot: dict = {}
+    for k in ("tau_s", "delta", "k", "k_s", "c_v", "c_a", "c_u"):
+        if pr.has(k):
+            prot[k] = pr.vector(k, n, nonneg=True)
+    if pr.has("strategy"):
+        prot["strategy"] = pr.number("strategy", integer=True)
+        if prot["strategy"] not in (0, 1, 2):
+            raise ConfigError(src, "protection.strategy", prot["strategy"], "0, 1 or 2")
+    for k in ("delta_t", "debounce", "hysteresis", "hold", "return_time", "v_zero"):
+        if pr.has(k):
+            prot[k] = pr.number(k, nonneg=True)
+    if pr.has("bounds"):
+        prot["bounds"] = pr.string("bounds", choices=("any", "flagged", "always"))
+    if pr.has("phi_p"):
+        if pr.t["phi_p"] == "geometry":
+            prot["phi_p"] = "geometry"
+        else:
+            try:
+                prot["phi_p"] = pr.vector("phi_p", n)
+            except ConfigError:
+                raise ConfigError(src, "protection.phi_p", pr.t["phi_p"],
+                                  f"'geometry' or the obstacle side per joint (a number or {n} numbers)") from None
+    if "hysteresis" in prot and not prot["hysteresis"] < 1:
+        raise ConfigError(src, "protection.hysteresis", prot["hysteresis"], "a fraction in [0, 1)")
+    return prot
+
 
 # ---------------------------------------------------------------------------- flag
 
 
 class DisturbanceFlag:
-    """Fig. 5's strong/weak flag per joint, with debounce, hysteresis and hold time."""
+    """Fig. 5's strong/weak flag per joint, with debounce, hysteresis and hold time, and an optional
+    dynamic threshold τ_s,i(t) = τ_0,i + c_v,i |q̂̇_i| + c_a,i |q̈_d,i| + c_u,i |u_i| (the hysteresis
+    and the hold act on the moving threshold)."""
 
     def __init__(self, tau_s: np.ndarray, dt: float, *, debounce: float = 0.0, hysteresis: float = 0.2,
-                 hold: float = 0.05):
+                 hold: float = 0.05, c_v=None, c_a=None, c_u=None):
         self.tau_s = np.asarray(tau_s, dtype=float)
+        n = len(self.tau_s)
         self.release = (1.0 - hysteresis) * self.tau_s
         self.dt = dt
         self._on_steps = int(round(debounce / dt))
         self._hold_steps = int(round(hold / dt))
-        n = len(self.tau_s)
         self.flags = np.zeros(n, dtype=bool)
         self.any = False
         self._F = np.vstack([self.tau_s, self.release])       # thresholds, release levels
         self._I = np.zeros((2, n), dtype=np.int64)             # samples above τ_s, samples flagged
+        coef = [np.zeros(n) if c is None else np.broadcast_to(np.asarray(c, dtype=float), (n,)) for c in (c_v, c_a, c_u)]
+        self.dynamic = any(c.any() for c in coef)
+        self._C = np.vstack([self.tau_s, *coef])
+        self._keep = 1.0 - hysteresis
+        self._zero = np.zeros(n)
 
-    def update(self, tau_hat: np.ndarray) -> np.ndarray:
-        """Advance one sample; returns the boolean flags (a view: copy it to keep it)."""
+    @property
+    def threshold(self) -> np.ndarray:
+        """This sample's thresholds τ_s,i(t) (a view)."""
+        return self._F[0]
+
+    def update(self, tau_hat: np.ndarray, v=None, a=None, u=None) -> np.ndarray:
+        """Advance one sample; returns the boolean flags (a view: copy it to keep it).
+
+        ``v`` (q̂̇), ``a`` (q̈_d) and ``u`` (the last torque) move a dynamic threshold; they are
+        ignored (and may be omitted) when every coefficient is zero.
+        """
+        if self.dynamic:
+            z = self._zero
+            _kernels.moving_threshold(self._F, self._C, z if v is None else v, z if a is None else a,
+                                      z if u is None else u, self._keep)
         self.any = _kernels.flag_step(np.asarray(tau_hat, dtype=float), self._F, self.flags, self._I,
                                       self._on_steps, self._hold_steps)
         return self.flags
@@ -238,8 +335,7 @@ class Protection:
         lim = np.full(params.n, np.inf) if tau_max is None else np.asarray(tau_max, dtype=float)
         self.tau_max = np.where(np.isfinite(lim), np.maximum(lim, params.delta), 10 * params.delta)
         self.dt = dt
-        self.flagger = DisturbanceFlag(params.tau_s, dt, debounce=params.debounce, hysteresis=params.hysteresis,
-                                       hold=params.hold)
+        self.flagger = params.flag(dt)
         self.mode = "track"
         self._return_t = 0.0
         self._return_from = None
@@ -258,8 +354,7 @@ class Protection:
 
     def reset(self) -> None:
         """Back to tracking with every flag down (a new run)."""
-        self.flagger = DisturbanceFlag(self.p.tau_s, self.dt, debounce=self.p.debounce,
-                                       hysteresis=self.p.hysteresis, hold=self.p.hold)
+        self.flagger = self.p.flag(self.dt)
         self.mode, self._return_t, self._return_from = "track", 0.0, None
         self.bound, self.released = self._no_bound, False
 
@@ -268,7 +363,7 @@ class Protection:
         """Whether :meth:`limit` bounds anything this period (else it returns u as it is)."""
         return self.p.strategy != 0 and (self.mode != "track" or self.p.bounds != "any")
 
-    def reference(self, t: float, q_d, v_d, a_d, q_meas, estimate, phi_p=None) -> ProtectionOutput:
+    def reference(self, t: float, q_d, v_d, a_d, q_meas, estimate, phi_p=None, u=None) -> ProtectionOutput:
         """The reference to track at time t, given the nominal one and the observer's estimate.
 
         Args:
@@ -278,9 +373,10 @@ class Protection:
             estimate: The observer's :class:`nsmo.Estimate`.
             phi_p: Obstacle side per joint if known now (overrides ``params.phi_p``), or a
                 callable returning it (or ``None``), evaluated only when a flag is up.
+            u: The torque of the last period (for a dynamic threshold's c_u term).
         """
         p = self.p
-        self.flagger.update(estimate.tau_d)
+        self.flagger.update(estimate.tau_d, estimate.v, a_d, u)
         strong = self.flagger.any
         self.released = False
         if not strong and self.mode == "track":        # the everyday period: nothing to do
@@ -300,6 +396,8 @@ class Protection:
             # position with bounded torque, so they do not keep driving into the contact along
             # the nominal path. (Compiled; table1 and yield_velocity are the same maths in NumPy.)
             codes = self._codes
+            if self.flagger.dynamic:
+                self._R[0] = self.flagger.threshold          # eq. (39) measures |τ̂_d| against this sample's τ_s
             _kernels.react_step(estimate.tau_d, estimate.v, side, flags, q_meas, self._R, p.v_zero, p.delta_t,
                                 yielding, out if yielding else self._unused, codes)
             labels = [_LABELS[c] for c in codes]

@@ -125,7 +125,7 @@ def _replay(observer, y, u):
 def quality(*, encoders=(2**16, 2**20), noise_std: float = 1e-4, momentum_gains=(20.0, 50.0, 100.0),
             duration: float | None = None) -> list[dict]:
     """Rows ``{observer, encoder_counts, noise_std_rad, metric, value}`` (see the module docstring)."""
-    from ..control import DisturbanceFlag, ProtectionParams
+    from ..control import ProtectionParams
     from ..design import ObserverGains, design_observer
     from ..estimation import MomentumObserver, SlidingModeObserver
     from ..sim import load_scenario, run_scenario
@@ -159,7 +159,7 @@ def quality(*, encoders=(2**16, 2**20), noise_std: float = 1e-4, momentum_gains=
             ] + [(f"momentum K={k:g}", MomentumObserver(robot, k, dt)) for k in momentum_gains]
             for name, obs in candidates:
                 est = _replay(obs, y, u)
-                flag = DisturbanceFlag(pp.tau_s, dt, debounce=pp.debounce, hysteresis=pp.hysteresis, hold=pp.hold)
+                flag = pp.flag(dt)
                 flags = np.array([flag.update(e).any() for e in est])
                 base = {"observer": name, "encoder_counts": int(counts), "noise_std_rad": noise}
                 for event, a, c in wins:

@@ -127,7 +127,7 @@ def _plant_torque(B, C, first):
     inv_cv, inv_veps = C[1], C[2]
     for i in range(B.shape[1]):
         vs = B[3, i]
-        fp = -B[17, i] * math.tanh(vs * inv_veps)
+        fp = -(B[17, i] + B[19, i] * abs(B[5, i])) * math.tanh(vs * inv_veps) - B[18, i] * vs * abs(vs)
         fm = B[7, i] * vs
         if B[8, i] != 0.0:
             fm += B[8, i] * math.tanh(vs * inv_cv)
@@ -137,12 +137,14 @@ def _plant_torque(B, C, first):
 
 
 @njit(cache=True)
-def plant_start(B, u, level, C):
-    """Start a control period of the plant's RK4 (see :func:`plant_stage`): u and the friction level
-    held over it, stage 0 at (q, v)."""
+def plant_start(B, u, level, drag, load, C):
+    """Start a control period of the plant's RK4 (see :func:`plant_stage`): u, the friction level, drag
+    and load-dependent friction held over it, stage 0 at (q, v)."""
     for i in range(B.shape[1]):
         B[5, i] = u[i]
         B[17, i] = level[i]
+        B[18, i] = drag[i]
+        B[19, i] = load[i]
         B[2, i] = B[0, i]
         B[3, i] = B[1, i]
     _plant_torque(B, C, True)
@@ -154,11 +156,13 @@ def plant_stage(B, j, a, C):
 
     Rows: 0 q, 1 v (state), 2 qs, 3 vs (stage state), 4 tau (stage torque), 5 u, 6 the plant
     friction at the period's start, 7 model viscous, 8 model Coulomb, 9–12 the stage velocities,
-    13–16 the stage accelerations, 17 the plant friction level; C = (h, 1/v_c, 1/v_eps).
+    13–16 the stage accelerations, 17 the plant friction level, 18 its drag, 19 its load coefficient;
+    C = (h, 1/v_c, 1/v_eps).
     Takes the acceleration a of stage j = 0..3 and moves to stage j + 1 (after stage 3:
     q, v += h/6 (k1 + 2k2 + 2k3 + k4) and stage 0 of the next step). Then tau = u + F_plant(vs)
     − F_model(vs): the friction the plant has beyond the model (F_plant = −level tanh(vs / v_eps))
-    minus the model's own F = F_v vs + F_c tanh(vs / v_c), which Pinocchio's ABA does not include.
+    minus the model's own F = F_v vs + F_c tanh(vs / v_c), which Pinocchio's ABA does not include
+    (with drag and load-dependent friction, F_plant = −(level + load |u|) tanh(vs / v_eps) − drag · vs |vs|).
     """
     n = B.shape[1]
     h = C[0]
@@ -197,5 +201,5 @@ def warm_up() -> None:
         point_jacobian(Rf, e3, j6, e3, v, e3.copy(), e3.copy(), np.zeros((3, n)))
     rope_force(Rf, e3, j6, e3, z, e3, 1.0, 1.0, 1.0, z.copy())
     ball_contact(Rf, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), e3.copy())
-    plant_start(np.zeros((18, n)), z, z, np.ones(3))
-    plant_stage(np.zeros((18, n)), 0, z, np.ones(3))
+    plant_start(np.zeros((20, n)), z, z, z, z, np.ones(3))
+    plant_stage(np.zeros((20, n)), 0, z, np.ones(3))

@@ -273,7 +273,9 @@ class PlantFriction:
 
     The level is F_s while the joint has stayed below ``stick_velocity`` for at least
     ``stick_time`` (it starts at rest, so the arm starts stuck), F_c otherwise; the
-    torque is −level · tanh(q̇ / v_eps).
+    torque is −(level + load · |u|) · tanh(q̇ / v_eps) − drag · q̇|q̇|: ``load`` is friction that grows
+    with the torque the joint transmits (as in harmonic drives), ``drag`` friction that grows with
+    the square of the speed; nsmo's model form reproduces neither.
     """
 
     coulomb: np.ndarray
@@ -281,10 +283,12 @@ class PlantFriction:
     v_eps: float = 0.02
     stick_velocity: float = 0.01
     stick_time: float = 0.2
+    drag: np.ndarray = 0.0
+    load: np.ndarray = 0.0
 
     def bind(self, robot) -> None:
         n = robot.n
-        for key in ("coulomb", "static"):
+        for key in ("coulomb", "static", "drag", "load"):
             arr = np.asarray(getattr(self, key), dtype=float)
             if arr.ndim == 0:
                 arr = np.full(n, float(arr))
@@ -305,8 +309,10 @@ class PlantFriction:
         self._C[0] = dt
         _kernels.friction_state(v, self._S, self._C)
 
-    def torque(self, v: np.ndarray) -> np.ndarray:
-        return -self.level * np.tanh(v / self.v_eps)
+    def torque(self, v: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
+        """The friction torque at velocity v and transmitted torque u (u = 0 if not given)."""
+        level = self.level if u is None else self.level + self.load * np.abs(u)
+        return -level * np.tanh(v / self.v_eps) - self.drag * v * np.abs(v)
 
 
 def _frame_id(robot, frame: str, event: str) -> int:

@@ -53,7 +53,7 @@ class Plant:
         self.h = self.dt / self.substeps
         n = robot.n
         # All of the integrator's vectors in one buffer, rows as _kernels.plant_stage documents.
-        self._B = np.zeros((18, n))
+        self._B = np.zeros((20, n))
         self._B[7], self._B[8] = robot.viscous, robot.coulomb
         self._C = np.array([self.h, 1.0 / robot.coulomb_velocity, 1.0])        # (h, 1/v_c, 1/v_eps)
         self._qs, self._vs, self._tau, self._first = (self._B[i] for i in (2, 3, 4, 6))
@@ -103,15 +103,15 @@ class Plant:
         B, C, h, t0 = self._B, self._C, self.h, self.t
         fr = None if env is None else env.friction
         if fr is None:
-            level = self._no_friction
+            level = drag = load = self._no_friction
         else:
-            level, C[2] = fr.level, 1.0 / fr.v_eps
+            level, drag, load, C[2] = fr.level, fr.drag, fr.load, 1.0 / fr.v_eps
         live = env is not None and env.live
         z = env.z.copy() if live else None
         balls = live and z.shape[0] > 0
         qs, vs, tau, first = self._qs, self._vs, self._tau, self._first
         stage, aba, model, data = _kernels.plant_stage, pin.aba, self._model, self._data
-        _kernels.plant_start(B, fast_vector(u, self.robot.n, "u"), level, C)
+        _kernels.plant_start(B, fast_vector(u, self.robot.n, "u"), level, drag, load, C)
         first_events = None
         for i in range(self.substeps):
             if not live:

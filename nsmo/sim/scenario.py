@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from .._toml import Reader, load_toml
+from ..control.protection import PROTECTION_KEYS, read_protection_table
 from ..design import ControllerGains, ObserverGains, design_controller, design_observer
 from ..errors import ConfigError, UnknownNameError
 from ..identify.excite import FourierTrajectory
@@ -34,9 +35,7 @@ _TOP = {"name", "description", "robot", "dt", "duration", "substeps", "encoder_c
 _REFERENCE = {"kind", "amplitude", "omega", "phase", "offset", "times", "positions", "file", "period", "a", "b"}
 _OBSERVER = {"preset", "bandwidth", "phi_ratio", "f_M", "f_m", "zeta", "switching", "boundary_layer", "substeps"}
 _CONTROLLER = {"preset", "poles", "rho", "switching", "boundary_layer", "injection"}
-_PROTECTION = {"strategy", "tau_s", "delta", "k", "k_s", "delta_t", "debounce", "hysteresis", "hold", "bounds",
-               "return_time", "v_zero", "phi_p"}
-_FRICTION = {"coulomb", "static", "v_eps", "stick_velocity", "stick_time"}
+_FRICTION = {"coulomb", "static", "drag", "load", "v_eps", "stick_velocity", "stick_time"}
 _EVENT = {
     "rope": {"name", "kind", "start", "end", "frame", "offset", "anchor", "length", "stiffness", "damping", "pull",
              "rise"},
@@ -115,12 +114,17 @@ def _default_segment(robot, frame: str) -> tuple[np.ndarray, np.ndarray]:
     return fMj.act(np.zeros(3)), end
 
 
-def load_scenario(name_or_path: str | Path, *, robot: str | None = None) -> Scenario:
+def load_scenario(name_or_path: str | Path, *, robot: str | None = None, model: str | None = None,
+                  protection: str | Path | None = None) -> Scenario:
     """Read and validate a scenario file (a bundled name or a path).
 
     Args:
         name_or_path: ``"paper-2dof"`` (see ``bundled_scenarios()``) or a TOML path.
         robot: Run the scenario on another robot (catalog name or URDF path) than its own.
+        model: The model the observer and controller use instead of the scenario's robot, e.g. an
+            identified URDF (same joints); the simulated arm stays the scenario's (with its ``[plant]``).
+        protection: A TOML file whose ``[protection]`` table replaces the scenario's keys it sets
+            (e.g. ``nsmo calibrate``'s thresholds).
 
     Raises:
         ConfigError, UnknownNameError, UrdfError: With the file, key and value.
@@ -134,9 +138,12 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None) -> Scen
     top = Reader(src, data, "", _TOP)
     robot_name = robot or top.string("robot")
     try:
-        rb = load_robot(robot_name)
+        arm = load_robot(robot_name)
     except UnknownNameError as exc:
         raise ConfigError(src, "robot", robot_name, f"a robot name from `nsmo robots` or a URDF path ({exc})") from None
+    rb = arm if model is None else load_robot(str(model))
+    if rb.joint_names != arm.joint_names:
+        raise ConfigError("--model", "model", str(model), f"a robot with the joints of {arm.name}, {list(arm.joint_names)}")
     n = rb.n
     dt = top.number("dt", 1e-3, positive=True)
     duration = top.number("duration", positive=True)
@@ -149,11 +156,18 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None) -> Scen
         q0 = ref(0.0)[0]
     og = _read_observer(Reader(src, data.get("observer", {}), "observer.", _OBSERVER), rb, dt, counts)
     cg = _read_controller(Reader(src, data.get("controller", {}), "controller.", _CONTROLLER), rb, og)
-    prot = _read_protection(Reader(src, data.get("protection", {}), "protection.", _PROTECTION), n)
+    prot = read_protection_table(Reader(src, data.get("protection", {}), "protection.", PROTECTION_KEYS), n)
+    if protection is not None:
+        extra = load_toml(Path(protection))
+        if "protection" not in extra:
+            raise ConfigError(str(protection), "protection", None, "a [protection] table")
+        prot.update(read_protection_table(Reader(str(protection), extra["protection"], "protection.", PROTECTION_KEYS), n))
     fric = _read_friction(Reader(src, data["friction"], "friction.", _FRICTION), n) if "friction" in data else None
-    plant_robot, plant = None, None
+    plant_robot, plant = (None, None) if model is None else (arm, {"model": str(model)})
     if "plant" in data:
-        plant_robot, plant = read_plant(Reader(src, data["plant"], "plant.", PLANT_KEYS), rb, path.parent)
+        plant_robot, plant = read_plant(Reader(src, data["plant"], "plant.", PLANT_KEYS), arm, path.parent)
+        if model is not None:
+            plant["model"] = str(model)
     events = _read_events(src, data.get("events", []), rb)
     for e in events:
         if e["start"] >= duration:
@@ -240,40 +254,12 @@ def _read_controller(cr: Reader, rb, og: ObserverGains) -> ControllerGains:
                              switching=sw, boundary_layer=bl, injection=inj)
 
 
-def _read_protection(pr: Reader, n: int) -> dict[str, Any]:
-    """``[protection]``: the keyword arguments of :class:`nsmo.ProtectionParams` (which checks them again)."""
-    src = pr.src
-    prot: dict[str, Any] = {}
-    for k in ("tau_s", "delta", "k", "k_s"):
-        if pr.has(k):
-            prot[k] = pr.vector(k, n, nonneg=True)
-    if pr.has("strategy"):
-        prot["strategy"] = pr.number("strategy", integer=True)
-        if prot["strategy"] not in (0, 1, 2):
-            raise ConfigError(src, "protection.strategy", prot["strategy"], "0, 1 or 2")
-    for k in ("delta_t", "debounce", "hysteresis", "hold", "return_time", "v_zero"):
-        if pr.has(k):
-            prot[k] = pr.number(k, nonneg=True)
-    if pr.has("bounds"):
-        prot["bounds"] = pr.string("bounds", choices=("any", "flagged", "always"))
-    if pr.has("phi_p"):
-        if pr.t["phi_p"] == "geometry":
-            prot["phi_p"] = "geometry"
-        else:
-            try:
-                prot["phi_p"] = pr.vector("phi_p", n)
-            except ConfigError:
-                raise ConfigError(src, "protection.phi_p", pr.t["phi_p"],
-                                  f"'geometry' or the obstacle side per joint (a number or {n} numbers)") from None
-    if "hysteresis" in prot and not prot["hysteresis"] < 1:
-        raise ConfigError(src, "protection.hysteresis", prot["hysteresis"], "a fraction in [0, 1)")
-    return prot
-
-
 def _read_friction(fr: Reader, n: int) -> dict[str, Any]:
     """``[friction]``: the true plant's friction beyond the model's (:class:`~nsmo.sim.environment.PlantFriction`)."""
     fric = {"coulomb": fr.vector("coulomb", n, np.zeros(n), nonneg=True),
-            "static": fr.vector("static", n, np.zeros(n), nonneg=True)}
+            "static": fr.vector("static", n, np.zeros(n), nonneg=True),
+            "drag": fr.vector("drag", n, np.zeros(n), nonneg=True),
+            "load": fr.vector("load", n, np.zeros(n), nonneg=True)}
     for k in ("v_eps", "stick_velocity", "stick_time"):
         if fr.has(k):
             fric[k] = fr.number(k, positive=True)

@@ -15,3 +15,27 @@ def test_bringup_table_is_the_committed_run():
         sys.path.pop(0)
     out = json.loads((ROOT / "benchmarks" / "results" / "bringup.json").read_text())
     assert bringup.table(out) in (ROOT / "docs" / "bringup.md").read_text()
+
+
+def test_paper_results_tables_hold_a_fresh_run():
+    """README's and docs/scenarios.md's paper-2dof tables equal `python docs/make_tables.py` output, within
+    3 ms / 3 % (CPUs round floating point a little differently)."""
+    sys.path.insert(0, str(ROOT / "docs"))
+    try:
+        import make_tables
+    finally:
+        sys.path.pop(0)
+    m = make_tables.metrics()
+    for fresh, path in ((make_tables.readme_table(m), ROOT / "README.md"),
+                        (make_tables.docs_table(m), ROOT / "docs" / "scenarios.md")):
+        text = path.read_text()
+        first = fresh.splitlines()[0]
+        assert first in text, path
+        start = text.index(first)
+        committed = text[start:start + len(fresh) + 40].splitlines()[:len(fresh.splitlines())]
+        for want, got in zip(fresh.splitlines(), committed):
+            a, b = make_tables.numbers(want), make_tables.numbers(got)
+            assert len(a) == len(b), (want, got)
+            for x, y in zip(a, b):               # integers are latencies in ms: ±3 ms; decimals ±3 % (+ rounding)
+                tol = 3 if isinstance(x, int) else 0.03 * abs(x) + 0.011
+                assert abs(x - y) <= tol, f"{path.name}: {got!r} vs fresh {want!r}"

@@ -102,3 +102,17 @@ def test_each_concept_keeps_its_kernels():
 
     kernels = [n.name for n in shared.body if isinstance(n, ast.FunctionDef) and any(map(is_njit, n.decorator_list))]
     assert set(kernels) == {"sigma", "all_finite"}
+
+
+def test_every_subpackage_is_installed():
+    """pyproject lists every folder of nsmo/ (a missing one imports in a checkout but not from a wheel)."""
+    import sys
+
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover
+        import tomli as tomllib
+    listed = set(tomllib.loads((ROOT.parent / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    folders = {"nsmo." + p.parent.relative_to(ROOT).as_posix().replace("/", ".") for p in ROOT.rglob("__init__.py")
+               if p.parent != ROOT}
+    assert folders <= listed, f"missing from pyproject's packages: {sorted(folders - listed)}"

@@ -30,8 +30,8 @@ def vectors_ok(a, b, c, d, n):
 
 # ---------------------------------------------------------------------------- controller
 # SlidingModeController: P stacks G, (A + K)·dt, B⁺K and B⁺L̄₁ (zero-padded) into (6n, 2n); V is
-# (8, 2n) with rows 0 the integral of eq. (24), 1 ŝ, 2 ς, 3 σ₃₀ρ, 4 viscous, 5 Coulomb (first n
-# entries), 6 a = B⁺Û_κ, 7 F(q̂̇) (first n); C holds (1/ε, 1/v_c).
+# (9, 2n) with rows 0 the integral of eq. (24), 1 ŝ, 2 ς, 3 σ₃₀ρ, 4 viscous, 5 Coulomb (first n
+# entries), 6 a = B⁺Û_κ, 7 F(q̂̇) (first n), 8 this period's increment of the integral; C holds (1/ε, 1/v_c).
 
 @njit(cache=True)
 def smc_step(qd, vd, ad, qh, vh, y, P, V, kind, C):
@@ -52,6 +52,7 @@ def smc_step(qd, vd, ad, qh, vh, y, P, V, kind, C):
         for j in range(m):
             acc += P[m + i, j] * V[2, j]
         V[0, i] += acc
+        V[8, i] = acc
     for i in range(n):
         acc = ad[i] + V[3, i] * sigma(kind, V[1, n + i] * inv_eps)
         for j in range(m):
@@ -63,6 +64,25 @@ def smc_step(qd, vd, ad, qh, vh, y, P, V, kind, C):
         if V[5, i] != 0.0:
             f += V[5, i] * math.tanh(vh[i] * inv_cv)
         V[7, i] = f
+
+
+@njit(cache=True)
+def saturate_step(u, lim, V, out):
+    """out = u clipped to ±lim (the effort limits); where a joint saturates, this period's increment of the
+    controller's integral (V row 8, as smc_step left it) is taken back on its two rows (anti-windup by
+    conditional integration). Returns whether any joint saturated."""
+    n = u.shape[0]
+    hit = False
+    for i in range(n):
+        x = u[i]
+        if x > lim[i] or x < -lim[i]:
+            out[i] = lim[i] if x > 0 else -lim[i]
+            V[0, i] -= V[8, i]
+            V[0, n + i] -= V[8, n + i]
+            hit = True
+        else:
+            out[i] = x
+    return hit
 
 
 # ---------------------------------------------------------------------------- protection
@@ -162,7 +182,7 @@ def warm_up() -> None:
     fl, fl_ro = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
     fl_ro.flags.writeable = False
     for v in (z, ro):
-        smc_step(z, z, z, v, v, z, np.zeros((6 * n, 2 * n)), np.zeros((8, 2 * n)), 1, np.ones(2))
+        smc_step(z, z, z, v, v, z, np.zeros((6 * n, 2 * n)), np.zeros((9, 2 * n)), 1, np.ones(2))
         flag_step(v, np.ones((2, n)), fl.copy(), np.zeros((2, n), dtype=np.int64), 0, 0)
         moving_threshold(np.ones((2, n)), np.ones((4, n)), v, z, z, 0.8)
         moving_threshold(np.ones((2, n)), np.ones((4, n)), v, v, v, 0.8)
@@ -171,4 +191,5 @@ def warm_up() -> None:
         bound_step(z, ro, flags, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())
         bound_step(z, z, flags, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())
     vectors_ok(z, z, z, z, n)
+    saturate_step(z, np.ones(n), np.zeros((9, 2 * n)), z.copy())
     hermite_step(z, z, z, z, z, 0.5, 1.0, np.zeros((3, n)))

@@ -66,7 +66,7 @@ class SlidingModeController:
         self._P[2 * n:4 * n] = (A + gains.K) * self.dt
         self._P[4 * n:5 * n] = gains.K[n:]                          # B⁺K: the rows that reach the torque
         self._P[5 * n:, :n] = gains.L1[n:]                          # B⁺L̄₁
-        self._V = np.zeros((8, 2 * n))
+        self._V = np.zeros((9, 2 * n))
         self._V[3, :n] = gains.sign30 * np.asarray(gains.rho, dtype=float)
         self._V[4, :n], self._V[5, :n] = robot.viscous, robot.coulomb
         self._kind, inv_eps = switching_code(gains.switching, gains.boundary_layer)
@@ -81,6 +81,15 @@ class SlidingModeController:
     def reset(self) -> None:
         """Zero the integral of eq. (24) (call when a new trajectory starts)."""
         self._V[0:2] = 0.0
+
+    def unwind(self, joints) -> None:
+        """Take back the last update's increment of the eq. (24) integral on the given joints (a boolean mask
+        or indices): anti-windup by conditional integration, for a period whose torque saturated there."""
+        n = self.n
+        idx = np.arange(n)[np.asarray(joints)]
+        V = self._V
+        for rows in (idx, n + idx):
+            V[0, rows] -= V[8, rows]
 
     @property
     def s(self) -> np.ndarray:

@@ -9,7 +9,11 @@ Per sample k, with the encoder reading :math:`y_k` and the nominal reference
    reference (Strategy 2, eqs. 37–39) or keeps it (Strategy 1), then blends back
    (:class:`nsmo.control.protection.Protection`);
 3. computes the sliding mode torque (eqs. 24–30) on that reference;
-4. bounds it (eqs. 35–36; centred on :math:`G(\hat q)` on arms that carry their weight).
+4. bounds it (eqs. 35–36; centred on :math:`G(\hat q)` on arms that carry their weight);
+5. saturates it at the drives' effort limits (the URDF's ``<limit effort>``, or ``torque_limit``),
+   so the command never exceeds them; a saturated joint's period is not integrated into the
+   controller's eq. (24) integral (anti-windup), and the saturated torque is what the observer
+   is fed at the next step (not in the paper, whose drives are unlimited; docs/reproduction.md).
 
 This is the object to run at 1 kHz: one call per sample, Pinocchio's ``Data`` reused,
 every intermediate vector in preallocated buffers, and while no flag is up the
@@ -25,6 +29,7 @@ import pinocchio as pin
 
 from .._checks import as_vector, positive_scalar
 from ..design import ControllerGains, ObserverGains
+from ..errors import InputError
 from ..estimation import Estimate, SlidingModeObserver
 from . import _kernels
 from .controller import SlidingModeController
@@ -45,17 +50,20 @@ class ControlCycle:
         protection: :class:`~nsmo.control.protection.ProtectionParams`; ``None`` for the defaults
             with ``strategy=0`` (flags computed, no reaction).
         dt: Control period, s.
+        torque_limit: Largest |torque| per joint (a number or n), default the URDF's effort limits
+            (no limit where the URDF gives none).
 
     Attributes (valid after a step; the arrays are overwritten by the next one, copy to keep):
         observer, controller, protection: The three parts, for their state and settings.
         u: The torque commanded at the last step (also the u_{k−1} of the next observer update).
         u_ctrl: The controller's torque before the bounds.
+        saturated: Whether a joint hit its torque limit at the last step.
         estimate: The observer's :class:`~nsmo.Estimate` (read-only views).
         reference: The :class:`~nsmo.control.protection.ProtectionOutput` tracked at the last step.
     """
 
     def __init__(self, robot, observer_gains: ObserverGains, controller_gains: ControllerGains,
-                 protection: ProtectionParams | None, dt: float):
+                 protection: ProtectionParams | None, dt: float, *, torque_limit=None):
         dt = positive_scalar(dt, "dt")
         n = robot.n
         self.robot, self.n, self.dt = robot, n, dt
@@ -65,6 +73,11 @@ class ControlCycle:
         self.protection = Protection(params, dt, tau_max=robot.tau_max)
         self.u = np.zeros(n)
         self.u_ctrl = np.zeros(n)
+        self.saturated = False
+        lim = robot.tau_max if torque_limit is None else np.broadcast_to(np.asarray(torque_limit, dtype=float), (n,))
+        if lim.shape != (n,) or np.isnan(lim).any() or np.any(lim <= 0):
+            raise InputError("torque_limit", f"expected a positive limit or {n} of them (N m), got {torque_limit!r}")
+        self.torque_limit = np.array(lim, dtype=float)
         self.estimate: Estimate = self.observer._estimate_view
         self.reference: ProtectionOutput | None = None
         self._gravity = (robot.model, robot.model.createData()) if robot.gravity_loaded else None
@@ -117,6 +130,8 @@ class ControlCycle:
         bias = None
         if self._gravity is not None and prot.bounding:
             bias = pin.computeGeneralizedGravity(*self._gravity, est.q)
-        self.u = prot.limit(u_ctrl, est, ref.flags, bias)
+        u = prot.limit(u_ctrl, est, ref.flags, bias)
+        self.u = np.empty(self.n)
+        self.saturated = _kernels.saturate_step(u, self.torque_limit, self.controller._V, self.u)
         self.u_ctrl, self.reference = u_ctrl, ref
         return self.u

@@ -61,6 +61,10 @@ def test_cycle_equals_the_public_objects_in_turn(name, strategy, bounds):
         uc = ctl.update(t, np.concatenate([ref.q_d, ref.v_d]), np.concatenate([ref.v_d, ref.a_d]), est, y)
         bias = pin.computeGeneralizedGravity(robot.model, gdata, est.q) if robot.gravity_loaded and prot.bounding else None
         u_ref = prot.limit(uc, est, ref.flags, bias)
+        hit = np.abs(u_ref) > robot.tau_max                      # the drives' effort limits, with anti-windup
+        if hit.any():
+            ctl.unwind(hit)
+            u_ref = np.clip(u_ref, -robot.tau_max, robot.tau_max)
         np.testing.assert_allclose(cycle.estimate.tau_d, est.tau_d, atol=1e-9)
         np.testing.assert_allclose(u, u_ref, atol=1e-9, err_msg=f"t = {t:.3f}")
         assert cycle.reference.mode == ref.mode and cycle.reference.labels == ref.labels
@@ -147,3 +151,29 @@ def test_observer_is_fed_the_applied_torque(paper_arm):
     np.testing.assert_allclose(tau_untold, -0.3 * u, atol=0.2 * np.abs(0.3 * u).max())
     with pytest.raises(nsmo.InputError, match="u_applied"):
         cycle.step(np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), u_applied=[np.nan, 0.0])
+
+
+def test_torque_never_exceeds_the_effort_limits(paper_arm):
+    """a_d = 1e12 asks for 1e11 N m: the cycle commands ±10 N m (the URDF's effort limit), feeds the observer
+    that, and after the demand ends tracks again (anti-windup: the saturated periods are not integrated)."""
+    og = nsmo.design_observer(paper_arm, DT)
+    cg = nsmo.design_controller(paper_arm, og)
+    runs = {}
+    for limit in (None, 4.0):
+        cycle = ControlCycle(paper_arm, og, cg, None, DT, torque_limit=limit)
+        plant = Plant(paper_arm, DT, substeps=2)
+        worst = 0.0
+        for k in range(1500):
+            qd, vd, ad = _reference(k * DT, 2)
+            if 200 <= k < 260:
+                ad = ad + 1e12
+            u = cycle.step(quantize(plant.q, 2**16), qd, vd, ad)
+            worst = max(worst, np.abs(u).max())
+            if 200 <= k < 260:
+                assert cycle.saturated
+            plant.step(u)
+        runs[limit] = (worst, np.abs(qd - plant.q).max())
+    assert runs[None][0] == pytest.approx(10.0) and runs[4.0][0] == pytest.approx(4.0)
+    assert runs[None][1] < 0.01 and runs[4.0][1] < 0.01             # tracking again 1.2 s later
+    with pytest.raises(nsmo.InputError, match="torque_limit"):
+        ControlCycle(paper_arm, og, cg, None, DT, torque_limit=[1.0, -1.0])

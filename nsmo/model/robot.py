@@ -154,9 +154,23 @@ class Robot:
         self.tau_max = np.where(np.array(model.effortLimit) > 0, model.effortLimit, np.inf)
         self.data = model.createData()
         self._lower = np.tril_indices(self.n, -1)
+        self._check_mass_matrix(origin)
         self._urdf = _urdf
         self._package_dirs = tuple(Path(p) for p in _package_dirs)
         self._locked = _locked
+
+    def _check_mass_matrix(self, origin) -> None:
+        """Refuse a model whose M(q) is singular (a joint that moves no mass and has no rotor inertia)."""
+        rng = np.random.default_rng(0)
+        for q in [self.neutral()] + [self.random_configuration(rng) for _ in range(3)]:
+            M = pin.crba(self.model, self.data, q)
+            M = np.triu(M) + np.triu(M, 1).T
+            eig, vec = np.linalg.eigh(M)
+            if not np.isfinite(eig).all() or eig[0] <= 1e-10 * max(float(eig[-1]), 1e-300):
+                j = int(np.argmax(np.abs(vec[:, 0])))
+                raise UrdfError(origin, f"the mass matrix is singular (smallest eigenvalue {eig[0]:.3g}): joint "
+                                        f"'{self.joint_names[j]}' moves no mass (does link '{self.link_names[j]}' and "
+                                        "what it carries have an <inertial>?); give it one, or an armature")
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -249,12 +263,12 @@ class Robot:
                 raise ConfigError(sources.get("joints"), "joints", keep, "a non-empty list of joint names")
             for k in keep:
                 if k not in movable:
-                    raise UnknownNameError("joint", k, movable)
+                    raise UnknownNameError("joint", f"{k}' in '{sources.get('joints')}' key 'joints", movable)
         if not isinstance(lock_pos, Mapping):
             raise ConfigError(sources.get("locked"), "locked", lock_pos, "a {joint = position} table")
         for k, val in lock_pos.items():
             if k not in movable:
-                raise UnknownNameError("joint", k, movable)
+                raise UnknownNameError("joint", f"{k}' in '{sources.get('locked')}' key 'locked", movable)
             if keep is not None and k in keep:
                 raise ConfigError(sources.get("locked"), f"locked.{k}", val, "a joint that is not also in 'joints'")
             if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
@@ -277,6 +291,11 @@ class Robot:
         types = [parsed.joints[nm].type if nm in parsed.joints else "revolute" for nm in model.names[1:]]
         # URDF <dynamics> values, read by us (Pinocchio's copies are not kept through reduction).
         names = list(model.names[1:])
+        kept_mimic = [nm for nm in names if nm in (parsed.mimic or {})]
+        if kept_mimic:
+            raise UrdfError(path, f"joint(s) {kept_mimic} follow another joint (<mimic> of "
+                                  f"{[parsed.mimic[nm] for nm in kept_mimic]}); nsmo models independent joints: keep "
+                                  "them out of the actuated ones (sidecar 'joints' = the others; they are locked)")
         model.damping[:] = [parsed.joints[nm].damping if nm in parsed.joints else 0.0 for nm in names]
         model.friction[:] = [parsed.joints[nm].friction if nm in parsed.joints else 0.0 for nm in names]
 
@@ -308,6 +327,11 @@ class Robot:
             # Name where the bad value came from: the sidecar file or a keyword argument.
             key = exc.key.split(".")[0].split("[")[0]
             raise ConfigError(src(key), exc.key, exc.value, exc.expected) from None
+        except UnknownNameError as exc:
+            if exc.kind == "frame" and exc.name == params.get("end_effector"):
+                raise UnknownNameError("frame", f"{exc.name}' in '{src('end_effector')}' key 'end_effector",
+                                       exc.known) from None
+            raise
         return robot
 
     # ------------------------------------------------------------------ validation helpers

@@ -1,7 +1,15 @@
-"""Reading a URDF for Pinocchio: joint types, ``<dynamics>``, meshes, normalization.
+"""Reading a URDF for Pinocchio: validation, joint types, ``<dynamics>``, meshes, normalization.
 
 Continuous joints become revolute joints with unbounded limits, so that every joint has
 one coordinate (an angle, not a cos/sin pair); floating and planar joints are refused.
+
+Everything that would load silently wrong is refused with the link or joint and the value:
+duplicate link or joint names, a joint whose parent or child link is missing, a link with two
+parents (a kinematic loop), a revolute or prismatic joint without ``<limit>``, ``lower > upper``,
+numbers that are not numbers (``"abc"``, ``"nan"``), negative masses, damping or friction, and
+inertia tensors that no rigid body has (not positive semidefinite, or principal moments that
+break the triangle inequality I₁ + I₂ ≥ I₃). ``<mimic>`` joints are recorded: a robot that keeps
+one actuated is refused (:class:`nsmo.Robot` models independent joints).
 """
 
 from __future__ import annotations
@@ -10,6 +18,8 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
+
+import numpy as np
 
 from ..errors import UrdfError
 
@@ -36,6 +46,7 @@ class _ParsedUrdf:
     joints: dict[str, _UrdfJoint]
     continuous: frozenset[str]
     meshes: tuple[str, ...]
+    mimic: dict = None        # joint name -> the joint it mimics
 
 
 def resolve_mesh_path(filename: str, urdf_dir: Path | None, package_dirs: Sequence[Path]) -> Path | None:
@@ -66,6 +77,43 @@ def resolve_mesh_path(filename: str, urdf_dir: Path | None, package_dirs: Sequen
     return None
 
 
+def _number(path, where: str, attr: str, text, *, nonneg: bool = False) -> float:
+    """A finite number from an attribute, or :class:`UrdfError` naming the element and attribute."""
+    try:
+        val = float(text)
+    except (TypeError, ValueError):
+        raise UrdfError(path, f"{where}: {attr}={text!r} is not a number") from None
+    if not np.isfinite(val):
+        raise UrdfError(path, f"{where}: {attr}={text!r} is not a finite number")
+    if nonneg and val < 0:
+        raise UrdfError(path, f"{where}: {attr}={text!r} is negative (expected >= 0)")
+    return val
+
+
+def _check_inertial(path, link) -> None:
+    """Mass ≥ 0 and an inertia tensor a rigid body can have (PSD, triangle inequality on the principal moments)."""
+    inertial = link.find("inertial")
+    if inertial is None:
+        return
+    name = link.get("name")
+    mass = inertial.find("mass")
+    if mass is not None:
+        _number(path, f"link '{name}' <mass>", "value", mass.get("value"), nonneg=True)
+    el = inertial.find("inertia")
+    if el is None:
+        return
+    v = {k: _number(path, f"link '{name}' <inertia>", k, el.get(k, "0")) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+    I = np.array([[v["ixx"], v["ixy"], v["ixz"]], [v["ixy"], v["iyy"], v["iyz"]], [v["ixz"], v["iyz"], v["izz"]]])
+    eig = np.linalg.eigvalsh(I)
+    tol = 1e-9 * max(float(np.abs(eig).max()), 1e-12)
+    if eig[0] < -tol:
+        raise UrdfError(path, f"link '{name}': the inertia tensor is not positive semidefinite "
+                              f"(principal moments {np.round(eig, 9).tolist()})")
+    if eig[0] + eig[1] < eig[2] - tol:
+        raise UrdfError(path, f"link '{name}': the principal moments {np.round(eig, 9).tolist()} break the triangle "
+                              "inequality I1 + I2 >= I3: no rigid body has this inertia")
+
+
 def parse_urdf(path: Path) -> _ParsedUrdf:
     try:
         text = path.read_text()
@@ -79,12 +127,49 @@ def parse_urdf(path: Path) -> _ParsedUrdf:
         raise UrdfError(path, f"malformed XML: {exc}") from None
     if root.tag != "robot":
         raise UrdfError(path, f"root element is <{root.tag}>, expected <robot>")
+    links = [link.get("name") for link in root.findall("link")]
+    dup = sorted({x for x in links if links.count(x) > 1})
+    if dup:
+        raise UrdfError(path, f"link name(s) {dup} appear more than once")
+    for link in root.findall("link"):
+        _check_inertial(path, link)
+    kinematic = [j for j in root.findall("joint") if j.find("parent") is not None]
+    names = [j.get("name") for j in kinematic]
+    dup = sorted({x for x in names if names.count(x) > 1})
+    if dup:
+        raise UrdfError(path, f"joint name(s) {dup} appear more than once")
+    parent_of: dict[str, str] = {}
+    for j in kinematic:
+        name = j.get("name")
+        for tag in ("parent", "child"):
+            el = j.find(tag)
+            link = None if el is None else el.get("link")
+            if link not in links:
+                raise UrdfError(path, f"joint '{name}': its {tag} link {link!r} is not a <link> of the file")
+        child = j.find("child").get("link")
+        if child in parent_of:
+            raise UrdfError(path, f"link '{child}' is the child of two joints ('{parent_of[child]}' and '{name}'): "
+                                  "a kinematic loop, which a URDF tree cannot hold")
+        parent_of[child] = name
+    mimic = {}
     joints: dict[str, _UrdfJoint] = {}
     continuous = set()
-    for j in root.iter("joint"):
-        if j.find("parent") is None:  # transmission/<joint name=...> references, not kinematic joints
-            continue
+    for j in kinematic:
         name, jtype = j.get("name"), j.get("type")
+        if j.find("mimic") is not None:
+            mimic[name] = j.find("mimic").get("joint")
+        lim = j.find("limit")
+        if jtype in ("revolute", "prismatic"):
+            if lim is None:
+                raise UrdfError(path, f"joint '{name}' ({jtype}) has no <limit lower upper effort velocity>")
+            lo = _number(path, f"joint '{name}' <limit>", "lower", lim.get("lower", "0"))
+            hi = _number(path, f"joint '{name}' <limit>", "upper", lim.get("upper", "0"))
+            if lo > hi:
+                raise UrdfError(path, f"joint '{name}' <limit>: lower={lo:g} > upper={hi:g}")
+        if lim is not None:
+            for attr in ("effort", "velocity"):
+                if lim.get(attr) is not None:
+                    _number(path, f"joint '{name}' <limit>", attr, lim.get(attr), nonneg=True)
         if jtype in _FLOATING:
             raise UrdfError(
                 path,
@@ -92,8 +177,10 @@ def parse_urdf(path: Path) -> _ParsedUrdf:
                 "(remove the floating/planar joint or fix the base to the world)",
             )
         dyn = j.find("dynamics")
-        damping = float(dyn.get("damping", 0.0)) if dyn is not None else 0.0
-        friction = float(dyn.get("friction", 0.0)) if dyn is not None else 0.0
+        damping = _number(path, f"joint '{name}' <dynamics>", "damping", dyn.get("damping", 0.0), nonneg=True) \
+            if dyn is not None else 0.0
+        friction = _number(path, f"joint '{name}' <dynamics>", "friction", dyn.get("friction", 0.0), nonneg=True) \
+            if dyn is not None else 0.0
         joints[name] = _UrdfJoint(name, jtype, damping, friction)
         if jtype == "continuous":
             # Pinocchio represents continuous joints by (cos, sin); nsmo wants one angle per
@@ -114,4 +201,5 @@ def parse_urdf(path: Path) -> _ParsedUrdf:
         joints=joints,
         continuous=frozenset(continuous),
         meshes=meshes,
+        mimic=mimic,
     )

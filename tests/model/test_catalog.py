@@ -31,7 +31,10 @@ def test_catalog_dimensions():
     assert nsmo.load_robot("ur5").n == 6
     panda = nsmo.load_robot("panda")
     assert panda.n == 7 and all(j.startswith("panda_joint") for j in panda.joint_names)
-    assert nsmo.load_robot("panda", joints=None).n == 9  # fingers actuated when asked
+    # the second finger mimics the first: kept actuated it would be an independent joint, which is refused
+    with pytest.raises(nsmo.UrdfError, match=r"\['panda_finger_joint2'\] follow another joint"):
+        nsmo.load_robot("panda", joints=None)
+    assert nsmo.load_robot("panda", joints=[*panda.joint_names, "panda_finger_joint1"]).n == 8
     assert nsmo.load_robot("double_pendulum").n == 2
 
 

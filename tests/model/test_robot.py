@@ -167,7 +167,7 @@ CART_POLE = """<?xml version="1.0"?>
   <link name="pole">
     <inertial>
       <origin xyz="0 0 -{l}"/>
-      <mass value="{mp}"/><inertia ixx="0.002" ixy="0" ixz="0" iyy="{I}" iyz="0" izz="0.002"/>
+      <mass value="{mp}"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="{I}" iyz="0" izz="0.01"/>
     </inertial>
     <visual><geometry><mesh filename="meshes/missing_pole.stl"/></geometry></visual>
   </link>

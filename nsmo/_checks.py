@@ -13,6 +13,8 @@ def as_vector(x, n: int, name: str) -> np.ndarray:
     Rejects wrong shapes, non-numeric content, NaN and inf. Always returns a
     new array, so callers may keep it without aliasing the caller's buffer.
     """
+    if np.iscomplexobj(x):
+        raise InputError(name, f"expected a real vector of length {n}, got complex values {x!r}")
     try:
         arr = np.array(x, dtype=float)
     except (TypeError, ValueError) as exc:

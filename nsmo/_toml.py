@@ -27,8 +27,8 @@ def load_toml(path: Path) -> dict:
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(str(path), "<file>", Path(path).name, f"valid TOML ({exc})") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(str(path), "<file>", Path(path).name, f"valid UTF-8 TOML ({exc})") from None
 
 
 class Reader:

@@ -12,6 +12,9 @@ from typing import Sequence
 
 from .errors import NsmoError
 
+#: `nsmo design` solves the Appendix I LMI only up to this many joints (15 joints take about 10 s, 30 minutes).
+LMI_MAX_JOINTS = 12
+
 
 def _cmd_robots(args: argparse.Namespace) -> int:
     from .model import available_robots, load_robot
@@ -68,14 +71,22 @@ def _cmd_design(args: argparse.Namespace) -> int:
     )
     from .model import load_robot
 
+    if not args.counts >= 4:
+        raise NsmoError(f"--counts {args.counts:g}: expected at least 4 encoder counts per revolution")
+    if args.lipschitz_samples < 1:
+        raise NsmoError(f"--lipschitz-samples {args.lipschitz_samples}: expected at least 1 sample")
     robot = load_robot(args.robot)
+    lmi = not args.no_lmi and robot.n <= LMI_MAX_JOINTS
+    if not args.no_lmi and not lmi:
+        print(f"note: the Appendix I LMI is skipped above {LMI_MAX_JOINTS} joints (it grows as (3n)^2 variables; "
+              f"{robot.n} joints could take minutes); the certified gamma is still computed", flush=True)
     if args.preset == "paper":
         og = ObserverGains.paper(robot.n)
         cg = ControllerGains.paper(og) if robot.n == 2 else design_controller(robot, og)
     else:
         og = design_observer(robot, args.dt, bandwidth=args.bandwidth, encoder_resolution=2 * np.pi / args.counts)
         cg = design_controller(robot, og)
-    rep = design_report(robot, og, cg, lipschitz_samples=args.lipschitz_samples)
+    rep = design_report(robot, og, cg, lipschitz_samples=args.lipschitz_samples, lmi=lmi)
     if args.json:
         print(json.dumps(rep, indent=2))
         return 0
@@ -122,9 +133,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise NsmoError("no scenario: give a bundled name (see `nsmo scenarios`) or --scenario FILE")
     sc = load_scenario(source, robot=args.robot, model=args.model, protection=args.thresholds)
     if args.duration is not None:
-        if args.duration <= 0:
-            raise NsmoError(f"--duration {args.duration}: expected a positive number of seconds")
-        sc.duration = args.duration
+        left_out = sc.set_duration(args.duration)
+        if left_out:
+            print(f"note: --duration {args.duration:g} s leaves out the events that start later: {left_out}")
     out = Path(args.out or f"nsmo-run-{sc.name}")
     if out.exists() and not out.is_dir():
         raise NsmoError(f"--out {out}: exists and is not a folder")
@@ -464,6 +475,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--bandwidth", type=float, default=None, help="observer bandwidth, rad/s (default from the encoder)")
     p.add_argument("--counts", type=float, default=2**16, help="encoder counts per revolution (default 65536)")
     p.add_argument("--lipschitz-samples", type=int, default=1000, help="samples for the Lipschitz estimate")
+    p.add_argument("--no-lmi", action="store_true", help=f"skip the Appendix I LMI (skipped anyway above "
+                                                         f"{LMI_MAX_JOINTS} joints)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_design)
     p = sub.add_parser("run", help="run a scenario with and without protection; write metrics, log and figures")

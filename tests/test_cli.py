@@ -78,3 +78,13 @@ def test_estimate_from_log_example_finds_the_push():
     flagged = re.findall(r"flagged (\w+) from ([\d.]+) s to ([\d.]+) s", proc.stdout)
     assert [f[0] for f in flagged] == ["shoulder_lift_joint"]              # the pushed joint, and only it
     assert 3.0 < float(flagged[0][1]) < 3.1                               # the push starts at 3 s
+
+
+def test_design_refuses_bad_options_and_skips_the_lmi_when_asked(capsys):
+    assert main(["design", "paper_2dof", "--counts", "0"]) == 2
+    assert "--counts 0: expected at least 4" in capsys.readouterr().err
+    assert main(["design", "paper_2dof", "--lipschitz-samples", "0"]) == 2
+    assert "--lipschitz-samples 0" in capsys.readouterr().err
+    assert main(["design", "ur5", "--no-lmi", "--lipschitz-samples", "20"]) == 0
+    out = capsys.readouterr().out
+    assert "Appendix I LMI" not in out and "(Hurwitz)" in out and "NOT Hurwitz" not in out

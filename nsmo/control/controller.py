@@ -36,6 +36,7 @@ import pinocchio as pin
 from .._checks import as_vector, fast_vector, positive_scalar
 from .._numba import all_finite
 from ..design import ControllerGains, state_space
+from ..errors import InputError
 from ..estimation import Estimate
 from ..switching import switching_code
 from . import _kernels
@@ -110,6 +111,8 @@ class SlidingModeController:
             InputError: Wrong sizes or non-finite values (the integral is left as it was).
         """
         n = self.n
+        if not all(hasattr(estimate, k) for k in ("q", "v", "tau_d")):
+            raise InputError("estimate", f"expected the observer's Estimate (q, v, tau_d), got {estimate!r}")
         xd = fast_vector(x_d, 2 * n, "x_d")
         xdd = fast_vector(xdot_d, 2 * n, "xdot_d")
         y = fast_vector(q_measured, n, "q_measured")

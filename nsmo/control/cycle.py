@@ -29,7 +29,7 @@ import pinocchio as pin
 
 from .._checks import as_vector, positive_scalar
 from ..design import ControllerGains, ObserverGains
-from ..errors import InputError
+from ..errors import DesignError, InputError
 from ..estimation import Estimate, SlidingModeObserver
 from . import _kernels
 from .controller import SlidingModeController
@@ -38,6 +38,28 @@ from .protection import Protection, ProtectionOutput, ProtectionParams
 __all__ = ["ControlCycle"]
 
 _ND = np.ndarray
+
+
+#: Largest |pole|·dt of the controller's A + K the cycle accepts (the rectangle rule of eq. 24's
+#: integral and the zero-order hold of the torque need the poles well inside the sample rate).
+CONTROLLER_RATE_LIMIT = 0.5
+
+
+def _check_period(og: ObserverGains, cg: ControllerGains, dt: float) -> None:
+    """Refuse gains the period cannot carry: e.g. gains designed for 1 ms run at 1 s command 10⁶ N m."""
+    from ..design import RATE_LIMIT, state_space
+
+    n = cg.K.shape[0] // 2
+    A, _, _ = state_space(n)
+    fastest = float(np.abs(np.linalg.eigvals(A + cg.K)).max())
+    if fastest * dt > CONTROLLER_RATE_LIMIT:
+        raise DesignError(f"the controller's fastest pole, {fastest:.4g} rad/s, needs dt <= "
+                          f"{CONTROLLER_RATE_LIMIT / fastest:.4g} s, not {dt:g} s: design the gains for this period "
+                          "(design_controller(..., poles=...) slower)")
+    if np.isfinite(og.bandwidth) and og.bandwidth * dt > RATE_LIMIT:
+        raise DesignError(f"observer gains '{og.name}' (bandwidth {og.bandwidth:g} rad/s) need dt <= "
+                          f"{RATE_LIMIT / og.bandwidth:.4g} s, not {dt:g} s: design them for this period "
+                          "(design_observer(robot, dt))")
 
 
 class ControlCycle:
@@ -52,6 +74,11 @@ class ControlCycle:
         dt: Control period, s.
         torque_limit: Largest |torque| per joint (a number or n), default the URDF's effort limits
             (no limit where the URDF gives none).
+
+    Raises:
+        DesignError: Gains the period cannot carry (the controller's fastest pole times dt above
+            0.5, or an observer bandwidth times dt above 1): gains carry what they were designed for.
+        InputError: ``protection`` for another number of joints, or a bad ``torque_limit``.
 
     Attributes (valid after a step; the arrays are overwritten by the next one, copy to keep):
         observer, controller, protection: The three parts, for their state and settings.
@@ -70,6 +97,9 @@ class ControlCycle:
         self.observer = SlidingModeObserver(robot, observer_gains, dt)
         self.controller = SlidingModeController(robot, controller_gains, dt)
         params = ProtectionParams(n=n, strategy=0) if protection is None else protection
+        if params.n != n:
+            raise InputError("protection", f"ProtectionParams for {params.n} joints on the {n}-joint robot '{robot.name}'")
+        _check_period(observer_gains, controller_gains, dt)
         self.protection = Protection(params, dt, tau_max=robot.tau_max)
         self.u = np.zeros(n)
         self.u_ctrl = np.zeros(n)

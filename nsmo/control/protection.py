@@ -103,7 +103,10 @@ def yield_velocity(tau_hat, v_hat, l_s, k_s_signed, tau_s) -> np.ndarray:
 
 
 def _vec(name, value, n):
-    arr = np.asarray(value, dtype=float)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError("protection", name, value, f"a non-negative number or a list of {n} non-negative numbers") from None
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     if arr.shape != (n,) or not np.isfinite(arr).all() or np.any(arr < 0):
@@ -168,6 +171,8 @@ class ProtectionParams:
 
     def __post_init__(self):
         n = self.n
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ConfigError("protection", "n", n, "the number of joints, a positive integer")
         self.tau_s = _vec("tau_s", [0.9, 1.9] if self.tau_s is None and n == 2 else 1.0 if self.tau_s is None else self.tau_s, n)
         self.delta = _vec("delta", [2.0, 4.0] if self.delta is None and n == 2 else 5.0 if self.delta is None else self.delta, n)
         self.k = _vec("k", [2.0, 1.1] if self.k is None and n == 2 else 1.0 if self.k is None else self.k, n)

@@ -134,8 +134,9 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
         if env.live:
             S["force"][k] = env.forces
         if not all_finite(plant.q, plant.v):
-            raise NsmoError(f"scenario '{sc.name}': the simulated plant diverged at t = {t:.3f} s "
-                            "(contact too stiff for the plant step? raise 'substeps')")
+            raise NsmoError(f"scenario '{sc.name}': the simulated plant diverged at t = {t:.3f} s (an event's "
+                            "force or torque too large for the arm, or a contact too stiff for the plant step: "
+                            "lower the event, or raise 'substeps')")
     wall = time.perf_counter() - t0
     track = S["mode"] == 0              # tracking: the command is the nominal reference
     S["q_cmd"][track], S["v_cmd"][track] = ref_q[track], ref_v[track]

@@ -77,6 +77,17 @@ class Scenario:
     plant_robot: Any = None
     plant: dict | None = None
 
+    def set_duration(self, duration, source: str = "--duration") -> list[str]:
+        """Change the duration, with the checks the file's ``duration`` gets (finite, at least 10 periods, at
+        most :data:`MAX_STEPS` periods); events that would start after it are left out (their names are
+        returned), so that no event is reported "not detected" for never having happened."""
+        later = [e["name"] for e in self.events if e["start"] >= float(duration)] if np.isfinite(
+            float(duration)) else []
+        kept = [e for e in self.events if e["name"] not in later]
+        self.duration = check_duration(duration, self.dt, kept, source, "duration")
+        self.events = kept
+        return later
+
     @property
     def true_robot(self):
         """The robot the simulation integrates: the ``[plant]`` table's, or the model itself."""
@@ -114,6 +125,41 @@ def _default_segment(robot, frame: str) -> tuple[np.ndarray, np.ndarray]:
     return fMj.act(np.zeros(3)), end
 
 
+#: The longest run (in control periods) a scenario may ask for: 10⁷ periods (2.8 h at 1 kHz) keep the logs of
+#: both runs within a few GB.
+MAX_STEPS = 10_000_000
+
+
+def check_duration(duration, dt: float, events, src: str, key: str) -> float:
+    """A run duration the simulation can do: finite, ≥ 10 periods, ≤ MAX_STEPS periods, after every event's start."""
+    try:
+        d = float(duration)
+    except (TypeError, ValueError):
+        raise ConfigError(src, key, duration, "a duration in s") from None
+    if not np.isfinite(d) or d < 10 * dt:
+        raise ConfigError(src, key, duration, f"a finite duration of at least 10 control periods ({10 * dt:g} s)")
+    if d / dt > MAX_STEPS:
+        raise ConfigError(src, key, duration, f"at most {MAX_STEPS:.0e} control periods ({MAX_STEPS * dt:g} s at dt = {dt:g} s)")
+    for e in events:
+        if e["start"] >= d:
+            raise ConfigError(src, f"event '{e['name']}'.start", e["start"], f"a time before {key} = {d:g} s")
+    return d
+
+
+def _check_limits(rb, ref, q0, duration: float, src: str) -> None:
+    """The reference over the run and q0 stay within the URDF's position limits (named joint, value, limit)."""
+    t = np.linspace(0.0, duration, 2001)
+    q = ref.sample(t)[0]
+    lo, hi = rb.q_min, rb.q_max
+    for what, val, at in (("q0", q0[None, :], None), ("reference", q, t)):
+        bad = (val < lo - 1e-9) | (val > hi + 1e-9)
+        if bad.any():
+            k, j = (int(x) for x in np.argwhere(bad)[0])
+            when = "" if at is None else f" at t = {at[k]:.3g} s"
+            raise ConfigError(src, what, round(float(val[k, j]), 6),
+                              f"positions within joint '{rb.joint_names[j]}''s limits [{lo[j]:g}, {hi[j]:g}]{when}")
+
+
 def load_scenario(name_or_path: str | Path, *, robot: str | None = None, model: str | None = None,
                   protection: str | Path | None = None) -> Scenario:
     """Read and validate a scenario file (a bundled name or a path).
@@ -149,6 +195,8 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None, model: 
     duration = top.number("duration", positive=True)
     substeps = top.number("substeps", 10, positive=True, integer=True)
     counts = top.number("encoder_counts", 2.0**16, positive=True) if top.has("encoder_counts") else 2.0**16
+    if counts < 4:
+        raise ConfigError(src, "encoder_counts", counts, "at least 4 counts per revolution")
     ref = _read_reference(Reader(src, data.get("reference", {"kind": "sinusoid"}), "reference.", _REFERENCE), rb,
                           path.parent)
     q0 = top.vector("q0", n, None)
@@ -169,9 +217,8 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None, model: 
         if model is not None:
             plant["model"] = str(model)
     events = _read_events(src, data.get("events", []), rb)
-    for e in events:
-        if e["start"] >= duration:
-            raise ConfigError(src, f"event '{e['name']}'.start", e["start"], f"a time before duration = {duration}")
+    duration = check_duration(duration, dt, events, src, "duration")
+    _check_limits(arm, ref, q0, duration, src)
     return Scenario(name=top.string("name", path.stem), source=src, robot_name=robot_name, robot=rb, dt=dt,
                     duration=duration, substeps=substeps, encoder_counts=counts, reference=ref, q0=q0, observer=og,
                     controller=cg, protection=prot, friction=fric, events=events,
@@ -202,9 +249,13 @@ def _read_reference(rr: Reader, rb, base_dir: Path) -> Reference:
                                    rr.number("period", positive=True))
         return Reference("fourier", series=series)
     if kind == "sinusoid":
-        return Reference("sinusoid", amplitude=rr.vector("amplitude", n, np.zeros(n)),
+        amp = rr.vector("amplitude", n, np.zeros(n))
+        # default offset: q = 0, moved inside the limits by the amplitude where the range allows it
+        lo, hi = rb.q_min + np.abs(amp), rb.q_max - np.abs(amp)
+        centre = np.where(lo <= hi, np.clip(0.0, lo, np.maximum(lo, hi)), 0.5 * (rb.q_min + rb.q_max))
+        return Reference("sinusoid", amplitude=amp,
                          omega=rr.vector("omega", n, np.ones(n)), phase=rr.vector("phase", n, np.zeros(n)),
-                         offset=rr.vector("offset", n, rb.neutral()))
+                         offset=rr.vector("offset", n, centre))
     times = rr.vector("times", None)
     pos = rr.t.get("positions")
     if times is None or len(times) < 2 or np.any(np.diff(times) <= 0):

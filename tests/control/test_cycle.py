@@ -177,3 +177,24 @@ def test_torque_never_exceeds_the_effort_limits(paper_arm):
     assert runs[None][1] < 0.01 and runs[4.0][1] < 0.01             # tracking again 1.2 s later
     with pytest.raises(nsmo.InputError, match="torque_limit"):
         ControlCycle(paper_arm, og, cg, None, DT, torque_limit=[1.0, -1.0])
+
+
+def test_gains_and_parameters_that_do_not_fit_are_refused(paper_arm):
+    og = nsmo.design_observer(paper_arm, DT)
+    cg = nsmo.design_controller(paper_arm, og)
+    for dt in (1.0, 0.05):      # gains designed for 1 ms: the controller's −40 rad/s pole needs dt ≤ 12.5 ms
+        with pytest.raises(nsmo.DesignError, match=r"controller's fastest pole, 40 rad/s, needs dt <= 0.0125 s"):
+            ControlCycle(paper_arm, og, cg, None, dt)
+    slow = nsmo.design_controller(paper_arm, og, poles=(-2.0, -4.0))
+    with pytest.raises(nsmo.DesignError, match=r"observer gains 'recommended\(w=110\)' \(bandwidth 110 rad/s\) need dt"):
+        ControlCycle(paper_arm, og, slow, None, 0.05)
+    with pytest.raises(nsmo.InputError, match="ProtectionParams for 3 joints on the 2-joint robot"):
+        ControlCycle(paper_arm, og, cg, ProtectionParams(n=3), DT)
+    with pytest.raises(nsmo.ConfigError, match="'k' = 'abc'"):
+        ProtectionParams(n=2, k="abc")
+    ctl = nsmo.SlidingModeController(paper_arm, cg, DT)
+    with pytest.raises(nsmo.InputError, match="estimate: expected the observer's Estimate"):
+        ctl.update(0.0, np.zeros(4), np.zeros(4), None, np.zeros(2))
+    cycle = ControlCycle(paper_arm, og, cg, None, DT)
+    with pytest.raises(nsmo.InputError, match="y: expected a real vector"):
+        cycle.step(np.array([0.1 + 1j, 0.0]), np.zeros(2), np.zeros(2), np.zeros(2))

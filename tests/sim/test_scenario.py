@@ -183,3 +183,33 @@ def test_trajectory_and_fourier_references(tmp_path):
     np.testing.assert_allclose(sc2.reference.sample(t)[0], tr.sample(t)[0], atol=1e-12)
     with pytest.raises(nsmo.ConfigError, match="reference.file"):
         load_scenario(write(tmp_path, text.replace("traj.csv", "nope.csv"), "g.toml"))
+
+
+@pytest.mark.parametrize("edit, match", [
+    (("duration = 2.0", "duration = 0.004"), r"'duration' = 0.004: expected a finite duration of at least 10 control"),
+    (("duration = 2.0", "duration = 1e9"), r"'duration' = 1000000000.0: expected at most 1e\+07 control periods"),
+    (("duration = 2.0", "duration = 2.0\nencoder_counts = 0.5"), r"'encoder_counts' = 0.5: expected at least 4"),
+    (("duration = 2.0", "duration = 2.0\nq0 = [100.0, 0.0]"), r"'q0' = 100.0: expected positions within joint 'joint1'"),
+    (("amplitude = [0.5, 0.5]", "amplitude = [4.0, 0.5]"), r"'reference' = .*joint 'joint1''s limits \[-3.14159, 3.14159\] at t"),
+])
+def test_runs_the_simulation_cannot_do_are_refused(tmp_path, edit, match):
+    with pytest.raises(nsmo.ConfigError, match=match):
+        load_scenario(write(tmp_path, GOOD.replace(*edit)))
+
+
+def test_a_scenario_that_is_not_utf8_is_named(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_bytes(b'name = "\xff\xfe"\n')
+    with pytest.raises(nsmo.ConfigError, match=r"bad.toml: key '<file>'.*valid UTF-8 TOML"):
+        load_scenario(p)
+
+
+def test_cli_duration_goes_through_the_same_checks(tmp_path, capsys):
+    from nsmo.cli import main
+
+    for bad in ("0.0004", "nan", "1e9"):
+        assert main(["run", "paper-2dof", "--duration", bad, "--out", str(tmp_path / "x"), "--no-html"]) == 2
+        assert "duration" in capsys.readouterr().err
+    sc = load_scenario("paper-2dof")
+    assert sc.set_duration(6.0) == ["t6 ball hit", "t8 rope pull", "t10 ball hit"]
+    assert [e["name"] for e in sc.events] == ["t2 rope pull", "t4 ball hit"]

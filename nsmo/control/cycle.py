@@ -85,6 +85,9 @@ class ControlCycle:
         u: The torque commanded at the last step (also the u_{k−1} of the next observer update).
         u_ctrl: The controller's torque before the bounds.
         saturated: Whether a joint hit its torque limit at the last step.
+        sensor_fault: Per joint, whether the encoder reading has been rejected by the observer's
+            innovation gate for several samples in a row (a sensor fault, not a collision: the
+            flags and the torque never see it); ``observer.rejected`` counts rejected readings.
         estimate: The observer's :class:`~nsmo.Estimate` (read-only views).
         reference: The :class:`~nsmo.control.protection.ProtectionOutput` tracked at the last step.
     """
@@ -111,6 +114,10 @@ class ControlCycle:
         self.estimate: Estimate = self.observer._estimate_view
         self.reference: ProtectionOutput | None = None
         self._gravity = (robot.model, robot.model.createData()) if robot.gravity_loaded else None
+
+    @property
+    def sensor_fault(self) -> np.ndarray:
+        return self.observer.sensor_fault
 
     def reset(self) -> None:
         """Forget the past: the next step restarts the observer at its reading, with u_{k−1} = 0."""
@@ -150,6 +157,7 @@ class ControlCycle:
         obs, prot = self.observer, self.protection
         if obs._started:
             obs._advance(y, self.u if u_applied is None else u_applied)
+            y = obs.reading                    # a glitching reading is replaced by the observer's prediction
         else:
             obs.reset(y)
         est = self.estimate

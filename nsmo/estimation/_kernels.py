@@ -36,6 +36,25 @@ def _smo_prepare(V, X, inv_cv):
 
 
 @njit(cache=True)
+def gate_reading(y, X, G, dt, out, run):
+    """Innovation gating: out = y, except where |y − (q̂ + dt q̂̇)| > G (a reading the arm cannot have reached
+    in one period), where out is that prediction; run counts each joint's consecutive rejections.
+    Returns how many joints were rejected (NaN passes through, for the caller's finiteness check)."""
+    n = y.shape[0]
+    bad = 0
+    for i in range(n):
+        pred = X[0, i] + dt * X[0, n + i]
+        if abs(y[i] - pred) > G[i]:
+            out[i] = pred
+            run[i] += 1
+            bad += 1
+        else:
+            out[i] = y[i]
+            run[i] = 0
+    return bad
+
+
+@njit(cache=True)
 def smo_begin(V, X, y, u, C):
     """Start a sample with measurement y and torque u: False (and nothing changed) if either is not finite."""
     n = V.shape[1]
@@ -174,8 +193,12 @@ def warm_up() -> None:
     _numba.warm_up()
     n = 1
     z, zz = np.zeros(n), np.zeros((n, n))
+    ro = np.zeros(n)
+    ro.flags.writeable = False
     V, X, C = np.ones((15, n)), np.zeros((3, 7 * n)), np.ones(3)
     smo_begin(V, X, z, z, C)
+    for v in (z, ro):
+        gate_reading(v, X, np.ones(n), 1e-3, z.copy(), np.zeros(n, dtype=np.int64))
     smo_update(V, X, np.zeros((3 * n, 7 * n)), zz, z, zz, 0, 1, 1, C)
     smo_output(V, X, zz)
     Vm, Cm = np.ones((9, n)), np.ones(3)

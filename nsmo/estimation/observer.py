@@ -29,6 +29,14 @@ Guards against divergence on finite but absurd input: the velocity fed to g is
 clipped to ``v_guard`` (default 10× the robot's velocity limit, 100 rad/s where it
 has none), the torque to ``u_guard`` (10× the effort limit, 1e4 N m where none),
 and g itself to ±1e6; with a Hurwitz A_e the estimate then stays bounded.
+
+Innovation gating (not in the paper): a reading y whose innovation against the prediction,
+:math:`|y_i - (\hat q_i + \Delta t\,\dot{\hat q}_i)|`, exceeds what the arm can move in one period,
+``gate`` (default :math:`2 v_{max,i}\Delta t + 0.005`, v_max the URDF's velocity limit or 10 rad/s),
+is a sensor glitch, not a motion: the observer replaces it by the prediction (it "predicts
+through" the sample), counts it, and after ``fault_after`` rejections in a row on a joint
+reports a sensor fault there (:attr:`SlidingModeObserver.sensor_fault`). A glitch therefore never
+reaches τ̂_d, the flags or the torque.
 """
 
 from __future__ import annotations
@@ -96,6 +104,9 @@ class SlidingModeObserver:
         v_guard, u_guard: Divergence guards (see the module docstring).
         allow_unstable: Accept a Φ that is not positive definite and a non-Hurwitz error
             matrix (to reproduce the paper's printed Φ = −36 I, which diverges).
+        gate: Innovation gate per joint (rad or m; a number or n), ``None`` for the default of the
+            module docstring, ``False`` for none.
+        fault_after: Consecutive rejected readings on a joint that make a sensor fault.
 
     Raises:
         DesignError: Φ not positive definite or the error matrix not Hurwitz.
@@ -106,7 +117,7 @@ class SlidingModeObserver:
     """
 
     def __init__(self, robot, gains: ObserverGains, dt: float, *, v_guard=None, u_guard=None,
-                 allow_unstable: bool = False):
+                 allow_unstable: bool = False, gate=None, fault_after: int = 5):
         n = robot.n
         self.robot = robot
         self.gains = gains.validate(n)
@@ -147,7 +158,31 @@ class SlidingModeObserver:
             w.flags.writeable = False
         self._estimate_view = Estimate(*views)
         self._started = False
+        vlim = np.where(np.isfinite(robot.v_max), robot.v_max, 10.0)
+        if gate is False:
+            self._G = np.full(n, np.inf)
+        else:
+            G = 2.0 * vlim * self.dt + 0.005 if gate is None else np.broadcast_to(np.asarray(gate, dtype=float), (n,))
+            if G.shape != (n,) or not np.all(G > 0):
+                raise InputError("gate", f"expected a positive innovation gate or {n} of them (rad or m), got {gate!r}")
+            self._G = np.array(G, dtype=float)
+        if isinstance(fault_after, bool) or not isinstance(fault_after, (int, np.integer)) or fault_after < 1:
+            raise InputError("fault_after", f"expected a number of samples >= 1, got {fault_after!r}")
+        self.fault_after = int(fault_after)
+        self._run = np.zeros(n, dtype=np.int64)          # consecutive rejected readings per joint
+        self.rejected = np.zeros(n, dtype=np.int64)      # rejected readings per joint since the start
+        self._ygate = np.zeros(n)
         _kernels.warm_up()
+
+    @property
+    def sensor_fault(self) -> np.ndarray:
+        """Per joint: ``fault_after`` or more readings in a row rejected by the gate (a sensor fault)."""
+        return self._run >= self.fault_after
+
+    @property
+    def reading(self) -> np.ndarray:
+        """The reading the last update used: the measurement, or the prediction where it was rejected (a view)."""
+        return self._yv
 
     # ------------------------------------------------------------------ state
     @property
@@ -161,6 +196,7 @@ class SlidingModeObserver:
         self._X[0, :self.n] = q0
         self._V[8] = self._V[9] = q0
         self._V[7] = 0.0
+        self._run[:] = 0
         self._started = True
         _kernels.smo_output(self._V, self._X, pin.crba(self._model, self._data, q0))
         return self._copy_estimate()
@@ -191,7 +227,10 @@ class SlidingModeObserver:
         """One sample on float vectors of the right size (checked by the caller); the result is in
         :attr:`_estimate_view`. Raises InputError, state unchanged, if y or u is not finite."""
         V, X, W, H, C, g_in = self._V, self._X, self._W, self._H, self._C, self._tau
-        if not _kernels.smo_begin(V, X, y, u, C):
+        yg = self._ygate
+        if _kernels.gate_reading(y, X, self._G, self.dt, yg, self._run):
+            self.rejected += self._run > 0               # a glitch: predicted through (module docstring)
+        if not _kernels.smo_begin(V, X, yg, u, C):
             as_vector(y, self.n, "q"), as_vector(u, self.n, "u_prev")   # raises with the index
         model, data, qhat, vh, sub, kind = self._model, self._data, self._qhat, self._vh, self._sub, self._kind
         M = pin.crba(model, data, self._yv)                             # upper triangle of M(q), for eq. (18)

@@ -13,6 +13,7 @@ The schema of ``metrics.json`` (documented in docs/scenarios.md)::
           "false_alarm_s": float,
           "rms": {"q": [..], "v": [..], "tau_d": [..]},
           "tracking_rms_weak": [..],
+          "rejected_readings": int (encoder readings the observer's gate rejected: sensor glitches),
           "realtime_factor": float
         }
       },
@@ -86,6 +87,7 @@ def run_metrics(log, tau_s: np.ndarray, dt: float) -> dict:
         },
         "tracking_rms_weak": np.sqrt((err[quiet] ** 2).mean(axis=0)).tolist() if quiet.any() else None,
         "flagged_s": float(flagged.sum() * dt),
+        "rejected_readings": int(S["rejected"].sum()) if "rejected" in S else 0,
         "realtime_factor": float(t[-1] / log.wall_time_s) if log.wall_time_s > 0 else None,
     }
 

@@ -29,6 +29,7 @@ class RunLog:
     """Every signal of a run against time (what Figs. 3–7 plot), as arrays of shape (steps, ...).
 
     Keys of :attr:`signals`: ``t``; ``q``, ``v`` (truth); ``y`` (encoder reading); ``q_hat``, ``v_hat``, ``tau_d_hat``;
+    ``rejected`` (the encoder reading rejected by the observer's innovation gate, per joint);
     ``tau_d`` (the true disturbance: environment plus unmodelled friction, plus, with a ``[plant]``
     table, the torque the model lacks at the plant's state, τ_model(q, q̇, q̈) − τ_plant(q, q̇, q̈)); ``flags``;
     ``u`` (torque applied), ``u_ctrl`` (before the bounds), ``u_bound``; ``q_ref``, ``v_ref``
@@ -83,6 +84,7 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
         S[k] = np.zeros((steps, n))
     S["u_bound"] = np.full((steps, n), np.inf)
     S["flags"] = np.zeros((steps, n), dtype=bool)
+    S["rejected"] = np.zeros((steps, n), dtype=bool)
     S["mode"] = np.zeros(steps, dtype=np.int8)
     S["force"] = np.zeros((steps, m))
     S["event_a"] = np.full((steps, m, 3), np.nan)   # drawing points: rope tie point / ball centre
@@ -113,6 +115,8 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
         S["u"][k] = u
         S["u_ctrl"][k] = cycle.u_ctrl
         S["flags"][k] = ref.flags
+        if cycle.observer.rejected.any():
+            S["rejected"][k] = cycle.observer._run > 0
         if ref.mode != "track":
             S["mode"][k] = modes[ref.mode]
             S["q_cmd"][k], S["v_cmd"][k] = ref.q_d, ref.v_d

@@ -198,3 +198,38 @@ def test_gains_and_parameters_that_do_not_fit_are_refused(paper_arm):
     cycle = ControlCycle(paper_arm, og, cg, None, DT)
     with pytest.raises(nsmo.InputError, match="y: expected a real vector"):
         cycle.step(np.array([0.1 + 1j, 0.0]), np.zeros(2), np.zeros(2), np.zeros(2))
+
+
+def test_an_encoder_glitch_is_a_sensor_fault_not_a_collision(paper_arm):
+    """A 1-sample 100 rad glitch: rejected, τ̂_d moves less than its noise, no flag, no torque beyond the limits.
+    Ten in a row: a sensor fault on that joint, which clears when the readings are back."""
+    og = nsmo.design_observer(paper_arm, DT)
+    cg = nsmo.design_controller(paper_arm, og)
+    pp = ProtectionParams(n=2, strategy=0, tau_s=[0.5, 0.5])
+    runs = {}
+    for glitch in (0, 1, 10):
+        cycle = ControlCycle(paper_arm, og, cg, pp, DT)
+        plant = Plant(paper_arm, DT, substeps=2)
+        tau, faults, worst, flags = [], [], 0.0, False
+        for k in range(700):
+            qd, vd, ad = _reference(k * DT, 2)
+            y = quantize(plant.q, 2**16)
+            if 300 <= k < 300 + glitch:
+                y = y + np.array([100.0, 0.0])
+            u = cycle.step(y, qd, vd, ad)
+            worst = max(worst, np.abs(u).max())
+            flags = flags or bool(cycle.protection.flagger.any and k > 100)
+            tau.append(cycle.estimate.tau_d.copy())
+            faults.append(cycle.sensor_fault.copy())
+            plant.step(u)
+        runs[glitch] = (np.array(tau), np.array(faults), worst, flags, cycle.observer.rejected.copy())
+    base = runs[0][0]
+    noise = base[150:290].std(axis=0).max()
+    for glitch in (1, 10):
+        tau, faults, worst, flags, rejected = runs[glitch]
+        assert np.abs(tau[300:300 + glitch + 5] - base[300:300 + glitch + 5]).max() < max(noise, 0.02) + 0.05
+        assert worst <= 10.0 and not flags
+        assert rejected.tolist() == [glitch, 0]
+    assert not runs[1][1].any()                                   # one glitch: no sensor fault
+    f = runs[10][1]
+    assert f[300 + 4, 0] and f[300 + 9, 0] and not f[:304].any() and not f[310:, 0].any() and not f[:, 1].any()

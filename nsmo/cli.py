@@ -122,6 +122,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from .report._folder import check_out_dir, check_writable
     from .report.experiment import run_experiment, summary_table
     from .report.viz import write_replay_html
     from .sim import load_scenario
@@ -136,12 +137,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         left_out = sc.set_duration(args.duration)
         if left_out:
             print(f"note: --duration {args.duration:g} s leaves out the events that start later: {left_out}")
-    out = Path(args.out or f"nsmo-run-{sc.name}")
-    if out.exists() and not out.is_dir():
-        raise NsmoError(f"--out {out}: exists and is not a folder")
+    out = check_out_dir(args.out or f"nsmo-run-{sc.name}")
     if args.speed <= 0:
         raise NsmoError(f"--speed {args.speed}: expected a positive playback speed")
     html_path = None if args.no_html else Path(args.html) if args.html else out / "replay.html"
+    if html_path is not None and html_path.parent.resolve() != out.resolve():
+        if html_path.exists() and html_path.is_dir():
+            raise NsmoError(f"--html {html_path}: is a folder")
+        check_writable(html_path.parent, f"--html {html_path}")   # refused before simulating, not after
     radii = [e["radius"] for e in sc.events if e["kind"] == "ball"]
 
     def write_html(tmp, protected, unprotected, metrics):
@@ -556,9 +559,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate(signum, frame):
+    """SIGTERM/SIGHUP: unwind like Ctrl-C, so that output folders are cleaned up."""
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    import signal
+
+    from .report import _folder
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    _folder.COMMAND = ["nsmo", *(sys.argv[1:] if argv is None else argv)]
+    for sig in (getattr(signal, "SIGTERM", None), getattr(signal, "SIGHUP", None)):
+        if sig is not None:
+            try:
+                signal.signal(sig, _terminate)
+            except ValueError:   # not the main thread (e.g. called from a test runner's worker)
+                pass
     try:
         return int(args.func(args) or 0)
     except NsmoError as exc:

@@ -1,40 +1,93 @@
-"""Output folders written whole or not at all."""
+"""Output folders written whole or not at all, each marked as nsmo's and able to say what made it.
+
+A folder is written into a temporary folder beside the target and moved in only when complete.
+It holds ``nsmo-output.json``: the command, the time, and the versions of nsmo, Python,
+Pinocchio, NumPy, numba, SciPy and cvxpy. An existing target is replaced whole when it is an
+earlier nsmo output (it has that file), and refused when it holds anything else, so that a
+stale file of an earlier run never survives next to new ones, and nobody's folder is merged into.
+"""
 
 from __future__ import annotations
 
 import contextlib
+import datetime
+import json
 import os
+import platform
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
 from ..errors import NsmoError
 
-__all__ = ["atomic_folder", "check_out_dir"]
+__all__ = ["MARKER", "atomic_folder", "check_out_dir", "check_writable", "versions"]
+
+MARKER = "nsmo-output.json"
+#: The command line recorded in an output's marker (the ``nsmo`` command sets it; else ``sys.argv``).
+COMMAND: list | None = None
+
+
+def versions() -> dict:
+    """The versions of what produced an output (nsmo, Python, and the numerical libraries)."""
+    import importlib.metadata
+
+    out = {"python": platform.python_version(), "machine": platform.machine(), "system": platform.platform()}
+    for dist in ("nsmo", "pin", "numpy", "numba", "scipy", "cvxpy"):
+        try:
+            out[dist] = importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            out[dist] = None
+    return out
 
 
 def check_out_dir(out: str | Path, option: str = "--out") -> Path:
-    """Refuse an output path that exists and is not a folder (before any work is done)."""
+    """Refuse, before any work is done, an output path nsmo must not or cannot write.
+
+    Refused: a path that exists and is not a folder; a non-empty folder that is not an earlier
+    nsmo output; a place where no folder can be created (checked by creating and removing one).
+    """
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise NsmoError(f"{option} {out}: exists and is not a folder")
+    if out.is_dir():
+        entries = sorted(p.name for p in out.iterdir())
+        if entries and MARKER not in entries:
+            shown = ", ".join(entries[:5]) + (" ..." if len(entries) > 5 else "")
+            raise NsmoError(f"{option} {out}: a folder with other files ({shown}) that is not an earlier nsmo "
+                            "output; give a new or an empty folder")
+    check_writable(out.parent, f"{option} {out}")
     return out
+
+
+def check_writable(folder: Path, what: str) -> None:
+    """Refuse a folder where nothing can be written (created if missing; probed with a temporary folder)."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        Path(tempfile.mkdtemp(prefix=".nsmo-probe-", dir=folder)).rmdir()
+    except OSError as exc:
+        raise NsmoError(f"{what}: cannot write there ({exc.strerror or exc})") from None
 
 
 @contextlib.contextmanager
 def atomic_folder(out: str | Path, option: str = "--out"):
-    """Yield a temporary folder beside ``out``; on success its files are moved into ``out``.
-
-    An exception (or an interruption) leaves ``out`` as it was and removes the temporary
-    folder, so no half-written file is ever left in ``out``.
-    """
+    """Yield a temporary folder beside ``out``; on success it becomes ``out`` (an earlier nsmo output there is
+    replaced whole). An exception, Ctrl-C, SIGTERM or SIGHUP (see :func:`nsmo.cli.main`) leaves ``out`` as it
+    was and removes the temporary folder."""
     out = check_out_dir(out, option)
-    out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=".nsmo-", dir=out.parent))
+    old = None
     try:
         yield tmp
-        out.mkdir(exist_ok=True)
-        for f in tmp.iterdir():
-            os.replace(f, out / f.name)
+        (tmp / MARKER).write_text(json.dumps({
+            "command": COMMAND if COMMAND is not None else [Path(sys.argv[0]).name, *sys.argv[1:]],
+            "written": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            "versions": versions()}, indent=2))
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=".nsmo-old-", dir=out.parent))
+            os.replace(out, old / "previous")
+        os.replace(tmp, out)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)

@@ -78,3 +78,29 @@ def test_seven_joint_scenario_detects_its_events():
     assert all(e["detected"] for e in P["events"])
     assert [e["label"] for e in P["events"]] == ["rope pulling", "ball pushing"]
     assert P["false_alarm_s"] <= 0.05
+
+
+def test_output_folders_are_refused_replaced_whole_or_checked_before_running(tmp_path, capsys):
+    import json
+
+    from nsmo.cli import main
+
+    other = tmp_path / "mine"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    assert main(["run", "paper-2dof", "--duration", "0.5", "--out", str(other), "--no-html"]) == 2
+    assert "a folder with other files (notes.txt) that is not an earlier nsmo output" in capsys.readouterr().err
+    out = tmp_path / "run"
+    assert main(["run", "paper-2dof", "--duration", "0.5", "--out", str(out)]) == 0
+    assert (out / "replay.html").exists()
+    marker = json.loads((out / "nsmo-output.json").read_text())
+    assert marker["versions"]["nsmo"] and marker["versions"]["pin"] and "run" in marker["command"]
+    assert main(["run", "paper-2dof", "--duration", "0.5", "--out", str(out), "--no-html"]) == 0
+    assert not (out / "replay.html").exists()                 # replaced whole: no stale replay survives
+    (tmp_path / "afile").write_text("")
+    assert main(["run", "paper-2dof", "--out", str(tmp_path / "afile" / "sub"), "--no-html"]) == 2
+    assert "cannot write there" in capsys.readouterr().err
+    assert main(["run", "paper-2dof", "--out", str(tmp_path / "r2"), "--html", "/proc/x/r.html"]) == 2
+    assert "--html /proc/x/r.html: cannot write there" in capsys.readouterr().err
+    assert not (tmp_path / "r2").exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".nsmo")]

@@ -122,6 +122,15 @@ def quantize(q, step, out):
 
 
 @njit(cache=True)
+def implausible(q, v, bounds):
+    """The first joint whose state is beyond bounds (rows: q low, q high, |v| high), or −1."""
+    for i in range(q.shape[0]):
+        if q[i] < bounds[0, i] or q[i] > bounds[1, i] or abs(v[i]) > bounds[2, i]:
+            return i
+    return -1
+
+
+@njit(cache=True)
 def _plant_torque(B, C, first):
     """Stage torque B[4] = u + F_plant(vs) − F_model(vs) at the stage velocity vs = B[3]."""
     inv_cv, inv_veps = C[1], C[2]
@@ -195,6 +204,7 @@ def warm_up() -> None:
     ro.flags.writeable = False
     Rf = np.asfortranarray(np.eye(3))
     for v in (z, ro):
+        implausible(v, v, np.ones((3, n)))
         same(v, z)
         quantize(v, 1.0, z.copy())
         friction_state(v, np.zeros((4, n)), np.ones(3))

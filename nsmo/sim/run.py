@@ -70,6 +70,12 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
         events.append({"rope": Rope, "ball": Ball, "torque": TorqueEvent}[kind](**e))
     friction = PlantFriction(**sc.friction) if sc.friction else None
     truth = sc.true_robot            # the [plant] table's robot, or the model itself
+    # plausible plant states: within the position limits widened by one range (or 100 rad / m where none),
+    # and below 10 times the velocity limit (or 100 rad/s)
+    span = np.where(np.isfinite(truth.q_max - truth.q_min), truth.q_max - truth.q_min, np.inf)
+    bounds = np.vstack([np.where(np.isfinite(span), truth.q_min - span, -100.0),
+                        np.where(np.isfinite(span), truth.q_max + span, 100.0),
+                        np.where(np.isfinite(truth.v_max), 10 * truth.v_max, 100.0)])
     model_error = sc.plant_robot is not None
     truth_data, model_data = truth.model.createData(), robot.model.createData()
     env = Environment(truth, events, friction)
@@ -137,8 +143,10 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
                                              + robot._friction(v_now) - applied)
         if env.live:
             S["force"][k] = env.forces
-        if not all_finite(plant.q, plant.v):
-            raise NsmoError(f"scenario '{sc.name}': the simulated plant diverged at t = {t:.3f} s (an event's "
+        if not all_finite(plant.q, plant.v) or _kernels.implausible(plant.q, plant.v, bounds) >= 0:
+            j = max(_kernels.implausible(plant.q, plant.v, bounds), 0)
+            raise NsmoError(f"scenario '{sc.name}': the simulated plant left the physically plausible at t = {t:.3f} s "
+                            f"(joint '{robot.joint_names[j]}': q = {plant.q[j]:.4g}, v = {plant.v[j]:.4g}; an event's "
                             "force or torque too large for the arm, or a contact too stiff for the plant step: "
                             "lower the event, or raise 'substeps')")
     wall = time.perf_counter() - t0

@@ -218,6 +218,16 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None, model: 
             plant["model"] = str(model)
     events = _read_events(src, data.get("events", []), rb)
     duration = check_duration(duration, dt, events, src, "duration")
+    h = dt / substeps
+    for i, e in enumerate(events):
+        reach = e.get("radius", 0.0) + e.get("link_radius", 0.0)
+        if e["kind"] == "ball" and e["speed"] * h > 0.5 * reach:
+            need = int(np.ceil(e["speed"] * dt / (0.5 * reach)))
+            raise ConfigError(src, f"events[{i}].speed", e["speed"],
+                              f"a speed the plant step can catch: at {e['speed']:g} m/s the ball moves "
+                              f"{e['speed'] * h * 1e3:.3g} mm per plant step (dt/substeps = {h * 1e3:g} ms), more than "
+                              f"half its contact reach ({reach * 1e3:.3g} mm), and could pass through the link; "
+                              f"raise 'substeps' to {need} or more")
     _check_limits(arm, ref, q0, duration, src)
     return Scenario(name=top.string("name", path.stem), source=src, robot_name=robot_name, robot=rb, dt=dt,
                     duration=duration, substeps=substeps, encoder_counts=counts, reference=ref, q0=q0, observer=og,

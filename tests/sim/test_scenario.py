@@ -213,3 +213,28 @@ def test_cli_duration_goes_through_the_same_checks(tmp_path, capsys):
     sc = load_scenario("paper-2dof")
     assert sc.set_duration(6.0) == ["t6 ball hit", "t8 rope pull", "t10 ball hit"]
     assert [e["name"] for e in sc.events] == ["t2 rope pull", "t4 ball hit"]
+
+
+def test_a_ball_too_fast_for_the_plant_step_is_refused(tmp_path):
+    ball = GOOD.replace("duration = 2.0", "duration = 2.0\nsubsteps = 2") + """
+[[events]]
+name = "bullet"
+kind = "ball"
+start = 1.0
+frame = "link2"
+direction = [0.0, 1.0, 0.0]
+speed = 100.0
+mass = 0.5
+"""
+    with pytest.raises(nsmo.ConfigError, match=r"'events\[1\].speed' = 100.0: .* moves 50 mm per plant step .* "
+                                               r"raise 'substeps' to 4 or more"):
+        load_scenario(write(tmp_path, ball))
+
+
+def test_a_plant_that_leaves_the_plausible_stops_the_run(tmp_path):
+    from nsmo.sim import run_scenario
+
+    huge = GOOD.replace("torque = [2.0, 0.0]", "torque = [1e6, 0.0]")
+    sc = load_scenario(write(tmp_path, huge))
+    with pytest.raises(nsmo.NsmoError, match=r"left the physically plausible at t = 0\.\d+ s \(joint 'joint1'"):
+        run_scenario(sc, protected=False)

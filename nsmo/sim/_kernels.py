@@ -150,7 +150,7 @@ def plant_start(B, u, level, drag, load, C):
     """Start a control period of the plant's RK4 (see :func:`plant_stage`): u, the friction level, drag
     and load-dependent friction held over it, stage 0 at (q, v)."""
     for i in range(B.shape[1]):
-        B[5, i] = u[i]
+        B[5, i] = min(max(u[i], -B[20, i]), B[20, i])          # the drives saturate at their effort limits
         B[17, i] = level[i]
         B[18, i] = drag[i]
         B[19, i] = load[i]
@@ -165,8 +165,8 @@ def plant_stage(B, j, a, C):
 
     Rows: 0 q, 1 v (state), 2 qs, 3 vs (stage state), 4 tau (stage torque), 5 u, 6 the plant
     friction at the period's start, 7 model viscous, 8 model Coulomb, 9–12 the stage velocities,
-    13–16 the stage accelerations, 17 the plant friction level, 18 its drag, 19 its load coefficient;
-    C = (h, 1/v_c, 1/v_eps).
+    13–16 the stage accelerations, 17 the plant friction level, 18 its drag, 19 its load coefficient,
+    20 the drives' torque limits (u is saturated there at the period's start); C = (h, 1/v_c, 1/v_eps).
     Takes the acceleration a of stage j = 0..3 and moves to stage j + 1 (after stage 3:
     q, v += h/6 (k1 + 2k2 + 2k3 + k4) and stage 0 of the next step). Then tau = u + F_plant(vs)
     − F_model(vs): the friction the plant has beyond the model (F_plant = −level tanh(vs / v_eps))
@@ -211,5 +211,5 @@ def warm_up() -> None:
         point_jacobian(Rf, e3, j6, e3, v, e3.copy(), e3.copy(), np.zeros((3, n)))
     rope_force(Rf, e3, j6, e3, z, e3, 1.0, 1.0, 1.0, z.copy())
     ball_contact(Rf, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), e3.copy())
-    plant_start(np.zeros((20, n)), z, z, z, z, np.ones(3))
-    plant_stage(np.zeros((20, n)), 0, z, np.ones(3))
+    plant_start(np.zeros((21, n)), z, z, z, z, np.ones(3))
+    plant_stage(np.zeros((21, n)), 0, z, np.ones(3))

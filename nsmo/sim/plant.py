@@ -39,12 +39,14 @@ class Plant:
         dt: Control period, s.
         substeps: RK4 steps per control period.
         q0, v0: Initial state.
+        torque_limit: The drives' limits (a number or n); the torque is saturated there, as a real
+            drive does. Default the URDF's effort limits (none where it gives none).
 
     :attr:`q` and :attr:`v` are read-only views of the state, overwritten by the next
     :meth:`step` (copy them to keep them); assign to them to set the state.
     """
 
-    def __init__(self, robot, dt: float, *, substeps: int = 10, q0=None, v0=None):
+    def __init__(self, robot, dt: float, *, substeps: int = 10, q0=None, v0=None, torque_limit=None):
         self.robot = robot
         self.dt = positive_scalar(dt, "dt")
         if not isinstance(substeps, (int, np.integer)) or substeps < 1:
@@ -53,7 +55,8 @@ class Plant:
         self.h = self.dt / self.substeps
         n = robot.n
         # All of the integrator's vectors in one buffer, rows as _kernels.plant_stage documents.
-        self._B = np.zeros((20, n))
+        self._B = np.zeros((21, n))
+        self._B[20] = robot.tau_max if torque_limit is None else np.broadcast_to(torque_limit, (n,))
         self._B[7], self._B[8] = robot.viscous, robot.coulomb
         self._C = np.array([self.h, 1.0 / robot.coulomb_velocity, 1.0])        # (h, 1/v_c, 1/v_eps)
         self._qs, self._vs, self._tau, self._first = (self._B[i] for i in (2, 3, 4, 6))

@@ -180,7 +180,6 @@ def _per_joint_option(text: str | None, option: str):
 
 
 def _cmd_estimate(args: argparse.Namespace) -> int:
-
     import numpy as np
 
     from .control import ProtectionParams
@@ -193,8 +192,8 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
 
     robot = load_robot(args.robot)
     out = check_out_dir(args.out)
-    if args.counts <= 0:
-        raise NsmoError(f"--counts {args.counts}: expected a positive number of encoder counts per revolution")
+    if not args.counts >= 4:
+        raise NsmoError(f"--counts {args.counts:g}: expected at least 4 encoder counts per revolution")
     gains = _read_gains(args.gains)
     tau_s = _per_joint_option(args.tau_s, "--tau-s")
     if args.thresholds and tau_s is not None:

@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg as sla
 
-from ..errors import IdentificationError, InputError
+from ..errors import IdentificationError, InputError, NsmoError
 from .regressor import (
     INERTIAL,
     BaseParameters,
@@ -197,7 +197,7 @@ def identify(robot, samples, *, method: str = "consistent", payload: str | None 
         ident = None
         try:
             ident = robot.modified(payload=spec)
-        except Exception as exc:  # a non-physical OLS payload (negative mass, ...)
+        except (NsmoError, ValueError, RuntimeError) as exc:  # a non-physical OLS payload (negative mass, ...)
             notes.append(f"the identified payload is not physical ({exc}); use --method consistent")
         res = (b - A @ x).reshape(-1, n)
         return Identification(method, names, x, np.zeros(10), None, x, std, cond, _rms(nominal_res), _rms(res),
@@ -234,7 +234,7 @@ def identify(robot, samples, *, method: str = "consistent", payload: str | None 
         o = 10 * n
         ident = robot.modified(inertias=inertias, armature=pi[o:o + n], viscous=pi[o + n:o + 2 * n],
                                coulomb=pi[o + 2 * n:o + 3 * n], name=robot.name)
-    except Exception as exc:  # negative mass or friction from an unconstrained fit
+    except (NsmoError, ValueError, RuntimeError) as exc:  # negative mass or friction from an unconstrained fit
         notes.append(f"the identified parameters are not physical ({exc}); use --method consistent")
     if min(eig) < -1e-9:
         notes.append(f"bodies with a pseudo-inertia that is not positive semidefinite: "
@@ -257,7 +257,7 @@ def _sdp(Rk, z, pi0, keep, body_cols, nonneg, reg):
     col = np.linalg.norm(Rk, axis=0)
     c = np.maximum(col, 1e-3 * col.max())
     x = cp.Variable(len(keep))
-    x0 = np.asarray(pi0, dtype=float)[keep] if len(pi0) != len(keep) else np.asarray(pi0, dtype=float)
+    x0 = np.asarray(pi0, dtype=float)[keep]
 
     def entry(i):
         return x[index[i]] if i in index else float(pi0[i])

@@ -151,9 +151,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if html_path is not None and html_path.parent.resolve() == out.resolve():
             write_replay_html(sc.robot, protected, tmp / html_path.name, ball_radii=radii)
 
-    print(f"running '{sc.name}' on {sc.robot.name} ({sc.robot.n} joints), {sc.duration:g} s, protected and unprotected ...",
-          flush=True)
-    metrics, (protected, _) = run_experiment(sc, out, extra_outputs=write_html, csv=args.csv)
+    vis = None
+    if args.meshcat:                      # the viewer's address first: it is open while the run is simulated
+        import meshcat
+
+        vis = meshcat.Visualizer()
+        print(f"meshcat viewer: {vis.url()} (the run is streamed there once simulated)", flush=True)
+    if not args.quiet:
+        print(f"running '{sc.name}' on {sc.robot.name} ({sc.robot.n} joints), {sc.duration:g} s, protected and "
+              "unprotected (the first run on a machine also compiles nsmo's kernels, 10-20 s) ...", flush=True)
+    metrics, (protected, _) = run_experiment(sc, out, extra_outputs=write_html, csv=args.csv, quiet=args.quiet)
     if html_path is not None and html_path.parent.resolve() != out.resolve():
         html_path.parent.mkdir(parents=True, exist_ok=True)
         write_replay_html(sc.robot, protected, html_path, ball_radii=radii)
@@ -164,7 +171,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.meshcat:
         from .report.viz import live_replay
 
-        live_replay(sc.robot, protected, speed=args.speed, ball_radii=radii)
+        live_replay(sc.robot, protected, speed=args.speed, ball_radii=radii, vis=vis)
     return 0
 
 
@@ -461,7 +468,10 @@ def _add_log_options(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
     parser = argparse.ArgumentParser(prog="nsmo", description="Sensorless protective control of manipulators (sliding mode observer).")
+    parser.add_argument("--version", action="version", version=f"nsmo {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("robots", help="list the robots load_robot() accepts")
     p.add_argument("--check", action="store_true", help="load each robot and print its number of joints")
@@ -496,6 +506,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", type=float, default=1.0, help="playback speed of --meshcat (1 = real time)")
     p.add_argument("--csv", action="store_true", help="also write the protected run as a joint log, OUT/log.csv "
                                                       "(readable by `nsmo estimate`)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("estimate", help="run the observer and the flags offline over a recorded log (CSV, NPZ, ROS bag)")
     p.add_argument("log", help="the log: .csv (header t, q.<joint>, tau.<joint> or current.<joint>), .npz, "

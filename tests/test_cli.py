@@ -88,3 +88,18 @@ def test_design_refuses_bad_options_and_skips_the_lmi_when_asked(capsys):
     assert main(["design", "ur5", "--no-lmi", "--lipschitz-samples", "20"]) == 0
     out = capsys.readouterr().out
     assert "Appendix I LMI" not in out and "(Hurwitz)" in out and "NOT Hurwitz" not in out
+
+
+def test_progress_lines_when_not_a_terminal_and_quiet(tmp_path, capsys):
+    import pytest
+
+    assert main(["run", "paper-2dof", "--duration", "0.5", "--out", str(tmp_path / "a"), "--no-html"]) == 0
+    err = capsys.readouterr().err
+    for line in ("protected run: 20 %", "protected run: 100 %", "unprotected run: 100 %", "writing metrics"):
+        assert line in err
+    assert main(["run", "paper-2dof", "--duration", "0.5", "--out", str(tmp_path / "b"), "--no-html", "--quiet"]) == 0
+    captured = capsys.readouterr()
+    assert "%" not in captured.err and "running" not in captured.out
+    with pytest.raises(SystemExit):
+        main(["--version"])
+    assert capsys.readouterr().out.strip() == "nsmo 0.2.0"

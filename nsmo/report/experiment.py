@@ -18,10 +18,12 @@ in file by file, so an interrupted run leaves no half-written file):
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
 
+from .._progress import Progress
 from ..control import ProtectionParams
 from ..io import JointLog, write_csv
 from ..sim import run_scenario
@@ -50,7 +52,7 @@ def run_log(log, joint_names):
 
 
 def run_experiment(scenario, out_dir: str | Path | None = None, *, extra_outputs=None,
-                   csv: bool = False) -> tuple[dict, tuple]:
+                   csv: bool = False, quiet: bool = True) -> tuple[dict, tuple]:
     """Run ``scenario`` protected and unprotected; write the outputs if ``out_dir`` is given.
 
     Args:
@@ -60,6 +62,7 @@ def run_experiment(scenario, out_dir: str | Path | None = None, *, extra_outputs
         extra_outputs: Optional callable ``(tmp_dir, protected_log, unprotected_log, metrics)``
             that writes more files into the temporary folder (e.g. the meshcat replay).
         csv: Also write the protected run as ``log.csv`` (:func:`run_log`).
+        quiet: No progress lines (``False``: each run's progress on stderr).
 
     Returns:
         (metrics dict, (protected log, unprotected log))
@@ -68,10 +71,13 @@ def run_experiment(scenario, out_dir: str | Path | None = None, *, extra_outputs
 
     n = scenario.robot.n
     tau_s = ProtectionParams(n=n, **scenario.protection).tau_s
-    protected = run_scenario(scenario, protected=True)
-    unprotected = run_scenario(scenario, protected=False)
+    protected = run_scenario(scenario, protected=True, progress=Progress("protected run", quiet=quiet))
+    unprotected = run_scenario(scenario, protected=False, progress=Progress("unprotected run", quiet=quiet))
     metrics = scenario_metrics(scenario, protected, unprotected, tau_s)
     if out_dir is not None:
+        if not quiet:
+            print("writing metrics, logs, figures" + (" and the replay" if extra_outputs else "") + " ...",
+                  file=sys.stderr, flush=True)
         with atomic_folder(out_dir) as tmp:
             (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2))
             _write_npz(tmp / "log.npz", protected, unprotected, scenario.robot.joint_names)

@@ -48,12 +48,14 @@ class RunLog:
     wall_time_s: float
 
 
-def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0, seed: int = 0) -> RunLog:
+def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0, seed: int = 0,
+                 progress=None) -> RunLog:
     """Run a :class:`nsmo.sim.Scenario` once, with or without the protective reaction.
 
     Both runs use the same gains, events and friction; without protection the flags are
     still computed (for the metrics) but nothing reacts to them. ``encoder_noise`` adds
-    Gaussian noise of that standard deviation (rad) to the quantized readings.
+    Gaussian noise of that standard deviation (rad) to the quantized readings. ``progress``, if
+    given, is called with the fraction done about a hundred times (e.g. :class:`nsmo._progress.Progress`).
     """
     sc = scenario
     robot, dt, n = sc.robot, sc.dt, sc.robot.n
@@ -103,7 +105,10 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     y = np.zeros(n)
     side = (lambda: env.obstacle_side(y)) if geometric else None
     t0 = time.perf_counter()
+    tick = max(1, steps // 100)
     for k in range(steps):
+        if progress is not None and k % tick == 0:
+            progress(k / steps)
         t = S["t"][k]
         env.discrete_update(t, dt, plant.q, plant.v)
         if step_sign is None:
@@ -150,6 +155,8 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
                             "force or torque too large for the arm, or a contact too stiff for the plant step: "
                             "lower the event, or raise 'substeps')")
     wall = time.perf_counter() - t0
+    if progress is not None:
+        progress(1.0)
     track = S["mode"] == 0              # tracking: the command is the nominal reference
     S["q_cmd"][track], S["v_cmd"][track] = ref_q[track], ref_v[track]
     S["q"], S["v"] = np.ascontiguousarray(plant_log[:, 0]), np.ascontiguousarray(plant_log[:, 1])

@@ -52,6 +52,19 @@ def _from_dict(cls, data: Any, source: str):
     return cls(**kw)
 
 
+class _GainRecord:
+    """What both gain records share: a JSON-ready form that gives the same gains back, bit for bit."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready values (:meth:`from_dict` gives the same gains back, bit for bit)."""
+        return _to_dict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict, source: str | None = None):
+        """Gains from :meth:`to_dict`'s output (e.g. a run folder's ``gains.json``)."""
+        return _from_dict(cls, data, source or cls.__name__)
+
+
 # The paper's Section IV numbers (n = 2). See docs/reproduction.md for what is inconsistent.
 PAPER_PHI = 36.0                         # printed as Φ = −36 I_n; the text requires Φ > 0
 PAPER_L = (144.6, 5241.8, 262.1)          # L̄ printed transposed (2 x 6): blocks L1, L2, L3 (x I_n)
@@ -67,7 +80,7 @@ PAPER_K = ((-50.0, 0.0, 0.0, 0.0), (0.0, -50.0, 0.0, 0.0), (-630.0, 0.0, -313.0 
 
 
 @dataclass(frozen=True)
-class ObserverGains:
+class ObserverGains(_GainRecord):
     r"""Everything the sliding mode observer (eqs. 12, 14, 15) needs.
 
     Attributes:
@@ -118,15 +131,6 @@ class ObserverGains:
             raise InputError("gains.substeps", f"expected an integer >= 1, got {self.substeps!r}")
         return self
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready values (:meth:`from_dict` gives the same gains back, bit for bit)."""
-        return _to_dict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict, source: str = "observer gains") -> "ObserverGains":
-        """Gains from :meth:`to_dict`'s output (e.g. a run folder's ``gains.json``)."""
-        return _from_dict(cls, data, source)
-
     def with_switching(self, switching: str, boundary_layer: float | None = None) -> "ObserverGains":
         """A copy with another switching function (and boundary layer)."""
         bl = self.boundary_layer if boundary_layer is None else boundary_layer
@@ -164,7 +168,7 @@ class ObserverGains:
 
 
 @dataclass(frozen=True)
-class ControllerGains:
+class ControllerGains(_GainRecord):
     r"""Everything the sliding mode controller (eqs. 24–30) needs.
 
     Attributes:
@@ -213,15 +217,6 @@ class ControllerGains:
         if np.min(np.linalg.eigvalsh(0.5 * (self.G + self.G.T))) <= 0:
             raise DesignError("G must be positive definite (eq. 24)", eigenvalues=np.linalg.eigvalsh(self.G))
         return self
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready values (:meth:`from_dict` gives the same gains back, bit for bit)."""
-        return _to_dict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict, source: str = "controller gains") -> "ControllerGains":
-        """Gains from :meth:`to_dict`'s output (e.g. a run folder's ``gains.json``)."""
-        return _from_dict(cls, data, source)
 
     @classmethod
     def paper(cls, observer: ObserverGains | None = None, *, switching: str = "sign",

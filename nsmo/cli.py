@@ -44,9 +44,11 @@ def _cmd_info(args: argparse.Namespace) -> int:
     print(f"{robot.name}: n = {robot.n}, end effector '{robot.end_effector}', gravity {robot.gravity_vector.tolist()}")
     np.set_printoptions(precision=5, suppress=True, linewidth=120)
     for i, jn in enumerate(robot.joint_names):
+        u = robot.units[i]
         print(
-            f"  {jn:28s} {robot.joint_types[i]:10s} q in [{robot.q_min[i]:.3g}, {robot.q_max[i]:.3g}]"
-            f"  armature {robot.armature[i]:.4g}  viscous {robot.viscous[i]:.3g}  coulomb {robot.coulomb[i]:.3g}"
+            f"  {jn:28s} {robot.joint_types[i]:10s} q in [{robot.q_min[i]:.3g}, {robot.q_max[i]:.3g}] {u['q']}"
+            f"  |v| <= {robot.v_max[i]:.3g} {u['v']}  |tau| <= {robot.tau_max[i]:.3g} {u['tau']}"
+            f"  armature {robot.armature[i]:.4g}  viscous {robot.viscous[i]:.3g}  coulomb {robot.coulomb[i]:.3g} {u['tau']}"
         )
     print("M(q0) =\n", robot.mass_matrix(q), sep="")
     print("G(q0) =", robot.gravity(q))
@@ -222,11 +224,10 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
         print(f"  {note}")
     how = f" ({g.note})" if g.note else ""
     print(f"observer '{g.name}', bandwidth {g.bandwidth:.4g} rad/s{how}; thresholds tau_s = {pp.tau_s.tolist()}")
-    units = ["N" if t == "prismatic" else "N m" for t in robot.joint_types]
     for j, name in enumerate(robot.joint_names):
         d = est.tau_d_hat[:, j]
         print(f"  {name:24s} tau_d_hat mean {d.mean():+9.3f}  std {d.std():8.3f}  max |.| {np.abs(d).max():8.3f} "
-              f"{units[j]}   flagged {est.flags[:, j].sum() * est.dt:7.3f} s")
+              f"{robot.units[j]['tau']}   flagged {est.flags[:, j].sum() * est.dt:7.3f} s")
     intervals = est.flagged_intervals()
     print(f"{len(intervals)} flagged interval(s)" + (":" if intervals else ""))
     for r in intervals[:20]:
@@ -340,12 +341,11 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     det = cal.detectable()
     print(f"calibrated on {cal.duration:.3g} s of contact-free data ({len(data)} log(s)), quantile {cal.quantile:g}, "
           f"margin {cal.margin:g}; observer {data[0].gains.name}")
-    units = ["N" if t == "prismatic" else "N m" for t in robot.joint_types]
     print(f"{'joint':24s} {'peak |tau_d_hat|':>16s} {'static tau_s':>12s} {'tau_0':>8s} {'c_v':>8s} {'c_a':>8s} "
           f"{'c_u':>8s} {'at typical motion':>17s}")
     for i, j in enumerate(robot.joint_names):
         print(f"{j:24s} {cal.peak[i]:16.4g} {cal.tau_s[i]:12.4g} {cal.tau_0[i]:8.4g} {cal.c_v[i]:8.4g} {cal.c_a[i]:8.4g} "
-              f"{cal.c_u[i]:8.4g} {det['dynamic_at_typical_motion'][i]:13.4g} {units[i]}")
+              f"{cal.c_u[i]:8.4g} {det['dynamic_at_typical_motion'][i]:13.4g} {robot.units[i]['tau']}")
     report = {"robot": robot.name, "logs": [str(p) for p in args.logs], "duration_s": cal.duration,
               "quantile": cal.quantile, "margin": cal.margin, "peak_tau_d_hat": cal.peak.tolist(),
               "typical_speed": cal.typical_speed.tolist(), "typical_acceleration": cal.typical_acceleration.tolist(),

@@ -351,6 +351,13 @@ class Robot:
         return self.joint_names.index(joint)
 
     @property
+    def units(self) -> tuple[dict, ...]:
+        """Per joint, the units of its position, velocity and effort: rad, rad/s, N m (revolute and continuous)
+        or m, m/s, N (prismatic)."""
+        rev, pri = {"q": "rad", "v": "rad/s", "tau": "N m"}, {"q": "m", "v": "m/s", "tau": "N"}
+        return tuple(pri if t == "prismatic" else rev for t in self.joint_types)
+
+    @property
     def armature(self) -> np.ndarray:
         """Rotor inertia added to the diagonal of M (copy)."""
         return np.array(self.model.armature)

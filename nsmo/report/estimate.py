@@ -57,7 +57,7 @@ def _figures(est, out: Path, units) -> list[Path]:
         a.plot(t, est.tau_d_hat[:, i], color="tab:red", lw=0.8, label="τ̂_d")
         for sgn in (-1, 1):
             a.axhline(sgn * tau_s[i], color="tab:purple", lw=0.8, ls=":", label="±τ_s" if sgn > 0 else None)
-        a.set_ylabel(f"{name}\n[{units[i]}]", fontsize=8)
+        a.set_ylabel(f"{name}\n[{units[i]['tau']}]", fontsize=8)
     save(fig, axes, "fig_tau_d_hat.png", "τ̂_d from the log; flagged intervals shaded")
     if est.v is not None:
         fig, axes = plt.subplots(n, 1, figsize=(11, max(2.6, 1.8 * n)), sharex=True, squeeze=False)
@@ -65,7 +65,7 @@ def _figures(est, out: Path, units) -> list[Path]:
             a = axes[i, 0]
             a.plot(t, est.v[:, i], color="k", lw=1.0, label="v (logged)")
             a.plot(t, est.v_hat[:, i], color="tab:red", lw=0.8, ls="--", label="v̂ (observer)")
-            a.set_ylabel(f"{name}\n[{units[i]}/s]".replace("N m", "rad").replace("[N/s]", "[m/s]"), fontsize=8)
+            a.set_ylabel(f"{name}\n[{units[i]['v']}]", fontsize=8)
         save(fig, axes, "fig_velocity.png", "Estimated joint velocity against the logged one")
     return paths
 
@@ -83,7 +83,6 @@ def _replay(robot, est, path: Path) -> None:
 
 def write_estimate(robot, est, out_dir: str | Path, *, html: bool = True) -> list[str]:
     """Write every output of ``est`` (a :class:`nsmo.control.offline.LogEstimate`) into ``out_dir``; returns the file names."""
-    units = ["N" if t == "prismatic" else "N m" for t in robot.joint_types]
     with atomic_folder(out_dir) as tmp:
         _csv(est, tmp / "estimate.csv")
         arrays = dict(t=est.t, q_hat=est.q_hat, v_hat=est.v_hat, tau_d_hat=est.tau_d_hat, flags=est.flags,
@@ -93,7 +92,7 @@ def write_estimate(robot, est, out_dir: str | Path, *, html: bool = True) -> lis
         np.savez_compressed(tmp / "estimate.npz", **arrays)
         summary = {"robot": robot.name, **est.summary()}
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2))
-        _figures(est, tmp, units)
+        _figures(est, tmp, robot.units)
         if html:
             _replay(robot, est, tmp / "replay.html")
         names = sorted(p.name for p in tmp.iterdir())

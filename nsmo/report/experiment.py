@@ -85,7 +85,7 @@ def run_experiment(scenario, out_dir: str | Path | None = None, *, extra_outputs
             (tmp / "gains.json").write_text(json.dumps(gains, indent=1))
             if csv:
                 write_csv(run_log(protected, scenario.robot.joint_names), tmp / "log.csv")
-            plot_all(protected, unprotected, metrics, tmp, scenario.robot.joint_names)
+            plot_all(protected, unprotected, metrics, tmp, scenario.robot.joint_names, scenario.robot.units)
             if extra_outputs is not None:
                 extra_outputs(tmp, protected, unprotected, metrics)
     return metrics, (protected, unprotected)

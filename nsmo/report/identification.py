@@ -104,7 +104,7 @@ def _figure(robot, ident, samples, path: Path, title: str) -> None:
         a = axes[i, 0]
         a.plot(t, meas[:, i], color="k", lw=0.9, label="measured")
         a.plot(t, pred[:, i], color="tab:red", lw=0.8, ls="--", label="identified model")
-        a.set_ylabel(f"{j}\n[{'N' if robot.joint_types[i] == 'prismatic' else 'N m'}]", fontsize=8)
+        a.set_ylabel(f"{j}\n[{robot.units[i]['tau']}]", fontsize=8)
     axes[0, 0].legend(fontsize=7, loc="upper right", ncol=2)
     fig.suptitle(title, fontsize=11)
     fig.supxlabel("t [s]")

@@ -31,11 +31,15 @@ def _fig(n, ncols=1, height=1.9):
     return fig, axes
 
 
-def plot_all(protected, unprotected, metrics: dict, out_dir: Path, joint_names) -> list[Path]:
-    """Write the five figures into ``out_dir``; returns their paths."""
+def plot_all(protected, unprotected, metrics: dict, out_dir: Path, joint_names, units=None) -> list[Path]:
+    """Write the five figures into ``out_dir``; returns their paths.
+
+    ``units``: per joint ``{q, v, tau}`` unit names (:attr:`nsmo.Robot.units`); default rad, rad/s, N m.
+    """
     import matplotlib.pyplot as plt
 
     P, U = protected.signals, unprotected.signals
+    units = units or [{"q": "rad", "v": "rad/s", "tau": "N m"}] * len(joint_names)
     t = P["t"]
     n = P["q"].shape[1]
     win = _windows(metrics["runs"]["protected"])
@@ -54,7 +58,7 @@ def plot_all(protected, unprotected, metrics: dict, out_dir: Path, joint_names) 
     # Fig. 3: state and its estimate.
     fig, ax = _fig(n, 2)
     for i in range(n):
-        for c, (key, unit) in enumerate((("q", "rad"), ("v", "rad/s"))):
+        for c, (key, unit) in enumerate((("q", units[i]["q"]), ("v", units[i]["v"]))):
             a = ax[i, c]
             _shade(a, win)
             a.plot(t, P[key][:, i], color="k", lw=1.0, label=f"{key} (true)")
@@ -72,7 +76,7 @@ def plot_all(protected, unprotected, metrics: dict, out_dir: Path, joint_names) 
         a.plot(t, U["tau_d"][:, i], color="0.6", lw=0.8, label="τ_d, unprotected run")
         a.plot(t, P["tau_d"][:, i], color="k", lw=1.0, label="τ_d (true), protected run")
         a.plot(t, P["tau_d_hat"][:, i], color="tab:red", lw=0.8, label="τ̂_d (estimate)")
-        a.set_ylabel(f"{joint_names[i]}\n[N m]", fontsize=8)
+        a.set_ylabel(f"{joint_names[i]}\n[{units[i]['tau']}]", fontsize=8)
     ax[0, 0].legend(fontsize=7, loc="upper right", ncol=3)
     save(fig, FIGURES[1], "Fig. 4 — disturbance τ_d and its reconstruction τ̂_d")
 
@@ -84,7 +88,7 @@ def plot_all(protected, unprotected, metrics: dict, out_dir: Path, joint_names) 
         a.plot(t, P["tau_d_hat"][:, i], color="tab:red", lw=0.8, label="τ̂_d")
         for s in (-1, 1):
             a.axhline(s * tau_s[i], color="tab:purple", lw=0.8, ls=":")
-        a.set_ylabel(f"{joint_names[i]}\nτ̂_d [N m]", fontsize=8)
+        a.set_ylabel(f"{joint_names[i]}\nτ̂_d [{units[i]['tau']}]", fontsize=8)
         b = ax[2 * i + 1, 0]
         _shade(b, win)
         b.step(t, P["flags"][:, i].astype(float), where="post", color="tab:red", lw=1.0, label="flag, protected")
@@ -92,7 +96,8 @@ def plot_all(protected, unprotected, metrics: dict, out_dir: Path, joint_names) 
         b.set_ylim(-0.1, 1.15)
         b.set_ylabel("flag", fontsize=8)
     ax[1, 0].legend(fontsize=7, loc="upper right", ncol=2)
-    save(fig, FIGURES[2], f"Fig. 5 — τ̂_d against τ_s = {tau_s.round(3).tolist()} N m, and the strong-disturbance flags")
+    save(fig, FIGURES[2], f"Fig. 5 — τ̂_d against τ_s = {tau_s.round(3).tolist()} (N m; N for prismatic joints), "
+                          "and the strong-disturbance flags")
 
     # Fig. 6: control input and its bounds.
     fig, ax = _fig(n)
@@ -106,7 +111,7 @@ def plot_all(protected, unprotected, metrics: dict, out_dir: Path, joint_names) 
         a.plot(t, -b, color="tab:purple", lw=0.8, ls="--")
         lim = max(np.percentile(np.abs(U["u"][:, i]), 99.5), np.percentile(np.abs(P["u"][:, i]), 99.5)) * 1.3 + 1e-3
         a.set_ylim(-lim, lim)
-        a.set_ylabel(f"{joint_names[i]}\n[N m]", fontsize=8)
+        a.set_ylabel(f"{joint_names[i]}\n[{units[i]['tau']}]", fontsize=8)
     ax[0, 0].legend(fontsize=7, loc="upper right", ncol=3)
     save(fig, FIGURES[3], "Fig. 6 — control input u and its bounds")
 
@@ -119,7 +124,7 @@ def plot_all(protected, unprotected, metrics: dict, out_dir: Path, joint_names) 
         a.plot(t, P["q_cmd"][:, i], color="tab:orange", lw=1.0, ls="--", label="q̃_d (modified, eq. 38)")
         a.plot(t, P["q"][:, i], color="k", lw=0.8, label="q, protected")
         a.plot(t, U["q"][:, i], color="0.6", lw=0.8, ls=":", label="q, unprotected")
-        a.set_ylabel(f"{joint_names[i]}\n[rad]", fontsize=8)
+        a.set_ylabel(f"{joint_names[i]}\n[{units[i]['q']}]", fontsize=8)
     ax[0, 0].legend(fontsize=7, loc="upper right", ncol=4)
     save(fig, FIGURES[4], "Fig. 7 — desired trajectory and the modified desired trajectory")
     return paths

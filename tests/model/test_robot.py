@@ -340,3 +340,18 @@ def test_bad_array_does_not_touch_state(paper_arm):
 def test_all_errors_share_base_class():
     for cls in (nsmo.UrdfError, nsmo.ConfigError, nsmo.UnknownNameError, nsmo.InputError, nsmo.DesignError):
         assert issubclass(cls, nsmo.NsmoError)
+
+
+def test_prismatic_units_in_figures_and_info(tmp_path, capsys):
+    """A prismatic joint is in m, m/s and N everywhere: Robot.units, `nsmo info`, the figures' labels."""
+    from nsmo.cli import main
+
+    path = tmp_path / "cart_pole.urdf"
+    path.write_text(CART_POLE.format(mc=1.5, mp=0.4, l=0.6, I=0.003))
+    with pytest.warns(nsmo.MissingMeshWarning):
+        robot = Robot.from_urdf(path)
+    assert robot.units[0] == {"q": "m", "v": "m/s", "tau": "N"} and robot.units[1]["tau"] == "N m"
+    with pytest.warns(nsmo.MissingMeshWarning):
+        assert main(["info", str(path)]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if x.strip().startswith("slide"))
+    assert "[-2, 2] m" in line and "m/s" in line and "100 N " in line and "N m" not in line

@@ -18,7 +18,8 @@ The schema of ``metrics.json`` (documented in docs/scenarios.md)::
         }
       },
       "comparison": {"<event name>": {"peak_force_protected_N", "peak_force_unprotected_N", "ratio"}},
-      "plant": {...}   (only with a [plant] table: how the simulated plant differs from the model)
+      "plant": {...}   (only with a [plant] table: how the simulated plant differs from the model),
+      "provenance": {"scenario_file", "robot_source", "observer", "controller", "versions": {nsmo, pin, numpy, ...}}
     }
 """
 
@@ -30,6 +31,11 @@ __all__ = ["EVENT_MARGIN_S", "WARMUP_S", "event_windows", "run_metrics", "scenar
 
 WARMUP_S = 1.0        # flags in the first second (start-up, static friction) are not false alarms
 EVENT_MARGIN_S = 0.5  # an event's window is [start, end + 0.5 s]
+
+
+def _time(x) -> float:
+    """A sample time as it means: rounded to the nanosecond (1.5010000000000001 s is 1.501 s)."""
+    return round(float(x), 9)
 
 
 def event_windows(log):
@@ -68,8 +74,8 @@ def run_metrics(log, tau_s: np.ndarray, dt: float) -> dict:
             label = next((log.labels[a + i] for i in hits if log.labels[a + i] is not None), None)
         peak_tau = np.abs(S["tau_d"][a:b + 1]).max(axis=0)
         events.append(dict(
-            name=name, kind=kind, start=float(t[a]), end=float(t[b]), detected=bool(detected),
-            latency_s=float(hits[0] * dt) if detected else None, label=label,
+            name=name, kind=kind, start=_time(t[a]), end=_time(t[b]), detected=bool(detected),
+            latency_s=_time(hits[0] * dt) if detected else None, label=label,
             peak_force_N=float(S["force"][a:b + 1, j].max()),
             peak_joint_torque_Nm=peak_tau.round(4).tolist(),
             peak_ratio_to_tau_s=float((peak_tau / tau_s).max()),
@@ -118,4 +124,9 @@ def scenario_metrics(scenario, protected_log, unprotected_log, tau_s: np.ndarray
     }
     if getattr(scenario, "plant", None):
         out["plant"] = scenario.plant          # how the simulated plant differs from the model
+    from ._folder import versions
+
+    out["provenance"] = {"scenario_file": str(scenario.source), "robot_source": str(scenario.robot.source),
+                         "observer": scenario.observer.name, "controller": scenario.controller.name,
+                         "versions": versions()}
     return out

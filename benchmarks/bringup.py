@@ -22,7 +22,6 @@ motion-dependent threshold should pay off. Deterministic.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import tempfile
 from pathlib import Path
@@ -30,6 +29,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _results import write_json  # noqa: E402
 
 import nsmo  # noqa: E402
 from nsmo.control.offline import estimate_log  # noqa: E402
@@ -131,11 +132,7 @@ def main(argv=None) -> int:
         out["c"] = stage(str(urdf), files["dynamic"], (joint, at))
     print()
     print(table(out))
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.json.with_suffix(".tmp")
-    tmp.write_text(json.dumps(out, indent=2))
-    tmp.replace(args.json)
-    print(f"wrote {args.json}")
+    write_json(args.json, out)
     return 0
 
 

@@ -22,7 +22,6 @@ Deterministic except the timing.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import tempfile
 import time
@@ -36,6 +35,9 @@ from nsmo.identify.excite import excite, sinusoid_condition, write_trajectory
 from nsmo.report.experiment import run_log
 from nsmo.report.identification import prediction_rms
 from nsmo.sim import load_scenario, run_scenario
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _results import write_json  # noqa: E402
 
 POSE = [0.0, -1.2, 1.2, -1.5, -1.5, 0.0]
 PLANT = dict(mass_scale=1.1, armature=[0.5, 0.5, 0.3, 0.1, 0.1, 0.1], coulomb=[3.0, 3.0, 2.0, 1.0, 1.0, 1.0])
@@ -132,11 +134,7 @@ def main(argv=None) -> int:
     if "identify_60s_seconds" in res:
         print(f"identify (consistent) on 60 s of 6-joint 1 kHz data: {res['identify_60s_seconds']:.1f} s on this machine")
     if not args.quick:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        tmp = args.json.with_suffix(".tmp")
-        tmp.write_text(json.dumps(res, indent=2))
-        tmp.replace(args.json)
-        print(f"wrote {args.json}")
+        write_json(args.json, res)
     return 0
 
 

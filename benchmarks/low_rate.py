@@ -34,6 +34,7 @@ from nsmo.sim import drive_open_loop
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import observer_accuracy as oa  # noqa: E402  (the same disturbance and reference)
+from _results import write_json  # noqa: E402
 
 RATES = (50, 100, 125, 250, 500, 1000, 2000)
 COUNTS = 2**16
@@ -112,11 +113,7 @@ def main(argv=None) -> int:
         print(f"{rate:7d} {g.bandwidth:6.0f} | {'':23s} {p['steady_state_error_pct']:6.2f} {p['quiet_std_Nm']:9.4f} "
               f"{lat:>13s} | {'':27s} {m['quiet_err_max_Nm']:7.2f} {m['quiet_err_rms_Nm']:7.3f} | {'':25s} "
               f"{old['quiet_err_max_Nm']:7.2f} {old['quiet_err_rms_Nm']:7.3f}", flush=True)
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.json.with_suffix(".tmp")
-    tmp.write_text(json.dumps({"counts_per_rev": COUNTS, "ur5_plant": UR5_PLANT, "rows": rows}, indent=2))
-    tmp.replace(args.json)
-    print(f"wrote {args.json}")
+    write_json(args.json, {"counts_per_rev": COUNTS, "ur5_plant": UR5_PLANT, "rows": rows})
     return 0
 
 

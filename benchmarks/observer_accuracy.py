@@ -21,7 +21,6 @@ Deterministic: the same numbers on every machine.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -32,6 +31,9 @@ import nsmo
 from nsmo.design import ObserverGains, design_observer
 from nsmo.estimation.observer import SlidingModeObserver
 from nsmo.sim import drive_open_loop
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _results import write_json  # noqa: E402
 
 DT = 1e-3
 T_CONST = (2.0, 6.0)
@@ -123,11 +125,7 @@ def main(argv=None) -> int:
         print(f"{r['robot']:10s} {r['observer']:36s} sse {r['steady_state_error_pct']:7.2f} %  "
               f"quiet std {r['quiet_std_Nm']:7.4f} N m  v rms {r['velocity_rms']:7.4f} rad/s  "
               f"half-pulse {lat:>4s} ms{flag}", flush=True)
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.json.with_suffix(".tmp")
-    tmp.write_text(json.dumps({"dt": DT, "counts_per_rev": 2**16, "rows": rows}, indent=2))
-    tmp.replace(args.json)
-    print(f"wrote {args.json}")
+    write_json(args.json, {"dt": DT, "counts_per_rev": 2**16, "rows": rows})
     return 0
 
 

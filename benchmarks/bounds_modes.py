@@ -10,7 +10,6 @@ tracking error, or the time the simulated arm diverged.
 
 import numpy as np
 
-from nsmo.control.protection import ProtectionParams
 from nsmo.errors import NsmoError
 from nsmo.report.metrics import run_metrics
 from nsmo.sim import load_scenario, run_scenario
@@ -18,7 +17,7 @@ from nsmo.sim import load_scenario, run_scenario
 for name, robot in (("paper-2dof", None), ("panda-rope-ball", None), ("generic-rope-ball", "ur5")):
     for bounds in ("any", "flagged", "always"):
         sc = load_scenario(name, robot=robot)
-        sc.protection["bounds"] = bounds
+        sc.protection = sc.protection.replace(bounds=bounds)
         tag = f"{name}{'' if robot is None else ' --robot ' + robot}, bounds = {bounds!r}:"
         try:
             log = run_scenario(sc, protected=True)
@@ -26,7 +25,7 @@ for name, robot in (("paper-2dof", None), ("panda-rope-ball", None), ("generic-r
             print(f"{tag:48s} {exc}")
             continue
         S = log.signals
-        m = run_metrics(log, ProtectionParams(n=sc.robot.n, **sc.protection).tau_s, sc.dt)
+        m = run_metrics(log, sc.protection.tau_s, sc.dt)
         latencies = " ".join(f"{e['latency_s'] * 1e3:.0f}" if e["detected"] else "-" for e in m["events"])
         over = (np.abs(S["u"]) / sc.robot.tau_max).max()
         err = np.abs(S["q"] - S["q_ref"]).max()

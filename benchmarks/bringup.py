@@ -44,8 +44,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _results import write_json  # noqa: E402
 
 import nsmo  # noqa: E402
-from nsmo.control.offline import estimate_log  # noqa: E402
-from nsmo.control.thresholds import calibrate  # noqa: E402
+from nsmo.detect import estimate_log  # noqa: E402
+from nsmo.detect import calibrate  # noqa: E402
 from nsmo.identify import identify, samples_from_log  # noqa: E402
 from nsmo.identify.excite import excite  # noqa: E402
 from nsmo._toml import dumps  # noqa: E402
@@ -86,7 +86,7 @@ def scenario(model=None, thresholds=None):
 def stage(model=None, thresholds=None) -> dict:
     sc = scenario(model, thresholds)
     log = run_scenario(sc, protected=False)
-    pp = nsmo.ProtectionParams(n=sc.robot.n, **sc.protection)
+    pp = sc.protection
     m = run_metrics(log, pp.tau_s, sc.dt)
     return {"false_alarm_s": m["false_alarm_s"], "held_out_false_alarm_s": held_out(model, thresholds),
             "faster_false_alarm_s": held_out(model, thresholds, 1.0, 1.3),
@@ -102,7 +102,7 @@ def held_out(model=None, thresholds=None, amplitude=0.7, frequency=1.3) -> float
     sc.reference.amplitude, sc.reference.omega = amplitude * sc.reference.amplitude, frequency * sc.reference.omega
     sc.events, sc.duration = [], HELD_OUT_S
     log = run_scenario(sc, protected=False)
-    return run_metrics(log, nsmo.ProtectionParams(n=sc.robot.n, **sc.protection).tau_s, sc.dt)["false_alarm_s"]
+    return run_metrics(log, sc.protection.tau_s, sc.dt)["false_alarm_s"]
 
 
 def pulse_places(est, cal, sc) -> list[float]:
@@ -151,7 +151,7 @@ def bring_up(work: Path, say=lambda msg: None):
     traj, _ = excite(ur5, 30.0, harmonics=5, q0=POSE, iterations=40)
     sc = scenario()                               # the same plant, running the excitation instead of the task
     sc.reference, sc.q0, sc.events, sc.duration = Reference("fourier", series=traj), POSE.copy(), [], 30.0
-    sc.protection["strategy"] = 0
+    sc.protection = sc.protection.replace(strategy=0)
     log = run_log(run_scenario(sc, protected=False), ur5.joint_names)
     ident = identify(ur5, [samples_from_log(log)], method="consistent")
     urdf, _ = write_model(ur5, ident, work, "ur5_identified")

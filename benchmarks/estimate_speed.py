@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 import nsmo
-from nsmo.control.offline import estimate_log
+from nsmo.detect import estimate_log
 from nsmo.io import JointLog, prepare_log, write_csv
 
 RATE, DURATION = 500, 60.0

@@ -10,17 +10,16 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from nsmo.report.experiment import run_experiment
-from nsmo.report.viz import write_replay_html
-from nsmo.sim import load_scenario
+from nsmo.report.experiment import write_experiment
+from nsmo.sim import load_scenario, run_experiment
 
 here = Path(__file__).parent / "images"
 here.mkdir(exist_ok=True)
 with tempfile.TemporaryDirectory() as tmp:
     sc = load_scenario("paper-2dof")
-    metrics, (protected, _) = run_experiment(sc, tmp)
+    write_experiment(sc, run_experiment(sc), tmp)
     shutil.copy(Path(tmp) / "fig4_disturbance.png", here / "fig4_disturbance.png")
-    html = write_replay_html(sc.robot, protected, Path(tmp) / "replay.html")
+    html = Path(tmp) / "replay.html"
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
     profile = tempfile.mkdtemp()
     subprocess.run([chromium, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",

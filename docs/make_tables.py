@@ -19,10 +19,11 @@ DOCS_HEAD = "| event | onset (s) | peak ratio to τ_s (unprotected) | latency (m
 
 
 def metrics() -> dict:
-    from nsmo.report.experiment import run_experiment
-    from nsmo.sim import load_scenario
+    from nsmo.report.experiment import experiment_metrics
+    from nsmo.sim import load_scenario, run_experiment
 
-    return run_experiment(load_scenario("paper-2dof"))[0]
+    sc = load_scenario("paper-2dof")
+    return experiment_metrics(sc, run_experiment(sc))
 
 
 def readme_table(m: dict) -> str:

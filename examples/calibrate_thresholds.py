@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 import nsmo
-from nsmo.control.offline import estimate_log
-from nsmo.control.thresholds import calibrate, false_alarm_seconds
+from nsmo.detect import estimate_log
+from nsmo.detect import calibrate, false_alarm_seconds
 from nsmo.io import JointLog, prepare_log, write_csv
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 import nsmo
-from nsmo.control.offline import estimate_log
+from nsmo.detect import estimate_log
 from nsmo.io import JointLog, prepare_log, write_csv
 
 

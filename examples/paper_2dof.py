@@ -9,20 +9,19 @@ import sys
 import matplotlib.image as mpimg
 import matplotlib.pyplot as plt
 
-from nsmo.report.experiment import run_experiment, summary_table
+from nsmo.report.experiment import summary_table, write_experiment
 from nsmo.report.plots import FIGURES
-from nsmo.report.viz import write_replay_html
-from nsmo.sim import load_scenario
+from nsmo.sim import load_scenario, run_experiment
 
 scenario = load_scenario("paper-2dof")          # or load_scenario("my_scenario.toml")
-metrics, (protected, unprotected) = run_experiment(scenario, "paper-2dof-run")
+runs = run_experiment(scenario)                 # runs.protected, runs.unprotected: every signal against time
+metrics = write_experiment(scenario, runs, "paper-2dof-run")   # metrics, logs, figures, replay.html
 print(summary_table(metrics))
 
 # Numbers straight from the metrics (schema: docs/scenarios.md).
 for event in metrics["runs"]["protected"]["events"]:
     print(f"{event['name']:14s} detected after {event['latency_s'] * 1e3:.0f} ms as '{event['label']}'")
 
-write_replay_html(scenario.robot, protected, "paper-2dof-run/replay.html")
 print("replay: paper-2dof-run/replay.html (opens in any browser, no server needed)")
 
 if "--no-show" not in sys.argv:

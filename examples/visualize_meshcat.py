@@ -12,7 +12,7 @@ import sys
 import numpy as np
 
 import nsmo
-from nsmo.report.viz import live_replay, show_configuration, write_replay_html
+from nsmo.report.viz import live_replay, run_replay, show_configuration, write_replay_html
 from nsmo.sim import load_scenario, run_scenario
 
 name = sys.argv[1] if len(sys.argv) > 1 else "panda"
@@ -23,10 +23,10 @@ scenario = load_scenario("generic-rope-ball", robot=name)
 scenario.duration = 6.0
 log = run_scenario(scenario, protected=True)
 out = f"{robot.name}-replay.html"
-write_replay_html(robot, log, out)
+write_replay_html(robot, run_replay(log), out)
 print(f"wrote {out}: open it in a browser (no server, no network)")
 
 if "--no-live" not in sys.argv:
     vis = show_configuration(robot, np.clip(0.3 * np.ones(robot.n), robot.q_min, robot.q_max))
     print(f"live viewer at {vis.url()} showing q = 0.3 rad; streaming the run next ...")
-    live_replay(robot, log, speed=1.0, vis=vis)
+    live_replay(robot, run_replay(log), speed=1.0, vis=vis)

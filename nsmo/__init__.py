@@ -10,9 +10,11 @@ Reference: "Protective Control for Robot Manipulator by Sliding Mode Based
 Disturbance Reconstruction Approach" (equation numbers in docstrings refer to it).
 """
 
-from .control import ControlCycle, ProtectionParams, SlidingModeController
+from .control import ControlCycle, SlidingModeController
 from .design import ControllerGains, ObserverGains, design_controller, design_observer
+from .detect import ProtectionParams
 from .errors import (
+    CalibrationError,
     ConfigError,
     DesignError,
     IdentificationError,
@@ -29,6 +31,7 @@ from .model import Robot, available_robots, load_robot
 __version__ = "0.2.0"
 
 __all__ = [
+    "CalibrationError",
     "ConfigError",
     "ControlCycle",
     "ControllerGains",

@@ -29,19 +29,6 @@ def as_vector(x, n: int, name: str) -> np.ndarray:
     return arr
 
 
-def as_matrix(x, shape: tuple[int, int], name: str) -> np.ndarray:
-    """Return ``x`` as a finite float matrix of the given shape, or raise :class:`InputError`."""
-    try:
-        arr = np.array(x, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(name, f"expected a numeric matrix of shape {shape}") from exc
-    if arr.shape != tuple(shape):
-        raise InputError(name, f"expected shape {tuple(shape)}, got shape {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise InputError(name, "contains NaN or inf")
-    return arr
-
-
 def positive_scalar(x, name: str, *, allow_zero: bool = False) -> float:
     """Return ``x`` as a finite positive float, or raise :class:`InputError`."""
     try:
@@ -64,11 +51,23 @@ def fast_vector(x, n: int, name: str) -> np.ndarray:
     return as_vector(x, n, name)
 
 
+def per_joint(value, n: int) -> np.ndarray | None:
+    """One number for every joint, or n numbers, as a new float vector (non-finite entries kept, for the caller to
+    judge); ``None`` if it is neither: not numbers (booleans and strings are not), or another count. The one parser
+    of per-joint values that the observers, the cycle, the plant's friction and the ``[protection]`` table share."""
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError):
+        return None
+    if raw.dtype.kind not in "iuf" or raw.ndim > 1:
+        return None
+    arr = raw.astype(float)
+    return np.full(n, float(arr)) if arr.ndim == 0 else arr.copy() if arr.shape == (n,) else None
+
+
 def scalar_or_vector(x, n: int, name: str) -> np.ndarray:
     """A number broadcast to n entries, or a vector of n entries (a new float array); else :class:`InputError`."""
-    arr = np.asarray(x, dtype=float)
-    if arr.ndim == 0:
-        return np.full(n, float(arr))
-    if arr.shape != (n,):
-        raise InputError(name, f"expected a scalar or {n} values, got shape {arr.shape}")
-    return arr.copy()
+    arr = per_joint(x, n)
+    if arr is None:
+        raise InputError(name, f"expected a number or {n} numbers, got {x!r}")
+    return arr

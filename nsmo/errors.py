@@ -101,6 +101,20 @@ class IdentificationError(NsmoError, ValueError):
         super().__init__(message + ("" if status is None else f" (solver status: {status})"))
 
 
+class CalibrationError(NsmoError, ValueError):
+    """The calibration data cannot give trustworthy thresholds (too short, a contact in it).
+
+    Attributes:
+        joint: The joint whose data was refused, if one was.
+        time: The time (s) of the sample that was refused, if one was.
+    """
+
+    def __init__(self, message: str, *, joint: str | None = None, time: float | None = None):
+        self.joint = joint
+        self.time = time
+        super().__init__(message)
+
+
 class DesignError(NsmoError, ValueError):
     """A design request is infeasible or ill-posed.
 

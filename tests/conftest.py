@@ -1,10 +1,16 @@
-"""Shared fixtures: robots are loaded once per test session (loading parses URDFs)."""
+"""Shared fixtures: robots are loaded once per test session (loading parses URDFs). Shared test data is in
+``_shared.py`` beside this file, which this puts on the import path."""
+
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import settings
 
 import nsmo
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 # Property tests draw the same examples on every run, so CI is reproducible; `pytest --hypothesis-profile=explore`
 # draws new ones (and more) to look for bugs.

@@ -52,3 +52,15 @@ def test_testing_md_holds_the_committed_mutation_report():
     report = json.loads((ROOT / "docs" / "mutation.json").read_text())
     assert mutation.write_docs(report) == (ROOT / "docs" / "testing.md").read_text()
     assert report["total"]["score"] >= 0.9
+
+
+def test_readme_python_runs_verbatim():
+    """Every ```python block of the README runs as written, after `import nsmo` alone (no hidden set-up)."""
+    import re
+
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.S)
+    assert blocks
+    for code in blocks:
+        namespace: dict = {}
+        exec(compile(code, "README.md", "exec"), namespace)
+        assert namespace["cycle"].n == namespace["robot"].n == 7

@@ -1,4 +1,5 @@
-"""The package layout is the pipeline: no module imports from a folder after its own, and no import cycles."""
+"""The package layout is the pipeline: no module imports from a folder after its own, no import cycles, no module
+reaching into another object's private attributes, no function longer than 80 lines of code."""
 
 import ast
 from pathlib import Path
@@ -9,7 +10,8 @@ ROOT = Path(__file__).resolve().parent.parent / "nsmo"
 
 # The pipeline, in order; a module may import from its own folder and from folders before it.
 # Top-level helpers (errors, _checks, _numba, _toml, switching) sit below everything; cli.py above.
-ORDER = ["<shared>", "model", "io", "identify", "design", "estimation", "control", "sim", "report", "<cli>"]
+# io and identify sit beside the pipeline, after the model (identify reads logs through io).
+ORDER = ["<shared>", "model", "io", "identify", "design", "estimation", "detect", "control", "sim", "report", "<cli>"]
 
 
 def _folder(module: str) -> str:
@@ -116,3 +118,54 @@ def test_every_subpackage_is_installed():
     folders = {"nsmo." + p.parent.relative_to(ROOT).as_posix().replace("/", ".") for p in ROOT.rglob("__init__.py")
                if p.parent != ROOT}
     assert folders <= listed, f"missing from pyproject's packages: {sorted(folders - listed)}"
+
+
+def _code_lines(fn: ast.AST) -> int:
+    """Lines of a function's body, its docstring left out."""
+    body = fn.body
+    first = body[0]
+    if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+        if len(body) == 1:
+            return 0
+        first = body[1]
+    return fn.end_lineno - first.lineno + 1
+
+
+def _private_reaches(tree: ast.AST) -> list[str]:
+    """``x._name`` on anything but ``self`` or ``cls``."""
+    return [ast.unparse(node) for node in ast.walk(tree)
+            if isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__")
+            and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"))]
+
+
+def test_no_function_is_longer_than_80_lines_of_code():
+    long = []
+    for _, path, _ in _modules():
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and _code_lines(node) > 80:
+                long.append(f"{path.relative_to(ROOT.parent)}:{node.lineno} {node.name} ({_code_lines(node)} lines)")
+    assert not long, "functions over 80 lines of code:\n" + "\n".join(long)
+
+
+def test_no_module_reaches_into_another_objects_private_attributes():
+    """A module's objects keep their privates to themselves; modules such as ``_kernels`` are reached by name and
+    their functions are public."""
+    bad = [f"{path.relative_to(ROOT.parent)}: {hit}" for _, path, _ in _modules()
+           for hit in _private_reaches(ast.parse(path.read_text()))]
+    assert not bad, "private attributes of other objects:\n" + "\n".join(bad)
+
+
+def test_the_rule_scanners_find_what_they_look_for():
+    """A test that cannot fail proves nothing: both scanners flag a made-up offender."""
+    src = 'def f(robot):\n    """doc"""\n' + "    x = 1\n" * 81 + "    return self._ok, robot._q, cls._ok\n"
+    tree = ast.parse(src)
+    assert _code_lines(tree.body[0]) == 82
+    assert _private_reaches(tree) == ["robot._q"]
+
+
+def test_cli_only_wires():
+    """cli.py stays a wiring layer: under 350 lines, and no report text, file format or global print state."""
+    text = (ROOT / "cli.py").read_text()
+    assert len(text.splitlines()) < 350
+    for fragment in ("set_printoptions", "json.dumps", ".write_text(", "savetxt"):
+        assert fragment not in text, fragment

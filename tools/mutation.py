@@ -49,8 +49,10 @@ MODULES = {
     "nsmo/estimation/_kernels.py": ["tests/estimation", "tests/control/test_cycle.py"],
     "nsmo/estimation/momentum.py": ["tests/estimation/test_momentum.py", "tests/report/test_bench.py"],
     "nsmo/control/controller.py": ["tests/control/test_controller.py", "tests/control/test_cycle.py"],
-    "nsmo/control/protection.py": ["tests/control/test_protection.py", "tests/control/test_cycle.py",
-                                   "tests/control/test_thresholds.py", "tests/sim/test_scenario.py"],
+    "nsmo/detect/params.py": ["tests/control/test_protection.py", "tests/detect", "tests/sim/test_scenario.py"],
+    "nsmo/detect/flag.py": ["tests/control/test_protection.py", "tests/detect", "tests/control/test_cycle.py"],
+    "nsmo/detect/_kernels.py": ["tests/detect", "tests/control/test_protection.py"],
+    "nsmo/control/reaction.py": ["tests/control/test_protection.py", "tests/control/test_cycle.py"],
     "nsmo/control/_kernels.py": ["tests/control"],
     "nsmo/control/cycle.py": ["tests/control/test_cycle.py", "tests/control"],
     "nsmo/design/descriptor.py": ["tests/design", "tests/estimation/test_observer.py"],
@@ -59,7 +61,7 @@ MODULES = {
     "nsmo/design/recommended.py": ["tests/design", "tests/estimation/test_observer.py", "tests/control/test_controller.py"],
     "nsmo/design/lmi.py": ["tests/design"],
     "nsmo/design/lipschitz.py": ["tests/design"],
-    "nsmo/switching.py": ["tests/design/test_design.py", "tests/estimation/test_observer.py",
+    "nsmo/switching.py": ["tests/design/test_gains.py", "tests/estimation/test_observer.py",
                           "tests/control/test_controller.py"],
     "nsmo/_numba.py": ["tests/test_shared.py", "tests/estimation/test_observer.py", "tests/control/test_cycle.py"],
 }
@@ -299,7 +301,8 @@ def main(argv=None) -> int:
         # The unchanged code's kernels, compiled once per copy (their paths are part of numba's cache keys).
         env = dict(os.environ, NUMBA_CACHE_DIR=str(pristine), PYTHONPATH=str(work))
         subprocess.run([sys.executable, "-c", "from nsmo.estimation import _kernels as e; from nsmo.control import "
-                        "_kernels as c; import nsmo.sim._kernels; e.warm_up(); c.warm_up()"], cwd=work, env=env, check=True)
+                        "_kernels as c; from nsmo.detect import _kernels as d; import nsmo.sim._kernels; e.warm_up(); "
+                        "c.warm_up(); d.warm_up()"], cwd=work, env=env, check=True)
         copies.append((work, pristine))
     if args.retest:
         args.modules = [m for m in args.modules if any((w / f".cr-{m.replace('/', '-').removesuffix('.py')}.sqlite").exists()

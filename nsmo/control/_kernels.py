@@ -1,7 +1,7 @@
-"""Compiled (numba) inner loops of the controller, the protection and the control cycle.
+"""Compiled (numba) inner loops of the controller, the reaction and the control cycle.
 
 The maths is documented where it is used (:mod:`nsmo.control.controller`,
-:mod:`nsmo.control.protection`, :mod:`nsmo.control.cycle`); these functions only
+:mod:`nsmo.control.reaction`, :mod:`nsmo.control.cycle`); these functions only
 evaluate it, writing into preallocated buffers whose layouts are given below.
 """
 
@@ -85,48 +85,9 @@ def saturate_step(u, lim, V, out):
     return hit
 
 
-# ---------------------------------------------------------------------------- protection
-# Protection: R is (5, n) with rows 0 τ_s, 1 |k_s|, 2 δ, 3 k, 4 the effort limits the bounds rise
-# to during a return. Flags: F rows 0 τ_s (this sample's, for dynamic thresholds), 1 release levels,
-# 2 the band's centre b, 3–4 the states of its lag; C rows 0 τ_0, 1 c_v, 2 c_a, 3 c_u, 4 the ceiling
-# (inf: none), 5 b_0, 6 b_c, 7 b_v, 8 1/v_b, 9 the speed b_v's term stops growing at (inf: none),
-# 10 the factor α = 1 − e^{−dt/T_b} of each of the centre's three first-order lags (1: no lag);
-# I rows 0 samples above τ_s, 1 samples flagged. Label codes: 0 none, 1 ball pushing, 2 rope pulling.
-
-@njit(cache=True)
-def moving_threshold(F, C, v, a, u, keep):
-    """Dynamic thresholds in place: F[0] = min(C[0] + C[1]|v| + C[2]|a| + C[3]|u|, C[4]), the release
-    level F[1] = keep · F[0] (keep = 1 − hysteresis) and the centre F[2]: C[5] + C[6] tanh(v C[8])
-    + C[7] sat(v, C[9]) through three first-order lags in a row, x += C[10] (input − x) each (as τ̂_d
-    lags what it reads: the recommended observer's response is a triple pole)."""
-    for i in range(F.shape[1]):
-        F[0, i] = min(C[0, i] + C[1, i] * abs(v[i]) + C[2, i] * abs(a[i]) + C[3, i] * abs(u[i]), C[4, i])
-        F[1, i] = keep * F[0, i]
-        b = C[5, i] + C[6, i] * np.tanh(v[i] * C[8, i]) + C[7, i] * min(max(v[i], -C[9, i]), C[9, i])
-        F[3, i] = F[3, i] + C[10, i] * (b - F[3, i])
-        F[4, i] = F[4, i] + C[10, i] * (F[3, i] - F[4, i])
-        F[2, i] = F[2, i] + C[10, i] * (F[4, i] - F[2, i])
-
-
-@njit(cache=True)
-def flag_step(tau_hat, F, flags, I, on_steps, hold_steps):
-    """Fig. 5's flag with debounce, hysteresis and hold, in place, on |τ̂_i − b_i| (b = F[2], 0 but for a
-    centred dynamic threshold); returns whether any flag is up."""
-    anyf = False
-    for i in range(tau_hat.shape[0]):
-        mag = abs(tau_hat[i] - F[2, i])
-        I[0, i] = I[0, i] + 1 if mag > F[0, i] else 0
-        if flags[i]:
-            I[1, i] += 1
-            if mag < F[1, i] and I[1, i] >= hold_steps:
-                flags[i] = False
-        else:
-            I[1, i] = 0
-            if I[0, i] > on_steps:
-                flags[i] = True
-        anyf = anyf or flags[i]
-    return anyf
-
+# ---------------------------------------------------------------------------- reaction
+# R is (5, n) with rows 0 τ_s, 1 |k_s|, 2 δ, 3 k, 4 the effort limits the bounds rise to during a return.
+# Label codes: 0 none, 1 ball pushing, 2 rope pulling.
 
 @njit(cache=True)
 def react_step(tau, v, side, flags, q_meas, R, v_zero, delta_t, yielding, out, codes):
@@ -192,9 +153,6 @@ def warm_up() -> None:
     fl_ro.flags.writeable = False
     for v in (z, ro):
         smc_step(z, z, z, v, v, z, np.zeros((6 * n, 2 * n)), np.zeros((9, 2 * n)), 1, np.ones(2))
-        flag_step(v, np.ones((5, n)), fl.copy(), np.zeros((2, n), dtype=np.int64), 0, 0)
-        moving_threshold(np.ones((5, n)), np.ones((11, n)), v, z, z, 0.8)
-        moving_threshold(np.ones((5, n)), np.ones((11, n)), v, v, v, 0.8)
         react_step(v, v, z, fl, z, np.ones((5, n)), 0.0, 0.0, True, np.zeros((3, n)), np.zeros(n, dtype=np.int8))
     for flags in (fl, fl_ro):
         bound_step(z, ro, flags, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())

@@ -92,6 +92,12 @@ class SlidingModeController:
         for rows in (idx, n + idx):
             V[0, rows] -= V[8, rows]
 
+    def saturate(self, u: np.ndarray, limit: np.ndarray, out: np.ndarray) -> bool:
+        """``out`` = u clipped to ±limit (the effort limits); where a joint saturates, the last :meth:`advance`'s
+        increment of the eq. (24) integral is taken back there (anti-windup by conditional integration, as
+        :meth:`unwind`). Returns whether any joint saturated."""
+        return _kernels.saturate_step(u, limit, self._V, out)
+
     @property
     def s(self) -> np.ndarray:
         """The switching function ŝ of eq. (24) at the last update (a read-only view)."""
@@ -122,10 +128,11 @@ class SlidingModeController:
             for val, size, name in ((x_d, 2 * n, "x_d"), (xdot_d, 2 * n, "xdot_d"), (q_measured, n, "q_measured"),
                                     (estimate.q, n, "estimate.q"), (estimate.v, n, "estimate.v")):
                 as_vector(val, size, name)                          # raises with the index
-        return self._update(xd[:n], xd[n:], xdd[n:], qh, vh, y, estimate.tau_d)
+        return self.advance(xd[:n], xd[n:], xdd[n:], qh, vh, y, estimate.tau_d)
 
-    def _update(self, qd, vd, ad, qh, vh, y, tau_d) -> np.ndarray:
-        """The law on float vectors of the right size, already checked finite."""
+    def advance(self, qd, vd, ad, qh, vh, y, tau_d) -> np.ndarray:
+        """The law of :meth:`update`, unchecked: on float64 vectors of the robot's size, already checked finite (the
+        1 kHz loop's entry)."""
         # ς = x_d − x̂ (eq. 23), ŝ (eq. 24), a = B⁺Û_κ (eqs. 29–30) and F(q̂̇), in one compiled step.
         _kernels.smc_step(qd, vd, ad, qh, vh, y, self._P, self._V, self._kind, self._C)
         u = pin.rnea(self._model, self._data, qh, vh, self._a) + self._fric   # eq. (28)

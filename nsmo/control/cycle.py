@@ -7,7 +7,7 @@ Per sample k, with the encoder reading :math:`y_k` and the nominal reference
    :math:`u_{k-1}` it commanded one period before, giving :math:`\hat q, \dot{\hat q}, \hat\tau_d`;
 2. updates the strong-disturbance flags (Fig. 5) and, when one is up, replaces the
    reference (Strategy 2, eqs. 37–39) or keeps it (Strategy 1), then blends back
-   (:class:`nsmo.control.protection.Protection`);
+   (:class:`nsmo.control.reaction.Protection`);
 3. computes the sliding mode torque (eqs. 24–30) on that reference;
 4. bounds it (eqs. 35–36; centred on :math:`G(\hat q)` on arms that carry their weight);
 5. saturates it at the drives' effort limits (the URDF's ``<limit effort>``, or ``torque_limit``),
@@ -27,13 +27,14 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .._checks import as_vector, positive_scalar
+from .._checks import as_vector, per_joint, positive_scalar
 from ..design import ControllerGains, ObserverGains
 from ..errors import DesignError, InputError
 from ..estimation import Estimate, SlidingModeObserver
 from . import _kernels
 from .controller import SlidingModeController
-from .protection import Protection, ProtectionOutput, ProtectionParams
+from ..detect import ProtectionParams
+from .reaction import Protection, ProtectionOutput
 
 __all__ = ["ControlCycle"]
 
@@ -69,7 +70,7 @@ class ControlCycle:
         robot: The :class:`nsmo.Robot`.
         observer_gains: :class:`~nsmo.design.ObserverGains` (e.g. ``nsmo.design_observer(robot, dt)``).
         controller_gains: :class:`~nsmo.design.ControllerGains` (e.g. ``nsmo.design_controller(robot, og)``).
-        protection: :class:`~nsmo.control.protection.ProtectionParams`; ``None`` for the defaults
+        protection: :class:`~nsmo.control.reaction.ProtectionParams`; ``None`` for the defaults
             with ``strategy=0`` (flags computed, no reaction).
         dt: Control period, s.
         torque_limit: Largest |torque| per joint (a number or n), default the URDF's effort limits
@@ -89,7 +90,7 @@ class ControlCycle:
             innovation gate for several samples in a row (a sensor fault, not a collision: the
             flags and the torque never see it); ``observer.rejected`` counts rejected readings.
         estimate: The observer's :class:`~nsmo.Estimate` (read-only views).
-        reference: The :class:`~nsmo.control.protection.ProtectionOutput` tracked at the last step.
+        reference: The :class:`~nsmo.control.reaction.ProtectionOutput` tracked at the last step.
     """
 
     def __init__(self, robot, observer_gains: ObserverGains, controller_gains: ControllerGains,
@@ -107,11 +108,8 @@ class ControlCycle:
         self.u = np.zeros(n)
         self.u_ctrl = np.zeros(n)
         self.saturated = False
-        try:
-            lim = robot.tau_max if torque_limit is None else np.broadcast_to(np.asarray(torque_limit, dtype=float), (n,))
-        except (TypeError, ValueError):            # not numbers, or neither one nor n of them
-            lim = np.full(1, np.nan)
-        if lim.shape != (n,) or np.isnan(lim).any() or np.any(lim <= 0):
+        lim = robot.tau_max if torque_limit is None else per_joint(torque_limit, n)
+        if lim is None or np.isnan(lim).any() or np.any(lim <= 0):
             raise InputError("torque_limit", f"expected a positive limit or {n} of them (N m), got {torque_limit!r}")
         self.torque_limit = np.array(lim, dtype=float)
         self.estimate: Estimate = self.observer.estimate
@@ -124,7 +122,7 @@ class ControlCycle:
 
     def reset(self) -> None:
         """Forget the past: the next step restarts the observer at its reading, with u_{k−1} = 0."""
-        self.observer._started = False
+        self.observer.clear()
         self.controller.reset()
         self.protection.reset()
         self.u = np.zeros(self.n)
@@ -136,7 +134,7 @@ class ControlCycle:
             y: Measured joint positions (encoders), rad.
             q_d, v_d, a_d: The nominal reference and its first two derivatives at this sample.
             phi_p: Obstacle side per joint if known, or a callable returning it (evaluated only
-                while a flag is up); see :meth:`nsmo.control.protection.Protection.reference`.
+                while a flag is up); see :meth:`nsmo.control.reaction.Protection.reference`.
             u_applied: The torque the drives actually applied over the last period, if it
                 differs from what this cycle commanded (a drive that saturates at its effort
                 limit, a torque measured at the joint). The observer's model needs the torque
@@ -158,21 +156,21 @@ class ControlCycle:
         if u_applied is not None:
             u_applied = as_vector(u_applied, self.n, "u_applied")
         obs, prot = self.observer, self.protection
-        if obs._started:
-            obs._advance(y, self.u if u_applied is None else u_applied)
+        if obs.initialized:
+            obs.advance(y, self.u if u_applied is None else u_applied)
             y = obs.reading                    # a glitching reading is replaced by the observer's prediction
         else:
             obs.reset(y)
         est = self.estimate
-        ref = prot.reference(0.0, q_d, v_d, a_d, y, est, phi_p, self.u)   # (the reaction does not use the time)
+        ref = prot.reference(q_d, v_d, a_d, y, est, phi_p, self.u)
         if prot.released:
             self.controller.reset()            # no integral wind-up carried out of the reaction
-        u_ctrl = self.controller._update(ref.q_d, ref.v_d, ref.a_d, est.q, est.v, y, est.tau_d)
+        u_ctrl = self.controller.advance(ref.q_d, ref.v_d, ref.a_d, est.q, est.v, y, est.tau_d)
         bias = None
         if self._gravity is not None and prot.bounding:
             bias = pin.computeGeneralizedGravity(*self._gravity, est.q)
         u = prot.limit(u_ctrl, est, ref.flags, bias)
         self.u = np.empty(self.n)
-        self.saturated = _kernels.saturate_step(u, self.torque_limit, self.controller._V, self.u)
+        self.saturated = self.controller.saturate(u, self.torque_limit, self.u)
         self.u_ctrl, self.reference = u_ctrl, ref
         return self.u

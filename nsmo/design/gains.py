@@ -8,12 +8,12 @@ values, read as docs/reproduction.md explains.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 
-from ..errors import DesignError, InputError
+from ..errors import ConfigError, DesignError, InputError
 from ..switching import switching_code
 from .descriptor import descriptor_form, state_space
 
@@ -63,6 +63,19 @@ class _GainRecord:
     def from_dict(cls, data: dict, source: str | None = None):
         """Gains from :meth:`to_dict`'s output (e.g. a run folder's ``gains.json``)."""
         return _from_dict(cls, data, source or cls.__name__)
+
+    @classmethod
+    def from_json(cls, path, key: str | None = None):
+        """Gains from a JSON file: :meth:`to_dict`'s output, or the table ``key`` of it where it has one (a run
+        folder's ``gains.json`` holds ``observer`` and ``controller``). Raises ConfigError naming the file."""
+        import json
+        from pathlib import Path
+
+        try:
+            doc = json.loads(Path(path).read_text())
+        except (OSError, ValueError) as exc:
+            raise ConfigError(str(path), "<file>", str(path), f"readable JSON gains ({exc})") from None
+        return cls.from_dict(doc.get(key, doc) if key is not None and isinstance(doc, dict) else doc, str(path))
 
 
 # The paper's Section IV numbers (n = 2). See docs/reproduction.md for what is inconsistent.
@@ -130,11 +143,6 @@ class ObserverGains(_GainRecord):
         if not isinstance(self.substeps, (int, np.integer)) or self.substeps < 1:
             raise InputError("gains.substeps", f"expected an integer >= 1, got {self.substeps!r}")
         return self
-
-    def with_switching(self, switching: str, boundary_layer: float | None = None) -> "ObserverGains":
-        """A copy with another switching function (and boundary layer)."""
-        bl = self.boundary_layer if boundary_layer is None else boundary_layer
-        return replace(self, switching=switching, boundary_layer=bl, name=f"{self.name}/{switching}")
 
     @classmethod
     def paper(cls, n: int = 2, *, as_printed: bool = False, switching: str = "sign",

@@ -63,7 +63,7 @@ def lipschitz_constant(robot, *, v_max=None, u_max=None, q_min=None, q_max=None,
         else:
             v = rng.uniform(-vmax, vmax)
             u = rng.uniform(-umax, umax)
-        tau = u - robot._friction(v)
+        tau = u - robot.friction_torque(v)
         pin.computeABADerivatives(robot.model, data, q, v, tau)
         Minv = np.triu(data.Minv) + np.triu(data.Minv, 1).T
         dF = robot.viscous + robot.coulomb / robot.coulomb_velocity * (1.0 - np.tanh(v / robot.coulomb_velocity) ** 2)

@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .._checks import as_vector, fast_vector, positive_scalar
+from .._checks import as_vector, fast_vector, per_joint, positive_scalar
 from .._numba import all_finite
 from ..errors import InputError
 from . import _kernels
@@ -52,9 +52,8 @@ class MomentumObserver:
         n = robot.n
         self.robot, self.n = robot, n
         self.dt = positive_scalar(dt, "dt")
-        K = np.asarray(gain, dtype=float)
-        K = np.full(n, float(K)) if K.ndim == 0 else K
-        if K.shape != (n,) or not np.isfinite(K).all() or np.any(K <= 0):
+        K = per_joint(gain, n)
+        if K is None or not np.isfinite(K).all() or np.any(K <= 0):
             raise InputError("gain", f"expected a positive gain or {n} of them (1/s), got {gain!r}")
         self.gain = K
         Tf = 1.0 / (4.0 * K.max()) if filter_time_constant is None else positive_scalar(
@@ -101,8 +100,20 @@ class MomentumObserver:
             est = self.reset(y)
             if vm is not None:
                 V[1] = vm
-                V[3] = self.robot._mass_matrix(V[0], self._data) @ vm       # p(0)
+                V[3] = self.robot.mass_matrix(V[0], self._data) @ vm       # p(0)
             return est
+        self.advance(y, u, vm)
+        return self._estimate()
+
+    def clear(self) -> None:
+        """Forget the estimate: the next :meth:`update` starts again at its reading."""
+        self._started = False
+
+    def advance(self, y: np.ndarray, u: np.ndarray, vm: np.ndarray | None = None) -> None:
+        """One sample, as :meth:`update` but unchecked and without a copy (float64 vectors of the robot's size;
+        a non-finite entry still raises InputError); the observer must be started. The estimate is in the
+        observer's buffers (:meth:`update` returns it as a copy)."""
+        n, V = self.n, self._V
         if vm is None:
             if not _kernels.momentum_velocity(V, y, u, self._C):
                 as_vector(y, n, "q"), as_vector(u, n, "u_prev")            # raises with the index
@@ -115,7 +126,6 @@ class MomentumObserver:
         G = pin.computeGeneralizedGravity(m, d, y)
         M = pin.crba(m, d, y)
         _kernels.momentum_residual(V, u, Cm, G, M, self._L, self._C)
-        return self._estimate()
 
     def _estimate(self) -> Estimate:
         V = self._V

@@ -53,7 +53,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg as sla
 
-from .._checks import as_vector, fast_vector, positive_scalar
+from .._checks import as_vector, fast_vector, per_joint, positive_scalar
 from ..design import ObserverGains, check_observer, descriptor_form
 from ..errors import InputError, NsmoError
 from ..switching import switching_code
@@ -100,18 +100,9 @@ def discretize_foh(Ae: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray,
     return E[:nx, :nx], E[:nx, nx:nx + m], E[:nx, nx + m:]
 
 
-def _per_joint(value, n: int) -> np.ndarray | None:
-    """One number for every joint, or n numbers, as a float vector; ``None`` if it is neither."""
-    try:
-        g = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        return None
-    return np.full(n, float(g)) if g.ndim == 0 else g.copy() if g.shape == (n,) else None
-
-
 def _guard(value, n: int, name: str) -> np.ndarray:
     """A divergence guard: one positive number (or ∞: no guard) per joint."""
-    g = _per_joint(value, n)
+    g = per_joint(value, n)
     if g is None or np.isnan(g).any() or np.any(g <= 0):
         raise InputError(name, f"expected a positive guard (a number, inf for none, or {n} of them), got {value!r}")
     return g
@@ -188,7 +179,7 @@ class SlidingModeObserver:
         if gate is False:
             self._G = np.full(n, np.inf)
         else:
-            G = 2.0 * vlim * self.dt + 0.005 if gate is None else _per_joint(gate, n)
+            G = 2.0 * vlim * self.dt + 0.005 if gate is None else per_joint(gate, n)
             if G is None or not np.all(G > 0):
                 raise InputError("gate", f"expected a positive innovation gate or {n} of them (rad or m), got {gate!r}")
             self._G = np.array(G, dtype=float)
@@ -218,6 +209,11 @@ class SlidingModeObserver:
     def u_guard(self) -> np.ndarray:
         """The torque guard per joint: u is clipped to ±u_guard where it enters g (module docstring)."""
         return self._V[1].copy()
+
+    @property
+    def rejecting(self) -> np.ndarray:
+        """Per joint: whether the last reading was rejected by the innovation gate (predicted through)."""
+        return self._run > 0
 
     @property
     def sensor_fault(self) -> np.ndarray:
@@ -272,12 +268,18 @@ class SlidingModeObserver:
         u = fast_vector(u_prev, n, "u_prev")
         if not self._started:
             return self.reset(y)
-        self._advance(y, u)
+        self.advance(y, u)
         return self._copy_estimate()
 
-    def _advance(self, y: np.ndarray, u: np.ndarray) -> None:
-        """One sample on float vectors of the right size (checked by the caller); the result is in
-        :attr:`_estimate_view`. Raises InputError, state unchanged, if y or u is not finite."""
+    def clear(self) -> None:
+        """Forget the estimate: the next :meth:`update` starts again at its reading (as the first one does)."""
+        self._started = False
+
+    def advance(self, y: np.ndarray, u: np.ndarray) -> None:
+        """One sample, as :meth:`update` but unchecked and without a copy: for the 1 kHz loop, which has checked
+        ``y`` and ``u`` already (float64 vectors of the robot's size; a non-finite entry still raises InputError with
+        the state unchanged). The observer must be started (:attr:`initialized`); the result is in :attr:`estimate`
+        (views that the next sample overwrites)."""
         V, X, W, H, C, g_in = self._V, self._X, self._W, self._H, self._C, self._tau
         yg = self._ygate
         bad = _kernels.gate_reading(y, u, X, self._G, self.dt, yg, self._run, self._Y, self._relock)

@@ -8,7 +8,7 @@
 """
 
 from .data import Samples, samples_from_log
-from .fit import METHODS, Identification, identify, stack_samples
+from .fit import METHODS, Identification, identify, identify_arm, identify_payload, stack_samples
 from .regressor import (
            BaseParameters,
            base_parameters,
@@ -18,5 +18,6 @@ from .regressor import (
            standard_parameters,
 )
 
-__all__ = ["METHODS", "BaseParameters", "Identification", "Samples", "base_parameters", "identify", "parameter_names",
+__all__ = ["METHODS", "BaseParameters", "Identification", "Samples", "base_parameters", "identify", "identify_arm",
+           "identify_payload", "parameter_names",
            "pseudo_inertia", "regressor", "samples_from_log", "stack_samples", "standard_parameters"]

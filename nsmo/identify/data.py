@@ -13,8 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
 
+from .._signal import default_cutoff, lowpass
 from ..errors import LogError
 
 __all__ = ["Samples", "samples_from_log"]
@@ -50,19 +50,18 @@ def samples_from_log(log, *, cutoff: float | None = None, order: int = 4, decima
         LogError: A cutoff at or above the Nyquist rate, or a log too short for the filter.
     """
     fs = log.rate
-    fc = min(20.0, fs / 10.0) if cutoff is None else float(cutoff)
+    fc = default_cutoff(fs) if cutoff is None else float(cutoff)
     if not 0 < fc < fs / 2:
         raise LogError(log.source, f"cutoff {fc:g} Hz: expected a frequency in (0, {fs / 2:g}) Hz (half the rate)")
-    b, a = signal.butter(order, fc / (fs / 2))
     trim = int(np.ceil(3.0 * fs / fc))                      # a few time constants of the filter at each end
     if len(log) <= 2 * trim + 3 * (order + 1):
         raise LogError(log.source, f"{len(log)} samples at {fs:g} Hz: too short to filter at {fc:g} Hz "
                                    f"(needs more than {2 * trim + 3 * (order + 1)})")
     dt = log.period
-    q = signal.filtfilt(b, a, log.q, axis=0)
-    v = signal.filtfilt(b, a, log.v, axis=0) if log.v is not None else np.gradient(q, dt, axis=0)
+    q = lowpass(log.q, fs, fc, order)
+    v = lowpass(log.v, fs, fc, order) if log.v is not None else np.gradient(q, dt, axis=0)
     acc = np.gradient(v, dt, axis=0)
-    tau = signal.filtfilt(b, a, log.tau, axis=0)
+    tau = lowpass(log.tau, fs, fc, order)
     k = max(1, int(fs // (10 * fc))) if decimate is None else int(decimate)
     sel = slice(trim, len(log) - trim, k)
     return Samples(q[sel], v[sel], acc[sel], tau[sel], log.t[sel], log.source, fc, k)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._files import atomic_write
 from ..errors import IdentificationError, InputError
 from .regressor import base_parameters, stack
 
@@ -191,7 +192,5 @@ def write_trajectory(traj: FourierTrajectory, joint_names, path, rate: float = 1
     t = np.arange(int(round(traj.period * rate)) + 1) / rate
     q, v, a = traj.sample(t)
     header = ["t"] + [f"{k}.{j}" for k in ("q", "v", "a") for j in joint_names]
-    tmp = path.with_name(path.name + ".tmp")
-    np.savetxt(tmp, np.column_stack([t, q, v, a]), delimiter=",", header=",".join(header), comments="", fmt="%.17g")
-    tmp.replace(path)
-    return path
+    return atomic_write(path, lambda tmp: np.savetxt(tmp, np.column_stack([t, q, v, a]), delimiter=",",
+                                                     header=",".join(header), comments="", fmt="%.17g"))

@@ -26,7 +26,7 @@ __all__ = ["write_model"]
 def _sidecar(robot, ident) -> dict:
     n = robot.n
     doc = {"name": robot.name, "gravity": robot.gravity_vector.tolist(), "end_effector": robot.end_effector}
-    if robot._locked is not None:
+    if robot.locked is not None:
         doc["joints"] = list(robot.joint_names)
     doc["coulomb_velocity"] = robot.coulomb_velocity
     if np.isfinite(robot.drive_gain).all():
@@ -78,7 +78,7 @@ def write_model(robot, ident, out_dir: str | Path, name: str) -> tuple[Path, Pat
                 el.remove(el.find("inertial"))
             el.insert(0, _inertial(ident.pi[10 * jb:10 * jb + 10]))
     for mesh in root.iter("mesh"):
-        path = resolve_mesh_path(mesh.get("filename", ""), robot.source.parent, robot._package_dirs)
+        path = resolve_mesh_path(mesh.get("filename", ""), robot.source.parent, robot.package_dirs)
         if path is not None:
             mesh.set("filename", str(Path(path).resolve()))
     urdf = out / f"{name}.urdf"

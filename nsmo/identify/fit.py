@@ -39,7 +39,7 @@ from .regressor import (
     standard_parameters,
 )
 
-__all__ = ["METHODS", "Identification", "identify", "stack_samples"]
+__all__ = ["METHODS", "Identification", "identify", "identify_arm", "identify_payload", "stack_samples"]
 
 METHODS = ("ols", "wls", "consistent")
 _MIN_MASS = 1e-6
@@ -169,40 +169,60 @@ def identify(robot, samples, *, method: str = "consistent", payload: str | None 
     if method not in METHODS:
         raise InputError("method", f"expected one of {METHODS}, got {method!r}")
     samples = list(samples) if isinstance(samples, (list, tuple)) else [samples]
+    if payload is not None:
+        return identify_payload(robot, samples, payload, method=method)
+    return identify_arm(robot, samples, method=method, regularization=regularization)
+
+
+def identify_payload(robot, samples, frame: str, *, method: str = "consistent") -> Identification:
+    """A load rigidly attached to ``frame`` (its 10 inertial parameters), the arm's own parameters known: the torque
+    the arm's model leaves unexplained, fitted on the frame's parameters (OLS, WLS, or WLS then the SDP that keeps
+    its pseudo-inertia ⪰ 0, Wensing et al. 2017). The mass, centre of mass and inertia about it come from
+    ``pin.Inertia.FromDynamicParameters``."""
     n = robot.n
     Y, tau = stack_samples(robot, samples)
     pi0 = standard_parameters(robot)
     nominal_res = (tau - Y @ pi0).reshape(-1, n)
     notes = []
-    if payload is not None:
-        j, T = _payload_map(robot, payload)
-        cols = slice(10 * (j - 1), 10 * j)
-        A = Y[:, cols] @ T                                       # frame parameters → torque
-        b = tau - Y @ pi0
-        names = tuple(f"{payload}.{p}" for p in INERTIAL)
-        x, std, cond = _lstsq(A, b, names, "payload parameters")
-        if method != "ols":
-            w = _weights(A, b, x, n)
-            x, std, cond = _lstsq(A * w[:, None], b * w, names, "payload parameters")
-        if method == "consistent":
-            _, R = np.linalg.qr(np.column_stack([A * w[:, None], b * w]))
-            x, status = _sdp(R[:10, :10], R[:10, 10], x, np.arange(10), [list(range(10))], [], 0.0)
-            notes.append(f"SDP status {status}")
-        mass = float(x[0])
-        com = x[1:4] / mass if mass > 0 else np.full(3, np.nan)
-        I_o = np.array([[x[4], x[5], x[7]], [x[5], x[6], x[8]], [x[7], x[8], x[9]]])   # about the frame's origin
-        I_c = I_o - mass * (com @ com * np.eye(3) - np.outer(com, com)) if mass > 0 else I_o
-        spec = {"frame": payload, "mass": mass, "com": com.tolist(), "inertia": I_c.tolist()}
-        eig = [float(np.linalg.eigvalsh(pseudo_inertia(x)).min())]
-        ident = None
-        try:
-            ident = robot.modified(payload=spec)
-        except (NsmoError, ValueError, RuntimeError) as exc:  # a non-physical OLS payload (negative mass, ...)
-            notes.append(f"the identified payload is not physical ({exc}); use --method consistent")
-        res = (b - A @ x).reshape(-1, n)
-        return Identification(method, names, x, np.zeros(10), None, x, std, cond, _rms(nominal_res), _rms(res),
-                              ident, spec, eig, notes)
+    j, T = _payload_map(robot, frame)
+    A = Y[:, slice(10 * (j - 1), 10 * j)] @ T                     # frame parameters → torque
+    b = tau - Y @ pi0
+    names = tuple(f"{frame}.{p}" for p in INERTIAL)
+    x, std, cond = _lstsq(A, b, names, "payload parameters")
+    if method != "ols":
+        w = _weights(A, b, x, n)
+        x, std, cond = _lstsq(A * w[:, None], b * w, names, "payload parameters")
+    if method == "consistent":
+        _, R = np.linalg.qr(np.column_stack([A * w[:, None], b * w]))
+        x, status = _sdp(R[:10, :10], R[:10, 10], x, np.arange(10), [list(range(10))], [], 0.0)
+        notes.append(f"SDP status {status}")
+    mass = float(x[0])
+    if mass > 0:
+        inertia = pin.Inertia.FromDynamicParameters(np.asarray(x, dtype=float))
+        com, I_c = np.array(inertia.lever), np.array(inertia.inertia)
+    else:
+        com = np.full(3, np.nan)
+        I_c = np.array([[x[4], x[5], x[7]], [x[5], x[6], x[8]], [x[7], x[8], x[9]]])   # about the frame's origin
+    spec = {"frame": frame, "mass": mass, "com": com.tolist(), "inertia": I_c.tolist()}
+    ident = None
+    try:
+        ident = robot.modified(payload=spec)
+    except (NsmoError, ValueError, RuntimeError) as exc:  # a non-physical OLS payload (negative mass, ...)
+        notes.append(f"the identified payload is not physical ({exc}); use --method consistent")
+    res = (b - A @ x).reshape(-1, n)
+    return Identification(method, names, x, np.zeros(10), None, x, std, cond, _rms(nominal_res), _rms(res),
+                          ident, spec, [float(np.linalg.eigvalsh(pseudo_inertia(x)).min())], notes)
 
+
+def identify_arm(robot, samples, *, method: str = "consistent", regularization: float = 1e-4) -> Identification:
+    """The arm's rigid-body parameters, rotor inertia, friction and torque offsets on the base parameters (OLS, WLS,
+    or the physically consistent SDP of Wensing et al. 2017 with a pull of weight ``regularization`` towards the
+    URDF)."""
+    n = robot.n
+    Y, tau = stack_samples(robot, samples)
+    pi0 = standard_parameters(robot)
+    nominal_res = (tau - Y @ pi0).reshape(-1, n)
+    notes = []
     base = base_parameters(robot)
     unident = set(base.unidentifiable)
     Yb = Y[:, base.independent]

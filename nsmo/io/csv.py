@@ -21,6 +21,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .._files import atomic_write
 from .._toml import load_toml
 from ..errors import ConfigError, LogError
 from .log import SIGNALS, JointLog
@@ -190,7 +191,5 @@ def write_csv(log: JointLog, path: str | Path) -> Path:
     sig = log.signals()
     header = ["t"] + [f"{k}.{j}" for k in sig for j in log.joint_names]
     table = np.column_stack([log.t] + list(sig.values()))
-    tmp = path.with_name(path.name + ".tmp")
-    np.savetxt(tmp, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
-    tmp.replace(path)
-    return path
+    return atomic_write(path, lambda tmp: np.savetxt(tmp, table, delimiter=",", header=",".join(header), comments="",
+                                                     fmt="%.17g"))

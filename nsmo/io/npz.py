@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._files import atomic_write
 from ..errors import LogError
 from .log import SIGNALS, JointLog
 
@@ -57,7 +58,5 @@ def read_npz(path: str | Path, *, run: str = "protected") -> JointLog:
 def write_npz(log: JointLog, path: str | Path) -> Path:
     """Write ``log`` as a joint-log NPZ (compressed)."""
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez_compressed(tmp, t=log.t, joint_names=np.array(log.joint_names), **log.signals())
-    tmp.replace(path)
-    return path
+    return atomic_write(path, lambda tmp: np.savez_compressed(tmp, t=log.t, joint_names=np.array(log.joint_names),
+                                                              **log.signals()), suffix=".npz")

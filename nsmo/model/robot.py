@@ -45,7 +45,7 @@ from .sidecar import (
     read_sidecar,
     unit_sign,
 )
-from .urdf import _ParsedUrdf, parse_urdf, resolve_mesh_path
+from .urdf import LockedJoints, ParsedUrdf, parse_urdf, resolve_mesh_path, visual_geometry
 
 __all__ = ["Robot"]
 
@@ -80,6 +80,10 @@ class Robot:
         gravity_vector: Gravity in the world frame (3,).
         end_effector: Name of the end-effector frame.
         source: The URDF path the robot came from (``None`` if built from a model).
+        urdf: The URDF as parsed once at load (:class:`~nsmo.model.urdf.ParsedUrdf`: its text, joints and
+            meshes), ``None`` if built from a model; :meth:`visual_model` builds the geometry from it.
+        package_dirs: Folders where ``package://`` mesh URIs are resolved.
+        locked: The joints locked out of the full URDF model (:class:`~nsmo.model.urdf.LockedJoints`), or ``None``.
     """
 
     def __init__(
@@ -98,9 +102,9 @@ class Robot:
         gravity: Sequence[float] | None = None,
         end_effector: str | None = None,
         source: Path | str | None = None,
-        _urdf: _ParsedUrdf | None = None,
-        _package_dirs: Sequence[Path] = (),
-        _locked: tuple[tuple[int, ...], np.ndarray] | None = None,
+        urdf: ParsedUrdf | None = None,
+        package_dirs: Sequence[Path] = (),
+        locked: LockedJoints | None = None,
     ):
         if model.nq != model.nv:
             raise UrdfError(source or model.name, f"model has nq={model.nq} != nv={model.nv}; only 1-DoF joints are supported")
@@ -165,9 +169,10 @@ class Robot:
         self.data = model.createData()
         self._lower = np.tril_indices(self.n, -1)
         self._check_mass_matrix(origin)
-        self._urdf = _urdf
-        self._package_dirs = tuple(Path(p) for p in _package_dirs)
-        self._locked = _locked
+        self.urdf = urdf
+        self.package_dirs = tuple(Path(p) for p in package_dirs)
+        self.locked = locked
+        self._visual = None
 
     def _check_mass_matrix(self, origin) -> None:
         """Refuse a model whose M(q) is singular (a joint that moves no mass and has no rotor inertia)."""
@@ -181,6 +186,18 @@ class Robot:
                 raise UrdfError(origin, f"the mass matrix is singular (smallest eigenvalue {eig[0]:.3g}): joint "
                                         f"'{self.joint_names[j]}' moves no mass (does link '{self.link_names[j]}' and "
                                         "what it carries have an <inertial>?); give it one, or an armature")
+
+    def visual_model(self):
+        """The Pinocchio model and visual ``GeometryModel`` of the URDF as loaded (locked joints reduced the same
+        way, by ``pin.buildReducedModel`` on both), or ``None`` for a robot built from a model. Built from the URDF
+        text parsed at load (the file is not read again), once: later calls return the same pair. Meshes that cannot
+        be found are left out, with one warning saying how many."""
+        if self.urdf is None:
+            return None
+        if self._visual is None:
+            self._visual = visual_geometry(self.urdf, self.source.parent if self.source else None, self.package_dirs,
+                                           self.locked, self.name)
+        return self._visual
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -234,116 +251,31 @@ class Robot:
         """
         path = Path(path)
         parsed = parse_urdf(path)
-        side: dict[str, Any] = {}
-        side_src: Any = "argument"
-        if sidecar is True:
-            candidate = path.with_suffix(".toml")
-            if candidate.is_file():
-                side, side_src = read_sidecar(candidate), candidate
-        elif sidecar:
-            side, side_src = read_sidecar(Path(sidecar)), Path(sidecar)
-        params = dict(side)
         given = dict(joints=joints, locked=locked, armature=armature, viscous=viscous, coulomb=coulomb,
-                     coulomb_velocity=coulomb_velocity, drive_gain=drive_gain, torque_sign=torque_sign, payload=payload, gravity=gravity, end_effector=end_effector, name=name)
-        sources = {k: side_src for k in side}
-        for key, val in given.items():
-            if val is not None:
-                params[key], sources[key] = val, "argument"
-
+                     coulomb_velocity=coulomb_velocity, drive_gain=drive_gain, torque_sign=torque_sign,
+                     payload=payload, gravity=gravity, end_effector=end_effector, name=name)
+        params, sources, side_src = _merge_sidecar(path, sidecar, given)
         pkg_dirs = [Path(p) for p in package_dirs]
-        missing = [m for m in parsed.meshes if resolve_mesh_path(m, path.parent, pkg_dirs) is None]
-        if missing and str(path) not in _WARNED_MESHES:          # once per URDF, not at every load
-            _WARNED_MESHES.add(str(path))
-            warnings.warn(
-                f"{path}: {len(missing)} mesh file(s) not found (dynamics are unaffected; "
-                f"visualization will draw primitives), e.g. {missing[0]}",
-                MissingMeshWarning,
-                stacklevel=2,
-            )
+        _warn_missing_meshes(path, parsed, pkg_dirs)
+        model, locked_info = _reduced_model(path, parsed, params, sources, side_src)
         try:
-            full = pin.buildModelFromXML(parsed.xml)
-        except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with its own text
-            raise UrdfError(path, f"Pinocchio cannot build a model: {exc}") from None
-        movable = list(full.names[1:])
-        if full.nq != full.nv:
-            raise UrdfError(path, "contains joints with more than one degree of freedom")
-        keep = params.get("joints")
-        lock_pos = params.get("locked") or {}
-        if keep is not None:
-            if not isinstance(keep, (list, tuple)) or not all(isinstance(k, str) for k in keep) or not keep:
-                raise ConfigError(sources.get("joints"), "joints", keep, "a non-empty list of joint names")
-            for k in keep:
-                if k not in movable:
-                    raise UnknownNameError("joint", f"{k}' in '{sources.get('joints')}' key 'joints", movable)
-        if not isinstance(lock_pos, Mapping):
-            raise ConfigError(sources.get("locked"), "locked", lock_pos, "a {joint = position} table")
-        for k, val in lock_pos.items():
-            if k not in movable:
-                raise UnknownNameError("joint", f"{k}' in '{sources.get('locked')}' key 'locked", movable)
-            if keep is not None and k in keep:
-                raise ConfigError(sources.get("locked"), f"locked.{k}", val, "a joint that is not also in 'joints'")
-            if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
-                raise ConfigError(sources.get("locked"), f"locked.{k}", val, "a finite number")
-        to_lock = [nm for nm in movable if (keep is not None and nm not in keep) or nm in lock_pos]
-        locked_info = None
-        model = full
-        if to_lock:
-            q_ref = pin.neutral(full)
-            for nm in to_lock:
-                jid = full.getJointId(nm)
-                iq = full.joints[jid].idx_q
-                lo, hi = full.lowerPositionLimit[iq], full.upperPositionLimit[iq]
-                q_ref[iq] = float(np.clip(lock_pos.get(nm, 0.0), lo, hi)) if lo <= hi else lock_pos.get(nm, 0.0)
-            ids = tuple(full.getJointId(nm) for nm in to_lock)
-            if len(ids) == len(movable):
-                raise ConfigError(sources.get("joints", side_src), "joints", keep, "at least one joint left actuated")
-            model = pin.buildReducedModel(full, list(ids), q_ref)
-            locked_info = (ids, q_ref)
-        types = [parsed.joints[nm].type if nm in parsed.joints else "revolute" for nm in model.names[1:]]
-        # URDF <dynamics> values, read by us (Pinocchio's copies are not kept through reduction).
-        names = list(model.names[1:])
-        kept_mimic = [nm for nm in names if nm in (parsed.mimic or {})]
-        if kept_mimic:
-            raise UrdfError(path, f"joint(s) {kept_mimic} follow another joint (<mimic> of "
-                                  f"{[parsed.mimic[nm] for nm in kept_mimic]}); nsmo models independent joints: keep "
-                                  "them out of the actuated ones (sidecar 'joints' = the others; they are locked)")
-        model.damping[:] = [parsed.joints[nm].damping if nm in parsed.joints else 0.0 for nm in names]
-        model.friction[:] = [parsed.joints[nm].friction if nm in parsed.joints else 0.0 for nm in names]
-
-        def src(key):
-            return sources.get(key, "argument")
-
-        robot = cls.__new__(cls)
-        try:
-            cls.__init__(
-                robot,
-                model,
-                name=params.get("name") or parsed.robot_name,
-                joint_types=types,
-                armature=params.get("armature"),
-                viscous=params.get("viscous"),
-                coulomb=params.get("coulomb"),
-                coulomb_velocity=params.get("coulomb_velocity", 0.01),
-                drive_gain=params.get("drive_gain"),
-                torque_sign=params.get("torque_sign"),
-                payload=params.get("payload"),
-                gravity=params.get("gravity"),
-                end_effector=params.get("end_effector"),
-                source=path,
-                _urdf=parsed,
-                _package_dirs=pkg_dirs,
-                _locked=locked_info,
-            )
+            return cls(model, name=params.get("name") or parsed.robot_name,
+                       joint_types=[parsed.joints[nm].type if nm in parsed.joints else "revolute"
+                                    for nm in model.names[1:]],
+                       armature=params.get("armature"), viscous=params.get("viscous"), coulomb=params.get("coulomb"),
+                       coulomb_velocity=params.get("coulomb_velocity", 0.01), drive_gain=params.get("drive_gain"),
+                       torque_sign=params.get("torque_sign"), payload=params.get("payload"),
+                       gravity=params.get("gravity"), end_effector=params.get("end_effector"), source=path,
+                       urdf=parsed, package_dirs=pkg_dirs, locked=locked_info)
         except ConfigError as exc:
             # Name where the bad value came from: the sidecar file or a keyword argument.
             key = exc.key.split(".")[0].split("[")[0]
-            raise ConfigError(src(key), exc.key, exc.value, exc.expected) from None
+            raise ConfigError(sources.get(key, "argument"), exc.key, exc.value, exc.expected) from None
         except UnknownNameError as exc:
             if exc.kind == "frame" and exc.name == params.get("end_effector"):
-                raise UnknownNameError("frame", f"{exc.name}' in '{src('end_effector')}' key 'end_effector",
-                                       exc.known) from None
+                raise UnknownNameError("frame", f"{exc.name}' in '{sources.get('end_effector', 'argument')}' key "
+                                       "'end_effector", exc.known) from None
             raise
-        return robot
 
     # ------------------------------------------------------------------ validation helpers
     def _q(self, q, name="q") -> np.ndarray:
@@ -354,12 +286,6 @@ class Robot:
         if not isinstance(frame, str) or not self.model.existFrame(frame):
             raise UnknownNameError("frame", str(frame), [f.name for f in self.model.frames])
         return frame_index(self.model, frame)
-
-    def joint_index(self, joint: str) -> int:
-        """Index (0..n-1) of an actuated joint, or :class:`UnknownNameError`."""
-        if joint not in self.joint_names:
-            raise UnknownNameError("joint", joint, self.joint_names)
-        return self.joint_names.index(joint)
 
     @property
     def units(self) -> tuple[dict, ...]:
@@ -402,9 +328,10 @@ class Robot:
         return rng.uniform(lo, hi)
 
     # ------------------------------------------------------------------ dynamics (eq. 1)
-    def mass_matrix(self, q) -> np.ndarray:
-        """Joint-space inertia M(q) of eq. (1), rotor inertia included (symmetric, n x n)."""
-        return self._mass_matrix(self._q(q))
+    def mass_matrix(self, q, data=None) -> np.ndarray:
+        """Joint-space inertia M(q) of eq. (1), rotor inertia included (symmetric, n x n), computed in ``data``
+        (a Pinocchio ``Data`` of :attr:`model`: a loop with its own shares nothing; default the robot's)."""
+        return self._mass_matrix(self._q(q), data)
 
     def _mass_matrix(self, q: np.ndarray, data=None) -> np.ndarray:
         M = pin.crba(self.model, self.data if data is None else data, q).copy()
@@ -421,9 +348,10 @@ class Robot:
 
     def friction(self, v) -> np.ndarray:
         """Friction torque F(q̇) = F_v q̇ + F_c tanh(q̇ / v_c)."""
-        return self._friction(self._q(v, "v"))
+        return self.friction_torque(self._q(v, "v"))
 
-    def _friction(self, v: np.ndarray) -> np.ndarray:
+    def friction_torque(self, v: np.ndarray) -> np.ndarray:
+        """:meth:`friction` unchecked, for loops that pass float vectors of the robot's size."""
         if self._has_coulomb:
             return self.viscous * v + self.coulomb * np.tanh(v / self.coulomb_velocity)
         return self.viscous * v
@@ -431,17 +359,17 @@ class Robot:
     def nonlinear_effects(self, q, v) -> np.ndarray:
         """h(q, q̇) = C(q, q̇)q̇ + G(q) + F(q̇), the non-inertial part of eq. (1)."""
         q, v = self._q(q), self._q(v, "v")
-        return pin.nonLinearEffects(self.model, self.data, q, v) + self._friction(v)
+        return pin.nonLinearEffects(self.model, self.data, q, v) + self.friction_torque(v)
 
     def forward_dynamics(self, q, v, tau) -> np.ndarray:
         """q̈ solving M q̈ + C q̇ + G + F = tau (eq. 1), by Pinocchio's ABA."""
         q, v, tau = self._q(q), self._q(v, "v"), self._q(tau, "tau")
-        return pin.aba(self.model, self.data, q, v, tau - self._friction(v)).copy()
+        return pin.aba(self.model, self.data, q, v, tau - self.friction_torque(v)).copy()
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """tau = M q̈ + C q̇ + G + F (eq. 1), by Pinocchio's RNEA."""
         q, v, a = self._q(q), self._q(v, "v"), self._q(a, "a")
-        return pin.rnea(self.model, self.data, q, v, a) + self._friction(v)
+        return pin.rnea(self.model, self.data, q, v, a) + self.friction_torque(v)
 
     def kinetic_energy(self, q, v) -> float:
         """½ q̇ᵀ M(q) q̇ (rotor inertia included)."""
@@ -486,7 +414,7 @@ class Robot:
         return J6[:3] - _skew(r) @ J6[3:]
 
     def modified(self, *, inertias: Sequence | None = None, armature=None, viscous=None, coulomb=None,
-                 payload: Mapping | None = None, name: str | None = None) -> "Robot":
+                 payload: Mapping | None = None, name: str | None = None, gravity=None) -> "Robot":
         """A new Robot on a copy of this one's model, with other dynamic parameters (kinematics, limits unchanged).
 
         Args:
@@ -494,6 +422,8 @@ class Robot:
             armature, viscous, coulomb: Per-joint values as for :meth:`from_urdf` (default: this robot's).
             payload: A payload table added on top (see :meth:`from_urdf`).
             name: The new robot's name (default: this one's).
+            gravity: The gravity vector (default: this one's); ``[0, 0, 0]`` is the model an arm that compensates its
+                own weight presents to the torque it is sent (a Franka arm in torque control).
         """
         model = self.model.copy()
         if inertias is not None:
@@ -507,9 +437,10 @@ class Robot:
                       viscous=self.viscous if viscous is None else viscous,
                       coulomb=self.coulomb if coulomb is None else coulomb, coulomb_velocity=self.coulomb_velocity,
                       drive_gain=self.drive_gain if np.isfinite(self.drive_gain).all() else None,
-                      torque_sign=self.torque_sign, payload=payload, gravity=self.gravity_vector,
-                      end_effector=self.end_effector, source=self.source, _urdf=self._urdf,
-                      _package_dirs=self._package_dirs, _locked=self._locked)
+                      torque_sign=self.torque_sign, payload=payload,
+                      gravity=self.gravity_vector if gravity is None else gravity,
+                      end_effector=self.end_effector, source=self.source, urdf=self.urdf,
+                      package_dirs=self.package_dirs, locked=self.locked)
         if payload is None:
             robot.payload = self.payload
         return robot
@@ -532,3 +463,91 @@ def frame_index(model, name: str) -> int:
 
 def _skew(r: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+
+
+# ---------------------------------------------------------------------------- the steps of Robot.from_urdf
+
+
+def _merge_sidecar(path: Path, sidecar, given: dict) -> tuple[dict, dict, Any]:
+    """The sidecar's keys (``<stem>.toml`` beside the URDF, or the file ``sidecar`` names) overridden by the keyword
+    arguments that were given; and where each value came from (the file, or ``"argument"``)."""
+    side: dict[str, Any] = {}
+    side_src: Any = "argument"
+    if sidecar is True:
+        candidate = path.with_suffix(".toml")
+        if candidate.is_file():
+            side, side_src = read_sidecar(candidate), candidate
+    elif sidecar:
+        side, side_src = read_sidecar(Path(sidecar)), Path(sidecar)
+    params = dict(side)
+    sources = {k: side_src for k in side}
+    for key, val in given.items():
+        if val is not None:
+            params[key], sources[key] = val, "argument"
+    return params, sources, side_src
+
+
+def _warn_missing_meshes(path: Path, parsed: ParsedUrdf, pkg_dirs) -> None:
+    """One warning per URDF (not at every load) when some of its meshes cannot be found."""
+    missing = [m for m in parsed.meshes if resolve_mesh_path(m, path.parent, pkg_dirs) is None]
+    if missing and str(path) not in _WARNED_MESHES:
+        _WARNED_MESHES.add(str(path))
+        warnings.warn(f"{path}: {len(missing)} mesh file(s) not found (dynamics are unaffected; visualization will "
+                      f"draw primitives), e.g. {missing[0]}", MissingMeshWarning, stacklevel=3)
+
+
+def _check_joint_choice(params: dict, sources: dict, movable: list) -> tuple[Any, Mapping]:
+    """The ``joints`` kept and the ``locked`` positions, every name and value checked."""
+    keep = params.get("joints")
+    lock_pos = params.get("locked") or {}
+    if keep is not None:
+        if not isinstance(keep, (list, tuple)) or not all(isinstance(k, str) for k in keep) or not keep:
+            raise ConfigError(sources.get("joints"), "joints", keep, "a non-empty list of joint names")
+        for k in keep:
+            if k not in movable:
+                raise UnknownNameError("joint", f"{k}' in '{sources.get('joints')}' key 'joints", movable)
+    if not isinstance(lock_pos, Mapping):
+        raise ConfigError(sources.get("locked"), "locked", lock_pos, "a {joint = position} table")
+    for k, val in lock_pos.items():
+        if k not in movable:
+            raise UnknownNameError("joint", f"{k}' in '{sources.get('locked')}' key 'locked", movable)
+        if keep is not None and k in keep:
+            raise ConfigError(sources.get("locked"), f"locked.{k}", val, "a joint that is not also in 'joints'")
+        if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
+            raise ConfigError(sources.get("locked"), f"locked.{k}", val, "a finite number")
+    return keep, lock_pos
+
+
+def _reduced_model(path: Path, parsed: ParsedUrdf, params: dict, sources: dict, side_src):
+    """Pinocchio's model of the URDF with the joints that are not kept locked (``pin.buildReducedModel``), its
+    ``<dynamics>`` damping and friction (Pinocchio's copies do not survive the reduction), and the lock information."""
+    try:
+        full = pin.buildModelFromXML(parsed.xml)
+    except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with its own text
+        raise UrdfError(path, f"Pinocchio cannot build a model: {exc}") from None
+    if full.nq != full.nv:
+        raise UrdfError(path, "contains joints with more than one degree of freedom")
+    movable = list(full.names[1:])
+    keep, lock_pos = _check_joint_choice(params, sources, movable)
+    to_lock = [nm for nm in movable if (keep is not None and nm not in keep) or nm in lock_pos]
+    locked_info, model = None, full
+    if to_lock:
+        q_ref = pin.neutral(full)
+        for nm in to_lock:
+            iq = full.joints[full.getJointId(nm)].idx_q
+            lo, hi = full.lowerPositionLimit[iq], full.upperPositionLimit[iq]
+            q_ref[iq] = float(np.clip(lock_pos.get(nm, 0.0), lo, hi)) if lo <= hi else lock_pos.get(nm, 0.0)
+        ids = tuple(full.getJointId(nm) for nm in to_lock)
+        if len(ids) == len(movable):
+            raise ConfigError(sources.get("joints", side_src), "joints", keep, "at least one joint left actuated")
+        model = pin.buildReducedModel(full, list(ids), q_ref)
+        locked_info = LockedJoints(ids, q_ref)
+    names = list(model.names[1:])
+    kept_mimic = [nm for nm in names if nm in (parsed.mimic or {})]
+    if kept_mimic:
+        raise UrdfError(path, f"joint(s) {kept_mimic} follow another joint (<mimic> of "
+                              f"{[parsed.mimic[nm] for nm in kept_mimic]}); nsmo models independent joints: keep "
+                              "them out of the actuated ones (sidecar 'joints' = the others; they are locked)")
+    model.damping[:] = [parsed.joints[nm].damping if nm in parsed.joints else 0.0 for nm in names]
+    model.friction[:] = [parsed.joints[nm].friction if nm in parsed.joints else 0.0 for nm in names]
+    return model, locked_info

@@ -15,22 +15,23 @@ one actuated is refused (:class:`nsmo.Robot` models independent joints).
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
 from ..errors import UrdfError
 
-__all__ = ["resolve_mesh_path"]
+__all__ = ["LockedJoints", "ParsedUrdf", "UrdfJoint", "parse_urdf", "resolve_mesh_path", "visual_geometry"]
 
 _MOVABLE = ("revolute", "continuous", "prismatic")
 _FLOATING = ("floating", "planar")
 
 
 @dataclass(frozen=True)
-class _UrdfJoint:
+class UrdfJoint:
     name: str
     type: str
     damping: float
@@ -38,15 +39,56 @@ class _UrdfJoint:
 
 
 @dataclass(frozen=True)
-class _ParsedUrdf:
+class ParsedUrdf:
     """A URDF read and normalized for Pinocchio (continuous joints made revolute)."""
 
     xml: str
     robot_name: str
-    joints: dict[str, _UrdfJoint]
+    joints: dict[str, UrdfJoint]
     continuous: frozenset[str]
     meshes: tuple[str, ...]
     mimic: dict = None        # joint name -> the joint it mimics
+
+
+class LockedJoints(NamedTuple):
+    """The joints locked out of the full URDF model: their Pinocchio ids in it, and the full configuration they are
+    locked at (what ``pin.buildReducedModel`` took)."""
+
+    ids: tuple
+    q_ref: np.ndarray
+
+
+def visual_geometry(parsed: ParsedUrdf, urdf_dir: Path | None, package_dirs: Sequence[Path],
+                    locked: LockedJoints | None, name: str):
+    """The Pinocchio model and visual ``GeometryModel`` of a parsed URDF, reduced as the dynamics were (``locked``).
+
+    Mesh references that resolve are made absolute; those that do not are left out, with one warning saying how
+    many (the dynamics never needed them).
+    """
+    import pinocchio as pin
+
+    root = ET.fromstring(parsed.xml)
+    dropped = 0
+    for link in root.iter("link"):
+        for vis in list(link.findall("visual")):
+            mesh = vis.find("geometry/mesh")
+            if mesh is None:
+                continue
+            path = resolve_mesh_path(mesh.get("filename", ""), urdf_dir, package_dirs)
+            if path is None:
+                link.remove(vis)
+                dropped += 1
+            else:
+                mesh.set("filename", str(path))
+    if dropped:
+        warnings.warn(f"{name}: {dropped} visual mesh(es) not found, drawn without them", stacklevel=3)
+    xml = ET.tostring(root, encoding="unicode")
+    full = pin.buildModelFromXML(xml)
+    pkg = [str(p) for p in package_dirs] + ([str(urdf_dir)] if urdf_dir else [])
+    geom = pin.buildGeomFromUrdfString(full, xml, pin.GeometryType.VISUAL, package_dirs=pkg)
+    if locked is None:
+        return full, geom
+    return pin.buildReducedModel(full, geom, list(locked.ids), locked.q_ref)
 
 
 def resolve_mesh_path(filename: str, urdf_dir: Path | None, package_dirs: Sequence[Path]) -> Path | None:
@@ -114,7 +156,8 @@ def _check_inertial(path, link) -> None:
                               "inequality I1 + I2 >= I3: no rigid body has this inertia")
 
 
-def parse_urdf(path: Path) -> _ParsedUrdf:
+def _read_root(path: Path):
+    """The file's ``<robot>`` element."""
     try:
         text = path.read_text()
     except FileNotFoundError:
@@ -127,6 +170,12 @@ def parse_urdf(path: Path) -> _ParsedUrdf:
         raise UrdfError(path, f"malformed XML: {exc}") from None
     if root.tag != "robot":
         raise UrdfError(path, f"root element is <{root.tag}>, expected <robot>")
+    return root
+
+
+def _check_tree(path: Path, root) -> list:
+    """Links and joints named once each, every joint between two links of the file, no link the child of two
+    joints; returns the kinematic joints (those with a parent)."""
     links = [link.get("name") for link in root.findall("link")]
     dup = sorted({x for x in links if links.count(x) > 1})
     if dup:
@@ -151,55 +200,55 @@ def parse_urdf(path: Path) -> _ParsedUrdf:
             raise UrdfError(path, f"link '{child}' is the child of two joints ('{parent_of[child]}' and '{name}'): "
                                   "a kinematic loop, which a URDF tree cannot hold")
         parent_of[child] = name
-    mimic = {}
-    joints: dict[str, _UrdfJoint] = {}
-    continuous = set()
-    for j in kinematic:
-        name, jtype = j.get("name"), j.get("type")
-        if j.find("mimic") is not None:
-            mimic[name] = j.find("mimic").get("joint")
-        lim = j.find("limit")
-        if jtype in ("revolute", "prismatic"):
-            if lim is None:
-                raise UrdfError(path, f"joint '{name}' ({jtype}) has no <limit lower upper effort velocity>")
-            lo = _number(path, f"joint '{name}' <limit>", "lower", lim.get("lower", "0"))
-            hi = _number(path, f"joint '{name}' <limit>", "upper", lim.get("upper", "0"))
-            if lo > hi:
-                raise UrdfError(path, f"joint '{name}' <limit>: lower={lo:g} > upper={hi:g}")
-        if lim is not None:
-            for attr in ("effort", "velocity"):
-                if lim.get(attr) is not None:
-                    _number(path, f"joint '{name}' <limit>", attr, lim.get(attr), nonneg=True)
-        if jtype in _FLOATING:
-            raise UrdfError(
-                path,
-                f"joint '{name}' is of type '{jtype}': nsmo models fixed-base manipulators only "
-                "(remove the floating/planar joint or fix the base to the world)",
-            )
-        dyn = j.find("dynamics")
-        damping = _number(path, f"joint '{name}' <dynamics>", "damping", dyn.get("damping", 0.0), nonneg=True) \
-            if dyn is not None else 0.0
-        friction = _number(path, f"joint '{name}' <dynamics>", "friction", dyn.get("friction", 0.0), nonneg=True) \
-            if dyn is not None else 0.0
-        joints[name] = _UrdfJoint(name, jtype, damping, friction)
-        if jtype == "continuous":
-            # Pinocchio represents continuous joints by (cos, sin); nsmo wants one angle per
-            # joint, so the joint becomes revolute with unbounded limits (angle not wrapped).
-            continuous.add(name)
-            j.set("type", "revolute")
-            lim = j.find("limit")
-            if lim is None:
-                lim = ET.SubElement(j, "limit", {"effort": "0", "velocity": "0"})
-            lim.set("lower", "-1e10")
-            lim.set("upper", "1e10")
+    return kinematic
+
+
+def _read_joint(path: Path, j) -> UrdfJoint:
+    """One joint's type, limits (checked) and ``<dynamics>``; a continuous joint is rewritten in place as a revolute
+    one with unbounded limits (Pinocchio represents it by (cos, sin); nsmo wants one angle, not wrapped)."""
+    name, jtype = j.get("name"), j.get("type")
+    lim = j.find("limit")
+    if jtype in ("revolute", "prismatic"):
+        if lim is None:
+            raise UrdfError(path, f"joint '{name}' ({jtype}) has no <limit lower upper effort velocity>")
+        lo = _number(path, f"joint '{name}' <limit>", "lower", lim.get("lower", "0"))
+        hi = _number(path, f"joint '{name}' <limit>", "upper", lim.get("upper", "0"))
+        if lo > hi:
+            raise UrdfError(path, f"joint '{name}' <limit>: lower={lo:g} > upper={hi:g}")
+    if lim is not None:
+        for attr in ("effort", "velocity"):
+            if lim.get(attr) is not None:
+                _number(path, f"joint '{name}' <limit>", attr, lim.get(attr), nonneg=True)
+    if jtype in _FLOATING:
+        raise UrdfError(path, f"joint '{name}' is of type '{jtype}': nsmo models fixed-base manipulators only "
+                              "(remove the floating/planar joint or fix the base to the world)")
+    dyn = j.find("dynamics")
+    damping = _number(path, f"joint '{name}' <dynamics>", "damping", dyn.get("damping", 0.0), nonneg=True) \
+        if dyn is not None else 0.0
+    friction = _number(path, f"joint '{name}' <dynamics>", "friction", dyn.get("friction", 0.0), nonneg=True) \
+        if dyn is not None else 0.0
+    if jtype == "continuous":
+        j.set("type", "revolute")
+        if lim is None:
+            lim = ET.SubElement(j, "limit", {"effort": "0", "velocity": "0"})
+        lim.set("lower", "-1e10")
+        lim.set("upper", "1e10")
+    return UrdfJoint(name, jtype, damping, friction)
+
+
+def parse_urdf(path: Path) -> ParsedUrdf:
+    """Read and check a URDF once (XML, tree, inertias, limits, joint types), for Pinocchio and for drawing."""
+    root = _read_root(path)
+    kinematic = _check_tree(path, root)
+    mimic = {j.get("name"): j.find("mimic").get("joint") for j in kinematic if j.find("mimic") is not None}
+    joints = {j.get("name"): _read_joint(path, j) for j in kinematic}
     if not any(j.type in _MOVABLE for j in joints.values()):
         raise UrdfError(path, "has no movable joint (revolute, continuous or prismatic)")
-    meshes = tuple(m.get("filename", "") for m in root.iter("mesh"))
-    return _ParsedUrdf(
+    return ParsedUrdf(
         xml=ET.tostring(root, encoding="unicode"),
         robot_name=root.get("name", path.stem),
         joints=joints,
-        continuous=frozenset(continuous),
-        meshes=meshes,
+        continuous=frozenset(nm for nm, j in joints.items() if j.type == "continuous"),
+        meshes=tuple(m.get("filename", "") for m in root.iter("mesh")),
         mimic=mimic,
     )

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ..errors import NsmoError
 
-__all__ = ["MARKER", "atomic_folder", "check_out_dir", "check_writable", "versions"]
+__all__ = ["MARKER", "atomic_folder", "check_out_dir", "check_out_file", "check_writable", "versions"]
 
 MARKER = "nsmo-output.json"
 #: The command line recorded in an output's marker (the ``nsmo`` command sets it; else ``sys.argv``).
@@ -57,6 +57,20 @@ def check_out_dir(out: str | Path, option: str = "--out") -> Path:
             raise NsmoError(f"{option} {out}: a folder with other files ({shown}) that is not an earlier nsmo "
                             "output; give a new or an empty folder")
     check_writable(out.parent, f"{option} {out}")
+    return out
+
+
+def check_out_file(out: str | Path, *, suffix: str | None = None, force: bool = True, option: str = "--out") -> Path:
+    """Refuse, before any work is done, an output file nsmo must not or cannot write: a folder, a name without the
+    ``suffix`` the format needs, an existing file without ``force``, a place where nothing can be written."""
+    out = Path(out)
+    if out.is_dir():
+        raise NsmoError(f"{option} {out}: is a folder" + (f"; expected a {suffix} file name" if suffix else ""))
+    if suffix is not None and out.suffix != suffix:
+        raise NsmoError(f"{option} {out}: expected a {suffix} file name")
+    if out.exists() and not force:
+        raise NsmoError(f"{option} {out}: exists (give --force to replace it)")
+    check_writable(out.parent if str(out.parent) else Path("."), f"{option} {out}")
     return out
 
 

@@ -22,11 +22,12 @@ deviation while no event acts (quiet-time noise).
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["quality", "realtime_factor", "speed"]
+__all__ = ["quality", "quality_tables", "realtime_factor", "speed", "speed_table", "write_bench"]
 
 
 def _times_us(fn, repeats: int) -> np.ndarray:
@@ -47,7 +48,8 @@ def _median_us(fn, repeats: int) -> float:
 
 def speed(robots=("paper_2dof", "ur5", "panda"), repeats: int = 5000) -> dict:
     """Microseconds per observer update, controller update, cycle, and the unavoidable Pinocchio calls."""
-    from ..control import ControlCycle, ProtectionParams
+    from ..control import ControlCycle
+    from ..detect import ProtectionParams
     from ..design import design_controller, design_observer
     from ..estimation import MomentumObserver
     from ..model import load_robot
@@ -125,7 +127,6 @@ def _replay(observer, y, u):
 def quality(*, encoders=(2**16, 2**20), noise_std: float = 1e-4, momentum_gains=(20.0, 50.0, 100.0),
             duration: float | None = None) -> list[dict]:
     """Rows ``{observer, encoder_counts, noise_std_rad, metric, value}`` (see the module docstring)."""
-    from ..control import ProtectionParams
     from ..design import ObserverGains, design_observer
     from ..estimation import MomentumObserver, SlidingModeObserver
     from ..sim import load_scenario, run_scenario
@@ -144,7 +145,7 @@ def quality(*, encoders=(2**16, 2**20), noise_std: float = 1e-4, momentum_gains=
             log = run_scenario(sc, protected=False, encoder_noise=noise)
             S = log.signals
             y, u, tau, t = S["y"], S["u"], S["tau_d"], S["t"]
-            pp = ProtectionParams(n=n, **sc.protection)
+            pp = sc.protection
             margin = int(round(EVENT_MARGIN_S / dt))
             wins = [(name, w[0], min(w[1] + margin, len(t) - 1))
                     for name, w in zip(log.event_names, event_windows(log)) if w is not None]
@@ -170,3 +171,46 @@ def quality(*, encoders=(2**16, 2**20), noise_std: float = 1e-4, momentum_gains=
                 rows.append({**base, "metric": "tau_d_rms_Nm", "value": float(np.sqrt(((est - tau)[t >= WARMUP_S] ** 2).mean()))})
                 rows.append({**base, "metric": "quiet_std_Nm", "value": float(est[quiet].std(axis=0).max())})
     return rows
+
+
+def speed_table(sp: dict) -> str:
+    """The speed figures of :func:`speed` as ``nsmo bench`` prints them, microseconds."""
+    cols = (("robot", 12, None), ("n", 2, "n"), ("observer", 9, "observer_us"), ("controller", 10, "controller_us"),
+            ("cycle", 8, "cycle_us"), ("reacting", 9, "cycle_reacting_us"), ("pinocchio", 9, "pinocchio_us"),
+            ("ratio", 6, "ratio"), ("momentum obs.", 13, "momentum_observer_us"))
+    fmt = {"n": "d", "pinocchio_us": ".2f"}
+    lines = [" ".join(f"{h:{w}s}" if key is None else f"{h:>{w}s}" for h, w, key in cols)]
+    for name, r in sp.items():
+        lines.append(" ".join(f"{name:{w}s}" if key is None else f"{r[key]:{w}{fmt.get(key, '.1f')}}"
+                              for h, w, key in cols))
+    return "\n".join(lines)
+
+
+def quality_tables(rows: list) -> str:
+    """The detection-quality rows of :func:`quality`, one table per encoder setting, one column per observer."""
+    lines = []
+    for counts, noise in sorted({(r["encoder_counts"], r["noise_std_rad"]) for r in rows}):
+        sel = [r for r in rows if r["encoder_counts"] == counts and r["noise_std_rad"] == noise]
+        observers = list(dict.fromkeys(r["observer"] for r in sel))
+        width = max(22, *(len(o) for o in observers))
+        lines += ["", f"encoder 2^{int(round(np.log2(counts)))} counts/rev, noise {noise:g} rad",
+                  f"{'metric':28s} " + " ".join(f"{o:>{width}s}" for o in observers)]
+        for m in dict.fromkeys(r["metric"] for r in sel):
+            vals = [next(r["value"] for r in sel if r["observer"] == o and r["metric"] == m) for o in observers]
+            lines.append(f"{m[:28]:28s} " + " ".join(f"{'-' if v is None else f'{v:.3g}':>{width}s}" for v in vals))
+    return "\n".join(lines)
+
+
+def write_bench(path, sp: dict, rows: list) -> Path:
+    """The figures as JSON, with the machine they were measured on (written whole or not at all)."""
+    import json
+    import platform
+
+    from .._files import atomic_write_text
+
+    doc = {"machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine(),
+                       "system": platform.platform()},
+           "speed": sp, "quality": rows}
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return atomic_write_text(path, json.dumps(doc, indent=2))

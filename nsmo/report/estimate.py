@@ -16,9 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .._signal import intervals
 from ._folder import atomic_folder
 
-__all__ = ["write_estimate"]
+__all__ = ["estimate_text", "write_estimate"]
 
 
 def _csv(est, path: Path) -> None:
@@ -50,9 +51,7 @@ def _figures(est, out: Path, units) -> list[Path]:
     fig, axes = plt.subplots(n, 1, figsize=(11, max(2.6, 1.8 * n)), sharex=True, squeeze=False)
     for i, name in enumerate(est.joint_names):
         a = axes[i, 0]
-        f = est.flags[:, i].astype(np.int8)
-        edges = np.diff(np.concatenate([[0], f, [0]]))
-        for s, e in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]):
+        for s, e in intervals(est.flags[:, i]):
             a.axvspan(t[s], t[e - 1], color="#f4a6a6", alpha=0.5, lw=0)
         a.plot(t, est.tau_d_hat[:, i], color="tab:red", lw=0.8, label="τ̂_d")
         if est.threshold is None or not est.protection.dynamic:
@@ -76,18 +75,14 @@ def _figures(est, out: Path, units) -> list[Path]:
 
 
 def _replay(robot, est, path: Path) -> None:
-    from ..sim import RunLog
-    from .viz import write_replay_html
+    from .viz import Replay, write_replay_html
 
-    m = est.t.shape[0]
-    signals = {"t": est.t - est.t[0], "q": est.q, "q_ref": est.q, "flags": est.flags, "tau_d_hat": est.tau_d_hat,
-               "force": np.zeros((m, 0)), "event_a": np.zeros((m, 0, 3)), "event_b": np.zeros((m, 0, 3))}
-    log = RunLog("estimate", True, [], [], signals, [None] * m, 0.0)
-    write_replay_html(robot, log, path, title=f"{robot.name}: recorded motion, flags from nsmo estimate")
+    write_replay_html(robot, Replay(est.t - est.t[0], est.q, flags=est.flags, tau_d_hat=est.tau_d_hat,
+                                    title=f"{robot.name}: recorded motion, flags from nsmo estimate"), path)
 
 
 def write_estimate(robot, est, out_dir: str | Path, *, html: bool = True) -> list[str]:
-    """Write every output of ``est`` (a :class:`nsmo.control.offline.LogEstimate`) into ``out_dir``; returns the file names."""
+    """Write every output of ``est`` (a :class:`nsmo.detect.offline.LogEstimate`) into ``out_dir``; returns the file names."""
     with atomic_folder(out_dir) as tmp:
         _csv(est, tmp / "estimate.csv")
         arrays = dict(t=est.t, q_hat=est.q_hat, v_hat=est.v_hat, tau_d_hat=est.tau_d_hat, flags=est.flags,
@@ -104,3 +99,27 @@ def write_estimate(robot, est, out_dir: str | Path, *, html: bool = True) -> lis
             _replay(robot, est, tmp / "replay.html")
         names = sorted(p.name for p in tmp.iterdir())
     return names
+
+
+def estimate_text(robot, summary: dict, source) -> str:
+    """What ``nsmo estimate`` prints, from :meth:`~nsmo.detect.offline.LogEstimate.summary`: the log, the notes, the
+    observer and thresholds, per joint the τ̂_d statistics and the time flagged, and the first 20 flagged intervals."""
+    s, obs = summary, summary["observer"]
+    lines = [f"{source}: {robot.name}, {s['pieces']} piece(s), {s['samples']} samples at {s['rate_hz']:.6g} Hz, "
+             f"{s['duration_s']:.3f} s"]
+    lines += [f"  {note}" for note in s["notes"]]
+    how = f" ({obs['bandwidth_note']})" if obs["bandwidth_note"] else ""
+    lines.append(f"observer '{obs['name']}', bandwidth {obs['bandwidth_rad_s']:.4g} rad/s{how}; thresholds "
+                 f"tau_s = {s['tau_s']}")
+    d = s["tau_d_hat"]
+    for j, name in enumerate(s["joints"]):
+        lines.append(f"  {name:24s} tau_d_hat mean {d['mean'][j]:+9.3f}  std {d['std'][j]:8.3f}  max |.| "
+                     f"{d['max_abs'][j]:8.3f} {robot.units[j]['tau']}   flagged {s['flagged_s_per_joint'][j]:7.3f} s")
+    intervals_ = s["flagged_intervals"]
+    lines.append(f"{len(intervals_)} flagged interval(s)" + (":" if intervals_ else ""))
+    for r in intervals_[:20]:
+        lines.append(f"  {r['joint']:24s} {r['start']:10.3f} .. {r['end']:10.3f} s   peak |tau_d_hat| "
+                     f"{r['peak_tau_d_hat']:.3f}")
+    if len(intervals_) > 20:
+        lines.append(f"  ... ({len(intervals_) - 20} more in summary.json)")
+    return "\n".join(lines)

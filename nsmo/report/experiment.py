@@ -1,4 +1,4 @@
-"""A scenario run twice (with and without protection) and its outputs written to a folder.
+"""The outputs of a scenario run twice (with and without protection, :func:`nsmo.sim.run_experiment`), in a folder.
 
 Outputs, written atomically (into a temporary folder beside the target, then moved
 in file by file, so an interrupted run leaves no half-written file):
@@ -25,15 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .._progress import Progress
-from ..control import ProtectionParams
 from ..io import JointLog, write_csv
-from ..sim import run_scenario
 from ..sim.scenario import scenario_toml
 from ._folder import atomic_folder
 from .metrics import scenario_metrics
 
-__all__ = ["run_experiment", "run_log", "summary_table"]
+__all__ = ["ball_radii", "experiment_metrics", "run_log", "summary_table", "write_experiment"]
 
 
 def _write_npz(path: Path, protected, unprotected, joint_names) -> None:
@@ -54,47 +51,52 @@ def run_log(log, joint_names):
     return JointLog(S["t"], S["y"], joint_names, tau=S["u"], v=S["v"], source=f"nsmo run {log.scenario}")
 
 
-def run_experiment(scenario, out_dir: str | Path | None = None, *, extra_outputs=None,
-                   csv: bool = False, quiet: bool = True) -> tuple[dict, tuple]:
-    """Run ``scenario`` protected and unprotected; write the outputs if ``out_dir`` is given.
+def experiment_metrics(scenario, runs) -> dict:
+    """The metrics of an :class:`~nsmo.sim.experiment.Experiment` (:func:`~nsmo.report.metrics.scenario_metrics`
+    against the scenario's thresholds)."""
+    return scenario_metrics(scenario, runs.protected, runs.unprotected, scenario.protection.tau_s)
+
+
+def write_experiment(scenario, runs, out_dir: str | Path, *, metrics: dict | None = None, csv: bool = False,
+                     replay: str | None = "replay.html", quiet: bool = True) -> dict:
+    """Write the outputs of an :class:`~nsmo.sim.experiment.Experiment` into ``out_dir``, whole or not at all; returns
+    the metrics (``metrics``, or :func:`experiment_metrics`).
 
     Args:
-        scenario: A :class:`nsmo.sim.Scenario`.
-        out_dir: Folder for the outputs (created if needed; existing files of the same names
-            are replaced).
-        extra_outputs: Optional callable ``(tmp_dir, protected_log, unprotected_log, metrics)``
-            that writes more files into the temporary folder (e.g. the meshcat replay).
+        scenario: The :class:`nsmo.sim.Scenario` that was run.
+        runs: Its two runs (:func:`nsmo.sim.run_experiment`).
+        out_dir: Folder for the outputs (an earlier nsmo output there is replaced whole).
         csv: Also write the protected run as ``log.csv`` (:func:`run_log`).
-        quiet: No progress lines (``False``: each run's progress on stderr).
-
-    Returns:
-        (metrics dict, (protected log, unprotected log))
+        replay: File name of the protected run's HTML replay in the folder, ``None`` for none.
+        quiet: No progress line.
     """
     from .plots import plot_all
+    from .viz import run_replay, write_replay_html
 
-    n = scenario.robot.n
-    tau_s = ProtectionParams(n=n, **scenario.protection).tau_s
-    protected = run_scenario(scenario, protected=True, progress=Progress("protected run", quiet=quiet))
-    unprotected = run_scenario(scenario, protected=False, progress=Progress("unprotected run", quiet=quiet))
-    metrics = scenario_metrics(scenario, protected, unprotected, tau_s)
-    if out_dir is not None:
-        if not quiet:
-            print("writing metrics, logs, figures" + (" and the replay" if extra_outputs else "") + " ...",
-                  file=sys.stderr, flush=True)
-        with atomic_folder(out_dir) as tmp:
-            (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2))
-            _write_npz(tmp / "log.npz", protected, unprotected, scenario.robot.joint_names)
-            gains = {"observer": scenario.observer.to_dict(), "controller": scenario.controller.to_dict()}
-            (tmp / "gains.json").write_text(json.dumps(gains, indent=1))
-            if scenario.resolved is not None:
-                (tmp / "scenario.toml").write_text(scenario_toml(scenario))
-            if csv:
-                write_csv(run_log(protected, scenario.robot.joint_names), tmp / "log.csv")
-            plot_all(protected, unprotected, metrics, tmp, scenario.robot.joint_names, scenario.robot.units,
-                     limits=(scenario.robot.q_min, scenario.robot.q_max))
-            if extra_outputs is not None:
-                extra_outputs(tmp, protected, unprotected, metrics)
-    return metrics, (protected, unprotected)
+    protected, unprotected = runs
+    metrics = experiment_metrics(scenario, runs) if metrics is None else metrics
+    robot = scenario.robot
+    if not quiet:
+        print("writing metrics, logs, figures" + (" and the replay" if replay else "") + " ...", file=sys.stderr,
+              flush=True)
+    with atomic_folder(out_dir) as tmp:
+        (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2))
+        _write_npz(tmp / "log.npz", protected, unprotected, robot.joint_names)
+        gains = {"observer": scenario.observer.to_dict(), "controller": scenario.controller.to_dict()}
+        (tmp / "gains.json").write_text(json.dumps(gains, indent=1))
+        if scenario.resolved is not None:
+            (tmp / "scenario.toml").write_text(scenario_toml(scenario))
+        if csv:
+            write_csv(run_log(protected, robot.joint_names), tmp / "log.csv")
+        plot_all(protected, unprotected, metrics, tmp, robot.joint_names, robot.units, limits=(robot.q_min, robot.q_max))
+        if replay:
+            write_replay_html(robot, run_replay(protected), tmp / replay, ball_radii=ball_radii(scenario))
+    return metrics
+
+
+def ball_radii(scenario) -> list:
+    """The radii of the scenario's balls, in event order (what a replay draws them with)."""
+    return [e["radius"] for e in scenario.events if e["kind"] == "ball"]
 
 
 def summary_table(metrics: dict) -> str:

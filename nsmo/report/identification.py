@@ -21,7 +21,7 @@ from ..identify.export import write_model
 from ..identify.fit import stack_samples
 from ._folder import atomic_folder
 
-__all__ = ["identification_report", "prediction_rms", "report_table", "write_identification"]
+__all__ = ["excitation_text", "identification_report", "prediction_rms", "report_table", "write_identification"]
 
 
 def prediction_rms(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -73,8 +73,9 @@ def identification_report(robot, ident, samples, validation=None) -> dict:
     return out
 
 
-def report_table(report: dict) -> str:
-    """The per-joint table ``nsmo identify`` prints."""
+def report_table(report: dict, ident=None, out=None) -> str:
+    """The per-joint table ``nsmo identify`` prints; with ``ident`` (the result) also its payload and notes, and with
+    ``out`` the files written there."""
     val = report.get("validation")
     hdr = f"{'joint':24s} {'ident. nominal':>14s} {'ident. identified':>17s}"
     if val:
@@ -87,6 +88,13 @@ def report_table(report: dict) -> str:
         lines.append(row)
     lines.append(f"condition number of the base regressor (unit columns): {report['condition_number']:.4g}; "
                  f"physically consistent: {report['physically_consistent']}")
+    if ident is not None and ident.payload is not None:
+        p = ident.payload
+        lines.append(f"payload on {p['frame']}: mass {p['mass']:.4f} kg, com {[round(c, 4) for c in p['com']]} m")
+    lines += [f"note: {note}" for note in (ident.notes if ident is not None else [])]
+    if out is not None:
+        lines.append(f"wrote {out}/: {report['files']['urdf']}, {report['files']['sidecar']}, report.json, "
+                     "fig_torque.png")
     return "\n".join(lines)
 
 
@@ -125,3 +133,15 @@ def write_identification(robot, ident, samples, out_dir, *, validation=None, nam
         _figure(robot, ident, which, tmp / "fig_torque.png",
                 f"Measured and predicted torque ({'validation' if validation else 'identification'} data)")
     return report
+
+
+def excitation_text(robot, traj, cond: float, base: float, out, rate: float) -> str:
+    """What ``nsmo excite`` prints: the condition number against a single sinusoid's, the largest excursion and
+    speed, the file, and how a scenario reads it."""
+    q, v, _ = traj.sample(np.linspace(0, traj.period, 2001))
+    return (f"condition number of the base regressor: {cond:.4g} (a single-frequency sinusoid within the same "
+            f"bounds: {base:.4g}; {base / cond:.3g} times lower)\n"
+            f"largest excursion {np.round(np.abs(q - q[0]).max(axis=0), 3).tolist()}, "
+            f"largest speed {np.round(np.abs(v).max(axis=0), 3).tolist()}\n"
+            f"wrote {out}: t, q.<joint>, v.<joint>, a.<joint> at {rate:g} Hz; in a scenario:\n"
+            f"  [reference]\n  kind = \"trajectory\"\n  file = \"{Path(out).name}\"")

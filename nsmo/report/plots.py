@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["FIGURES", "plot_all"]
+__all__ = ["FIGURES", "fig3_state", "fig4_disturbance", "fig5_flags", "fig6_control", "fig7_trajectory", "plot_all"]
 
 FIGURES = ("fig3_state.png", "fig4_disturbance.png", "fig5_flags.png", "fig6_control.png", "fig7_trajectory.png")
 _EVENT_COLORS = {"rope": "#f4c27a", "ball": "#9ecae1", "torque": "#c7e9c0"}
@@ -58,61 +58,55 @@ def _fig(n, ncols=1, height=1.9):
     return fig, axes
 
 
-def plot_all(protected, unprotected, metrics: dict, out_dir: Path, joint_names, units=None, limits=None) -> list[Path]:
-    """Write the five figures into ``out_dir``; returns their paths.
-
-    ``units``: per joint ``{q, v, tau}`` unit names (:attr:`nsmo.Robot.units`); default rad, rad/s, N m.
-    ``limits``: (q_min, q_max) per joint, drawn in Figs. 3 and 7 (dashed) where near the curves.
-    """
+def _save(fig, path: Path, title: str) -> Path:
     import matplotlib.pyplot as plt
 
-    P, U = protected.signals, unprotected.signals
-    units = units or [{"q": "rad", "v": "rad/s", "tau": "N m"}] * len(joint_names)
-    t = P["t"]
+    fig.suptitle(title, fontsize=11)
+    fig.supxlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def fig3_state(P, win, joint_names, units, limits=None):
+    """Fig. 3: the state x = (q, q̇) and its estimate x̂, per joint (protected run ``P``, its signals)."""
     n = P["q"].shape[1]
-    win = _windows(metrics["runs"]["protected"])
-    tau_s = np.asarray(metrics["tau_s"])
-    paths = []
-
-    def save(fig, name, title):
-        fig.suptitle(title, fontsize=11)
-        fig.supxlabel("t [s]")
-        fig.tight_layout()
-        path = out_dir / name
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        paths.append(path)
-
-    # Fig. 3: state and its estimate.
     fig, ax = _fig(n, 2)
     for i in range(n):
         for c, (key, unit) in enumerate((("q", units[i]["q"]), ("v", units[i]["v"]))):
             a = ax[i, c]
             _shade(a, win)
-            a.plot(t, P[key][:, i], color="k", lw=1.0, label=f"{key} (true)")
-            a.plot(t, P[key + "_hat"][:, i], color="tab:red", lw=0.8, ls="--", label=f"{key} estimate")
+            a.plot(P["t"], P[key][:, i], color="k", lw=1.0, label=f"{key} (true)")
+            a.plot(P["t"], P[key + "_hat"][:, i], color="tab:red", lw=0.8, ls="--", label=f"{key} estimate")
             a.set_ylabel(f"{joint_names[i]}\n{key} [{unit}]", fontsize=8)
             if key == "q" and limits is not None:
                 _limits(a, limits[0][i], limits[1][i], P["q"][:, i], unit)
     ax[0, 0].legend(fontsize=8, loc="upper right")
     ax[0, 1].legend(fontsize=8, loc="upper right")
     _event_key(ax[0, 0], win)
-    save(fig, FIGURES[0], "Fig. 3 — state x and its estimate x̂ (protected run)")
+    return fig
 
-    # Fig. 4: disturbance and its reconstruction.
+
+def fig4_disturbance(P, U, win, joint_names, units):
+    """Fig. 4: the disturbance τ_d (both runs) and its reconstruction τ̂_d (protected run)."""
+    n = P["q"].shape[1]
     fig, ax = _fig(n)
     for i in range(n):
         a = ax[i, 0]
         _shade(a, win)
-        a.plot(t, U["tau_d"][:, i], color="0.6", lw=0.8, label="τ_d, unprotected run")
-        a.plot(t, P["tau_d"][:, i], color="k", lw=1.0, label="τ_d (true), protected run")
-        a.plot(t, P["tau_d_hat"][:, i], color="tab:red", lw=0.8, label="τ̂_d (estimate)")
+        a.plot(U["t"], U["tau_d"][:, i], color="0.6", lw=0.8, label="τ_d, unprotected run")
+        a.plot(P["t"], P["tau_d"][:, i], color="k", lw=1.0, label="τ_d (true), protected run")
+        a.plot(P["t"], P["tau_d_hat"][:, i], color="tab:red", lw=0.8, label="τ̂_d (estimate)")
         a.set_ylabel(f"{joint_names[i]}\n[{units[i]['tau']}]", fontsize=8)
     ax[0, 0].legend(fontsize=8, loc="upper right", ncol=3)
     _event_key(ax[0, 0], win)
-    save(fig, FIGURES[1], "Fig. 4 — disturbance τ_d and its reconstruction τ̂_d")
+    return fig
 
-    # Fig. 5: reconstructed disturbance with thresholds, and flags.
+
+def fig5_flags(P, U, win, joint_names, units, tau_s):
+    """Fig. 5: τ̂_d against ±τ_s, and the strong-disturbance flags of both runs."""
+    n, t = P["q"].shape[1], P["t"]
     fig, ax = _fig(2 * n, height=1.3)
     for i in range(n):
         a = ax[2 * i, 0]
@@ -129,10 +123,12 @@ def plot_all(protected, unprotected, metrics: dict, out_dir: Path, joint_names, 
         b.set_ylabel("flag", fontsize=8)
     ax[1, 0].legend(fontsize=8, loc="upper right", ncol=2)
     _event_key(ax[0, 0], win)
-    save(fig, FIGURES[2], f"Fig. 5 — τ̂_d against τ_s = {tau_s.round(3).tolist()} (N m; N for prismatic joints), "
-                          "and the strong-disturbance flags")
+    return fig
 
-    # Fig. 6: control input and its bounds.
+
+def fig6_control(P, U, win, joint_names, units):
+    """Fig. 6: the control input u of both runs and the bounds ±u_δ of eq. (36)."""
+    n, t = P["q"].shape[1], P["t"]
     fig, ax = _fig(n)
     for i in range(n):
         a = ax[i, 0]
@@ -150,9 +146,12 @@ def plot_all(protected, unprotected, metrics: dict, out_dir: Path, joint_names, 
         a.set_ylabel(f"{joint_names[i]}\n[{units[i]['tau']}]", fontsize=8)
     ax[0, 0].legend(fontsize=8, loc="upper right", ncol=3)
     _event_key(ax[0, 0], win)
-    save(fig, FIGURES[3], "Fig. 6 — control input u and its bounds")
+    return fig
 
-    # Fig. 7: desired and modified desired trajectory.
+
+def fig7_trajectory(P, U, win, joint_names, units, limits=None):
+    """Fig. 7: the desired trajectory q_d, the modified one q̃_d (eq. 38) and the motion of both runs."""
+    n, t = P["q"].shape[1], P["t"]
     fig, ax = _fig(n)
     for i in range(n):
         a = ax[i, 0]
@@ -167,5 +166,30 @@ def plot_all(protected, unprotected, metrics: dict, out_dir: Path, joint_names, 
     # The key above the first axes, where it covers no curve.
     ax[0, 0].legend(fontsize=8, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=4, frameon=False)
     _event_key(ax[0, 0], win)
-    save(fig, FIGURES[4], "Fig. 7 — desired trajectory and the modified desired trajectory")
-    return paths
+    return fig
+
+
+def plot_all(protected, unprotected, metrics: dict, out_dir: Path, joint_names, units=None, limits=None) -> list[Path]:
+    """Write the five figures into ``out_dir``; returns their paths.
+
+    ``units``: per joint ``{q, v, tau}`` unit names (:attr:`nsmo.Robot.units`); default rad, rad/s, N m.
+    ``limits``: (q_min, q_max) per joint, drawn in Figs. 3 and 7 (dashed) where near the curves.
+    """
+    P, U = protected.signals, unprotected.signals
+    units = units or [{"q": "rad", "v": "rad/s", "tau": "N m"}] * len(joint_names)
+    win = _windows(metrics["runs"]["protected"])
+    tau_s = np.asarray(metrics["tau_s"])
+    out_dir = Path(out_dir)
+    return [
+        _save(fig3_state(P, win, joint_names, units, limits), out_dir / FIGURES[0],
+              "Fig. 3 — state x and its estimate x̂ (protected run)"),
+        _save(fig4_disturbance(P, U, win, joint_names, units), out_dir / FIGURES[1],
+              "Fig. 4 — disturbance τ_d and its reconstruction τ̂_d"),
+        _save(fig5_flags(P, U, win, joint_names, units, tau_s), out_dir / FIGURES[2],
+              f"Fig. 5 — τ̂_d against τ_s = {tau_s.round(3).tolist()} (N m; N for prismatic joints), "
+              "and the strong-disturbance flags"),
+        _save(fig6_control(P, U, win, joint_names, units), out_dir / FIGURES[3],
+              "Fig. 6 — control input u and its bounds"),
+        _save(fig7_trajectory(P, U, win, joint_names, units, limits), out_dir / FIGURES[4],
+              "Fig. 7 — desired trajectory and the modified desired trajectory"),
+    ]

@@ -24,14 +24,14 @@ from __future__ import annotations
 import base64
 import html
 import time
-import warnings
-import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
-from ..model.urdf import resolve_mesh_path
+from .._checks import as_vector
+from .._files import atomic_write_text
 
 __all__ = ["SceneRecorder", "live_replay", "replay_html", "show_configuration", "write_replay_html"]
 
@@ -103,41 +103,12 @@ var NSMO_DATA = "{blob}";
 
 
 def _visual_models(robot):
-    """Pinocchio model and visual GeometryModel matching ``robot.model`` (locked joints included).
-
-    Meshes that cannot be found are left out (a warning says how many); a robot left
-    with no visual geometry gets capsules between its joint origins.
-    """
-    parsed = robot._urdf
-    if parsed is None:
+    """Pinocchio model and visual GeometryModel matching ``robot.model`` (:meth:`nsmo.Robot.visual_model`); a robot
+    with no visual geometry gets capsules between its joint origins."""
+    built = robot.visual_model()
+    if built is None or len(built[1].geometryObjects) == 0:
         return robot.model, _primitive_geometry(robot.model)
-    urdf_dir = robot.source.parent if robot.source is not None else None
-    pkg = [str(p) for p in robot._package_dirs] + ([str(urdf_dir)] if urdf_dir else [])
-    root = ET.fromstring(parsed.xml)
-    dropped = 0
-    for link in root.iter("link"):
-        for vis in list(link.findall("visual")):
-            mesh = vis.find("geometry/mesh")
-            if mesh is None:
-                continue
-            path = resolve_mesh_path(mesh.get("filename", ""), urdf_dir, robot._package_dirs)
-            if path is None:
-                link.remove(vis)
-                dropped += 1
-            else:
-                mesh.set("filename", str(path))
-    if dropped:
-        warnings.warn(f"{robot.name}: {dropped} visual mesh(es) not found, drawn without them", stacklevel=3)
-    xml = ET.tostring(root, encoding="unicode")
-    full = pin.buildModelFromXML(xml)
-    geom = pin.buildGeomFromUrdfString(full, xml, pin.GeometryType.VISUAL, package_dirs=pkg)
-    model = full
-    if robot._locked is not None:
-        ids, q_ref = robot._locked
-        model, geom = pin.buildReducedModel(full, geom, list(ids), q_ref)
-    if len(geom.geometryObjects) == 0:
-        geom = _primitive_geometry(model)
-    return model, geom
+    return built
 
 
 def _primitive_geometry(model) -> "pin.GeometryModel":
@@ -328,77 +299,108 @@ def _set_color(node, rgb):
 # ---------------------------------------------------------------------------- runs
 
 
-def _frames(log, fps: float):
-    t = log.signals["t"]
+class Replay(NamedTuple):
+    """What a replay draws, as arrays over m samples: the motion, and optionally a ghost, the flagged disturbance bars
+    and the events (:func:`run_replay` makes one from a simulated run; ``nsmo estimate`` from a recorded log).
+
+    Attributes:
+        t: Sample times, s (m,). q: Joint positions (m, n).
+        ghost: The reference drawn as a ghost (m, n), or ``None``.
+        flags, tau_d_hat: Per sample and joint, the flags and τ̂_d (bars on a flagged joint's axis), or ``None``.
+        event_kinds: ``"rope"``, ``"ball"`` or ``"torque"`` per event; event_a, event_b: (m, events, 3) drawing
+            points (a rope's tie point and anchor, a ball's centre twice; NaN while hidden); force: (m, events).
+        title: The page's title.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    ghost: np.ndarray | None = None
+    flags: np.ndarray | None = None
+    tau_d_hat: np.ndarray | None = None
+    event_kinds: tuple = ()
+    event_a: np.ndarray | None = None
+    event_b: np.ndarray | None = None
+    force: np.ndarray | None = None
+    title: str = "nsmo replay"
+
+
+def run_replay(log) -> Replay:
+    """The :class:`Replay` of a simulated run (a :class:`nsmo.sim.RunLog`): its reference as the ghost, its events."""
+    S = log.signals
+    return Replay(S["t"], S["q"], S["q_ref"], S["flags"], S["tau_d_hat"], tuple(log.event_kinds), S["event_a"],
+                  S["event_b"], S["force"], f"{log.scenario} ({'protected' if log.protected else 'unprotected'})")
+
+
+def _frames(rep: Replay, fps: float):
+    t = rep.t
     step = max(1, int(round(1.0 / (fps * (t[1] - t[0]))))) if len(t) > 1 else 1
     return np.arange(0, len(t), step)
 
 
-def _run_scene(robot, log, vis, **kw):
-    kinds = log.event_kinds
-    return _Scene(robot, vis, n_ropes=kinds.count("rope"), n_balls=kinds.count("ball"), **kw)
+def _run_scene(robot, rep: Replay, vis, **kw):
+    kinds = list(rep.event_kinds)
+    return _Scene(robot, vis, ghost=rep.ghost is not None, n_ropes=kinds.count("rope"), n_balls=kinds.count("ball"),
+                  **kw)
 
 
-def _frame_args(log, k, peak_tension):
-    S = log.signals
+def _peak(rep: Replay) -> np.ndarray:
+    return rep.force.max(axis=0) if rep.force is not None and rep.force.size else np.zeros(len(rep.event_kinds))
+
+
+def _frame_args(rep: Replay, k, peak_tension):
     ropes, balls = [], []
-    for j, kind in enumerate(log.event_kinds):
-        a, b = S["event_a"][k, j], S["event_b"][k, j]
+    for j, kind in enumerate(rep.event_kinds):
+        a, b = rep.event_a[k, j], rep.event_b[k, j]
         visible = bool(np.isfinite(a).all())
         if kind == "rope":
-            f = S["force"][k, j] / peak_tension[j] if peak_tension[j] > 0 else 0.0
+            f = rep.force[k, j] / peak_tension[j] if peak_tension[j] > 0 else 0.0
             rgb = (0.55 + 0.45 * f, 0.55 * (1 - f), 0.55 * (1 - f))
             ropes.append((np.nan_to_num(a), np.nan_to_num(b), rgb, visible))
         elif kind == "ball":
             balls.append((np.nan_to_num(a), visible))
-    arrows = np.where(S["flags"][k], S["tau_d_hat"][k], 0.0)
-    return dict(q=S["q"][k], q_ghost=S["q_ref"][k], ropes=ropes, balls=balls, arrows=arrows)
+    arrows = None if rep.flags is None else np.where(rep.flags[k], rep.tau_d_hat[k], 0.0)
+    return dict(q=rep.q[k], q_ghost=None if rep.ghost is None else rep.ghost[k], ropes=ropes, balls=balls,
+                arrows=arrows)
 
 
-def _animate(scene, vis, log, fps: float, peak) -> None:
+def _animate(scene, vis, rep: Replay, fps: float, peak) -> None:
     """Record every frame of the run into a meshcat animation on ``vis`` (scrubbable in the viewer)."""
     from meshcat.animation import Animation
 
     anim = Animation(default_framerate=fps)
-    for i, k in enumerate(_frames(log, fps)):
+    for i, k in enumerate(_frames(rep, fps)):
         with anim.at_frame(vis, i) as fv:
-            scene.draw(fv, **_frame_args(log, k, peak))
+            scene.draw(fv, **_frame_args(rep, k, peak))
     scene.viz.viewer = vis
     if scene.ghost is not None:
         scene.ghost.viewer = vis
     vis.set_animation(anim, play=True, repetitions=1)
 
 
-def replay_html(robot, log, *, fps: float = 40.0, title: str | None = None, ball_radii=()) -> str:
-    """The HTML replay of a run (see :func:`write_replay_html`); ``ball_radii`` in event order."""
+def replay_html(robot, rep: Replay, *, fps: float = 40.0, ball_radii=()) -> str:
+    """The HTML replay of ``rep`` (see :func:`write_replay_html`); ``ball_radii`` in event order."""
     import meshcat
 
     rec = SceneRecorder()
     vis = meshcat.Visualizer(window=rec)
-    scene = _run_scene(robot, log, vis, ball_radius=list(ball_radii))
-    peak = log.signals["force"].max(axis=0)
-    scene.draw(vis, **_frame_args(log, 0, peak))
-    _animate(scene, vis, log, fps, peak)
-    t = log.signals["t"]
-    label = title or f"{log.scenario} ({'protected' if log.protected else 'unprotected'})"
-    overlay = (f"{label} — {t[-1]:.1f} s at {fps:g} frames/s\n"
+    scene = _run_scene(robot, rep, vis, ball_radius=list(ball_radii))
+    peak = _peak(rep)
+    scene.draw(vis, **_frame_args(rep, 0, peak))
+    _animate(scene, vis, rep, fps, peak)
+    overlay = (f"{rep.title} — {rep.t[-1]:.1f} s at {fps:g} frames/s\n"
                "ghost: reference; bars on a flagged joint's axis: its disturbance (red > 0, violet < 0)\n"
                "rope colour: tension; magenta: balls; play/seek: Open Controls → Animations")
-    return rec.html(title=label, overlay=overlay)
+    return rec.html(title=rep.title, overlay=overlay)
 
 
-def write_replay_html(robot, log, path: str | Path, **kw) -> Path:
-    """Write the self-contained HTML replay of ``log`` (a :class:`nsmo.sim.RunLog`) to ``path``."""
-    path = Path(path)
-    text = replay_html(robot, log, **kw)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
-    return path
+def write_replay_html(robot, rep: Replay, path: str | Path, **kw) -> Path:
+    """Write the self-contained HTML replay of ``rep`` (a :class:`Replay`; :func:`run_replay` of a run) to ``path``."""
+    return atomic_write_text(path, replay_html(robot, rep, **kw))
 
 
-def live_replay(robot, log, *, speed: float = 1.0, fps: float = 40.0, vis=None, ball_radii=(), hold: bool = True):
-    """Stream a run to a live meshcat viewer at ``speed`` × real time; returns the visualizer.
+def live_replay(robot, rep: Replay, *, speed: float = 1.0, fps: float = 40.0, vis=None, ball_radii=(),
+                hold: bool = True):
+    """Stream ``rep`` to a live meshcat viewer at ``speed`` × real time; returns the visualizer.
 
     Starts meshcat's local server (its URL is printed) unless ``vis`` is given. After the
     stream the run stays in the viewer as an animation (Open Controls → Animations); with
@@ -410,16 +412,15 @@ def live_replay(robot, log, *, speed: float = 1.0, fps: float = 40.0, vis=None, 
 
     vis = vis or meshcat.Visualizer()
     print(f"meshcat viewer: {vis.url()}", flush=True)
-    scene = _run_scene(robot, log, vis, ball_radius=list(ball_radii))
-    peak = log.signals["force"].max(axis=0)
-    t = log.signals["t"]
+    scene = _run_scene(robot, rep, vis, ball_radius=list(ball_radii))
+    peak = _peak(rep)
     start = time.perf_counter()
-    for k in _frames(log, fps):
-        delay = t[k] / speed - (time.perf_counter() - start)
+    for k in _frames(rep, fps):
+        delay = rep.t[k] / speed - (time.perf_counter() - start)
         if delay > 0:
             time.sleep(delay)
-        scene.draw(vis, **_frame_args(log, k, peak))
-    _animate(scene, vis, log, fps, peak)
+        scene.draw(vis, **_frame_args(rep, k, peak))
+    _animate(scene, vis, rep, fps, peak)
     if hold and sys.stdin is not None and sys.stdin.isatty():
         input("run streamed; press Enter to close the viewer ")
     return vis
@@ -431,5 +432,5 @@ def show_configuration(robot, q=None, *, vis=None):
 
     vis = vis or meshcat.Visualizer()
     scene = _Scene(robot, vis, ghost=False)
-    scene.draw(vis, q=robot.neutral() if q is None else robot._q(q))
+    scene.draw(vis, q=robot.neutral() if q is None else as_vector(q, robot.n, "q"))
     return vis

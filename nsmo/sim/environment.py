@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from .._checks import per_joint
 from ..errors import ConfigError, UnknownNameError
 from ..model.robot import frame_index
 from . import _kernels
@@ -89,8 +90,8 @@ class Rope:
     frame: str
     start: float
     end: float
-    stiffness: float
-    damping: float = 0.0
+    stiffness: float = 200.0
+    damping: float = 2.0
     length: float = 0.3
     anchor: np.ndarray | None = None
     offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -110,6 +111,11 @@ class Rope:
             raise ConfigError(self.name, "offset", self.offset, "a point [x, y, z] in the frame, m")
         self.offset = off
         self._pull_dir = None
+
+    @property
+    def held(self) -> bool:
+        """Whether the rope has been taken up (its pull direction is fixed once it starts)."""
+        return self._pull_dir is not None
 
     def active(self, t: float) -> bool:
         return self.start <= t <= self.end
@@ -194,6 +200,11 @@ class Ball:
         self.done = False        # set once the ball has left the link for good (no more evaluation)
         self._touched = False
         self._apart = 0
+
+    @property
+    def axis(self) -> tuple:
+        """The two ends of the link capsule's axis, in the frame's coordinates."""
+        return self._a, self._b
 
     def active(self, t: float) -> bool:
         return self.launched and not self.done
@@ -290,10 +301,8 @@ class PlantFriction:
     def bind(self, robot) -> None:
         n = robot.n
         for key in ("coulomb", "static", "drag", "load"):
-            arr = np.asarray(getattr(self, key), dtype=float)
-            if arr.ndim == 0:
-                arr = np.full(n, float(arr))
-            if arr.shape != (n,) or not np.isfinite(arr).all() or np.any(arr < 0):
+            arr = per_joint(getattr(self, key), n)
+            if arr is None or not np.isfinite(arr).all() or np.any(arr < 0):
                 raise ConfigError("friction", key, getattr(self, key), f"a non-negative number or {n} of them (N m)")
             setattr(self, key, arr)
         for key in ("v_eps", "stick_velocity", "stick_time"):
@@ -369,7 +378,7 @@ class Environment:
         self.kin.at(q)
         zero = np.zeros(self.robot.n)
         for e in self.events:
-            if isinstance(e, Rope) and e.active(self._t) and e._pull_dir is not None:
+            if isinstance(e, Rope) and e.active(self._t) and e.held:
                 p, _, J = self.kin.point(e.fid, e.offset, zero)
                 obs = e.anchor_at(self._t)
                 gap = e.length - float(np.linalg.norm(obs - p))
@@ -377,7 +386,7 @@ class Environment:
                 i = self.balls.index(e)
                 obs = self.z[6 * i:6 * i + 3]
                 oMf = self.kin.data.oMf[e.fid]
-                a, b = oMf.act(e._a), oMf.act(e._b)
+                a, b = (oMf.act(x) for x in e.axis)
                 ab = b - a
                 s = float(np.clip((obs - a) @ ab / max(ab @ ab, 1e-12), 0.0, 1.0))
                 near = a + s * ab
@@ -401,7 +410,7 @@ class Environment:
         self.kin.at(q)
         zero = np.zeros(self.robot.n)
         for k, e in self._live:
-            if isinstance(e, Rope) and e._pull_dir is not None:
+            if isinstance(e, Rope) and e.held:
                 a[k] = self.kin.point(e.fid, e.offset, zero)[0]
                 b[k] = e.anchor_at(self._t)
             elif isinstance(e, Ball):

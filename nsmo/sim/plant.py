@@ -70,13 +70,19 @@ class Plant:
         #: The events' joint torque at the start of the last period (without the unmodelled friction).
         self.event_torque = np.zeros(n)
         self._q, self._v = self._B[0].view(), self._B[1].view()   # read-only views of the state
-        self._q.flags.writeable = self._v.flags.writeable = False
+        self._state = self._B[:2].view()
+        self._q.flags.writeable = self._v.flags.writeable = self._state.flags.writeable = False
         self._model, self._data = robot.model, robot.model.createData()
         _kernels.warm_up()
         self.q = robot.neutral() if q0 is None else as_vector(q0, n, "q0")
         self.v = np.zeros(n) if v0 is None else as_vector(v0, n, "v0")
         self.t = 0.0
         self._steps = 0   # t = steps · dt exactly (no drift from adding h), so events start on time
+
+    @property
+    def state(self) -> np.ndarray:
+        """[q; q̇] as one (2, n) read-only view (what a run logs each period)."""
+        return self._state
 
     @property
     def q(self) -> np.ndarray:
@@ -217,7 +223,7 @@ def drive_open_loop(robot, observer, disturbance: Callable[[float], np.ndarray],
         est = observer.update(y, u)
         qd, vd = hold if reference is None else reference(t)
         e, ed = qd - plant.q, vd - plant.v
-        u = robot._mass_matrix(plant.q) @ (kp * e + kd * ed) + robot.nonlinear_effects(plant.q, plant.v)
+        u = robot.mass_matrix(plant.q) @ (kp * e + kd * ed) + robot.nonlinear_effects(plant.q, plant.v)
         d = disturbance(t)
         for key, val in (("q", plant.q), ("v", plant.v), ("d", d), ("u", u), ("qh", est.q), ("vh", est.v),
                          ("dh", est.tau_d)):

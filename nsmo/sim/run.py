@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._numba import all_finite
-from ..control import ControlCycle, ProtectionParams
+from ..control import ControlCycle
 from ..errors import NsmoError
 from . import _kernels
 from .environment import Ball, Environment, PlantFriction, Rope, TorqueEvent
@@ -60,35 +60,35 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     """
     sc = scenario
     robot, dt, n = sc.robot, sc.dt, sc.robot.n
-    pp = dict(sc.protection)
-    if not protected:
-        pp["strategy"] = 0
-    cycle = ControlCycle(robot, sc.observer, sc.controller, ProtectionParams(n=n, **pp), dt)
-    prot, est = cycle.protection, cycle.estimate
-    geometric = prot.p.geometric   # φ_p from the obstacles' known positions
-    events = []
-    for e in sc.events:
-        e = dict(e)
-        kind = e.pop("kind")
-        events.append({"rope": Rope, "ball": Ball, "torque": TorqueEvent}[kind](**e))
-    friction = PlantFriction(**sc.friction) if sc.friction else None
+    pp = sc.protection if protected else sc.protection.replace(strategy=0)
+    cycle = ControlCycle(robot, sc.observer, sc.controller, pp, dt)
+    events = [_EVENTS[e["kind"]](**{k: v for k, v in e.items() if k != "kind"}) for e in sc.events]
     truth = sc.true_robot            # the [plant] table's robot, or the model itself
-    # plausible plant states: within the position limits widened by one range (or 100 rad / m where none),
-    # and below 10 times the velocity limit (or 100 rad/s)
-    span = np.where(np.isfinite(truth.q_max - truth.q_min), truth.q_max - truth.q_min, np.inf)
-    bounds = np.vstack([np.where(np.isfinite(span), truth.q_min - span, -100.0),
-                        np.where(np.isfinite(span), truth.q_max + span, 100.0),
-                        np.where(np.isfinite(truth.v_max), 10 * truth.v_max, 100.0)])
-    model_error = sc.plant_robot is not None
-    truth_data, model_data = truth.model.createData(), robot.model.createData()
-    env = Environment(truth, events, friction)
+    env = Environment(truth, events, PlantFriction(**sc.friction) if sc.friction else None)
     plant = Plant(truth, dt, substeps=sc.substeps, q0=sc.q0)
     steps = int(round(sc.duration / dt))
-    m = len(events)
+    S = _allocate(steps, n, len(events), dt, sc.reference)
+    labels = [None] * steps
+    t0 = time.perf_counter()
+    plant_log = _simulate(sc, cycle, env, plant, S, labels, protected=protected, encoder_noise=encoder_noise,
+                          seed=seed, progress=progress)
+    wall = time.perf_counter() - t0
+    if progress is not None:
+        progress(1.0)
+    track = S["mode"] == 0              # tracking: the command is the nominal reference
+    S["q_cmd"][track], S["v_cmd"][track] = S["q_ref"][track], S["v_ref"][track]
+    S["q"], S["v"] = np.ascontiguousarray(plant_log[:, 0]), np.ascontiguousarray(plant_log[:, 1])
+    return RunLog(sc.name, protected, [e.name for e in events], [e.kind for e in events], S, labels, wall)
+
+
+_EVENTS = {"rope": Rope, "ball": Ball, "torque": TorqueEvent}
+_MODES = {"track": 0, "react": 1, "return": 2}
+
+
+def _allocate(steps: int, n: int, m: int, dt: float, reference) -> dict:
+    """Every signal of a run, allocated once (the nominal reference, known in advance, filled in)."""
     S = {"t": np.arange(steps) * dt}
-    plant_log = np.zeros((steps, 2, n))          # (q, v): rows of the plant's buffer, logged as one block
-    ref_q, ref_v, ref_a = sc.reference.sample(S["t"])      # the nominal reference, known in advance
-    S["q_ref"], S["v_ref"] = ref_q, ref_v
+    S["q_ref"], S["v_ref"], S["a_ref"] = reference.sample(S["t"])
     for k in ("y", "q_hat", "v_hat", "tau_d_hat", "tau_d", "tau_env", "u", "u_ctrl", "q_cmd", "v_cmd"):
         S[k] = np.zeros((steps, n))
     S["u_bound"] = np.full((steps, n), np.inf)
@@ -98,14 +98,35 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     S["force"] = np.zeros((steps, m))
     S["event_a"] = np.full((steps, m, 3), np.nan)   # drawing points: rope tie point / ball centre
     S["event_b"] = np.full((steps, m, 3), np.nan)   # rope anchor / ball centre
-    labels = [None] * steps
-    modes = {"track": 0, "react": 1, "return": 2}
+    return S
+
+
+def _plausible(truth) -> np.ndarray:
+    """Plausible plant states: within the position limits widened by one range (or 100 rad / m where none), and
+    below 10 times the velocity limit (or 100 rad/s); rows lower, upper, speed."""
+    span = np.where(np.isfinite(truth.q_max - truth.q_min), truth.q_max - truth.q_min, np.inf)
+    return np.vstack([np.where(np.isfinite(span), truth.q_min - span, -100.0),
+                      np.where(np.isfinite(span), truth.q_max + span, 100.0),
+                      np.where(np.isfinite(truth.v_max), 10 * truth.v_max, 100.0)])
+
+
+def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, seed, progress) -> np.ndarray:
+    """The closed loop, period by period, every signal written into ``S`` and ``labels``; returns the plant's
+    (q, q̇) per period."""
+    robot, dt, n = sc.robot, sc.dt, sc.robot.n
+    prot, est = cycle.protection, cycle.estimate
+    truth = sc.true_robot
+    bounds = _plausible(truth)
+    model_error = sc.plant_robot is not None
+    truth_data, model_data = truth.model.createData(), robot.model.createData()
+    steps = S["t"].shape[0]
+    plant_log = np.zeros((steps, 2, n))          # (q, v): rows of the plant's buffer, logged as one block
+    ref_q, ref_v, ref_a = S["q_ref"], S["v_ref"], S.pop("a_ref")
     counts = sc.encoder_counts
     rng = np.random.default_rng(seed)
     step_sign = 2 * np.pi / counts if counts is not None else None
     y = np.zeros(n)
-    side = (lambda: env.obstacle_side(y)) if geometric else None
-    t0 = time.perf_counter()
+    side = (lambda: env.obstacle_side(y)) if prot.p.geometric else None   # φ_p from the obstacles' known positions
     tick = max(1, steps // 100)
     for k in range(steps):
         if progress is not None and k % tick == 0:
@@ -121,16 +142,16 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
             y = y + rng.normal(0.0, encoder_noise, n)
         u = cycle.step(y, ref_q[k], ref_v[k], ref_a[k], side)
         ref = cycle.reference
-        plant_log[k] = plant._B[:2]
+        plant_log[k] = plant.state
         S["y"][k] = y
         S["q_hat"][k], S["v_hat"][k], S["tau_d_hat"][k] = est.q, est.v, est.tau_d
         S["u"][k] = u
         S["u_ctrl"][k] = cycle.u_ctrl
         S["flags"][k] = ref.flags
         if cycle.observer.rejected.any():
-            S["rejected"][k] = cycle.observer._run > 0
+            S["rejected"][k] = cycle.observer.rejecting
         if ref.mode != "track":
-            S["mode"][k] = modes[ref.mode]
+            S["mode"][k] = _MODES[ref.mode]
             S["q_cmd"][k], S["v_cmd"][k] = ref.q_d, ref.v_d
         if prot.bounding:
             S["u_bound"][k] = prot.bound
@@ -145,9 +166,9 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
         S["tau_env"][k] = plant.event_torque
         if model_error:
             applied = u + S["tau_d"][k]
-            acc = pin.aba(truth.model, truth_data, q_now, v_now, applied - truth._friction(v_now))
+            acc = pin.aba(truth.model, truth_data, q_now, v_now, applied - truth.friction_torque(v_now))
             S["tau_d"][k] = S["tau_d"][k] + (pin.rnea(robot.model, model_data, q_now, v_now, acc)
-                                             + robot._friction(v_now) - applied)
+                                             + robot.friction_torque(v_now) - applied)
         if env.live:
             S["force"][k] = env.forces
         if not all_finite(plant.q, plant.v) or _kernels.implausible(plant.q, plant.v, bounds) >= 0:
@@ -156,10 +177,4 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
                             f"(joint '{robot.joint_names[j]}': q = {plant.q[j]:.4g}, v = {plant.v[j]:.4g}; an event's "
                             "force or torque too large for the arm, or a contact too stiff for the plant step: "
                             "lower the event, or raise 'substeps')")
-    wall = time.perf_counter() - t0
-    if progress is not None:
-        progress(1.0)
-    track = S["mode"] == 0              # tracking: the command is the nominal reference
-    S["q_cmd"][track], S["v_cmd"][track] = ref_q[track], ref_v[track]
-    S["q"], S["v"] = np.ascontiguousarray(plant_log[:, 0]), np.ascontiguousarray(plant_log[:, 1])
-    return RunLog(sc.name, protected, [e.name for e in events], [e.kind for e in events], S, labels, wall)
+    return plant_log

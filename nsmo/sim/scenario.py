@@ -12,6 +12,7 @@ negative counts from the end) or ``"@link:mid"``.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -20,17 +21,18 @@ from typing import Any
 import numpy as np
 
 from .._toml import Reader, load_toml
-from ..control.protection import PROTECTION_KEYS, read_protection_table
 from ..design import ControllerGains, ObserverGains, design_controller, design_observer
+from ..detect import ProtectionParams
 from ..errors import ConfigError, DesignError, UnknownNameError
 from ..identify.excite import FourierTrajectory
 from ..model import load_robot
 from ..model.robot import frame_index
 from .plant import MAX_SPLIT
+from .environment import Ball, Rope
 from .reference import Reference, read_trajectory
 from .truth import PLANT_KEYS, read_plant
 
-__all__ = ["Scenario", "bundled_scenarios", "load_scenario", "scenario_toml"]
+__all__ = ["Scenario", "bundled_scenarios", "load_scenario", "scenario_from_dict", "scenario_toml"]
 
 _TOP = {"name", "description", "robot", "dt", "duration", "substeps", "encoder_counts", "q0", "limits",
         "reference", "observer", "controller", "protection", "friction", "plant", "events"}
@@ -70,9 +72,9 @@ class Scenario:
     encoder_counts: float | None
     reference: Reference
     q0: np.ndarray
-    observer: Any
-    controller: Any
-    protection: dict
+    observer: ObserverGains
+    controller: ControllerGains
+    protection: ProtectionParams
     friction: dict | None
     events: list = field(default_factory=list)
     description: str = ""
@@ -233,12 +235,15 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None, model: 
     path = bundled.get(str(name_or_path), Path(name_or_path))
     if not path.is_file():
         raise UnknownNameError("scenario", str(name_or_path), list(bundled) + ["<path to a .toml file>"])
-    src = str(path)
-    data = load_toml(path)
-    top = Reader(src, data, "", _TOP)
+    return scenario_from_dict(load_toml(path), str(path), path.parent, name=path.stem, robot=robot, model=model,
+                              protection=protection, clip=clip)
+
+
+def _robots(top: Reader, src: str, base_dir: Path, robot, model):
+    """The simulated arm and the model the loop uses (the same unless ``model`` is given), and the arm's name."""
     robot_name = robot or top.string("robot")
     if robot is None and robot_name.endswith(".urdf") and not Path(robot_name).is_absolute():
-        robot_name = str((path.parent / robot_name).resolve())       # a URDF path is relative to the scenario file
+        robot_name = str((base_dir / robot_name).resolve())       # a URDF path is relative to the scenario file
     try:
         arm = load_robot(robot_name)
     except UnknownNameError as exc:
@@ -246,6 +251,39 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None, model: 
     rb = arm if model is None else load_robot(str(model))
     if rb.joint_names != arm.joint_names:
         raise ConfigError("--model", "model", str(model), f"a robot with the joints of {arm.name}, {list(arm.joint_names)}")
+    return arm, rb, robot_name
+
+
+def _protection(data: dict, src: str, protection, n: int) -> ProtectionParams:
+    """The scenario's ``[protection]`` table, with the keys a thresholds file sets over it."""
+    tables = [(data.get("protection", {}), src)]
+    if protection is not None:
+        extra = load_toml(Path(protection))
+        if "protection" not in extra:
+            raise ConfigError(str(protection), "protection", None, "a [protection] table")
+        tables.append((extra["protection"], str(protection)))
+    return ProtectionParams.from_tables(tables, n=n)
+
+
+def _check_ball_speeds(events, h: float, src: str) -> None:
+    for i, e in enumerate(events):
+        reach = e.get("radius", 0.0) + e.get("link_radius", 0.0)
+        if e["kind"] == "ball" and e["speed"] * h > 0.5 * reach * MAX_SPLIT:
+            raise ConfigError(src, f"events[{i}].speed", e["speed"],
+                              f"a speed the plant can follow: at {e['speed']:g} m/s the ball moves "
+                              f"{e['speed'] * h * 1e3:.3g} mm per plant step (dt/substeps = {h * 1e3:g} ms), more than "
+                              f"{MAX_SPLIT} half contact reaches ({reach * 1e3:.3g} mm); the plant cuts its step while "
+                              "a ball flies (a swept test), but not that finely: lower the speed or raise 'substeps'")
+
+
+def scenario_from_dict(data: dict, source: str, base_dir: Path, *, name: str = "scenario", robot: str | None = None,
+                       model: str | None = None, protection: str | Path | None = None, clip: bool = False) -> Scenario:
+    """A scenario from its parsed TOML document (what :func:`load_scenario` reads from a file; the generic scenario
+    sized to a robot passes its document here directly). ``source`` names it in errors, relative paths are
+    resolved against ``base_dir``, and ``name`` is the default of its ``name`` key; the rest as :func:`load_scenario`."""
+    src = source
+    top = Reader(src, data, "", _TOP)
+    arm, rb, robot_name = _robots(top, src, base_dir, robot, model)
     n = rb.n
     dt = top.number("dt", 1e-3, positive=True)
     duration = top.number("duration", positive=True)
@@ -255,7 +293,7 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None, model: 
         raise ConfigError(src, "encoder_counts", counts, "at least 4 counts per revolution")
     readers = {k: Reader(src, data.get(k, {"kind": "sinusoid"} if k == "reference" else {}), k + ".", keys)
                for k, keys in (("reference", _REFERENCE), ("observer", _OBSERVER), ("controller", _CONTROLLER))}
-    ref = _read_reference(readers["reference"], rb, path.parent)
+    ref = _read_reference(readers["reference"], rb, base_dir)
     q0 = top.vector("q0", n, None)
     if q0 is None:
         q0 = ref(0.0)[0]
@@ -264,34 +302,21 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None, model: 
         cg = _read_controller(readers["controller"], rb, og)
     except DesignError as exc:            # e.g. a dt so small that the recommended Φ is singular
         raise ConfigError(src, "observer", f"dt = {dt:g}", f"gains the period allows ({exc})") from None
-    prot = read_protection_table(Reader(src, data.get("protection", {}), "protection.", PROTECTION_KEYS), n)
-    if protection is not None:
-        extra = load_toml(Path(protection))
-        if "protection" not in extra:
-            raise ConfigError(str(protection), "protection", None, "a [protection] table")
-        prot.update(read_protection_table(Reader(str(protection), extra["protection"], "protection.", PROTECTION_KEYS), n))
+    prot = _protection(data, src, protection, n)
     fric = _read_friction(Reader(src, data["friction"], "friction.", _FRICTION), n) if "friction" in data else None
     plant_robot, plant = (None, None) if model is None else (arm, {"model": str(model)})
     if "plant" in data:
-        plant_robot, plant = read_plant(Reader(src, data["plant"], "plant.", PLANT_KEYS), arm, path.parent)
+        plant_robot, plant = read_plant(Reader(src, data["plant"], "plant.", PLANT_KEYS), arm, base_dir)
         if model is not None:
             plant["model"] = str(model)
     events = _read_events(src, data.get("events", []), rb)
     duration = check_duration(duration, dt, events, src, "duration")
-    h = dt / substeps
-    for i, e in enumerate(events):
-        reach = e.get("radius", 0.0) + e.get("link_radius", 0.0)
-        if e["kind"] == "ball" and e["speed"] * h > 0.5 * reach * MAX_SPLIT:
-            raise ConfigError(src, f"events[{i}].speed", e["speed"],
-                              f"a speed the plant can follow: at {e['speed']:g} m/s the ball moves "
-                              f"{e['speed'] * h * 1e3:.3g} mm per plant step (dt/substeps = {h * 1e3:g} ms), more than "
-                              f"{MAX_SPLIT} half contact reaches ({reach * 1e3:.3g} mm); the plant cuts its step while "
-                              "a ball flies (a swept test), but not that finely: lower the speed or raise 'substeps'")
+    _check_ball_speeds(events, dt / substeps, src)
     if clip or top.string("limits", "refuse", ("refuse", "clip")) == "clip":
         ref, q0 = _fit_limits(arm, ref, q0, src)
     _check_limits(arm, ref, q0, duration, src)
-    _check_friction_step(plant_robot or rb, q0, h, substeps, src)
-    sc = Scenario(name=top.string("name", path.stem), source=src, robot_name=robot_name, robot=rb, dt=dt,
+    _check_friction_step(plant_robot or rb, q0, dt / substeps, substeps, src)
+    sc = Scenario(name=top.string("name", name), source=src, robot_name=robot_name, robot=rb, dt=dt,
                   duration=duration, substeps=substeps, encoder_counts=counts, reference=ref, q0=q0, observer=og,
                   controller=cg, protection=prot, friction=fric, events=events,
                   description=top.string("description", ""), plant_robot=plant_robot, plant=plant)
@@ -308,8 +333,6 @@ def _robot_key(name: str) -> str:
 
 def _resolved(sc: Scenario, arm, readers: dict, model) -> dict:
     """The scenario with every default made explicit (what ``scenario.toml`` of a run folder holds)."""
-    from ..control.protection import ProtectionParams
-
     doc = {"name": sc.name, "description": sc.description, "robot": _robot_key(str(model) if model is not None else sc.robot_name), "dt": sc.dt,
            "duration": sc.duration, "substeps": sc.substeps, "encoder_counts": sc.encoder_counts, "q0": sc.q0}
     ref = dict(readers["reference"].used)
@@ -326,10 +349,7 @@ def _resolved(sc: Scenario, arm, readers: dict, model) -> dict:
     if obs.get("preset") == "recommended":                        # the values the design chose, explicit
         obs["bandwidth"], obs["boundary_layer"] = sc.observer.bandwidth, sc.observer.boundary_layer
     doc["observer"], doc["controller"] = obs, dict(readers["controller"].used)
-    pp = ProtectionParams(n=sc.robot.n, **sc.protection)
-    doc["protection"] = {k: (getattr(pp, k) if k != "phi_p" or not pp.geometric else "geometry")
-                         for k in sorted(PROTECTION_KEYS)
-                         if k not in ("tau_cap", "b_vmax") or np.isfinite(getattr(pp, k)).all()}
+    doc["protection"] = sc.protection.table()
     if sc.friction is not None:
         from .environment import PlantFriction
 
@@ -450,6 +470,11 @@ def _read_friction(fr: Reader, n: int) -> dict[str, Any]:
     return fric
 
 
+def _default(cls, name: str):
+    """The default of an event class's field: the one place an event's defaults are written."""
+    return next(f.default for f in dataclasses.fields(cls) if f.name == name)
+
+
 def _read_events(src: str, raw: Any, rb) -> list[dict]:
     """``[[events]]``: ropes, balls and torque events, as keyword arguments of their classes."""
     n = rb.n
@@ -480,16 +505,18 @@ def _read_events(src: str, raw: Any, rb) -> list[dict]:
             continue
         frame = _resolve_frame(rb, er.string("frame", "@end_effector" if kind == "rope" else "@link:mid"), src,
                                f"events[{i}].frame")
-        stiff = er.number("stiffness", 200.0 if kind == "rope" else 2000.0, nonneg=True)
-        damp = er.number("damping", 2.0 if kind == "rope" else 1.0, nonneg=True)
+        cls = Rope if kind == "rope" else Ball
+        stiff = er.number("stiffness", _default(cls, "stiffness"), nonneg=True)
+        damp = er.number("damping", _default(cls, "damping"), nonneg=True)
         if kind == "rope":
             end = er.number("end", positive=True)
             if end <= start:
                 raise ConfigError(src, f"events[{i}].end", end, f"a time after start = {start}")
             anchor = er.vector("anchor", None, None, length=3)
             events.append(dict(kind=kind, name=name, start=start, end=end, frame=frame, stiffness=stiff, damping=damp,
-                               length=er.number("length", 0.3, positive=True), anchor=anchor,
-                               pull=er.number("pull", 0.0, nonneg=True), rise=er.number("rise", 0.05, nonneg=True),
+                               length=er.number("length", _default(Rope, "length"), positive=True), anchor=anchor,
+                               pull=er.number("pull", _default(Rope, "pull"), nonneg=True),
+                               rise=er.number("rise", _default(Rope, "rise"), nonneg=True),
                                offset=er.vector("offset", None, np.zeros(3), length=3)))
         else:
             seg = ev.get("segment")
@@ -504,12 +531,13 @@ def _read_events(src: str, raw: Any, rb) -> list[dict]:
             direction = er.vector("direction", None, None, length=3)
             if direction is None or np.linalg.norm(direction) == 0:
                 raise ConfigError(src, f"events[{i}].direction", ev.get("direction"), "a non-zero 3-vector (missing key)")
-            at = er.number("at", 0.8, nonneg=True)
+            at = er.number("at", _default(Ball, "at"), nonneg=True)
             if at > 1:
                 raise ConfigError(src, f"events[{i}].at", at, "a fraction in [0, 1] along the link")
             events.append(dict(kind=kind, name=name, start=start, frame=frame, segment=seg, at=at, direction=direction,
-                               speed=er.number("speed", 1.0, positive=True), mass=er.number("mass", 0.5, positive=True),
-                               radius=er.number("radius", 0.04, positive=True),
-                               link_radius=er.number("link_radius", 0.02, nonneg=True),
-                               gap=er.number("gap", 0.005, nonneg=True), stiffness=stiff, damping=damp))
+                               speed=er.number("speed", _default(Ball, "speed"), positive=True),
+                               mass=er.number("mass", _default(Ball, "mass"), positive=True),
+                               radius=er.number("radius", _default(Ball, "radius"), positive=True),
+                               link_radius=er.number("link_radius", _default(Ball, "link_radius"), nonneg=True),
+                               gap=er.number("gap", _default(Ball, "gap"), nonneg=True), stiffness=stiff, damping=damp))
     return events

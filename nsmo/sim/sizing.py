@@ -205,3 +205,21 @@ def starter_scenario_toml(doc: dict, report: dict) -> str:
                       for k, v in r["peak_ratio"].items())
             + "Keys: docs/scenarios.md. Run: nsmo run --scenario THIS_FILE")
     return dumps(doc, head)
+
+
+def generic_scenario(robot_name: str, *, model=None, protection=None, progress=None, notify=None):
+    """``generic-rope-ball`` sized to ``robot_name`` (:func:`size_scenario`: thresholds from its own contact-free
+    estimate, events at about 2.5 times them), as a :class:`~nsmo.sim.scenario.Scenario` under the generic
+    scenario's name; ``model`` and ``protection`` as for :func:`~nsmo.sim.scenario.load_scenario`. ``notify``,
+    if given, receives the report of the sizing (thresholds and each event's peak ratio)."""
+    from pathlib import Path
+
+    from .._toml import plain
+    from .scenario import scenario_from_dict
+
+    doc, rep = size_scenario(robot_name, progress=progress)
+    doc.update(name="generic-rope-ball", description=f"generic-rope-ball sized to {rep['robot']} (nsmo.sim.sizing)")
+    if notify is not None:
+        notify(rep)
+    # the document as a TOML file would hold it (lists, not arrays), without writing one
+    return scenario_from_dict(plain(doc), "generic-rope-ball (sized)", Path.cwd(), model=model, protection=protection)

@@ -6,7 +6,8 @@ import pytest
 
 import nsmo
 from nsmo.control import ControlCycle
-from nsmo.control.protection import Protection, ProtectionParams
+from nsmo.control import Protection
+from nsmo.detect import ProtectionParams
 from nsmo.sim import Plant, quantize
 from nsmo.sim.environment import Environment, TorqueEvent
 
@@ -48,7 +49,7 @@ def test_cycle_equals_the_public_objects_in_turn(name, strategy, bounds):
         u = cycle.step(y, qd, vd, ad)
         # The same period through the public API.
         est = obs.update(y, u_ref)
-        ref = prot.reference(t, qd, vd, ad, y, est)
+        ref = prot.reference(qd, vd, ad, y, est)
         if prot.released:
             ctl.reset()
         uc = ctl.update(t, np.concatenate([ref.q_d, ref.v_d]), np.concatenate([ref.v_d, ref.a_d]), est, y)
@@ -81,7 +82,7 @@ def test_compiled_reaction_matches_the_equations(rng):
         side = rng.choice([-1.0, 1.0], n)
         y = rng.normal(size=n)
         est = nsmo.Estimate(q=y, v=v, tau_d=tau, f_d=tau, s=np.zeros(n))
-        out = prot.reference(0.0, np.zeros(n), np.zeros(n), np.zeros(n), y, est, phi_p=side)
+        out = prot.reference(np.zeros(n), np.zeros(n), np.zeros(n), y, est, phi_p=side)
         flags = np.abs(tau) > p.tau_s
         l_s = np.sign(tau) * np.sign(v)
         labels = np.where(np.sign(side) == np.sign(tau), "ball pushing", "rope pulling").tolist()

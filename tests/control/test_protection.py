@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 import nsmo
-from nsmo.control.protection import DisturbanceFlag, Protection, ProtectionParams
+from nsmo.control import Protection
+from nsmo.detect import DisturbanceFlag, ProtectionParams
 from nsmo.estimation.observer import Estimate
 
 
@@ -42,14 +43,14 @@ def test_with_a_centred_band_the_reaction_acts_on_the_excess_over_the_centre():
     prot = Protection(p, 1e-3)
     q, z = np.zeros(1), np.zeros(1)
     est = _est([3.5], [0.2])
-    out = prot.reference(0.0, q, z, z, q, est)
+    out = prot.reference(q, z, z, q, est)
     assert out.flags[0] and out.labels == ["ball pushing"]
     np.testing.assert_allclose(prot.limit(np.array([10.0]), est, out.flags), [4 * np.exp(-1.5)], rtol=1e-12)
     est = _est([0.5], [0.2])
-    out = prot.reference(1e-3, q, z, z, q, est)
+    out = prot.reference(q, z, z, q, est)
     assert out.flags[0] and out.labels == ["rope pulling"]
     np.testing.assert_allclose(out.v_d, [-0.2 * np.exp(-1.0 * (1.5 - 1.0))], rtol=1e-12)   # k_s = l_s |k_s| = −1
-    assert not prot.reference(2e-3, q, z, z, q, _est([2.5], [0.2])).flags[0]       # |2.5 − 2| < 1: no contact
+    assert not prot.reference(q, z, z, q, _est([2.5], [0.2])).flags[0]       # |2.5 − 2| < 1: no contact
 
 
 # φ_p, τ̂, q̂̇ signs -> (l_s, k_s sign, label): Table I row by row.
@@ -70,7 +71,7 @@ def test_table1_rows(phi, tau, v, l_s, k_sign, label):
     """Each row of Table I through Protection.reference: the label, and eq. (39)'s q̃̇_d = l_s q̂̇ e^{k_s (|τ̂| − τ_s)}
     with τ_s = 1, |k_s| = 2.5, |τ̂| = 1.7, |q̂̇| = 0.4: the exponent is ±1.75 with the sign of l_s."""
     p = ProtectionParams(n=1, strategy=2, tau_s=[1.0], k_s=[2.5])
-    out = Protection(p, 1e-3).reference(0.0, np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1),
+    out = Protection(p, 1e-3).reference(np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1),
                                         _est([tau * 1.7], [v * 0.4]), phi_p=np.array([phi * 0.3]))
     assert out.labels == [label]
     assert out.v_d[0] == pytest.approx(l_s * v * 0.4 * np.exp(k_sign * 2.5 * 0.7), rel=1e-14)
@@ -81,10 +82,10 @@ def test_yield_velocity_eq39():
     the disturbance. A huge τ̂ caps the exponent at 5: q̃̇_d = 0.5 e^5 (not e^{1e6})."""
     p = ProtectionParams(n=2, strategy=2, k_s=[1.0, 1.0])
     prot = Protection(p, 1e-3)
-    out = prot.reference(0.0, np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), _est([1.4, -3.0], [0.5, 0.2]))
+    out = prot.reference(np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), _est([1.4, -3.0], [0.5, 0.2]))
     np.testing.assert_allclose(out.v_d, [0.5 * np.exp(0.5), -0.2 * np.exp(-1.1)], rtol=1e-12)
     np.testing.assert_allclose(out.q_d, 0.05 * out.v_d, rtol=1e-12)                  # eq. (38), Δt = 0.05 s
-    out = prot.reference(0.0, np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), _est([1e6, 3.0], [0.5, -0.2]))
+    out = prot.reference(np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), _est([1e6, 3.0], [0.5, -0.2]))
     np.testing.assert_allclose(out.v_d, [0.5 * np.exp(5.0), 0.2 * np.exp(-1.1)], rtol=1e-12)
 
 
@@ -132,13 +133,13 @@ def test_strategy2_reference_and_remark1():
     p = ProtectionParams(n=2, strategy=2, phi_p=[1, 1], delta_t=0.05)
     prot = Protection(p, 1e-3)
     q = np.array([0.2, -0.1])
-    out = prot.reference(0.0, np.zeros(2), np.ones(2), np.zeros(2), q, _est([1.5, 0.1], [0.4, 0.0005]))
+    out = prot.reference(np.zeros(2), np.ones(2), np.zeros(2), q, _est([1.5, 0.1], [0.4, 0.0005]))
     assert out.mode == "react" and out.flags.tolist() == [True, False]
     vy = 0.4 * np.exp(1.5 - 0.9)
     np.testing.assert_allclose(out.v_d, [vy, 0.0])
     np.testing.assert_allclose(out.q_d, q + 0.05 * np.array([vy, 0.0]))   # eq. (38)
     # Remark 1: a flagged joint at rest holds (Strategy 1).
-    out = prot.reference(0.001, np.zeros(2), np.ones(2), np.zeros(2), q, _est([1.5, 0.1], [0.0, 0.0]))
+    out = prot.reference(np.zeros(2), np.ones(2), np.zeros(2), q, _est([1.5, 0.1], [0.0, 0.0]))
     np.testing.assert_allclose(out.v_d, 0.0)
     np.testing.assert_allclose(out.q_d, q)
 
@@ -151,8 +152,8 @@ def test_return_blend_starts_at_the_estimated_state():
     prot = Protection(p, dt)
     q_meas, q_hat, v_hat = np.array([0.9]), np.array([0.3]), np.array([-0.2])
     qd, vd, ad = np.array([0.1]), np.array([0.4]), np.array([0.0])
-    assert prot.reference(0.0, qd, vd, ad, q_meas, _est([2.0], v_hat, q=q_hat)).mode == "react"
-    out = prot.reference(dt, qd, vd, ad, q_meas, _est([0.0], v_hat, q=q_hat))
+    assert prot.reference(qd, vd, ad, q_meas, _est([2.0], v_hat, q=q_hat)).mode == "react"
+    out = prot.reference(qd, vd, ad, q_meas, _est([0.0], v_hat, q=q_hat))
     assert out.mode == "return" and prot.released
     s = dt / T
     h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
@@ -172,12 +173,12 @@ def test_strategy1_keeps_the_reference_and_eq39_uses_the_moving_threshold():
     A quiet period's flags are read-only; the defaults for n ≠ 2 are τ_s = 1, δ = 5, k = 1."""
     qd, vd, ad = np.array([0.1]), np.array([0.4]), np.array([0.0])
     one = Protection(ProtectionParams(n=1, strategy=1, tau_s=1.0, hold=0.0), 1e-3)
-    out = one.reference(0.0, qd, vd, ad, qd, _est([3.0], [0.5]))
+    out = one.reference(qd, vd, ad, qd, _est([3.0], [0.5]))
     assert out.mode == "react" and out.flags[0] and out.q_d is qd and out.v_d is vd
     two = Protection(ProtectionParams(n=1, strategy=2, tau_s=1.0, c_v=1.0, k_s=1.0, hold=0.0, phi_p=1.0), 1e-3)
-    out = two.reference(0.0, qd, vd, ad, qd, _est([3.0], [0.5]))
+    out = two.reference(qd, vd, ad, qd, _est([3.0], [0.5]))
     np.testing.assert_allclose(out.v_d, [0.5 * np.exp(3.0 - 1.5)], rtol=1e-12)
-    quiet = Protection(ProtectionParams(n=1, strategy=2), 1e-3).reference(0.0, qd, vd, ad, qd, _est([0.0], [0.0]))
+    quiet = Protection(ProtectionParams(n=1, strategy=2), 1e-3).reference(qd, vd, ad, qd, _est([0.0], [0.0]))
     with pytest.raises(ValueError):
         quiet.flags[0] = True
     p3 = ProtectionParams(n=3)
@@ -189,8 +190,8 @@ def test_no_return_blend_with_return_time_zero():
     p = ProtectionParams(n=1, strategy=1, tau_s=[1.0], hold=0.0, hysteresis=0.0, return_time=0.0)
     prot = Protection(p, 1e-3)
     qd, vd, ad = np.array([0.1]), np.array([0.4]), np.array([0.0])
-    assert prot.reference(0.0, qd, vd, ad, qd, _est([2.0], [0.1])).mode == "react"
-    out = prot.reference(1e-3, qd, vd, ad, qd, _est([0.0], [0.1]))
+    assert prot.reference(qd, vd, ad, qd, _est([2.0], [0.1])).mode == "react"
+    out = prot.reference(qd, vd, ad, qd, _est([0.0], [0.1]))
     assert out.mode == "track" and prot.released and out.q_d is qd and prot.mode == "track"
 
 
@@ -199,17 +200,17 @@ def test_strategy0_flags_only_and_reset():
     reacting protection back to tracking with no bound."""
     q = np.zeros(2)
     off = Protection(ProtectionParams(n=2, strategy=0), 1e-3)
-    out = off.reference(0.0, q + 0.1, q + 0.2, q + 0.3, q, _est([5.0, 0.0], [0.3, 0.0]))
+    out = off.reference(q + 0.1, q + 0.2, q + 0.3, q, _est([5.0, 0.0], [0.3, 0.0]))
     assert out.flags.tolist() == [True, False] and out.labels == ["ball pushing", None] and out.mode == "track"
     assert out.q_d.tolist() == [0.1, 0.1] and out.v_d.tolist() == [0.2, 0.2]
     assert not off.bounding and off.limit(np.array([50.0, -50.0]), _est([5.0, 0.0], [0.3, 0.0]), out.flags).tolist() == [50.0, -50.0]
     on = Protection(ProtectionParams(n=2, strategy=1), 1e-3)
-    out = on.reference(0.0, q, q, q, q, _est([5.0, 0.0], [0.3, 0.0]))
+    out = on.reference(q, q, q, q, _est([5.0, 0.0], [0.3, 0.0]))
     on.limit(np.array([50.0, -50.0]), _est([5.0, 0.0], [0.3, 0.0]), out.flags)
     assert on.mode == "react" and np.isfinite(on.bound).all()
     on.reset()
     assert on.mode == "track" and np.isinf(on.bound).all() and not on.flagger.flags.any()
-    assert on.reference(0.001, q, q, q, q, _est([0.0, 0.0], [0.0, 0.0])).mode == "track"   # no return after a reset
+    assert on.reference(q, q, q, q, _est([0.0, 0.0], [0.0, 0.0])).mode == "track"   # no return after a reset
 
 
 def test_callable_phi_p_is_asked_only_when_a_flag_is_up():
@@ -222,12 +223,12 @@ def test_callable_phi_p_is_asked_only_when_a_flag_is_up():
     prot = Protection(ProtectionParams(n=1, strategy=2, tau_s=[1.0]), 1e-3)
     z = np.zeros(1)
     for _ in range(3):
-        prot.reference(0.0, z, z, z, z, _est([0.5], [0.2]), phi_p=side)
+        prot.reference(z, z, z, z, _est([0.5], [0.2]), phi_p=side)
     assert calls == []
-    out = prot.reference(0.0, z, z, z, z, _est([1.5], [0.2]), phi_p=side)
+    out = prot.reference(z, z, z, z, _est([1.5], [0.2]), phi_p=side)
     assert calls == [1] and out.labels == ["rope pulling"]               # φ_p < 0, τ̂ > 0
     out = Protection(ProtectionParams(n=1, strategy=2, tau_s=[1.0]), 1e-3).reference(
-        0.0, z, z, z, z, _est([1.5], [0.2]), phi_p=lambda: None)
+        z, z, z, z, _est([1.5], [0.2]), phi_p=lambda: None)
     assert out.labels == ["ball pushing"]                                 # None: params.phi_p (+1)
 
 
@@ -242,7 +243,7 @@ def test_smooth_return_and_continuous_bounds():
         t = k * dt
         tau = [2.0] if k < 100 else [0.0]
         est = _est(tau, v_arm, q=q_arm)
-        out = prot.reference(t, *ref(t), q_arm, est)
+        out = prot.reference(*ref(t), q_arm, est)
         prot.limit(np.array([50.0]), est, out.flags)
         qs.append(out.q_d[0]), vs.append(out.v_d[0]), bounds.append(prot.bound[0])
         if out.mode == "return":
@@ -290,11 +291,29 @@ def test_parameters_are_checked_where_they_are_read(tmp_path):
         f.write_text("[protection]\n" + text + "\n")
         with pytest.raises(nsmo.ConfigError, match=match):
             ProtectionParams.from_toml(f, n=2)
-    from nsmo._toml import Reader
-    from nsmo.control.protection import PROTECTION_KEYS, read_protection_table
-
     with pytest.raises(nsmo.ConfigError, match=r"s.toml: key 'protection.hysteresis' = 1.5: expected a fraction"):
-        read_protection_table(Reader("s.toml", {"hysteresis": 1.5}, "protection.", PROTECTION_KEYS), 2)
+        ProtectionParams.from_tables([({"hysteresis": 1.5}, "s.toml")], n=2)
+    # the later table's key names its own file; an unknown key names the file that has it
+    with pytest.raises(nsmo.ConfigError, match=r"thr.toml: key 'protection.tau_s' = -1"):
+        ProtectionParams.from_tables([({"tau_s": 1.0}, "s.toml"), ({"tau_s": -1}, "thr.toml")], n=2)
+    with pytest.raises(nsmo.ConfigError, match=r"s.toml: key 'protection.tau_z' = 1: expected one of the keys"):
+        ProtectionParams.from_tables([({"tau_z": 1}, "s.toml")], n=2)
+    for bad in (True, "1", [1, 2, 3], [1.0, float("nan")]):       # TOML types the one validator refuses
+        with pytest.raises(nsmo.ConfigError, match=r"s.toml: key 'protection.tau_s'"):
+            ProtectionParams.from_tables([({"tau_s": bad}, "s.toml")], n=2)
+
+
+def test_protection_keys_are_the_fields_and_replace_keeps_geometry():
+    """PROTECTION_KEYS are the dataclass's fields (but n); replace() keeps phi_p = "geometry" and absent ceilings."""
+    import dataclasses
+
+    from nsmo.detect import PROTECTION_KEYS
+
+    assert PROTECTION_KEYS == {f.name for f in dataclasses.fields(ProtectionParams)} - {"n"}
+    p = ProtectionParams(n=2, phi_p="geometry", tau_s=[1.0, 2.0])
+    q = p.replace(strategy=0)
+    assert q.strategy == 0 and q.geometric and q.tau_s.tolist() == [1.0, 2.0] and np.isinf(q.tau_cap).all()
+    assert p.strategy == 2
 
 
 def test_defaults_are_the_papers_section_iv():
@@ -314,12 +333,12 @@ def test_without_effort_limits_the_return_hands_back_up_to_ten_delta():
     p = ProtectionParams(n=1, strategy=1, tau_s=[1.0], delta=[2.0], k=[0.0], hold=0.0, hysteresis=0.0, return_time=T)
     prot = Protection(p, dt)
     z = np.zeros(1)
-    out = prot.reference(0.0, z, z, z, z, _est([2.0], [0.0]))
+    out = prot.reference(z, z, z, z, _est([2.0], [0.0]))
     prot.limit(np.array([100.0]), _est([2.0], [0.0]), out.flags)
     assert prot.bound[0] == 2.0
     bounds = []
     for k in range(1, 199):
-        out = prot.reference(k * dt, z, z, z, z, _est([0.0], [0.0]))
+        out = prot.reference(z, z, z, z, _est([0.0], [0.0]))
         prot.limit(np.array([100.0]), _est([0.0], [0.0]), out.flags)
         bounds.append(prot.bound[0])
     s = 198 * dt / T
@@ -327,11 +346,7 @@ def test_without_effort_limits_the_return_hands_back_up_to_ten_delta():
 
 
 def test_phi_p_geometry_is_that_word_only():
-    from nsmo._toml import Reader
-    from nsmo.control.protection import PROTECTION_KEYS, read_protection_table
-
     for word in ("zzz", "geometryx", "abc"):
-        with pytest.raises(nsmo.ConfigError, match="phi_p"):
-            read_protection_table(Reader("s.toml", {"phi_p": word}, "protection.", PROTECTION_KEYS), 2)
-    assert read_protection_table(Reader("s.toml", {"phi_p": "geometry"}, "protection.", PROTECTION_KEYS), 2) == \
-        {"phi_p": "geometry"}
+        with pytest.raises(nsmo.ConfigError, match="s.toml: key 'protection.phi_p'"):
+            ProtectionParams.from_tables([({"phi_p": word}, "s.toml")], n=2)
+    assert ProtectionParams.from_tables([({"phi_p": "geometry"}, "s.toml")], n=2).geometric

@@ -19,7 +19,6 @@ from nsmo.identify import (
 )
 from nsmo.identify.excite import excite, sinusoid_condition
 from nsmo.identify.export import write_model
-from nsmo.io import JointLog
 
 ROOT = Path(__file__).resolve().parents[2]
 _spec = importlib.util.spec_from_file_location("identification_bench", ROOT / "benchmarks" / "identification.py")
@@ -141,18 +140,3 @@ def test_payload_sidecar_key(tmp_path):
         nsmo.Robot.from_urdf(tmp_path / "arm.urdf")
 
 
-def test_cli_excite_and_identify(tmp_path, capsys):
-    from nsmo.cli import main
-
-    assert main(["excite", "paper_2dof", "--duration", "6", "--harmonics", "3", "--iterations", "5",
-                 "--out", str(tmp_path / "t.csv")]) == 0
-    out = capsys.readouterr().out
-    assert "times lower" in out and "kind = \"trajectory\"" in out
-    header = (tmp_path / "t.csv").read_text().splitlines()[0]
-    assert header == "t,q.joint1,q.joint2,v.joint1,v.joint2,a.joint1,a.joint2"
-    log = JointLog(np.arange(50) * 0.01, np.zeros((50, 2)), ("joint1", "joint2"), tau=np.zeros((50, 2)))
-    from nsmo.io import write_csv
-
-    write_csv(log, tmp_path / "still.csv")
-    assert main(["identify", str(tmp_path / "still.csv"), "--robot", "paper_2dof", "--out", str(tmp_path / "id")]) == 2
-    assert "too short to filter" in capsys.readouterr().err and not (tmp_path / "id").exists()

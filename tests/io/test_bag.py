@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import nsmo
-from nsmo.control.offline import estimate_log
+from nsmo.detect import estimate_log
 from nsmo.io import JointLog, prepare_log, read_bag, write_csv
 
 

@@ -7,6 +7,7 @@ import pytest
 
 import nsmo
 from nsmo.model import Robot
+from _shared import CART_POLE
 
 # --------------------------------------------------------------------------- paper arm
 
@@ -146,33 +147,6 @@ def test_frame_jacobian_matches_finite_difference(panda, rng):
 
 
 # --------------------------------------------------------------------------- prismatic joints
-
-
-CART_POLE = """<?xml version="1.0"?>
-<robot name="cart_pole">
-  <link name="world"/>
-  <joint name="slide" type="prismatic">
-    <parent link="world"/><child link="cart"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-2" upper="2" effort="100" velocity="3"/>
-    <dynamics damping="0.7" friction="0.1"/>
-  </joint>
-  <link name="cart">
-    <inertial><mass value="{mc}"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
-  </link>
-  <joint name="hinge" type="continuous">
-    <parent link="cart"/><child link="pole"/>
-    <axis xyz="0 1 0"/>
-  </joint>
-  <link name="pole">
-    <inertial>
-      <origin xyz="0 0 -{l}"/>
-      <mass value="{mp}"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="{I}" iyz="0" izz="0.01"/>
-    </inertial>
-    <visual><geometry><mesh filename="meshes/missing_pole.stl"/></geometry></visual>
-  </link>
-</robot>
-"""
 
 
 def test_prismatic_cart_pole_dynamics(tmp_path, rng):
@@ -342,33 +316,3 @@ def test_all_errors_share_base_class():
         assert issubclass(cls, nsmo.NsmoError)
 
 
-def test_prismatic_units_in_figures_and_info(tmp_path, capsys):
-    """A prismatic joint is in m, m/s and N everywhere: Robot.units, `nsmo info`, the figures' labels."""
-    from nsmo.cli import main
-
-    path = tmp_path / "cart_pole.urdf"
-    path.write_text(CART_POLE.format(mc=1.5, mp=0.4, l=0.6, I=0.003))
-    with pytest.warns(nsmo.MissingMeshWarning):
-        robot = Robot.from_urdf(path)
-    assert robot.units[0] == {"q": "m", "v": "m/s", "tau": "N"} and robot.units[1]["tau"] == "N m"
-    import warnings
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", nsmo.MissingMeshWarning)          # once per file: not again
-        assert main(["info", str(path)]) == 0
-    line = next(x for x in capsys.readouterr().out.splitlines() if x.strip().startswith("slide"))
-    assert "[-2, 2] m" in line and "m/s" in line and "100 N " in line and "N m" not in line
-
-
-def test_a_missing_mesh_is_one_line_once(tmp_path):
-    """`nsmo info` on a URDF with a missing mesh: one 'nsmo: warning:' line naming the file, no Python source lines."""
-    import subprocess
-    import sys
-
-    path = tmp_path / "cp.urdf"
-    path.write_text(CART_POLE.format(mc=1.5, mp=0.4, l=0.6, I=0.003))
-    proc = subprocess.run([sys.executable, "-m", "nsmo.cli", "info", str(path)], capture_output=True, text=True)
-    assert proc.returncode == 0
-    lines = [x for x in proc.stderr.splitlines() if x.strip()]
-    assert len(lines) == 1 and lines[0].startswith("nsmo: warning: ") and "cp.urdf" in lines[0], proc.stderr
-    assert "missing_pole.stl" in lines[0]

@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 
 import nsmo
-from nsmo.report.plots import FIGURES
-from nsmo.report.viz import SceneRecorder, show_configuration, write_replay_html
+from nsmo.report.viz import SceneRecorder, run_replay, show_configuration, write_replay_html
 from nsmo.sim import load_scenario, run_scenario
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -52,7 +51,7 @@ def _replay(tmp_path, scenario, duration, name):
     sc = load_scenario(scenario)
     sc.duration = duration
     log = run_scenario(sc, protected=True)
-    return write_replay_html(sc.robot, log, tmp_path / name), log
+    return write_replay_html(sc.robot, run_replay(log), tmp_path / name), log
 
 
 @needs_chromium
@@ -115,23 +114,6 @@ def test_ur5_replay_is_small_self_contained_and_drawn(tmp_path):
     assert grey.sum() > 5000
 
 
-def test_figures_are_sensible_pngs(tmp_path):
-    from nsmo.cli import main
-
-    out = tmp_path / "run"
-    assert main(["run", "paper-2dof", "--duration", "4", "--out", str(out), "--no-html"]) == 0
-    assert not (out / "replay.html").exists()
-    for name in FIGURES:
-        img = mpimg.imread(out / name)
-        h, w = img.shape[:2]
-        assert w >= 800 and h >= 250, name
-        rgb = img[..., :3]
-        assert rgb.std() > 0.05, f"{name} looks blank"
-        # Lines of several colours were drawn (not a single-colour image).
-        colours = np.unique((rgb.reshape(-1, 3) * 8).astype(int), axis=0)
-        assert len(colours) > 20, name
-
-
 def test_no_server_unless_asked(tmp_path, monkeypatch, paper_arm):
     import meshcat.visualizer
 
@@ -142,7 +124,7 @@ def test_no_server_unless_asked(tmp_path, monkeypatch, paper_arm):
     sc = load_scenario("paper-2dof")
     sc.duration = 0.5
     log = run_scenario(sc)
-    write_replay_html(sc.robot, log, tmp_path / "r.html")     # recording only
+    write_replay_html(sc.robot, run_replay(log), tmp_path / "r.html")     # recording only
     rec = SceneRecorder()
     show_configuration(paper_arm, [0.3, 0.5], vis=meshcat.Visualizer(window=rec))
     assert len(rec.commands) > 5

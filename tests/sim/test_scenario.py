@@ -1,7 +1,5 @@
 """Scenario files: bundled ones load; bad files are refused with the file, key and value."""
 
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -10,31 +8,7 @@ from hypothesis import strategies as st
 
 import nsmo
 from nsmo.sim import bundled_scenarios, load_scenario
-
-GOOD = """
-name = "tiny"
-robot = "paper_2dof"
-duration = 2.0
-[reference]
-amplitude = [0.5, 0.5]
-omega = [1.0, 1.0]
-[protection]
-strategy = 1
-tau_s = [0.9, 1.9]
-[[events]]
-name = "push"
-kind = "torque"
-start = 0.5
-end = 0.7
-torque = [2.0, 0.0]
-shape = "pulse"
-"""
-
-
-def write(tmp_path, text, name="s.toml"):
-    p = tmp_path / name
-    p.write_text(text)
-    return p
+from _shared import GOOD, write
 
 
 def test_bundled_scenarios_load():
@@ -111,17 +85,6 @@ def test_unknown_scenario_name_and_frame(tmp_path):
     text = GOOD + '\n[[events]]\nname = "r"\nkind = "rope"\nstart = 1.0\nend = 1.5\nframe = "hand"\n'
     with pytest.raises(nsmo.UnknownNameError, match="unknown frame 'hand'.*events\\[1\\].frame"):
         load_scenario(write(tmp_path, text))
-
-
-def test_cli_bad_scenario_exits_2(tmp_path):
-    p = write(tmp_path, GOOD.replace("duration = 2.0", "duration = -1.0"))
-    out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "nsmo.cli", "run", "--scenario", str(p), "--out", str(out)],
-                          capture_output=True, text=True)
-    assert proc.returncode == 2
-    assert "key 'duration' = -1.0: expected a positive number" in proc.stderr
-    assert "Traceback" not in proc.stderr
-    assert not out.exists()   # nothing written
 
 
 PLANT = GOOD.replace('name = "tiny"', 'name = "tiny-plant"') + """
@@ -210,17 +173,6 @@ def test_a_scenario_that_is_not_utf8_is_named(tmp_path):
         load_scenario(p)
 
 
-def test_cli_duration_goes_through_the_same_checks(tmp_path, capsys):
-    from nsmo.cli import main
-
-    for bad in ("0.0004", "nan", "1e9"):
-        assert main(["run", "paper-2dof", "--duration", bad, "--out", str(tmp_path / "x"), "--no-html"]) == 2
-        assert "duration" in capsys.readouterr().err
-    sc = load_scenario("paper-2dof")
-    assert sc.set_duration(6.0) == ["t6 ball hit", "t8 rope pull", "t10 ball hit"]
-    assert [e["name"] for e in sc.events] == ["t2 rope pull", "t4 ball hit"]
-
-
 BULLET = """
 [[events]]
 name = "bullet"
@@ -289,35 +241,6 @@ def _so100() -> str:
     return str(example_robot_data_dir() / "example-robot-data" / "robots" / "so_arm_description" / "urdf" / "so100.urdf")
 
 
-@pytest.mark.parametrize("robot", ["paper_2dof", "double_pendulum", "so100"])
-def test_new_scenario_is_sized_to_the_robot(tmp_path, robot, capsys):
-    """`nsmo new-scenario`: thresholds from the robot's own contact-free estimate; the observer reads each event at
-    1.8-3.5 times them (measured again here on the written file); both events detected, protected or not, and no
-    flag outside them. SO-100 (largest gravity torque 0.46 N m) detected nothing with the generic scenario's 3 N m."""
-    import tomllib
-
-    from nsmo.cli import main
-    from nsmo.report.metrics import run_metrics
-    from nsmo.sim import run_scenario
-
-    out = tmp_path / "s.toml"
-    assert main(["new-scenario", _so100() if robot == "so100" else robot, "--out", str(out), "--quiet"]) == 0
-    assert "times tau_s" in capsys.readouterr().out
-    tau_s = np.asarray(tomllib.loads(out.read_text())["protection"]["tau_s"])
-    for protected in (False, True):
-        log = run_scenario(load_scenario(out), protected=protected)
-        S = log.signals
-        m = run_metrics(log, tau_s, 1e-3)
-        assert [e["detected"] for e in m["events"]] == [True, True] and m["false_alarm_s"] == 0.0
-        if not protected:
-            for j, name in enumerate(log.event_names):
-                on = np.flatnonzero(S["force"][:, j] > 0)
-                est = np.abs(S["tau_d_hat"][on[0]:on[-1] + 100]) / tau_s
-                assert 1.8 <= est.max() <= 3.5, name
-    assert main(["new-scenario", "paper_2dof", "--out", str(out), "--quiet"]) == 2           # no silent overwrite
-    assert "exists (give --force" in capsys.readouterr().err
-
-
 _TOML_VALUES = st.one_of(st.integers(-10**6, 10**6), st.floats(allow_nan=True, allow_infinity=True),
                          st.text(max_size=8), st.booleans(), st.lists(st.floats(-1e3, 1e3), max_size=4),
                          st.lists(st.text(max_size=3), max_size=2))
@@ -383,3 +306,23 @@ def test_an_events_peak_joint_torque_is_its_own_not_the_friction(tmp_path):
     m = run_metrics(log, np.array([0.9, 1.9]), sc.dt)["events"][0]
     assert m["peak_joint_torque_Nm"] == pytest.approx([2.0, 0.0], abs=2e-3)
     assert m["peak_ratio_to_tau_s"] == pytest.approx(2.0 / 0.9, rel=1e-3)
+
+
+def test_event_defaults_are_the_event_classes_own(tmp_path):
+    """A rope or a ball left at its defaults in a file is the event class's default (the file reader once gave a rope
+    2.0 N s/m of damping while Rope() said 0.0): one place for each default."""
+    import dataclasses
+
+    from nsmo.sim.environment import Ball, Rope
+
+    sc = load_scenario(write(tmp_path, 'robot = "paper_2dof"\nduration = 1.0\n'
+                                       '[[events]]\nkind = "rope"\nstart = 0.2\nend = 0.4\n'
+                                       '[[events]]\nkind = "ball"\nstart = 0.5\ndirection = [0, 1, 0]\n'))
+    rope, ball = sc.events
+    defaults = {cls: {f.name: f.default for f in dataclasses.fields(cls) if f.default is not dataclasses.MISSING}
+                for cls in (Rope, Ball)}
+    for key in ("stiffness", "damping", "length", "pull", "rise"):
+        assert rope[key] == defaults[Rope][key], key
+    for key in ("stiffness", "damping", "speed", "mass", "radius", "link_radius", "at", "gap"):
+        assert ball[key] == defaults[Ball][key], key
+    assert Rope("r", "link2", 0.2, 0.4).damping == 2.0 == rope["damping"]

@@ -4,7 +4,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 
 import nsmo.sim.scenario
 from nsmo.cli import main
@@ -50,60 +49,6 @@ def test_design_text_recommended(capsys):
     assert main(["design", "ur5", "--lipschitz-samples", "50"]) == 0
     out = capsys.readouterr().out
     assert "(Hurwitz)" in out and "NOT Hurwitz" not in out and "Theorem 1 certified for gamma <" in out
-
-
-def test_load_custom_urdf_example_runs():
-    from pathlib import Path
-
-    example = Path(__file__).resolve().parent.parent / "examples" / "load_custom_urdf.py"
-    proc = subprocess.run([sys.executable, str(example)], capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stderr
-    assert "M(q) =" in proc.stdout and "end effector 'tool'" in proc.stdout
-
-
-def test_control_loop_example_detects_the_push():
-    import re
-    from pathlib import Path
-
-    example = Path(__file__).resolve().parent.parent / "examples" / "control_loop.py"
-    proc = subprocess.run([sys.executable, str(example), "paper_2dof"], capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stderr
-    assert "flagged joints [1]" in proc.stdout
-    latency = int(re.search(r"detected (\d+) ms after the push began", proc.stdout).group(1))
-    assert 0 < latency < 100
-    assert float(re.search(r"final tracking error ([\d.]+) rad", proc.stdout).group(1)) < 0.01
-
-
-def test_estimate_from_log_example_finds_the_push():
-    import re
-    from pathlib import Path
-
-    example = Path(__file__).resolve().parent.parent / "examples" / "estimate_from_log.py"
-    proc = subprocess.run([sys.executable, str(example)], capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stderr
-    assert "750 samples at 125 Hz" in proc.stdout and "capped by the rate" in proc.stdout
-    flagged = re.findall(r"flagged (\w+) from ([\d.]+) s to ([\d.]+) s", proc.stdout)
-    assert [f[0] for f in flagged] == ["shoulder_lift_joint"]              # the pushed joint, and only it
-    assert 3.0 < float(flagged[0][1]) < 3.1                               # the push starts at 3 s
-
-
-def test_calibrate_thresholds_example_finds_the_friction_and_the_light_push():
-    """The demo arm lacks Coulomb friction of 4, 4, 2, 1, 1 N m in its model: the centred band's b_c finds it (to
-    10 % on the first five joints), and only the centred band flags the 0.8 N m push on the elbow at 5 s; no
-    thresholds flag the held-out contact-free log."""
-    import re
-    from pathlib import Path
-
-    example = Path(__file__).resolve().parent.parent / "examples" / "calibrate_thresholds.py"
-    proc = subprocess.run([sys.executable, str(example)], capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
-    b_c = [float(line.split()[-1]) for line in proc.stdout.splitlines() if line.endswith(tuple("0123456789"))
-           and "_joint" in line.split()[0]]
-    np.testing.assert_allclose(b_c[:5], [-4.0, -4.0, -2.0, -1.0, -1.0], rtol=0.1)
-    lines = dict(re.findall(r"^(\w+) +thresholds: (.*)$", proc.stdout, flags=re.M))
-    assert all(v.startswith("0.000 s false alarms") for v in lines.values()) and len(lines) == 3
-    assert lines["static"].endswith("flagged: nothing") and lines["dynamic"].endswith("flagged: nothing")
-    assert re.search(r"flagged: elbow_joint at 5\.0\d s$", lines["centred"])
 
 
 def test_design_refuses_bad_options_and_skips_the_lmi_when_asked(capsys):

@@ -1,14 +1,9 @@
-"""nsmo estimate: the observer offline over a log reproduces the run's own estimate, and refuses bad input whole."""
+"""`nsmo` commands of detect/ run end to end (moved from tests/detect/test_offline.py)."""
 
 import json
-
 import numpy as np
 import pytest
-
-import nsmo
 from nsmo.cli import main
-from nsmo.control.offline import estimate_log
-from nsmo.io import JointLog
 
 
 @pytest.fixture(scope="module")
@@ -39,29 +34,6 @@ def test_estimate_of_a_runs_log_reproduces_its_tau_d_hat(short_run, tmp_path, ca
                  "--gains", str(short_run / "gains.json"), "--no-html"]) == 0
     np.testing.assert_allclose(np.load(tmp_path / "e2" / "estimate.npz")["tau_d_hat"], run["protected/tau_d_hat"],
                                rtol=0, atol=1e-9)
-
-
-def test_estimate_on_a_plant_the_model_lacks_reads_the_missing_torque(paper_arm):
-    """The log's arm has 30 % more rotor inertia and Coulomb friction the model lacks: τ̂_d is that torque."""
-    from nsmo.sim import Plant, quantize
-
-    true = nsmo.load_robot("paper_2dof", armature=1.3 * paper_arm.armature, coulomb=[0.3, 0.2])
-    dt, m = 0.002, 3000
-    plant = Plant(true, dt, substeps=4)
-    t = np.arange(m) * dt
-    q, tau, missing = np.zeros((m, 2)), np.zeros((m, 2)), np.zeros((m, 2))
-    for k in range(m):
-        q[k] = quantize(plant.q, 2**16)
-        tau[k] = [1.2 * np.sin(2.0 * t[k]), 0.5 * np.cos(3.0 * t[k])]
-        # the torque the model lacks at the true state: τ_d = τ_model(q, q̇, q̈) − u (eqs. 1–2)
-        a = true.forward_dynamics(plant.q, plant.v, tau[k])
-        missing[k] = paper_arm.inverse_dynamics(plant.q, plant.v, a) - tau[k]
-        plant.step(tau[k])
-    est = estimate_log(paper_arm, JointLog(t, q, paper_arm.joint_names, tau=tau))
-    sel = slice(500, m - 50)
-    err = est.tau_d_hat[sel] - missing[sel]
-    assert np.abs(missing[sel]).max() > 0.25                       # the model error is not small
-    assert np.sqrt((err ** 2).mean()) < 0.2 * np.sqrt((missing[sel] ** 2).mean())
 
 
 def test_bad_input_exits_2_and_writes_nothing(short_run, tmp_path, capsys):

@@ -2,11 +2,11 @@ r"""Thresholds sized from data: what the observer reads on contact-free motion, 
 
 Even an identified model leaves a residual that grows with speed and acceleration; hand-set
 constants either flag fast motions or miss light touches. From contact-free logs, with the
-observer run offline (:func:`nsmo.control.offline.estimate_log`):
+observer run offline (:func:`nsmo.detect.offline.estimate_log`):
 
 * **static**: :math:`\tau_{s,i} = m \cdot Q_p(|\hat\tau_{d,i}|)`, a high quantile p (default
   0.999) of the reconstructed disturbance times a safety margin m (default 1.5);
-* **dynamic** (Fig. 5 with a moving threshold, as :class:`~nsmo.control.protection.DisturbanceFlag`):
+* **dynamic** (Fig. 5 with a moving threshold, as :class:`~nsmo.detect.flag.DisturbanceFlag`):
   a band :math:`|\hat\tau_{d,i} - b_i(t)| \le \tau_{s,i}(t)` with half-width
   :math:`\tau_{s,i}(t) = \tau_{0,i} + c_{v,i}|\dot{\hat q}_i| + c_{a,i}|\ddot q_i| + c_{u,i}|u_i|` and centre
   :math:`b_i(t) = b_{0,i} + b_{c,i}\tanh(\dot{\hat q}_i/v_b) + b_{v,i}\,\mathrm{sat}(\dot{\hat q}_i, v_{max,i})`
@@ -52,11 +52,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError, NsmoError
+from ..errors import CalibrationError, InputError
+from .flag import flag_record, lag_factor
 from .offline import motion_acceleration
-from .protection import ProtectionParams, lag_factor
+from .params import ProtectionParams
 
-__all__ = ["Calibration", "CalibrationError", "MIN_DURATION", "calibrate", "false_alarm_seconds"]
+__all__ = ["Calibration", "MIN_DURATION", "calibrate", "false_alarm_seconds"]
 
 #: Seconds of contact-free data calibration needs at least.
 MIN_DURATION = 5.0
@@ -65,10 +66,6 @@ MIN_DURATION = 5.0
 LAG_RATIOS = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
 #: A sample above this many times the joint's 99th percentile of |τ̂_d| is a clear outlier (a contact).
 OUTLIER_RATIO = 3.0
-
-
-class CalibrationError(NsmoError, ValueError):
-    """The calibration data cannot give trustworthy thresholds (too short, a contact in it)."""
 
 
 @dataclass
@@ -172,7 +169,7 @@ def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_sa
     """Fit static and dynamic thresholds to the observer's output on contact-free logs.
 
     Args:
-        estimates: :class:`~nsmo.control.offline.LogEstimate` of each contact-free log (one robot).
+        estimates: :class:`~nsmo.detect.offline.LogEstimate` of each contact-free log (one robot).
         quantile: p of the static thresholds.
         margin: m ≥ 1.
         max_samples: The LP uses at most this many samples (evenly spread).
@@ -208,7 +205,8 @@ def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_sa
             msg = (f"joint {names[i]} at t = {t[k]:.3f} s: |tau_d_hat| = {tau[k, i]:.4g}, {tau[k, i] / q99[i]:.3g} times "
                    f"its 99th percentile ({q99[i]:.4g}): a contact in a contact-free log?")
             if not allow_outliers:
-                raise CalibrationError(msg + " Cut it out of the log, or pass --allow-outliers")
+                raise CalibrationError(msg + " Cut it out of the log, or pass --allow-outliers", joint=names[i],
+                                       time=float(t[k]))
             notes.append("outlier kept: " + msg)
     tau_s = margin * np.quantile(tau, quantile, axis=0)
     step = max(1, tau.shape[0] // max_samples)
@@ -264,13 +262,12 @@ def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_sa
 
 
 def false_alarm_seconds(robot, estimate, params: ProtectionParams, skip: float = 1.0) -> float:
-    """Seconds flagged by ``params`` over a (contact-free) log's estimate, replayed through the flag, after
-    the first ``skip`` seconds (the observer's start-up)."""
+    """Seconds flagged by ``params`` over a (contact-free) log's estimate, replayed through the flag
+    (:func:`~nsmo.detect.flag.flag_record`, as :func:`~nsmo.detect.offline.estimate_log` runs it), after the
+    first ``skip`` seconds (the observer's start-up)."""
     flag = params.flag(estimate.dt)
     acc = motion_acceleration(estimate.q, estimate.dt) if flag.dynamic else np.zeros_like(estimate.q)
-    flagged = 0
-    zero = np.zeros(robot.n)
-    for k in range(estimate.t.shape[0]):
-        f = flag.update(estimate.tau_d_hat[k], estimate.v_hat[k], acc[k], estimate.tau[k - 1] if k else zero)
-        flagged += bool(f.any()) and estimate.t[k] - estimate.t[0] >= skip
-    return flagged * estimate.dt
+    u_last = np.vstack([np.zeros((1, robot.n)), estimate.tau[:-1]])
+    rec = flag_record(flag, estimate.tau_d_hat, estimate.v_hat, acc, u_last)
+    late = estimate.t - estimate.t[0] >= skip
+    return int(np.count_nonzero(rec.flags.any(axis=1) & late)) * estimate.dt

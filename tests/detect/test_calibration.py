@@ -5,9 +5,10 @@ import pytest
 from scipy.signal import lfilter
 
 import nsmo
-from nsmo.control.offline import LogEstimate
-from nsmo.control.protection import DisturbanceFlag
-from nsmo.control.thresholds import CalibrationError, calibrate
+from nsmo.detect import LogEstimate
+from nsmo.detect import DisturbanceFlag
+from nsmo.detect import calibrate
+from nsmo.errors import CalibrationError
 
 
 def test_the_threshold_moves_with_speed_acceleration_and_torque():
@@ -94,7 +95,7 @@ def _estimate(tau, v, dt=1e-3):
 
 
 def _band(cal, tau, v, est):
-    from nsmo.control.offline import motion_acceleration
+    from nsmo.detect import motion_acceleration
 
     a = np.abs(motion_acceleration(est.q, est.dt))
     half = cal.tau_0 + cal.c_v * np.abs(v) + cal.c_a * a                  # u = 0 in these logs; before the ceiling
@@ -177,7 +178,7 @@ def test_calibration_refuses_a_contact_and_too_little_data():
 
 def test_calibrated_thresholds_keep_the_paper_runs_detections(tmp_path):
     """paper-2dof: thresholds calibrated on its contact-free motion detect all 5 events with 0 s false alarms."""
-    from nsmo.control.offline import estimate_log
+    from nsmo.detect import estimate_log
     from nsmo.report.experiment import run_log
     from nsmo.report.metrics import run_metrics
     from nsmo.sim import load_scenario, run_scenario
@@ -193,7 +194,7 @@ def test_calibrated_thresholds_keep_the_paper_runs_detections(tmp_path):
         path = tmp_path / f"t{dynamic}.toml"
         path.write_text(dumps({"protection": cal.table(dynamic)}))
         run = load_scenario("paper-2dof", protection=path)
-        m = run_metrics(run_scenario(run, protected=False), nsmo.ProtectionParams(n=2, **run.protection).tau_s, run.dt)
+        m = run_metrics(run_scenario(run, protected=False), run.protection.tau_s, run.dt)
         assert [e["detected"] for e in m["events"]] == [True] * 5, dynamic
         assert m["false_alarm_s"] == 0.0, dynamic
 
@@ -207,44 +208,8 @@ def test_ur5_model_error_flags_all_the_time_with_the_urdf():
     sc = load_scenario("ur5-model-error")
     sc.events, sc.duration = [], 10.0
     log = run_scenario(sc, protected=False)
-    m = run_metrics(log, nsmo.ProtectionParams(n=6, **sc.protection).tau_s, sc.dt)
+    m = run_metrics(log, sc.protection.tau_s, sc.dt)
     assert m["false_alarm_s"] > 1.0
     assert sc.plant["payload"]["mass"] == 1.0 and sc.plant["mass_scale"] == [1.1] * 6
 
 
-def test_nsmo_calibrate_writes_a_centred_band_that_the_loaders_read(tmp_path, capsys):
-    """`nsmo calibrate` on contact-free logs of the paper arm with a friction its model lacks: it writes a [protection]
-    table with the band's centre (with --centre; none without) that ProtectionParams.from_toml reads, a JSON report,
-    and the false alarms on a held-out log (0 s)."""
-    import json
-
-    from nsmo.cli import main
-    from nsmo.io import write_csv
-    from nsmo.report.experiment import run_log
-    from nsmo.sim import load_scenario, run_scenario
-
-    names = nsmo.load_robot("paper_2dof").joint_names
-    paths = []
-    for i, duration in enumerate((8.0, 6.0)):
-        sc = load_scenario("paper-2dof")
-        sc.events, sc.duration = [], duration
-        paths.append(write_csv(run_log(run_scenario(sc, protected=False), names), tmp_path / f"free{i}.csv"))
-    out = tmp_path / "th.toml"
-    assert main(["calibrate", str(paths[0]), "--robot", "paper_2dof", "--out", str(out), "--validate", str(paths[1]),
-                 "--counts", "65536", "--bandwidth", "200", "--centre"]) == 0
-    text = capsys.readouterr().out
-    assert "b_0" in text and "false alarms 0.000 s (static), 0.000 s (dynamic)" in text
-    pp = nsmo.ProtectionParams.from_toml(out, n=2)
-    assert pp.dynamic and np.all(np.isfinite(pp.tau_cap)) and np.all(pp.tau_cap >= pp.tau_s)
-    report = json.loads(out.with_suffix(".json").read_text())
-    assert set(report["dynamic"]) >= {"tau_s", "c_v", "tau_cap", "b_0", "b_c", "b_v", "b_velocity", "b_vmax"}
-    est_dir = tmp_path / "est"                                                # nsmo estimate reads and records the band
-    assert main(["estimate", str(paths[1]), "--robot", "paper_2dof", "--thresholds", str(out), "--out", str(est_dir),
-                 "--counts", "65536", "--bandwidth", "200", "--no-html"]) == 0
-    summary = json.loads((est_dir / "summary.json").read_text())
-    assert summary["flagged_s"] == 0.0 and summary["b_c"] == pytest.approx(pp.b_c.tolist())
-    assert summary["tau_cap"] == pytest.approx(pp.tau_cap.tolist())
-    saved = np.load(est_dir / "estimate.npz")
-    assert saved["threshold"].shape == saved["centre"].shape == (len(saved["t"]), 2) and saved["centre"].any()
-    assert main(["calibrate", str(paths[0]), "--robot", "paper_2dof", "--out", str(out)]) == 0
-    assert not nsmo.ProtectionParams.from_toml(out, n=2).b_0.any()

@@ -3,7 +3,8 @@ r"""The observer and the disturbance flags run offline over a recorded log (``ns
 For every piece of the log (one, or one per stretch between gaps) the sliding mode observer
 (eqs. 12–18) is started at the first reading and advanced sample by sample exactly as
 :class:`nsmo.ControlCycle` does on line: at t_k it gets the position q_k and the torque
-that acted over the period that just ended, τ_{k−1}. The flags are Fig. 5's, with the
+that acted over the period that just ended, τ_{k−1}. The flags are Fig. 5's (:func:`nsmo.detect.flag.flag_record`,
+the loop calibration's false-alarm count runs too), with the
 thresholds, debounce, hysteresis and hold of a :class:`~nsmo.ProtectionParams`. A dynamic
 threshold's terms use q̂̇ (as on line), the logged torque of the last period for c_u, and for
 c_a, in place of the reference acceleration q̈_d a log does not hold, the acceleration of the
@@ -17,10 +18,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._signal import default_cutoff, intervals, lowpass
 from ..design import ObserverGains, design_observer
 from ..errors import InputError
 from ..estimation import SlidingModeObserver
-from .protection import ProtectionParams
+from .flag import flag_record
+from .params import ProtectionParams
 
 __all__ = ["LogEstimate", "estimate_log", "motion_acceleration"]
 
@@ -65,9 +68,7 @@ class LogEstimate:
         """Every interval during which a joint was flagged: joint, start, end (s), peak |τ̂_d|."""
         out = []
         for j, name in enumerate(self.joint_names):
-            f = self.flags[:, j].astype(np.int8)
-            edges = np.diff(np.concatenate([[0], f, [0]]))
-            for a, b in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]):
+            for a, b in intervals(self.flags[:, j]):
                 out.append({"joint": name, "start": float(self.t[a]), "end": float(self.t[b - 1]),
                             "peak_tau_d_hat": float(np.abs(self.tau_d_hat[a:b, j]).max())})
         return sorted(out, key=lambda r: (r["start"], r["joint"]))
@@ -88,6 +89,7 @@ class LogEstimate:
                 for k in ("c_v", "c_a", "c_u", "tau_cap", "b_0", "b_c", "b_v", "b_lag")}
                if self.protection.dynamic else {}),
             "flagged_s": float(self.flags.any(axis=1).sum() * self.dt),
+            "flagged_s_per_joint": (self.flags.sum(axis=0) * self.dt).tolist(),
             "flagged_intervals": self.flagged_intervals(),
             "observer": {"name": self.gains.name, "bandwidth_rad_s": self.gains.bandwidth, "bandwidth_note": self.gains.note,
                          "gains": self.gains.to_dict()},
@@ -98,13 +100,10 @@ class LogEstimate:
 def motion_acceleration(q: np.ndarray, dt: float) -> np.ndarray:
     """q̈ of a logged motion: second central difference after a zero-phase Butterworth (4th order, 20 Hz or a
     tenth of the rate); what stands in for q̈_d offline (:func:`estimate_log`, ``nsmo calibrate``)."""
-    from scipy import signal
-
     fs = 1.0 / dt
     if len(q) <= 30:
         return np.gradient(np.gradient(q, dt, axis=0), dt, axis=0)
-    b, a = signal.butter(4, min(20.0, fs / 10.0) / (fs / 2))
-    qf = signal.filtfilt(b, a, q, axis=0)
+    qf = lowpass(q, fs, default_cutoff(fs))
     return np.gradient(np.gradient(qf, dt, axis=0), dt, axis=0)
 
 
@@ -146,20 +145,22 @@ def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection:
     piece = np.empty(m, dtype=np.int64)
     k0 = 0
     for ip, p in enumerate(pieces):
-        flag = pp.flag(dt)
         q, tau = np.ascontiguousarray(p.q), np.ascontiguousarray(p.tau)
-        acc = motion_acceleration(q, dt) if flag.dynamic else np.zeros_like(q)
-        zero = np.zeros(n)
+        rows = slice(k0, k0 + len(p))
         obs.reset(q[0])
         for k in range(len(p)):
             if k:
-                obs._advance(q[k], tau[k - 1])     # the torque that acted over the period that just ended
+                obs.advance(q[k], tau[k - 1])     # the torque that acted over the period that just ended
             i = k0 + k
             out["q_hat"][i], out["v_hat"][i], out["tau_d_hat"][i] = est.q, est.v, est.tau_d
-            flags[i] = flag.update(est.tau_d, est.v, acc[k], tau[k - 1] if k else zero)
-            threshold[i], centre[i] = flag.threshold, flag.centre
-        piece[k0:k0 + len(p)] = ip
+        flag = pp.flag(dt)
+        acc = motion_acceleration(q, dt) if flag.dynamic else np.zeros_like(q)
+        u_last = np.vstack([np.zeros((1, n)), tau[:-1]])
+        flags[rows], threshold[rows], centre[rows] = flag_record(flag, out["tau_d_hat"][rows], out["v_hat"][rows],
+                                                                 acc, u_last)
+        piece[rows] = ip
         k0 += len(p)
+
     def cat(name):
         return None if getattr(pieces[0], name) is None else np.concatenate([getattr(p, name) for p in pieces])
 

@@ -1,0 +1,171 @@
+"""The ``nsmo`` command line's arguments: one function per command, and one per option group several commands share
+(the observer's design, the reading of a log). :mod:`nsmo.cli` wires each command to its function."""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["LMI_MAX_JOINTS", "build_parser"]
+
+#: `nsmo design` solves the Appendix I LMI only up to this many joints (15 joints take about 10 s, 30 minutes).
+LMI_MAX_JOINTS = 12
+
+
+def _observer(p: argparse.ArgumentParser, gains: bool = True) -> None:
+    """--bandwidth, --counts (and --gains): the observer's design, checked by one helper in :mod:`nsmo.cli`."""
+    p.add_argument("--bandwidth", type=float, help="observer bandwidth, rad/s (default: the largest the rate and the "
+                                                   "encoder carry)")
+    p.add_argument("--counts", type=float, default=2**16, help="encoder counts per revolution (default 65536)")
+    if gains:
+        p.add_argument("--gains", help="observer gains as JSON (e.g. the gains.json of an `nsmo run` folder)")
+
+
+def _log(p: argparse.ArgumentParser) -> None:
+    """The options that say how to read a log (estimate, identify, calibrate)."""
+    p.add_argument("--rate", type=float, help="resample to this rate, Hz (default: the log's median rate)")
+    p.add_argument("--gaps", choices=["error", "split"], default="error",
+                   help="a gap longer than --max-gap periods: refuse the log (default) or estimate the pieces apart")
+    p.add_argument("--max-gap", type=float, default=5.0, help="longest tolerated interval, in periods (default 5)")
+    p.add_argument("--topic", default="/joint_states", help="JointState topic of a bag (default /joint_states)")
+    p.add_argument("--effort", choices=["tau", "current"], default="tau",
+                   help="what a bag's effort field holds: joint torques (default) or motor currents")
+    p.add_argument("--drive-gain", help="N m/A per joint (one number, or comma-separated), for logs of currents")
+    p.add_argument("--torque-sign", help="+1/-1 per joint (comma-separated) from the logged torque to the URDF axis")
+    p.add_argument("--columns", help="column map of a CSV not in nsmo's format, e.g. 't,q:1-6,current:13-18' (0-based), "
+                                     "or a TOML file with a [columns] table")
+    p.add_argument("--time-unit", choices=["s", "ms", "us", "ns"], help="unit of the CSV's time column (default s)")
+    p.add_argument("--run", choices=["protected", "unprotected"], default="protected",
+                   help="which run of an `nsmo run` log.npz")
+
+
+def _robot(p, **kw) -> None:
+    p.add_argument("robot", help="catalog name or URDF path", **kw)
+
+
+def _design(sub) -> None:
+    p = sub.add_parser("design", help="design observer and controller gains and print eigenvalues, LMI, certified gamma")
+    _robot(p)
+    p.add_argument("--preset", choices=["recommended", "paper"], default="recommended",
+                   help="recommended design (default) or the paper's Section IV gains")
+    p.add_argument("--dt", type=float, default=1e-3, help="control period, s (default 0.001)")
+    _observer(p, gains=False)
+    p.add_argument("--lipschitz-samples", type=int, default=1000, help="samples for the Lipschitz estimate")
+    p.add_argument("--no-lmi", action="store_true", help=f"skip the Appendix I LMI (skipped anyway above "
+                                                         f"{LMI_MAX_JOINTS} joints)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _run(sub) -> None:
+    p = sub.add_parser("run", help="run a scenario with and without protection; write metrics, log and figures")
+    p.add_argument("scenario", nargs="?", help="bundled scenario name (e.g. paper-2dof; see `nsmo scenarios`)")
+    p.add_argument("--scenario", dest="scenario_file", help="a scenario TOML file")
+    p.add_argument("--robot", help="run the scenario on another robot (catalog name or URDF path)")
+    p.add_argument("--model", help="the model the observer and controller use (e.g. an identified URDF); "
+                                   "the simulated arm stays the scenario's")
+    p.add_argument("--thresholds", help="a TOML [protection] table (e.g. from nsmo calibrate) over the scenario's")
+    p.add_argument("--out", help="output folder (default nsmo-run-<scenario>)")
+    p.add_argument("--duration", type=float, help="override the scenario's duration, s")
+    p.add_argument("--html", help="write the meshcat replay of the protected run here (default OUT/replay.html)")
+    p.add_argument("--no-html", action="store_true", help="do not write the HTML replay")
+    p.add_argument("--meshcat", action="store_true", help="stream the protected run to a live meshcat viewer (prints its URL)")
+    p.add_argument("--speed", type=float, default=1.0, help="playback speed of --meshcat (1 = real time)")
+    p.add_argument("--csv", action="store_true", help="also write the protected run as a joint log, OUT/log.csv "
+                                                      "(readable by `nsmo estimate`)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--clip-to-limits", action="store_true",
+                   help="fit a reference or q0 that leaves the joint limits into them (with a warning) instead of refusing")
+
+
+def _estimate(sub) -> None:
+    p = sub.add_parser("estimate", help="run the observer and the flags offline over a recorded log (CSV, NPZ, ROS bag)")
+    p.add_argument("log", help="the log: .csv (header t, q.<joint>, tau.<joint> or current.<joint>), .npz, "
+                               "a ROS 1 .bag or a ROS 2 bag (folder, .db3, .mcap)")
+    p.add_argument("--robot", required=True, help="catalog name or URDF path (its sidecar gives drive_gain, torque_sign)")
+    p.add_argument("--out", required=True, help="output folder")
+    _log(p)
+    p.add_argument("--tau-s", help="flag thresholds, N m (one number, or comma-separated per joint; default 1)")
+    p.add_argument("--thresholds", help="a TOML file with a [protection] table (e.g. from nsmo calibrate)")
+    _observer(p)
+    p.add_argument("--html", action=argparse.BooleanOptionalAction, default=True,
+                   help="write the meshcat replay.html of the recorded motion (default: yes)")
+
+
+def _excite(sub) -> None:
+    p = sub.add_parser("excite", help="an excitation trajectory for identification (Fourier series, optimized)")
+    _robot(p)
+    p.add_argument("--duration", type=float, default=20.0, help="period of the trajectory, s (default 20)")
+    p.add_argument("--harmonics", type=int, default=5, help="harmonics per joint (default 5)")
+    p.add_argument("--out", required=True, help="CSV file to write (t, q.<joint>, v.<joint>, a.<joint>)")
+    p.add_argument("--pose", help="start and end pose, comma-separated per joint (default the neutral pose)")
+    p.add_argument("--max-excursion", type=float, default=1.0, help="largest distance from the pose, rad or m (default 1)")
+    p.add_argument("--margin", type=float, default=0.1, help="fraction of the limits kept free (default 0.1)")
+    p.add_argument("--rate", type=float, default=1000.0, help="sample rate of the CSV, Hz (default 1000)")
+    p.add_argument("--iterations", type=int, default=60, help="largest number of optimizer iterations (default 60)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the optimizer's starting point (default 0)")
+
+
+def _identify(sub) -> None:
+    p = sub.add_parser("identify", help="identify the arm's dynamics (or a payload) from logs; write URDF + sidecar")
+    p.add_argument("logs", nargs="+", help="logs of an excitation (stacked)")
+    p.add_argument("--robot", required=True, help="the nominal robot (catalog name or URDF path)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--validate", nargs="+", help="logs of another motion, to measure the prediction on")
+    p.add_argument("--method", choices=["ols", "wls", "consistent"], default="consistent",
+                   help="least squares, weighted, or physically consistent (SDP; default)")
+    p.add_argument("--payload", metavar="FRAME", help="identify only a load attached to this frame (the arm known)")
+    p.add_argument("--cutoff", type=float, help="low-pass cutoff of the data, Hz (default min(20, rate/10))")
+    _log(p)
+
+
+def _calibrate(sub) -> None:
+    p = sub.add_parser("calibrate", help="fit flag thresholds (static and dynamic) to contact-free logs")
+    p.add_argument("logs", nargs="+", help="contact-free logs (as for nsmo estimate)")
+    p.add_argument("--robot", required=True, help="the model the observer uses (e.g. an identified URDF)")
+    p.add_argument("--out", required=True, help="TOML file to write (a [protection] table); a .json report beside it")
+    p.add_argument("--validate", nargs="+", help="held-out contact-free logs: false alarms of the thresholds")
+    p.add_argument("--quantile", type=float, default=0.999, help="quantile of |tau_d_hat| for static thresholds")
+    p.add_argument("--margin", type=float, default=1.5, help="safety margin (default 1.5)")
+    p.add_argument("--static", action="store_true", help="write the static thresholds (default: the dynamic ones)")
+    p.add_argument("--centre", action="store_true",
+                   help="centre the dynamic band on the fitted offset and friction: far more sensitive on loaded joints, "
+                        "for motions no faster than the logs' (default: a band about zero)")
+    p.add_argument("--allow-outliers", action="store_true", help="fit even if a log holds a clear outlier (a contact)")
+    _observer(p)
+    _log(p)
+
+
+def _catalog(sub) -> None:
+    """robots, info."""
+    p = sub.add_parser("robots", help="list the robots load_robot() accepts")
+    p.add_argument("--check", action="store_true", help="load each robot and print its number of joints")
+    p = sub.add_parser("info", help="print a robot's joints, limits, parameters and M, G at q = 0")
+    _robot(p)
+
+
+def _tools(sub) -> None:
+    """bench, new-scenario, scenarios."""
+    p = sub.add_parser("bench", help="speed of the control cycle and detection quality against the momentum observer")
+    p.add_argument("--json", help="write the figures to this JSON file")
+    p.add_argument("--quick", action="store_true", help="fewer repetitions, 2^16 encoders only")
+    p.add_argument("--no-quality", action="store_true", help="speed only")
+    p = sub.add_parser("new-scenario", help="write a starter scenario sized to a robot (thresholds, events, limits)")
+    _robot(p)
+    p.add_argument("--out", required=True, help="TOML file to write")
+    p.add_argument("--duration", type=float, default=7.0, help="duration, s (default 7: rope at 2 s, ball at 5 s)")
+    p.add_argument("--force", action="store_true", help="replace an existing file")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p = sub.add_parser("scenarios", help="list the bundled scenarios")
+    p.add_argument("--show", metavar="NAME", help="print a bundled scenario's TOML file (to copy and edit)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of every command; ``args.command`` names the one given."""
+    from . import __version__
+
+    parser = argparse.ArgumentParser(prog="nsmo", description="Sensorless protective control of manipulators "
+                                                              "(sliding mode observer).")
+    parser.add_argument("--version", action="version", version=f"nsmo {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for add in (_catalog, _design, _run, _estimate, _excite, _identify, _calibrate, _tools):
+        add(sub)
+    return parser

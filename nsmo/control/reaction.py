@@ -1,0 +1,196 @@
+r"""The protective reaction to strong disturbances (paper Section III.C, eqs. 33–39, Table I).
+
+Used once per control period after the observer, with the flag of :mod:`nsmo.detect.flag` (Fig. 5) and the
+parameters of :class:`nsmo.detect.params.ProtectionParams`:
+
+* **Strategy 1** (eqs. 35–36): the torque is saturated at
+  :math:`u_{\delta,i} = \delta_i e^{-|k_i\hat\tau_{d,i}|}`, :math:`\tilde u_i = \mathrm{sat}(u_i, u_{\delta,i})`.
+* **Strategy 2** (eqs. 37–39 and Table I): when
+  the obstacle's side :math:`\varphi_{p,i}` is known, the desired trajectory is replaced
+  by :math:`\tilde q_d = q + \int_t^{t+\Delta t}\dot{\tilde q}_d\,dt` with
+  :math:`\dot{\tilde q}_{d,i} = l_{s,i}\dot{\hat q}_i e^{k_{s,i}(|\hat\tau_{d,i}| - \tau_{s,i})}`
+  on strong joints, and the torque is bounded as in Strategy 1. Remark 1: a joint
+  whose estimated velocity is (nearly) zero falls back to Strategy 1.
+
+:class:`Protection` combines them and also returns the robot to the original
+trajectory after the disturbance ends: the reference is a cubic Hermite blend from
+the state at release to the nominal trajectory over ``return_time`` (position and
+velocity continuous, so no step in the reference), with the torque bounds kept
+during the blend (so no torque spike beyond them).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .._checks import positive_scalar
+from ..detect import ProtectionParams
+from . import _kernels
+
+__all__ = ["Protection", "ProtectionOutput"]
+
+PUSH, PULL = "ball pushing", "rope pulling"
+_LABELS = (None, PUSH, PULL)   # the label codes of nsmo.control._kernels.react_step
+
+
+class ProtectionOutput(NamedTuple):
+    """What :meth:`Protection.reference` returns for one control period."""
+
+    q_d: np.ndarray
+    v_d: np.ndarray
+    a_d: np.ndarray
+    flags: np.ndarray
+    mode: str           # "track", "react" or "return"
+    labels: list
+
+
+class Protection:
+    """The protective reaction of Section III.C for n joints.
+
+    Per control period: :meth:`reference` (after the observer, before the controller)
+    gives the reference the controller should track and the flags; :meth:`limit`
+    (after the controller) bounds the torque.
+    """
+
+    def __init__(self, params: ProtectionParams, dt: float, tau_max: np.ndarray | None = None):
+        self.p = params
+        # Where the bounds end up at the end of a return: the effort limits (or 10 δ where none).
+        lim = np.full(params.n, np.inf) if tau_max is None else np.asarray(tau_max, dtype=float)
+        self.tau_max = np.where(np.isfinite(lim), np.maximum(lim, params.delta), 10 * params.delta)
+        self.dt = dt = positive_scalar(dt, "dt")
+        self.flagger = params.flag(dt)
+        self.mode = "track"
+        self._return_t = 0.0
+        self._return_from = None
+        self._no_bound = np.full(params.n, np.inf)
+        self._no_bound.flags.writeable = False
+        self.bound = self._no_bound
+        self.released = False
+        self._no_labels = [None] * params.n
+        self._no_flags = np.zeros(params.n, dtype=bool)
+        self._no_flags.flags.writeable = False
+        self._R = np.vstack([params.tau_s, np.abs(params.k_s), params.delta, params.k, self.tau_max])
+        self._mask_mode = {"any": 0, "flagged": 1, "always": 2}[params.bounds]
+        self._codes = np.zeros(params.n, dtype=np.int8)
+        self._unused = np.zeros((3, params.n))
+        self._no_bias = np.zeros(params.n)
+        # With a centred band the reaction measures the disturbance from its centre: τ̂_d − b(t).
+        self._centred = params.centred
+        self._tau_c = np.zeros(params.n)
+
+    def _contact(self, tau_d: np.ndarray) -> np.ndarray:
+        """The disturbance the reaction acts on: τ̂_d, or τ̂_d − b(t) with a centred dynamic band (what the model
+        gets wrong on every motion is not a contact)."""
+        if not self._centred:
+            return tau_d
+        np.subtract(tau_d, self.flagger.centre, out=self._tau_c)
+        return self._tau_c
+
+    def reset(self) -> None:
+        """Back to tracking with every flag down (a new run)."""
+        self.flagger = self.p.flag(self.dt)
+        self.mode, self._return_t, self._return_from = "track", 0.0, None
+        self.bound, self.released = self._no_bound, False
+
+    @property
+    def bounding(self) -> bool:
+        """Whether :meth:`limit` bounds anything this period (else it returns u as it is)."""
+        return self.p.strategy != 0 and (self.mode != "track" or self.p.bounds != "any")
+
+    def reference(self, q_d, v_d, a_d, q_meas, estimate, phi_p=None, u=None) -> ProtectionOutput:
+        """The reference to track this period, given the nominal one and the observer's estimate (the reaction
+        does not depend on the time).
+
+        Args:
+            q_d, v_d, a_d: Nominal reference position, velocity, acceleration.
+            q_meas: Measured joint positions (the q of eq. 38).
+            estimate: The observer's :class:`nsmo.Estimate`.
+            phi_p: Obstacle side per joint if known now (overrides ``params.phi_p``), or a
+                callable returning it (or ``None``), evaluated only when a flag is up.
+            u: The torque of the last period (for a dynamic threshold's c_u term).
+        """
+        p = self.p
+        self.flagger.update(estimate.tau_d, estimate.v, a_d, u)
+        strong = self.flagger.any
+        self.released = False
+        if not strong and self.mode == "track":        # the everyday period: nothing to do
+            return ProtectionOutput(q_d, v_d, a_d, self._no_flags, "track", self._no_labels)
+        flags = self.flagger.flags.copy()
+        side = p.phi_p
+        if phi_p is not None and strong:
+            known = phi_p() if callable(phi_p) else phi_p
+            if known is not None:
+                side = np.asarray(known, dtype=float)
+        labels = self._no_labels
+        yielding = strong and p.strategy == 2
+        out = np.empty((3, p.n)) if yielding or self.mode != "track" else None
+        if strong:
+            # Table I (labels where flagged) and, for Strategy 2, eqs. (38)–(39): q̇̃_d held over
+            # [t, t + Δt]. Joints not reacting (weak, or at rest: Remark 1) hold their measured
+            # position with bounded torque, so they do not keep driving into the contact along
+            # the nominal path. Table I read row by row: l_s,i = sgn τ̂_d,i sgn q̂̇_i, k_s,i = l_s,i |k_s,i|, the label
+            # "ball pushing" where sgn φ_p,i = sgn τ̂_d,i, else "rope pulling"; eq. (39)'s exponent is capped at 5
+            # (a 150-fold speed-up at most). (Compiled: nsmo.control._kernels.react_step.)
+            codes = self._codes
+            if self.flagger.dynamic:
+                self._R[0] = self.flagger.threshold          # eq. (39) measures |τ̂_d| against this sample's τ_s
+            _kernels.react_step(self._contact(estimate.tau_d), estimate.v, side, flags, q_meas, self._R, p.v_zero,
+                                p.delta_t, yielding, out if yielding else self._unused, codes)
+            labels = [_LABELS[c] for c in codes]
+        if p.strategy == 0:
+            return ProtectionOutput(q_d, v_d, a_d, flags, "track", labels)
+        if strong:
+            self.mode = "react"
+            if yielding:
+                return ProtectionOutput(out[0], out[1], out[2], flags, "react", labels)
+            return ProtectionOutput(q_d, v_d, a_d, flags, "react", labels)
+        if self.mode == "react":                                     # the last flag just fell
+            self.mode = "return"
+            self.released = True
+            self._return_t = 0.0
+            # Blend from where the arm is (its estimated state), not from the last reaction
+            # reference, which may point away at the yield speed.
+            self._return_from = (estimate.q - q_d, estimate.v - v_d)
+        if self.mode == "return":
+            self._return_t += self.dt
+            s = self._return_s()
+            if s >= 1.0:
+                self.mode = "track"
+            else:
+                _kernels.hermite_step(q_d, v_d, a_d, *self._return_from, s, p.return_time, out)
+                return ProtectionOutput(out[0], out[1], out[2], flags, "return", labels)
+        return ProtectionOutput(q_d, v_d, a_d, flags, "track", labels)
+
+    def _return_s(self) -> float:
+        """Progress s ∈ [0, 1] of the return blend."""
+        T = self.p.return_time
+        return min(self._return_t / T, 1.0) if T > 0 else 1.0
+
+    def limit(self, u: np.ndarray, estimate, flags: np.ndarray, bias: np.ndarray | None = None) -> np.ndarray:
+        """Apply eqs. (35)–(36) where ``params.bounds`` says; records the bounds in :attr:`bound`.
+
+        Args:
+            u: The controller's torque (eq. 28).
+            estimate: The observer's estimate (its τ̂_d sets the bounds; with a centred dynamic band,
+                τ̂_d − b(t)).
+            flags: This period's flags.
+            bias: Torque the bounds are centred on, normally the gravity torque G(q̂): on an
+                arm that carries its own weight, saturating the *total* torque at a few N m
+                would drop the arm. The paper's arm has G = 0, where ũ = sat(u) exactly as
+                eq. (35); with a bias, ũ = bias + sat(u − bias).
+        """
+        p = self.p
+        if not self.bounding:
+            self.bound = self._no_bound
+            return u
+        # Eq. (36) on the joints params.bounds selects; during a return the bound rises from u_δ to
+        # the effort limit (smoothstep), handing authority back continuously so the torque never
+        # jumps past the bound in force. Then eq. (35) about the bias. (Compiled: nsmo.control._kernels.bound_step.)
+        s_return = self._return_s() if self.mode == "return" else -1.0
+        out, bound = np.empty(p.n), np.empty(p.n)
+        _kernels.bound_step(u, self._contact(estimate.tau_d), flags, self._no_bias if bias is None else bias, self._R,
+                            self._mask_mode, s_return, out, bound)
+        self.bound = bound
+        return out

@@ -1,0 +1,84 @@
+"""Compiled (numba) inner loops of the disturbance flag (:mod:`nsmo.detect.flag`).
+
+The maths is documented in :mod:`nsmo.detect.flag`; these functions only evaluate it, in place, on
+preallocated buffers: F is (5, n) with rows 0 τ_s (this sample's, for dynamic thresholds), 1 release
+levels, 2 the band's centre b, 3–4 the states of its lag; C rows 0 τ_0, 1 c_v, 2 c_a, 3 c_u, 4 the ceiling
+(inf: none), 5 b_0, 6 b_c, 7 b_v, 8 1/v_b, 9 the speed b_v's term stops growing at (inf: none),
+10 the factor α = 1 − e^{−dt/T_b} of each of the centre's three first-order lags (1: no lag);
+I rows 0 samples above τ_s, 1 samples flagged.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import _numba
+from .._numba import njit
+
+
+@njit(cache=True)
+def moving_threshold(F, C, v, a, u, keep):
+    """Dynamic thresholds in place: F[0] = min(C[0] + C[1]|v| + C[2]|a| + C[3]|u|, C[4]), the release
+    level F[1] = keep · F[0] (keep = 1 − hysteresis) and the centre F[2]: C[5] + C[6] tanh(v C[8])
+    + C[7] sat(v, C[9]) through three first-order lags in a row, x += C[10] (input − x) each (as τ̂_d
+    lags what it reads: the recommended observer's response is a triple pole)."""
+    for i in range(F.shape[1]):
+        F[0, i] = min(C[0, i] + C[1, i] * abs(v[i]) + C[2, i] * abs(a[i]) + C[3, i] * abs(u[i]), C[4, i])
+        F[1, i] = keep * F[0, i]
+        b = C[5, i] + C[6, i] * np.tanh(v[i] * C[8, i]) + C[7, i] * min(max(v[i], -C[9, i]), C[9, i])
+        F[3, i] = F[3, i] + C[10, i] * (b - F[3, i])
+        F[4, i] = F[4, i] + C[10, i] * (F[3, i] - F[4, i])
+        F[2, i] = F[2, i] + C[10, i] * (F[4, i] - F[2, i])
+
+
+@njit(cache=True)
+def flag_step(tau_hat, F, flags, I, on_steps, hold_steps):
+    """Fig. 5's flag with debounce, hysteresis and hold, in place, on |τ̂_i − b_i| (b = F[2], 0 but for a
+    centred dynamic threshold); returns whether any flag is up."""
+    anyf = False
+    for i in range(tau_hat.shape[0]):
+        mag = abs(tau_hat[i] - F[2, i])
+        I[0, i] = I[0, i] + 1 if mag > F[0, i] else 0
+        if flags[i]:
+            I[1, i] += 1
+            if mag < F[1, i] and I[1, i] >= hold_steps:
+                flags[i] = False
+        else:
+            I[1, i] = 0
+            if I[0, i] > on_steps:
+                flags[i] = True
+        anyf = anyf or flags[i]
+    return anyf
+
+
+
+@njit(cache=True)
+def flag_series(tau_hat, v, a, u, F, C, flags, I, on_steps, hold_steps, keep, dynamic, out_flags, out_thr, out_ctr):
+    """The flag over a whole record (m, n), as :func:`flag_step` (and :func:`moving_threshold` when ``dynamic``)
+    one sample after another; rows k of ``out_flags``, ``out_thr`` and ``out_ctr`` receive the flags, the
+    threshold and the centre of sample k. The loop both the offline estimate and calibration's false-alarm count
+    run (:func:`nsmo.detect.flag.flag_record`)."""
+    for k in range(tau_hat.shape[0]):
+        if dynamic:
+            moving_threshold(F, C, v[k], a[k], u[k], keep)
+        flag_step(tau_hat[k], F, flags, I, on_steps, hold_steps)
+        for i in range(tau_hat.shape[1]):
+            out_flags[k, i] = flags[i]
+            out_thr[k, i] = F[0, i]
+            out_ctr[k, i] = F[2, i]
+
+
+@_numba.once
+def warm_up() -> None:
+    """Compile the flag kernels (or load them from numba's cache) for the argument types of the loop
+    (the estimate reaches them as read-only views)."""
+    _numba.warm_up()
+    n = 1
+    z = np.zeros(n)
+    ro = np.zeros(n)
+    ro.flags.writeable = False
+    fl = np.zeros(n, dtype=np.bool_)
+    for v in (z, ro):
+        flag_step(v, np.ones((5, n)), fl.copy(), np.zeros((2, n), dtype=np.int64), 0, 0)
+        moving_threshold(np.ones((5, n)), np.ones((11, n)), v, z, z, 0.8)
+        moving_threshold(np.ones((5, n)), np.ones((11, n)), v, v, v, 0.8)

@@ -1,21 +1,26 @@
-"""The ``nsmo`` command line's arguments: one function per command, and one per option group several commands share
-(the observer's design, the reading of a log). :mod:`nsmo.cli` wires each command to its function."""
+"""The ``nsmo`` command line's arguments: one function per command, one per option group several commands share (the
+observer's design, the reading of a log), and the helpers that turn parsed options into the library's arguments,
+checked once for every command. :mod:`nsmo.cli` wires each command to its function."""
 
 from __future__ import annotations
 
 import argparse
 
-__all__ = ["LMI_MAX_JOINTS", "build_parser"]
+from .errors import NsmoError
+
+__all__ = ["LMI_MAX_JOINTS", "build_parser", "drive_protection", "flag_thresholds", "log_options", "observer_options",
+           "per_joint_option"]
 
 #: `nsmo design` solves the Appendix I LMI only up to this many joints (15 joints take about 10 s, 30 minutes).
 LMI_MAX_JOINTS = 12
 
 
-def _observer(p: argparse.ArgumentParser, gains: bool = True) -> None:
-    """--bandwidth, --counts (and --gains): the observer's design, checked by one helper in :mod:`nsmo.cli`."""
+def _observer(p: argparse.ArgumentParser, gains: bool = True, counts=2**16) -> None:
+    """--bandwidth, --counts (and --gains): the observer's design, checked by one helper (:func:`observer_options`)."""
     p.add_argument("--bandwidth", type=float, help="observer bandwidth, rad/s (default: the largest the rate and the "
                                                    "encoder carry)")
-    p.add_argument("--counts", type=float, default=2**16, help="encoder counts per revolution (default 65536)")
+    p.add_argument("--counts", type=float, default=counts,
+                   help=f"encoder counts per revolution (default {counts or 'the arm' + chr(39) + 's resolution'})")
     if gains:
         p.add_argument("--gains", help="observer gains as JSON (e.g. the gains.json of an `nsmo run` folder)")
 
@@ -134,6 +139,24 @@ def _calibrate(sub) -> None:
     _log(p)
 
 
+def _drive(sub) -> None:
+    p = sub.add_parser("drive", help="drive an arm at its own rate under protection (a trajectory, or hold a pose); "
+                                     "record it")
+    p.add_argument("address", help="franka://HOST (a Franka arm through pylibfranka) or sim://SCENARIO[?options]")
+    p.add_argument("--robot", required=True, help="the model (an identified URDF, ideally), with the arm's joints")
+    p.add_argument("--out", required=True, help="output folder (log.csv, metrics.json, figures, replay.html)")
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("--trajectory", help="a CSV t, q.<joint> [v.<joint>, a.<joint>] (what nsmo excite writes)")
+    what.add_argument("--hold", action="store_true", help="hold the arm's pose (while something pushes it)")
+    p.add_argument("--duration", type=float, help="seconds on the robot's clock (default: the trajectory and 0.5 s)")
+    p.add_argument("--thresholds", help="a TOML [protection] table (e.g. from nsmo calibrate)")
+    p.add_argument("--strategy", type=int, choices=[0, 1, 2], default=1,
+                   help="0 flags only, 1 torque bounds (default), 2 trajectory change")
+    _observer(p, counts=None)
+    p.add_argument("--no-html", action="store_true", help="do not write the HTML replay")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+
+
 def _catalog(sub) -> None:
     """robots, info."""
     p = sub.add_parser("robots", help="list the robots load_robot() accepts")
@@ -166,6 +189,70 @@ def build_parser() -> argparse.ArgumentParser:
                                                               "(sliding mode observer).")
     parser.add_argument("--version", action="version", version=f"nsmo {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    for add in (_catalog, _design, _run, _estimate, _excite, _identify, _calibrate, _tools):
+    for add in (_catalog, _design, _run, _estimate, _excite, _identify, _calibrate, _drive, _tools):
         add(sub)
     return parser
+
+
+# ---------------------------------------------------------------------------- parsed options → arguments
+
+
+def per_joint_option(text: str | None, option: str):
+    """A number, or comma-separated numbers, from the command line (None stays None)."""
+    if text is None:
+        return None
+    try:
+        vals = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise NsmoError(f"{option} {text!r}: expected a number or comma-separated numbers, one per joint") from None
+    return vals[0] if len(vals) == 1 else vals
+
+
+def observer_options(args) -> dict:
+    """``--bandwidth``, ``--counts`` (and ``--gains`` where the command has it), checked once for every command:
+    the keyword arguments of the observer's design (:func:`nsmo.detect.estimate_log`)."""
+    import numpy as np
+
+    if args.counts is not None and not args.counts >= 4:
+        raise NsmoError(f"--counts {args.counts:g}: expected at least 4 encoder counts per revolution")
+    if args.bandwidth is not None and not args.bandwidth > 0:
+        raise NsmoError(f"--bandwidth {args.bandwidth:g}: expected a positive bandwidth in rad/s")
+    opts = {"bandwidth": args.bandwidth, "encoder_resolution": None if args.counts is None else 2 * np.pi / args.counts}
+    if getattr(args, "gains", None) is not None:
+        from .design import ObserverGains
+
+        opts["gains"] = ObserverGains.from_json(args.gains, key="observer")
+    return opts
+
+
+def log_options(args) -> dict:
+    """The log-reading options shared by estimate, identify and calibrate."""
+    return dict(rate=args.rate, gaps=args.gaps, max_gap=args.max_gap,
+                drive_gain=per_joint_option(args.drive_gain, "--drive-gain"),
+                torque_sign=per_joint_option(args.torque_sign, "--torque-sign"),
+                columns=args.columns, topic=args.topic, run=args.run, time_unit=args.time_unit, effort=args.effort)
+
+
+def flag_thresholds(args, n: int):
+    """The flag's parameters of ``estimate``: ``--thresholds FILE`` or ``--tau-s``, flags only (strategy 0)."""
+    from .detect import ProtectionParams
+    from .errors import ConfigError
+
+    tau_s = per_joint_option(args.tau_s, "--tau-s")
+    if args.thresholds and tau_s is not None:
+        raise NsmoError("give either --tau-s or --thresholds, not both")
+    if args.thresholds:
+        return ProtectionParams.from_toml(args.thresholds, n=n, strategy=0)
+    try:
+        return ProtectionParams(n=n, strategy=0, **({} if tau_s is None else {"tau_s": tau_s}))
+    except ConfigError as exc:
+        raise NsmoError(f"--tau-s {args.tau_s}: {exc.expected}") from None
+
+
+def drive_protection(args, n: int):
+    """The reaction of ``drive``: ``--thresholds FILE`` (its table) with ``--strategy`` over it, or the defaults."""
+    from .detect import ProtectionParams
+
+    if args.thresholds:
+        return ProtectionParams.from_toml(args.thresholds, n=n, strategy=args.strategy)
+    return ProtectionParams(n=n, strategy=args.strategy)

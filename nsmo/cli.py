@@ -7,44 +7,9 @@ from __future__ import annotations
 import sys
 from typing import Sequence
 
-from ._parser import LMI_MAX_JOINTS, build_parser
+from ._parser import (LMI_MAX_JOINTS, build_parser, drive_protection, flag_thresholds, log_options, observer_options,
+                      per_joint_option)
 from .errors import NsmoError
-
-
-def _per_joint_option(text: str | None, option: str):
-    """A number, or comma-separated numbers, from the command line (None stays None)."""
-    if text is None:
-        return None
-    try:
-        vals = [float(x) for x in text.split(",")]
-    except ValueError:
-        raise NsmoError(f"{option} {text!r}: expected a number or comma-separated numbers, one per joint") from None
-    return vals[0] if len(vals) == 1 else vals
-
-
-def _observer_options(args) -> dict:
-    """``--bandwidth``, ``--counts`` (and ``--gains`` where the command has it), checked once for every command:
-    the keyword arguments of the observer's design (:func:`nsmo.detect.estimate_log`)."""
-    import numpy as np
-
-    if not args.counts >= 4:
-        raise NsmoError(f"--counts {args.counts:g}: expected at least 4 encoder counts per revolution")
-    if args.bandwidth is not None and not args.bandwidth > 0:
-        raise NsmoError(f"--bandwidth {args.bandwidth:g}: expected a positive bandwidth in rad/s")
-    opts = {"bandwidth": args.bandwidth, "encoder_resolution": 2 * np.pi / args.counts}
-    if getattr(args, "gains", None) is not None:
-        from .design import ObserverGains
-
-        opts["gains"] = ObserverGains.from_json(args.gains, key="observer")
-    return opts
-
-
-def _log_options(args) -> dict:
-    """The log-reading options shared by estimate, identify and calibrate."""
-    return dict(rate=args.rate, gaps=args.gaps, max_gap=args.max_gap,
-                drive_gain=_per_joint_option(args.drive_gain, "--drive-gain"),
-                torque_sign=_per_joint_option(args.torque_sign, "--torque-sign"),
-                columns=args.columns, topic=args.topic, run=args.run, time_unit=args.time_unit, effort=args.effort)
 
 
 def _cmd_robots(args) -> int:
@@ -68,7 +33,7 @@ def _cmd_design(args) -> int:
     from .model import load_robot
     from .report.design import design_text
 
-    opts = _observer_options(args)
+    opts = observer_options(args)
     if args.lipschitz_samples < 1:
         raise NsmoError(f"--lipschitz-samples {args.lipschitz_samples}: expected at least 1 sample")
     robot = load_robot(args.robot)
@@ -167,22 +132,6 @@ def _cmd_new_scenario(args) -> int:
     return 0
 
 
-def _thresholds(args, n: int):
-    """The flag's parameters of ``estimate``: ``--thresholds FILE`` or ``--tau-s``, flags only (strategy 0)."""
-    from .detect import ProtectionParams
-    from .errors import ConfigError
-
-    tau_s = _per_joint_option(args.tau_s, "--tau-s")
-    if args.thresholds and tau_s is not None:
-        raise NsmoError("give either --tau-s or --thresholds, not both")
-    if args.thresholds:
-        return ProtectionParams.from_toml(args.thresholds, n=n, strategy=0)
-    try:
-        return ProtectionParams(n=n, strategy=0, **({} if tau_s is None else {"tau_s": tau_s}))
-    except ConfigError as exc:
-        raise NsmoError(f"--tau-s {args.tau_s}: {exc.expected}") from None
-
-
 def _cmd_estimate(args) -> int:
     from .detect import estimate_log
     from .io import prepare_log
@@ -192,8 +141,8 @@ def _cmd_estimate(args) -> int:
 
     robot = load_robot(args.robot)
     out = check_out_dir(args.out)
-    opts, pp = _observer_options(args), _thresholds(args, robot.n)
-    est = estimate_log(robot, prepare_log(args.log, robot, **_log_options(args)), protection=pp, **opts)
+    opts, pp = observer_options(args), flag_thresholds(args, robot.n)
+    est = estimate_log(robot, prepare_log(args.log, robot, **log_options(args)), protection=pp, **opts)
     print(estimate_text(robot, est.summary(), args.log))
     names = write_estimate(robot, est, out, html=args.html)
     print(f"wrote {out}/: {', '.join(names)}")
@@ -211,7 +160,7 @@ def _cmd_excite(args) -> int:
 
     robot = load_robot(args.robot)
     out = check_out_file(args.out, suffix=".csv")
-    q0 = None if args.pose is None else per_joint(_per_joint_option(args.pose, "--pose"), robot.n)
+    q0 = None if args.pose is None else per_joint(per_joint_option(args.pose, "--pose"), robot.n)
     if args.pose is not None and (q0 is None or not np.isfinite(q0).all()):
         raise NsmoError(f"--pose {args.pose}: expected one or {robot.n} finite positions (rad or m), comma-separated")
     print(f"optimizing a {args.duration:g} s excitation of {robot.name} ({args.harmonics} harmonics, "
@@ -233,7 +182,7 @@ def _cmd_identify(args) -> int:
 
     robot = load_robot(args.robot)
     check_out_dir(args.out)
-    opts = _log_options(args)
+    opts = log_options(args)
 
     def samples(paths):
         return [samples_from_log(p, cutoff=args.cutoff) for path in paths for p in prepare_log(path, robot, **opts)]
@@ -258,7 +207,7 @@ def _cmd_calibrate(args) -> int:
 
     robot = load_robot(args.robot)
     out = check_out_file(args.out, suffix=".toml")
-    opts, obs = _log_options(args), _observer_options(args)
+    opts, obs = log_options(args), observer_options(args)
 
     def estimates(paths):
         return [estimate_log(robot, prepare_log(p, robot, **opts), **obs) for p in paths]
@@ -280,6 +229,35 @@ def _cmd_calibrate(args) -> int:
     print(f"wrote {toml} ([protection] table for a scenario, ProtectionParams.from_toml, nsmo estimate --thresholds) "
           f"and {report}")
     return 0
+
+
+def _cmd_drive(args) -> int:
+    from ._progress import Progress
+    from .live import Target, drive, open_arm
+    from .model import load_robot
+    from .report._folder import check_out_dir
+    from .report.drive import drive_text, write_drive
+    from .sim.reference import read_trajectory
+
+    robot = load_robot(args.robot)
+    out = check_out_dir(args.out)
+    opts, pp, arm = observer_options(args), drive_protection(args, robot.n), open_arm(args.address)
+    target = None
+    if args.trajectory:
+        ref = read_trajectory(args.trajectory, robot.joint_names, source=("--trajectory", args.trajectory))
+        target = Target.from_reference(ref, float(ref.times[-1]), arm.dt, what=f"--trajectory {args.trajectory}")
+    if args.duration is None and target is None:
+        raise NsmoError("--hold needs --duration (seconds)")
+    duration = args.duration if args.duration is not None else target.duration * arm.dt + 0.5
+    log = drive(arm, robot, target=target, duration=duration, protection=pp, progress=Progress("drive", quiet=args.quiet),
+                **opts)
+    inputs = {"address": args.address, "robot": args.robot, "trajectory": args.trajectory, "duration_s": duration,
+              "thresholds": args.thresholds, "strategy": args.strategy, "counts": args.counts, "bandwidth": args.bandwidth}
+    metrics = write_drive(out, log, robot, inputs, html=not args.no_html)
+    print(drive_text(metrics))
+    print(f"wrote {out}/: log.csv, drive.npz, metrics.json, gains.json, inputs.json, figures"
+          + ("" if args.no_html else ", replay.html"))
+    return 0 if log.stop_reason == "end of the target" else 130 if log.stop_reason.startswith("signal") else 1
 
 
 def _cmd_scenarios(args) -> int:
@@ -319,7 +297,7 @@ def _cmd_bench(args) -> int:
 
 COMMANDS = {"robots": _cmd_robots, "info": _cmd_info, "design": _cmd_design, "run": _cmd_run,
             "estimate": _cmd_estimate, "excite": _cmd_excite, "identify": _cmd_identify, "calibrate": _cmd_calibrate,
-            "bench": _cmd_bench, "new-scenario": _cmd_new_scenario, "scenarios": _cmd_scenarios}
+            "drive": _cmd_drive, "bench": _cmd_bench, "new-scenario": _cmd_new_scenario, "scenarios": _cmd_scenarios}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

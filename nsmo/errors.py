@@ -115,6 +115,18 @@ class CalibrationError(NsmoError, ValueError):
         super().__init__(message)
 
 
+class ArmError(NsmoError):
+    """A robot's interface refused or ended the control session (unreachable, a reflex, a lost connection).
+
+    Attributes:
+        address: The arm's address (``franka://HOST``, ``sim://SCENARIO``).
+    """
+
+    def __init__(self, address: str, message: str):
+        self.address = address
+        super().__init__(f"{address}: {message}")
+
+
 class DesignError(NsmoError, ValueError):
     """A design request is infeasible or ill-posed.
 

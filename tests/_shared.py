@@ -1,4 +1,4 @@
-"""Test data and checks that several test files share (imported as ``_shared``; tests/conftest.py puts this
+"""Test data, checks and helpers that several test files share (imported as ``_shared``; tests/conftest.py puts this
 folder on the path)."""
 
 
@@ -73,3 +73,12 @@ def check_schema(m):
             for key in ("start", "end", "latency_s"):
                 assert e[key] is None or isinstance(e[key], float)
             assert e["label"] in (None, "ball pushing", "rope pulling")
+
+
+def run_nsmo(*args, timeout=300):
+    """``nsmo ARGS`` in a subprocess (the live loop wants a main thread and signals of its own)."""
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "nsmo.cli", *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout)

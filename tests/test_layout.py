@@ -11,14 +11,15 @@ ROOT = Path(__file__).resolve().parent.parent / "nsmo"
 # The pipeline, in order; a module may import from its own folder and from folders before it.
 # Top-level helpers (errors, _checks, _numba, _toml, switching) sit below everything; cli.py above.
 # io and identify sit beside the pipeline, after the model (identify reads logs through io).
-ORDER = ["<shared>", "model", "io", "identify", "design", "estimation", "detect", "control", "sim", "report", "<cli>"]
+ORDER = ["<shared>", "model", "io", "identify", "design", "estimation", "detect", "control", "sim", "live", "report",
+         "<cli>"]
 
 
 def _folder(module: str) -> str:
     parts = module.split(".")
     if len(parts) == 1 or parts[1] in ("__init__",):
         return "<cli>" if module == "nsmo" else "<shared>"
-    if parts[1] == "cli" or parts[1] == "__main__":
+    if parts[1] in ("cli", "__main__", "_parser", "_terminal"):   # the command line and its two helpers
         return "<cli>"
     if parts[1] in ORDER:
         return parts[1]
@@ -135,7 +136,8 @@ def _private_reaches(tree: ast.AST) -> list[str]:
     """``x._name`` on anything but ``self`` or ``cls``."""
     return [ast.unparse(node) for node in ast.walk(tree)
             if isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__")
-            and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"))]
+            and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"))
+            and not (isinstance(node.value, ast.Call) and getattr(node.value.func, "id", None) == "super")]
 
 
 def test_no_function_is_longer_than_80_lines_of_code():
@@ -157,7 +159,7 @@ def test_no_module_reaches_into_another_objects_private_attributes():
 
 def test_the_rule_scanners_find_what_they_look_for():
     """A test that cannot fail proves nothing: both scanners flag a made-up offender."""
-    src = 'def f(robot):\n    """doc"""\n' + "    x = 1\n" * 81 + "    return self._ok, robot._q, cls._ok\n"
+    src = 'def f(robot):\n    """doc"""\n' + "    x = 1\n" * 81 + "    return self._ok, robot._q, cls._ok, super()._ok\n"
     tree = ast.parse(src)
     assert _code_lines(tree.body[0]) == 82
     assert _private_reaches(tree) == ["robot._q"]

@@ -1,0 +1,108 @@
+"""A Franka FR3 (or Panda) through ``pylibfranka``, the official libfranka bindings, as an
+:class:`~nsmo.live.interface.Arm` (``franka://HOST``; ``pip install 'nsmo[franka]'``).
+
+* **Torque control.** ``Robot.start_torque_control()``, then per period ``readOnce()`` (the state and the time since
+  the last one) and ``writeOnce(Torques)``. The arm compensates its own weight (and that of the load it is told
+  about): the torque sent is the torque above gravity, and the loop's model has no gravity.
+* **Reflexes.** libfranka stops the arm when its own external-torque estimate passes the *upper* collision
+  thresholds. :meth:`FrankaArm.begin` sets them (``set_collision_behavior``) to the joints' effort limits, far above
+  any threshold nsmo calibrates, so that nsmo's reaction acts first and libfranka's reflex stays the last line.
+* **Real time.** A real arm wants ``RealtimeConfig.kEnforce`` on a real-time kernel (``realtime=True``); the default
+  here, ``kIgnore``, runs anywhere (franka-sim, a development machine) and lets the loop measure its own lateness.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ArmError, NsmoError
+from .interface import ArmState
+
+__all__ = ["FrankaArm"]
+
+#: The FR3's limits (Franka's datasheet and the URDF it serves): joint torque, torque rate.
+FR3_TORQUE_LIMIT = np.array([87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0])
+FR3_TORQUE_RATE = 1000.0
+#: What the observer's default design takes as the FR3's joint reading resolution, rad (its link-side encoders
+#: resolve far finer than the 2^16-count default; 2^20 counts per turn).
+FR3_RESOLUTION = 2 * np.pi / 2**20
+JOINT_NAMES = tuple(f"joint{i}" for i in range(1, 8))
+
+
+class FrankaArm:
+    """A Franka arm at ``host`` (module docstring). ``joint_names`` are the URDF's (``joint1`` ... ``joint7``, as the FR3
+    URDF franka-sim serves names them); a model whose names differ is refused by the loop."""
+
+    def __init__(self, host: str, *, realtime: bool = False, joint_names=JOINT_NAMES):
+        self.host = host
+        self.address = f"franka://{host}"
+        self.joint_names = tuple(joint_names)
+        self.dt = 1e-3
+        self.compensates_gravity = True
+        self.torque_limit = FR3_TORQUE_LIMIT.copy()
+        self.torque_rate_limit = FR3_TORQUE_RATE
+        self.encoder_resolution = FR3_RESOLUTION
+        self.realtime = realtime
+        self._robot = self._control = None
+        self._pf = None
+
+    def _fail(self, what: str, exc: Exception) -> ArmError:
+        return ArmError(self.address, f"{what}: {exc}")
+
+    @staticmethod
+    def _state(st) -> ArmState:
+        return ArmState(st.time.to_sec(), np.array(st.q), np.array(st.tau_J_d), dq=np.array(st.dq),
+                        tau_J=np.array(st.tau_J), success_rate=float(st.control_command_success_rate))
+
+    def connect(self) -> ArmState:
+        try:
+            import pylibfranka as pf
+        except ImportError:
+            raise NsmoError(f"{self.address}: pylibfranka is not installed (pip install 'nsmo[franka]')") from None
+        self._pf = pf
+        config = pf.RealtimeConfig.kEnforce if self.realtime else pf.RealtimeConfig.kIgnore
+        try:
+            self._robot = pf.Robot(self.host, config)
+            return self._state(self._robot.read_once())
+        except Exception as exc:               # libfranka's NetworkException, IncompatibleVersionException, ...
+            raise self._fail("cannot connect", exc) from None
+
+    def begin(self) -> ArmState:
+        limits = self.torque_limit.tolist()
+        try:
+            self._robot.set_collision_behavior(limits, limits, [100.0] * 6, [100.0] * 6)
+            self._control = self._robot.start_torque_control()
+            st, _ = self._control.readOnce()
+        except Exception as exc:
+            raise self._fail("cannot start torque control", exc) from None
+        return self._state(st)
+
+    def read(self) -> ArmState:
+        try:
+            st, _ = self._control.readOnce()
+        except Exception as exc:               # a reflex, a lost connection: libfranka has stopped the arm
+            raise self._fail("the control session ended", exc) from None
+        return self._state(st)
+
+    def write(self, tau) -> None:
+        try:
+            self._control.writeOnce(self._pf.Torques(np.asarray(tau, dtype=float).tolist()))
+        except Exception as exc:
+            raise self._fail("the command was refused", exc) from None
+
+    def stop(self) -> None:
+        """End the session with ``motion_finished`` (the arm holds its pose), then ``Robot.stop()``; errors here
+        are swallowed: the arm stops itself when its session ends anyway."""
+        control, self._control = self._control, None
+        if control is not None:
+            try:
+                last = self._pf.Torques([0.0] * 7)
+                last.motion_finished = True
+                control.writeOnce(last)
+            except Exception:                  # noqa: BLE001 — stopping must not raise
+                pass
+        if self._robot is not None:
+            try:
+                self._robot.stop()
+            except Exception:                  # noqa: BLE001
+                pass

@@ -1,0 +1,282 @@
+r"""The live loop: one :class:`~nsmo.ControlCycle` per period on an arm's interface (``nsmo drive``).
+
+Per state the arm sends, :func:`drive`
+
+1. measures the time since the last state on the **robot's clock** (a real arm's: k ≥ 2 periods when the loop
+   missed a deadline, the last command having been held over all of them). The observer then integrates the time
+   that passed: k − 1 extra steps (eqs. 12–18) on the readings interpolated between the two states and the held
+   torque, then the cycle's own step;
+2. runs the cycle (observer → flags of Fig. 5 → reaction, Strategies 1/2 → sliding mode controller → bounds and
+   effort limits) against the target: a trajectory (``nsmo excite``'s CSV) or the pose held;
+3. limits the torque's rate to the arm's (the FR3: 1000 N m/s) and its size to the arm's limits, and sends it; the
+   torque that was sent is what the observer is told acted (``u_applied``), not what the controller wanted;
+4. records every signal into preallocated arrays (the loop allocates almost nothing per period), with Python's
+   garbage collector off, so that a collection never lands in a period.
+
+For an arm that carries its own weight (a Franka in torque control) the loop's model has no gravity: the torque it
+sends is the torque above gravity, and what gravity model the arm uses is the arm's. The loop stops at the end of
+the target, on Ctrl-C or SIGTERM, on a sensor fault (the observer's innovation gate rejecting a joint's readings,
+:class:`~nsmo.SlidingModeObserver`), or when the arm ends the session (a reflex, a lost connection); in every case the
+arm is told to stop (it holds its pose) and what was recorded up to then is returned, with the reason.
+"""
+
+from __future__ import annotations
+
+import gc
+import signal
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..control import ControlCycle
+from ..design import design_controller, design_observer
+from ..detect import ProtectionParams
+from ..errors import ArmError, ConfigError, NsmoError
+from .interface import ArmState
+
+__all__ = ["DriveLog", "Target", "drive", "MAX_DURATION", "START_TOLERANCE"]
+
+#: The longest drive, s (an hour at 1 kHz: 3.6 M periods of records).
+MAX_DURATION = 3600.0
+#: How far a trajectory may start from the arm's pose, rad (or m): farther, and the first period would jump.
+START_TOLERANCE = 0.05
+
+
+class Target:
+    """What the arm should do, sampled on the loop's period: (q_d, q̇_d, q̈_d) per period, held at the last sample
+    (at rest) after the end. :meth:`hold` keeps a pose; :meth:`from_reference` samples a trajectory."""
+
+    def __init__(self, q, v, a, what: str):
+        self.q, self.v, self.a = (np.ascontiguousarray(x, dtype=float) for x in (q, v, a))
+        self.what = what
+        self.duration = (self.q.shape[0] - 1)
+
+    @classmethod
+    def hold(cls, q0) -> "Target":
+        q0 = np.asarray(q0, dtype=float)[None, :]
+        z = np.zeros_like(q0)
+        return cls(q0, z, z, "hold")
+
+    @classmethod
+    def from_reference(cls, reference, length: float, dt: float, what: str = "trajectory") -> "Target":
+        q, v, a = reference.sample(np.arange(int(round(length / dt)) + 1) * dt)
+        return cls(q, v, a, what)
+
+    def at(self, k: int):
+        k = min(k, self.q.shape[0] - 1)
+        return self.q[k], self.v[k], self.a[k]
+
+    def check(self, robot, q_arm, tolerance: float = START_TOLERANCE) -> None:
+        """Refuse a target that starts away from the arm's pose or leaves the joint limits (before anything moves)."""
+        names = robot.joint_names
+        off = np.abs(self.q[0] - q_arm)
+        if np.any(off > tolerance):
+            j = int(np.argmax(off))
+            raise ConfigError(self.what, "start", round(float(self.q[0, j]), 6),
+                              f"a start within {tolerance:g} of the arm's pose: joint '{names[j]}' is at "
+                              f"{q_arm[j]:.4f}, {off[j]:.4f} away (move the arm there first, or start the trajectory "
+                              "at its pose)")
+        lo, hi = robot.q_min, robot.q_max
+        bad = (self.q < lo) | (self.q > hi)
+        if bad.any():
+            k, j = (int(x) for x in np.argwhere(bad)[0])
+            raise ConfigError(self.what, "positions", round(float(self.q[k, j]), 6),
+                              f"positions within joint '{names[j]}''s limits [{lo[j]:g}, {hi[j]:g}]")
+
+
+@dataclass
+class DriveLog:
+    """What :func:`drive` recorded, one row per state the arm sent (m rows).
+
+    Attributes:
+        t: The robot's clock from the first state, s; t_start: the robot's clock at the first state. periods: Periods since the previous state (1, or more where
+            the loop was late).
+        q: Joint positions read. dq: The arm's measured velocities (``None`` if it sends none).
+        tau: The torque sent after the state (in the model's sense: above gravity for an arm that carries its own
+            weight), which acted until the next state.
+        q_d, v_d: The target. q_hat, v_hat, tau_d_hat: The observer's estimate. flags: Fig. 5's flags.
+        mode: The reaction's mode per state (0 tracking, 1 reacting, 2 returning).
+        loop_s: The loop's own time per period (wall clock from the state's arrival to the command's send).
+        success_rate: The arm's command success rate (NaN where it reports none).
+        stop_reason: Why the loop ended. address, joint_names, dt: The arm and its period.
+        gains, protection: The observer gains and the ``ProtectionParams`` used. model: The model's name.
+        compensates_gravity: Whether the arm carried its own weight (the model had no gravity).
+    """
+
+    t: np.ndarray
+    t_start: float
+    periods: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray | None
+    tau: np.ndarray
+    q_d: np.ndarray
+    v_d: np.ndarray
+    q_hat: np.ndarray
+    v_hat: np.ndarray
+    tau_d_hat: np.ndarray
+    flags: np.ndarray
+    mode: np.ndarray
+    loop_s: np.ndarray
+    success_rate: np.ndarray
+    stop_reason: str
+    address: str
+    joint_names: tuple
+    dt: float
+    gains: object
+    protection: ProtectionParams
+    model: str
+    compensates_gravity: bool
+    notes: list = field(default_factory=list)
+
+
+_MODES = {"track": 0, "react": 1, "return": 2}
+
+
+class _Stop:
+    """Ctrl-C and SIGTERM set a flag the loop reads once per period (no exception inside a period)."""
+
+    def __init__(self):
+        self.reason = None
+        self._old = {}
+
+    def __enter__(self):
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                self._old[sig] = signal.signal(sig, self._handler)
+            except ValueError:           # not the main thread: the caller handles its own signals
+                pass
+        return self
+
+    def _handler(self, signum, frame):
+        self.reason = f"signal {signal.Signals(signum).name}"
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+
+def _records(m: int, n: int) -> dict:
+    z = {k: np.zeros((m, n)) for k in ("q", "dq", "tau", "q_d", "v_d", "q_hat", "v_hat", "tau_d_hat")}
+    z.update(t=np.zeros(m), periods=np.ones(m, dtype=np.int64), flags=np.zeros((m, n), dtype=bool),
+             mode=np.zeros(m, dtype=np.int8), loop_s=np.zeros(m), success_rate=np.full(m, np.nan))
+    return z
+
+
+def _check(arm, robot, duration: float) -> float:
+    if tuple(arm.joint_names) != tuple(robot.joint_names):
+        raise ConfigError(arm.address, "joints", list(arm.joint_names),
+                          f"the joints of the model '{robot.name}', {list(robot.joint_names)}")
+    try:
+        d = float(duration)
+    except (TypeError, ValueError):
+        d = float("nan")
+    if not (np.isfinite(d) and arm.dt <= d <= MAX_DURATION):
+        raise ConfigError("argument", "duration", duration, f"a duration from one period ({arm.dt:g} s) to "
+                                                            f"{MAX_DURATION:g} s")
+    return d
+
+
+def drive(arm, robot, *, target=None, duration: float, protection: ProtectionParams | None = None,
+          observer_gains=None, controller_gains=None, bandwidth: float | None = None,
+          encoder_resolution: float | None = None, progress=None) -> DriveLog:
+    """Drive ``arm`` with the protected cycle for ``duration`` s (module docstring).
+
+    Args:
+        arm: An :class:`~nsmo.live.interface.Arm`.
+        robot: The model (:class:`nsmo.Robot`; an identified one, ideally), with the arm's joints.
+        target: A :class:`Target`, or ``None`` to hold the pose the arm is in.
+        duration: Seconds on the robot's clock.
+        protection: Thresholds and reaction (default: ``ProtectionParams(n, strategy=1)``, torque bounds).
+        observer_gains, controller_gains: Default: the recommended designs for the arm's period.
+        bandwidth, encoder_resolution: For the default observer design (default resolution: the arm's).
+        progress: Called with the fraction done about a hundred times.
+
+    Raises:
+        ConfigError: Joints not the arm's, a bad duration, a target away from the arm's pose or outside the
+            limits — before the arm moves.
+        ArmError: The arm cannot be reached (before it moves).
+    """
+    duration = _check(arm, robot, duration)
+    n, dt = robot.n, arm.dt
+    model = robot.modified(gravity=[0.0, 0.0, 0.0]) if arm.compensates_gravity else robot
+    res = arm.encoder_resolution if encoder_resolution is None else encoder_resolution
+    og = observer_gains or design_observer(model, dt, bandwidth=bandwidth, encoder_resolution=res)
+    cg = controller_gains or design_controller(model, og)
+    pp = protection if protection is not None else ProtectionParams(n=n, strategy=1)
+    limit = np.minimum(np.asarray(arm.torque_limit, dtype=float), np.where(np.isfinite(robot.tau_max), robot.tau_max,
+                                                                           np.inf))
+    cycle = ControlCycle(model, og, cg, pp, dt, torque_limit=limit)
+    first = arm.connect()
+    target = Target.hold(first.q) if target is None else target
+    target.check(robot, first.q)
+    m = int(round(duration / dt)) + 1
+    R = _records(m, n)
+    reason, k, t_start = _run(arm, cycle, target, R, m, limit, progress)
+    rows = slice(0, k)
+    return DriveLog(**{key: val[rows] for key, val in R.items()}, t_start=t_start, stop_reason=reason, address=arm.address,
+                    joint_names=tuple(robot.joint_names), dt=dt, gains=og, protection=pp, model=robot.name,
+                    compensates_gravity=arm.compensates_gravity)
+
+
+def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.ndarray, progress):
+    """The periods themselves; returns why they ended, how many rows were recorded and the robot's clock at the
+    first state."""
+    dt, n = arm.dt, cycle.n
+    obs, est = cycle.observer, cycle.estimate
+    rate = float(arm.torque_rate_limit) * dt
+    sent = np.zeros(n)
+    t_rec, q_rec, tau_rec, per_rec, loop_rec = R["t"], R["q"], R["tau"], R["periods"], R["loop_s"]
+    tick = max(1, m // 100)
+    k, reason, t0 = 0, "end of the target", float("nan")
+    clock = time.perf_counter
+    gc.collect()
+    gc.disable()
+    try:
+        with _Stop() as stop:
+            st: ArmState = arm.begin()
+            t0, t_prev, y_prev = st.t, st.t, st.q
+            while True:
+                w0 = clock()
+                periods = max(1, int(round((st.t - t_prev) / dt))) if k else 1
+                if periods > 1 and obs.initialized:        # the time that passed: the held torque, readings between
+                    for j in range(1, periods):
+                        obs.advance(y_prev + (st.q - y_prev) * (j / periods), sent)
+                step = int(round((st.t - t0) / dt))
+                q_d, v_d, a_d = target.at(step)
+                u = cycle.step(st.q, q_d, v_d, a_d, u_applied=sent if k else None)
+                np.clip(u, sent - rate * periods, sent + rate * periods, out=sent)
+                np.clip(sent, -limit, limit, out=sent)
+                arm.write(sent)
+                loop_rec[k] = clock() - w0
+                t_rec[k], per_rec[k], q_rec[k], tau_rec[k] = st.t - t0, periods, st.q, sent
+                R["q_d"][k], R["v_d"][k] = q_d, v_d
+                R["q_hat"][k], R["v_hat"][k], R["tau_d_hat"][k] = est.q, est.v, est.tau_d
+                R["flags"][k] = cycle.reference.flags
+                R["mode"][k] = _MODES[cycle.reference.mode]
+                if st.dq is not None:
+                    R["dq"][k] = st.dq
+                if st.success_rate is not None:
+                    R["success_rate"][k] = st.success_rate
+                k += 1
+                if progress is not None and k % tick == 0:
+                    progress(k / m)
+                if cycle.sensor_fault.any():
+                    j = int(np.argmax(cycle.sensor_fault))
+                    reason = f"sensor fault on joint '{cycle.robot.joint_names[j]}' (readings rejected)"
+                    break
+                if stop.reason is not None:
+                    reason = stop.reason
+                    break
+                if k >= m:
+                    break
+                t_prev, y_prev = st.t, st.q
+                st = arm.read()
+    except ArmError as exc:
+        reason = f"the arm ended the session: {exc}"
+    except NsmoError as exc:
+        reason = f"stopped: {exc}"
+    finally:
+        arm.stop()
+        gc.enable()
+    return reason, k, t0

@@ -1,0 +1,120 @@
+"""An arm on nsmo's own simulation: a scenario's plant and events behind the :class:`~nsmo.live.interface.Arm` calls.
+
+``sim://SCENARIO`` drives the simulated arm of a scenario (a bundled name or a file): its ``[plant]`` (an arm that
+differs from the model), its events (ropes, balls, torques) and friction, its encoders; the scenario's reference,
+gains and protection are *not* used — the live loop brings its own. So everything the loop does on a real arm can
+be tried, tested and measured here with nothing more installed. Options after ``?``:
+
+* ``gravity=compensated`` — the arm adds its own gravity torque G(q) to what it is sent, as a Franka arm does;
+* ``miss_every=N`` — every N-th period the state comes one period late (the command is held over two periods), as
+  when a real loop misses its deadline;
+* ``noise=SIGMA`` — Gaussian encoder noise, rad (seeded).
+"""
+
+from __future__ import annotations
+
+from urllib.parse import parse_qs
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..sim import load_scenario
+from ..sim.environment import Ball, Environment, PlantFriction, Rope, TorqueEvent
+from ..sim.plant import Plant, quantize
+from .interface import ArmState
+
+__all__ = ["SimulatedArm"]
+
+_EVENTS = {"rope": Rope, "ball": Ball, "torque": TorqueEvent}
+
+
+class SimulatedArm:
+    """The simulated arm of a scenario (module docstring), as an :class:`~nsmo.live.interface.Arm`.
+
+    Args:
+        scenario: A :class:`nsmo.sim.Scenario` (its plant, events, friction, encoders, q0 and period).
+        compensates_gravity: The arm adds G(q) to the torque it is sent.
+        miss_every: Every this many periods, one state is skipped (0: none).
+        noise: Encoder noise, rad (standard deviation).
+        address: How it is named in records.
+
+    Attributes:
+        truth: Per state read, the events' joint torque acting then (a list of (t, τ_env) pairs): what the loop's
+            τ̂_d should find.
+    """
+
+    def __init__(self, scenario, *, compensates_gravity: bool = False, miss_every: int = 0, noise: float = 0.0,
+                 address: str | None = None):
+        sc = scenario
+        self.scenario = sc
+        self.address = address or f"sim://{sc.name}"
+        self.plant_robot = sc.true_robot
+        self.joint_names = tuple(sc.robot.joint_names)
+        self.dt = sc.dt
+        self.compensates_gravity = bool(compensates_gravity)
+        self.torque_limit = np.where(np.isfinite(sc.true_robot.tau_max), sc.true_robot.tau_max, 1e4)
+        self.torque_rate_limit = np.inf
+        self.miss_every, self.noise = int(miss_every), float(noise)
+        self._counts = sc.encoder_counts
+        self.encoder_resolution = 2 * np.pi / sc.encoder_counts if sc.encoder_counts else 2 * np.pi / 2**20
+        self._rng = np.random.default_rng(0)
+        self._events = [_EVENTS[e["kind"]](**{k: v for k, v in e.items() if k != "kind"}) for e in sc.events]
+        self._plant = self._env = None
+        self._u = np.zeros(len(self.joint_names))
+        self._reads = 0
+        self.truth: list = []
+
+    @classmethod
+    def from_address(cls, rest: str) -> "SimulatedArm":
+        """``SCENARIO[?key=value&...]`` of a ``sim://`` address (module docstring)."""
+        name, _, query = rest.partition("?")
+        opts = {k: v[-1] for k, v in parse_qs(query, strict_parsing=False).items()} if query else {}
+        unknown = set(opts) - {"gravity", "miss_every", "noise"}
+        if unknown or opts.get("gravity", "compensated") not in ("compensated", "model"):
+            raise ConfigError(f"sim://{rest}", "option", sorted(unknown) or opts.get("gravity"),
+                              "gravity=compensated|model, miss_every=N, noise=SIGMA")
+        try:
+            miss, noise = int(opts.get("miss_every", 0)), float(opts.get("noise", 0.0))
+        except ValueError:
+            raise ConfigError(f"sim://{rest}", "miss_every/noise", query, "an integer and a number") from None
+        if miss < 0 or miss == 1 or not np.isfinite(noise) or noise < 0:
+            raise ConfigError(f"sim://{rest}", "miss_every/noise", query,
+                              "miss_every 0 (none) or at least 2, and a non-negative noise")
+        return cls(load_scenario(name), compensates_gravity=opts.get("gravity") == "compensated", miss_every=miss,
+                   noise=noise, address=f"sim://{rest}")
+
+    def _state(self) -> ArmState:
+        p = self._plant
+        y = quantize(p.q, self._counts)
+        if self.noise > 0:
+            y = y + self._rng.normal(0.0, self.noise, y.shape)
+        return ArmState(p.t, y, self._u.copy(), dq=p.v.copy())
+
+    def connect(self) -> ArmState:
+        sc = self.scenario
+        self._plant = Plant(self.plant_robot, self.dt, substeps=sc.substeps, q0=sc.q0)
+        self._env = Environment(self.plant_robot, self._events, PlantFriction(**sc.friction) if sc.friction else None)
+        self._u[:] = 0.0
+        return self._state()
+
+    def begin(self) -> ArmState:
+        self._reads = 0
+        self.truth = []
+        return self._state()
+
+    def write(self, tau) -> None:
+        self._u = np.clip(np.asarray(tau, dtype=float), -self.torque_limit, self.torque_limit)
+
+    def read(self) -> ArmState:
+        p, env = self._plant, self._env
+        self._reads += 1
+        periods = 2 if self.miss_every and self._reads % self.miss_every == 0 else 1
+        for _ in range(periods):
+            env.discrete_update(p.t, self.dt, p.q, p.v)
+            applied = self._u + (self.plant_robot.gravity(p.q) if self.compensates_gravity else 0.0)
+            p.step(applied, env)
+            self.truth.append((p.t, p.event_torque.copy()))
+        return self._state()
+
+    def stop(self) -> None:
+        self._u = np.zeros(len(self.joint_names))

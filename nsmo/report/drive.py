@@ -1,0 +1,145 @@
+"""The outputs of ``nsmo drive``: what a live run recorded, its figures and its metrics, in one folder.
+
+Written whole or not at all (:func:`nsmo.report._folder.atomic_folder`):
+
+* ``log.csv`` — the run as a joint log in nsmo's CSV format (``t, q.<joint>, tau.<joint>, v.<joint>``: the
+  positions read, the torque sent — above gravity for an arm that carries its weight — and the arm's measured
+  velocity), which ``nsmo identify``, ``nsmo calibrate`` and ``nsmo estimate`` read;
+* ``drive.npz`` — every recorded signal (the target, the estimate, the flags, the modes, the periods, the loop's
+  own time per period);
+* ``metrics.json`` — :func:`drive_metrics`; ``gains.json`` — the observer's gains; ``inputs.json`` — what was asked
+  (address, model, target, duration, thresholds), so the folder says how to run it again;
+* ``fig_tracking.png``, ``fig_tau_d_hat.png``, ``fig_periods.png`` and ``replay.html``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .._signal import intervals
+from ..io import JointLog, write_csv
+from ._folder import atomic_folder
+
+__all__ = ["drive_metrics", "drive_text", "write_drive"]
+
+_MODE_NAMES = ("track", "react", "return")
+
+
+def drive_metrics(log) -> dict:
+    """The figures of a :class:`~nsmo.live.loop.DriveLog`: periods on the robot's clock (median, 99th percentile, late
+    states and missed periods), the loop's own time per period, the arm's command success rate, tracking RMS while
+    tracking, the flagged intervals, the reaction's actions and why the run stopped."""
+    dts = np.diff(log.t)
+    us = log.loop_s * 1e6
+    sr = log.success_rate[np.isfinite(log.success_rate)]
+    track = log.mode == 0
+    err = (log.q - log.q_d)[track]
+    flagged = []
+    for j, name in enumerate(log.joint_names):
+        for a, b in intervals(log.flags[:, j]):
+            flagged.append({"joint": name, "start": float(log.t[a]), "end": float(log.t[b - 1]),
+                            "peak_tau_d_hat": float(np.abs(log.tau_d_hat[a:b, j]).max())})
+    changes = np.flatnonzero(np.diff(log.mode.astype(np.int64))) + 1
+    return {
+        "address": log.address, "model": log.model, "joints": list(log.joint_names), "states": int(len(log.t)),
+        "duration_s": float(log.t[-1]) if len(log.t) else 0.0, "stop_reason": log.stop_reason,
+        "compensates_gravity": log.compensates_gravity,
+        "periods": {"nominal_s": log.dt,
+                    "median_s": float(np.median(dts)) if dts.size else None,
+                    "p99_s": float(np.percentile(dts, 99)) if dts.size else None,
+                    "late_states": int(np.count_nonzero(log.periods > 1)),
+                    "missed_periods": int((log.periods - 1).sum())},
+        "loop_us": {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "max": float(us.max())},
+        "command_success_rate": {"last": float(sr[-1]), "min": float(sr.min())} if sr.size else None,
+        "tracking_rms": np.sqrt((err**2).mean(axis=0)).tolist() if err.size else None,
+        "tau_d_hat_max_abs": np.abs(log.tau_d_hat).max(axis=0).tolist(),
+        "flagged_s": float(np.count_nonzero(log.flags.any(axis=1)) * log.dt),
+        "flagged_intervals": sorted(flagged, key=lambda r: (r["start"], r["joint"])),
+        "reaction": [{"t": float(log.t[i]), "mode": _MODE_NAMES[int(log.mode[i])]} for i in changes],
+    }
+
+
+def drive_text(m: dict) -> str:
+    """What ``nsmo drive`` prints: the run, its periods, tracking and flags."""
+    p, lo = m["periods"], m["loop_us"]
+    sr = m["command_success_rate"]
+    lines = [f"{m['address']}: {m['states']} states, {m['duration_s']:.3f} s on the robot's clock; stopped: "
+             f"{m['stop_reason']}",
+             f"  periods: median {p['median_s'] * 1e3:.3f} ms, 99th percentile {p['p99_s'] * 1e3:.3f} ms, "
+             f"{p['late_states']} late states, {p['missed_periods']} missed periods"
+             + (f"; command success rate {sr['last']:.3f} (lowest {sr['min']:.3f})" if sr else ""),
+             f"  the loop's own time per period: median {lo['median']:.0f} us, 99th percentile {lo['p99']:.0f} us",
+             "  tracking RMS " + ("-" if m["tracking_rms"] is None else str(np.round(m["tracking_rms"], 5).tolist()))
+             + f" rad; flagged {m['flagged_s']:.3f} s in {len(m['flagged_intervals'])} interval(s)"]
+    for r in m["flagged_intervals"][:10]:
+        lines.append(f"    {r['joint']:16s} {r['start']:8.3f} .. {r['end']:8.3f} s  peak |tau_d_hat| "
+                     f"{r['peak_tau_d_hat']:.3f}")
+    return "\n".join(lines)
+
+
+def _figures(log, out: Path, units) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n, t = len(log.joint_names), log.t
+    for name, title, draw in (
+            ("fig_tracking.png", "Tracking: q against the target q_d", lambda a, i: (
+                a.plot(t, log.q_d[:, i], color="tab:blue", lw=1.0, label="q_d"),
+                a.plot(t, log.q[:, i], color="k", lw=0.8, label="q"))),
+            ("fig_tau_d_hat.png", "τ̂_d, flagged intervals shaded", lambda a, i: (
+                [a.axvspan(t[s], t[e - 1], color="#f4a6a6", alpha=0.5, lw=0) for s, e in intervals(log.flags[:, i])],
+                a.plot(t, log.tau_d_hat[:, i], color="tab:red", lw=0.8, label="τ̂_d")))):
+        fig, axes = plt.subplots(n, 1, figsize=(11, max(2.6, 1.6 * n)), sharex=True, squeeze=False)
+        for i, jn in enumerate(log.joint_names):
+            draw(axes[i, 0], i)
+            axes[i, 0].set_ylabel(f"{jn}\n[{units[i]['q' if name == 'fig_tracking.png' else 'tau']}]", fontsize=8)
+        axes[0, 0].legend(fontsize=8, loc="upper right")
+        fig.suptitle(title, fontsize=11)
+        fig.supxlabel("t [s] (the robot's clock)")
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=90)
+        plt.close(fig)
+    fig, axes = plt.subplots(2, 1, figsize=(11, 4.5), sharex=True)
+    axes[0].plot(t, log.loop_s * 1e6, color="k", lw=0.5)
+    axes[0].set_ylabel("loop's own time\n[us]", fontsize=8)
+    axes[1].step(t, log.periods, where="post", color="tab:red", lw=0.8)
+    axes[1].set_ylabel("periods since\nthe last state", fontsize=8)
+    fig.suptitle("Timing: the loop's time per period, and late states", fontsize=11)
+    fig.supxlabel("t [s] (the robot's clock)")
+    fig.tight_layout()
+    fig.savefig(out / "fig_periods.png", dpi=90)
+    plt.close(fig)
+
+
+def write_drive(out_dir, log, robot, inputs: dict, *, html: bool = True) -> dict:
+    """Write the folder of the module docstring for ``log`` (a :class:`~nsmo.live.loop.DriveLog` on ``robot``);
+    ``inputs`` is what was asked (recorded in ``inputs.json``). Returns the metrics."""
+    from .viz import Replay, write_replay_html
+
+    metrics = drive_metrics(log)
+    with atomic_folder(out_dir) as tmp:
+        write_csv(JointLog(log.t, log.q, log.joint_names, tau=log.tau, v=log.dq, source=f"nsmo drive {log.address}"),
+                  tmp / "log.csv")
+        np.savez_compressed(tmp / "drive.npz", t=log.t, periods=log.periods, q=log.q, dq=log.dq, tau=log.tau,
+                            q_d=log.q_d, v_d=log.v_d, q_hat=log.q_hat, v_hat=log.v_hat, tau_d_hat=log.tau_d_hat,
+                            flags=log.flags, mode=log.mode, loop_s=log.loop_s, success_rate=log.success_rate,
+                            joint_names=np.array(log.joint_names), t_start=log.t_start)
+        (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2))
+        (tmp / "gains.json").write_text(json.dumps({"observer": log.gains.to_dict()}, indent=1))
+        (tmp / "inputs.json").write_text(json.dumps({**inputs, "protection": _plain(log.protection.table())},
+                                                    indent=2))
+        if len(log.t) > 1:
+            _figures(log, tmp, robot.units)
+            if html:
+                write_replay_html(robot, Replay(log.t, log.q, log.q_d, log.flags, log.tau_d_hat,
+                                                title=f"{robot.name}: nsmo drive {log.address}"), tmp / "replay.html")
+    return metrics
+
+
+def _plain(table: dict) -> dict:
+    return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in table.items()}

@@ -249,10 +249,14 @@ def _cmd_drive(args) -> int:
     if args.duration is None and target is None:
         raise NsmoError("--hold needs --duration (seconds)")
     duration = args.duration if args.duration is not None else target.duration * arm.dt + 0.5
+    poles = per_joint_option(args.poles, "--poles")
+    if not (isinstance(poles, list) and len(poles) == 2 and all(p < 0 for p in poles)):
+        raise NsmoError(f"--poles {args.poles}: expected two negative poles (rad/s), comma-separated")
     log = drive(arm, robot, target=target, duration=duration, protection=pp, progress=Progress("drive", quiet=args.quiet),
-                **opts)
-    inputs = {"address": args.address, "robot": args.robot, "trajectory": args.trajectory, "duration_s": duration,
-              "thresholds": args.thresholds, "strategy": args.strategy, "counts": args.counts, "bandwidth": args.bandwidth}
+                poles=poles, **opts)
+    inputs = {k: getattr(args, k) for k in ("address", "robot", "trajectory", "thresholds", "strategy", "counts",
+                                            "bandwidth", "poles")}
+    inputs["duration_s"] = duration
     metrics = write_drive(out, log, robot, inputs, html=not args.no_html)
     print(drive_text(metrics))
     print(f"wrote {out}/: log.csv, drive.npz, metrics.json, gains.json, inputs.json, figures"

@@ -13,7 +13,7 @@ weight, as the real FR3 does, by MuJoCo's per-body gravcomp).
 The config (JSON), every key optional::
 
     {"joints": {"frictionloss": [7], "damping": [7], "armature": [7]},
-     "payload": {"mass": kg, "com": [x, y, z] in the flange frame},
+     "payload": {"mass": kg, "com": [x, y, z] in the flange frame, "compensated": false},
      "pushes": [{"body": "link5", "start": s, "duration": s, "force": [fx, fy, fz] N in world axes}],
      "obstacles": [{"name": "wall", "pos": [x, y, z], "size": [hx, hy, hz]}]}
 
@@ -25,7 +25,10 @@ the physics step it follows (:func:`_physics_clock`), so a late client sees the 
 arm.
 
 Times of pushes count from the first torque command of the session (the client's start of control). The truth file
-gets one JSON object per line, flushed as it happens: ``{"kind": "start", ...}`` when torque control starts, each
+A payload the arm was not told about (``"compensated": false``, the default) keeps its weight: the arm compensates
+its own links' (the URDF's masses), as a real FR3 compensates its model and the load it was configured with.
+
+The truth file gets one JSON object per line, flushed as it happens: ``{"kind": "start", ...}`` when torque control starts, each
 push's onset and end (the robot state's ``message_id`` then, the time since the start, the joint torque J^T F it
 makes), and each obstacle contact's onset, peak normal force and end.
 """
@@ -127,6 +130,14 @@ class ScriptedSim(MujocoFrankaSim):
         self.steps = 0
         self._active = set()
         self._contact = {}
+
+    def initialize_simulation(self) -> None:
+        """franka-sim's model, then the payload's weight left uncompensated unless the config says otherwise
+        (franka-sim compensates every body; ``body_gravcomp`` can change after compiling once some body has it)."""
+        super().initialize_simulation()
+        payload = self.config.get("payload")
+        if payload and not payload.get("compensated", False):
+            self.model.body_gravcomp[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "payload")] = 0.0
 
     def _log(self, **row) -> None:
         row["message_id"] = int(self.server.robot_state.state["message_id"]) if self.server is not None else None

@@ -9,12 +9,15 @@ Per state the arm sends, :func:`drive`
 2. runs the cycle (observer → flags of Fig. 5 → reaction, Strategies 1/2 → sliding mode controller → bounds and
    effort limits) against the target: a trajectory (``nsmo excite``'s CSV) or the pose held;
 3. limits the torque's rate to the arm's (the FR3: 1000 N m/s) and its size to the arm's limits, and sends it; the
-   torque that was sent is what the observer is told acted (``u_applied``), not what the controller wanted;
+   torque that was sent is what the observer is told acted (``u_applied``), not what the controller wanted. An arm
+   that carries its own weight (a Franka in torque control) adds its gravity torque to what it is sent: the loop
+   sends u − G(q), G from the model at the measured q, and counts u as what acted (the arm's own gravity model
+   and a load it was not told about then show in τ̂_d, as they would in the log: the model stays complete and
+   the log's torques are the joints' whole torque, which ``nsmo identify`` fits);
 4. records every signal into preallocated arrays (the loop allocates almost nothing per period), with Python's
    garbage collector off, so that a collection never lands in a period.
 
-For an arm that carries its own weight (a Franka in torque control) the loop's model has no gravity: the torque it
-sends is the torque above gravity, and what gravity model the arm uses is the arm's. The loop stops at the end of
+The loop stops at the end of
 the target, on Ctrl-C or SIGTERM, on a sensor fault (the observer's innovation gate rejecting a joint's readings,
 :class:`~nsmo.SlidingModeObserver`), or when the arm ends the session (a reflex, a lost connection); in every case the
 arm is told to stop (it holds its pose) and what was recorded up to then is returned, with the reason.
@@ -28,6 +31,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 
 from ..control import ControlCycle
 from ..design import design_controller, design_observer
@@ -93,15 +97,15 @@ class DriveLog:
         t: The robot's clock from the first state, s; t_start: the robot's clock at the first state. periods: Periods since the previous state (1, or more where
             the loop was late).
         q: Joint positions read. dq: The arm's measured velocities (``None`` if it sends none).
-        tau: The torque sent after the state (in the model's sense: above gravity for an arm that carries its own
-            weight), which acted until the next state.
+        tau: The joint torque that acted from the state to the next, in the model's sense: what was sent, plus, for an
+            arm that carries its own weight, the gravity torque G(q) it added (the model's).
         q_d, v_d: The target. q_hat, v_hat, tau_d_hat: The observer's estimate. flags: Fig. 5's flags.
         mode: The reaction's mode per state (0 tracking, 1 reacting, 2 returning).
         loop_s: The loop's own time per period (wall clock from the state's arrival to the command's send).
         success_rate: The arm's command success rate (NaN where it reports none).
         stop_reason: Why the loop ended. address, joint_names, dt: The arm and its period.
         gains, protection: The observer gains and the ``ProtectionParams`` used. model: The model's name.
-        compensates_gravity: Whether the arm carried its own weight (the model had no gravity).
+        compensates_gravity: Whether the arm carried its own weight (added G(q) to what it was sent).
     """
 
     t: np.ndarray
@@ -179,7 +183,7 @@ def _check(arm, robot, duration: float) -> float:
 
 def drive(arm, robot, *, target=None, duration: float, protection: ProtectionParams | None = None,
           observer_gains=None, controller_gains=None, bandwidth: float | None = None,
-          encoder_resolution: float | None = None, progress=None) -> DriveLog:
+          encoder_resolution: float | None = None, poles=(-40.0, -80.0), progress=None) -> DriveLog:
     """Drive ``arm`` with the protected cycle for ``duration`` s (module docstring).
 
     Args:
@@ -188,7 +192,9 @@ def drive(arm, robot, *, target=None, duration: float, protection: ProtectionPar
         target: A :class:`Target`, or ``None`` to hold the pose the arm is in.
         duration: Seconds on the robot's clock.
         protection: Thresholds and reaction (default: ``ProtectionParams(n, strategy=1)``, torque bounds).
-        observer_gains, controller_gains: Default: the recommended designs for the arm's period.
+        observer_gains, controller_gains: Default: the recommended designs for the arm's period, the controller's with
+            ``poles`` (rad/s; stiffer than the simulation's default −20, −40, so that a load the model lacks costs
+            millimetres: on the franka-sim FR3 with an unknown 1 kg load, 0.007 rad against 0.03 rad RMS on joint 6).
         bandwidth, encoder_resolution: For the default observer design (default resolution: the arm's).
         progress: Called with the fraction done about a hundred times.
 
@@ -199,14 +205,14 @@ def drive(arm, robot, *, target=None, duration: float, protection: ProtectionPar
     """
     duration = _check(arm, robot, duration)
     n, dt = robot.n, arm.dt
-    model = robot.modified(gravity=[0.0, 0.0, 0.0]) if arm.compensates_gravity else robot
+
     res = arm.encoder_resolution if encoder_resolution is None else encoder_resolution
-    og = observer_gains or design_observer(model, dt, bandwidth=bandwidth, encoder_resolution=res)
-    cg = controller_gains or design_controller(model, og)
+    og = observer_gains or design_observer(robot, dt, bandwidth=bandwidth, encoder_resolution=res)
+    cg = controller_gains or design_controller(robot, og, poles=np.asarray(poles, dtype=float))
     pp = protection if protection is not None else ProtectionParams(n=n, strategy=1)
     limit = np.minimum(np.asarray(arm.torque_limit, dtype=float), np.where(np.isfinite(robot.tau_max), robot.tau_max,
                                                                            np.inf))
-    cycle = ControlCycle(model, og, cg, pp, dt, torque_limit=limit)
+    cycle = ControlCycle(robot, og, cg, pp, dt, torque_limit=limit)
     first = arm.connect()
     target = Target.hold(first.q) if target is None else target
     target.check(robot, first.q)
@@ -225,7 +231,8 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
     dt, n = arm.dt, cycle.n
     obs, est = cycle.observer, cycle.estimate
     rate = float(arm.torque_rate_limit) * dt
-    sent = np.zeros(n)
+    sent, acted, bias = np.zeros(n), np.zeros(n), np.zeros(n)
+    gravity = (cycle.robot.model, cycle.robot.model.createData()) if arm.compensates_gravity else None
     t_rec, q_rec, tau_rec, per_rec, loop_rec = R["t"], R["q"], R["tau"], R["periods"], R["loop_s"]
     tick = max(1, m // 100)
     k, reason, t0 = 0, "end of the target", float("nan")
@@ -241,15 +248,19 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
                 periods = max(1, int(round((st.t - t_prev) / dt))) if k else 1
                 if periods > 1 and obs.initialized:        # the time that passed: the held torque, readings between
                     for j in range(1, periods):
-                        obs.advance(y_prev + (st.q - y_prev) * (j / periods), sent)
+                        obs.advance(y_prev + (st.q - y_prev) * (j / periods), acted)
                 step = int(round((st.t - t0) / dt))
                 q_d, v_d, a_d = target.at(step)
-                u = cycle.step(st.q, q_d, v_d, a_d, u_applied=sent if k else None)
+                u = cycle.step(st.q, q_d, v_d, a_d, u_applied=acted if k else None)
+                if gravity is not None:                     # the arm adds G(q): send what it should add it to
+                    bias[:] = pin.computeGeneralizedGravity(*gravity, st.q)
+                np.subtract(u, bias, out=u)
                 np.clip(u, sent - rate * periods, sent + rate * periods, out=sent)
                 np.clip(sent, -limit, limit, out=sent)
                 arm.write(sent)
+                np.add(sent, bias, out=acted)
                 loop_rec[k] = clock() - w0
-                t_rec[k], per_rec[k], q_rec[k], tau_rec[k] = st.t - t0, periods, st.q, sent
+                t_rec[k], per_rec[k], q_rec[k], tau_rec[k] = st.t - t0, periods, st.q, acted
                 R["q_d"][k], R["v_d"][k] = q_d, v_d
                 R["q_hat"][k], R["v_hat"][k], R["tau_d_hat"][k] = est.q, est.v, est.tau_d
                 R["flags"][k] = cycle.reference.flags

@@ -8,11 +8,13 @@ be tried, tested and measured here with nothing more installed. Options after ``
 * ``gravity=compensated`` — the arm adds its own gravity torque G(q) to what it is sent, as a Franka arm does;
 * ``miss_every=N`` — every N-th period the state comes one period late (the command is held over two periods), as
   when a real loop misses its deadline;
-* ``noise=SIGMA`` — Gaussian encoder noise, rad (seeded).
+* ``noise=SIGMA`` — Gaussian encoder noise, rad (seeded);
+* ``realtime=1`` — states come at the wall clock's pace, as from a real arm (default: as fast as the loop runs).
 """
 
 from __future__ import annotations
 
+import time
 from urllib.parse import parse_qs
 
 import numpy as np
@@ -36,6 +38,7 @@ class SimulatedArm:
         compensates_gravity: The arm adds G(q) to the torque it is sent.
         miss_every: Every this many periods, one state is skipped (0: none).
         noise: Encoder noise, rad (standard deviation).
+        realtime: Pace the states to the wall clock.
         address: How it is named in records.
 
     Attributes:
@@ -44,7 +47,7 @@ class SimulatedArm:
     """
 
     def __init__(self, scenario, *, compensates_gravity: bool = False, miss_every: int = 0, noise: float = 0.0,
-                 address: str | None = None):
+                 realtime: bool = False, address: str | None = None):
         sc = scenario
         self.scenario = sc
         self.address = address or f"sim://{sc.name}"
@@ -54,7 +57,8 @@ class SimulatedArm:
         self.compensates_gravity = bool(compensates_gravity)
         self.torque_limit = np.where(np.isfinite(sc.true_robot.tau_max), sc.true_robot.tau_max, 1e4)
         self.torque_rate_limit = np.inf
-        self.miss_every, self.noise = int(miss_every), float(noise)
+        self.miss_every, self.noise, self.realtime = int(miss_every), float(noise), bool(realtime)
+        self._wall0 = 0.0
         self._counts = sc.encoder_counts
         self.encoder_resolution = 2 * np.pi / sc.encoder_counts if sc.encoder_counts else 2 * np.pi / 2**20
         self._rng = np.random.default_rng(0)
@@ -69,10 +73,11 @@ class SimulatedArm:
         """``SCENARIO[?key=value&...]`` of a ``sim://`` address (module docstring)."""
         name, _, query = rest.partition("?")
         opts = {k: v[-1] for k, v in parse_qs(query, strict_parsing=False).items()} if query else {}
-        unknown = set(opts) - {"gravity", "miss_every", "noise"}
-        if unknown or opts.get("gravity", "compensated") not in ("compensated", "model"):
-            raise ConfigError(f"sim://{rest}", "option", sorted(unknown) or opts.get("gravity"),
-                              "gravity=compensated|model, miss_every=N, noise=SIGMA")
+        unknown = set(opts) - {"gravity", "miss_every", "noise", "realtime"}
+        if unknown or opts.get("gravity", "compensated") not in ("compensated", "model") \
+                or opts.get("realtime", "0") not in ("0", "1"):
+            raise ConfigError(f"sim://{rest}", "option", sorted(unknown) or query,
+                              "gravity=compensated|model, miss_every=N, noise=SIGMA, realtime=0|1")
         try:
             miss, noise = int(opts.get("miss_every", 0)), float(opts.get("noise", 0.0))
         except ValueError:
@@ -81,7 +86,7 @@ class SimulatedArm:
             raise ConfigError(f"sim://{rest}", "miss_every/noise", query,
                               "miss_every 0 (none) or at least 2, and a non-negative noise")
         return cls(load_scenario(name), compensates_gravity=opts.get("gravity") == "compensated", miss_every=miss,
-                   noise=noise, address=f"sim://{rest}")
+                   noise=noise, realtime=opts.get("realtime") == "1", address=f"sim://{rest}")
 
     def _state(self) -> ArmState:
         p = self._plant
@@ -99,6 +104,7 @@ class SimulatedArm:
 
     def begin(self) -> ArmState:
         self._reads = 0
+        self._wall0 = time.perf_counter() - self._plant.t
         self.truth = []
         return self._state()
 
@@ -114,6 +120,10 @@ class SimulatedArm:
             applied = self._u + (self.plant_robot.gravity(p.q) if self.compensates_gravity else 0.0)
             p.step(applied, env)
             self.truth.append((p.t, p.event_torque.copy()))
+        if self.realtime:
+            wait = self._wall0 + p.t - time.perf_counter()
+            if wait > 0:
+                time.sleep(wait)
         return self._state()
 
     def stop(self) -> None:

@@ -1,0 +1,151 @@
+"""The live loop on nsmo's simulated arm (sim://): late periods integrated, an arm that carries its weight, clean
+stops, and bad input refused before the arm moves."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import nsmo
+from _shared import run_nsmo
+from nsmo.live import SimulatedArm, Target, drive, open_arm
+from nsmo.sim import load_scenario
+
+
+def _sine(robot, q0, duration, dt, amp=0.3, w=2.0):
+    t = np.arange(int(round(duration / dt)) + 1) * dt
+    s = np.sin(w * t)[:, None] * amp * np.ones(robot.n)
+    c = np.cos(w * t)[:, None] * amp * w * np.ones(robot.n)
+    return Target(q0 + s, c, -(w**2) * s, "sine")
+
+
+def _tau_d_error(log, arm) -> float:
+    """RMS of τ̂_d against the events' torque (zero here: no events act), after the first second."""
+    late = log.t > 1.0
+    return float(np.sqrt((log.tau_d_hat[late] ** 2).mean()))
+
+
+def test_late_periods_are_integrated_not_ignored(paper_arm):
+    """Every 5th state arrives a period late (the command held over two). The observer integrates the time that
+    passed (k - 1 extra steps on interpolated readings), so its estimate on a contact-free motion stays as quiet as
+    with no late state; fed the readings as if one period had passed, it reads each late state as a kick."""
+    q0 = load_scenario("paper-2dof").q0
+    logs = {}
+    for miss in (0, 5):
+        sc = load_scenario("paper-2dof")
+        sc.events = []
+        arm = SimulatedArm(sc, miss_every=miss)
+        logs[miss] = drive(arm, paper_arm, target=_sine(paper_arm, q0, 4.0, sc.dt), duration=4.0,
+                           protection=nsmo.ProtectionParams(n=2, strategy=0))
+    assert logs[5].periods.max() == 2 and (logs[5].periods == 2).sum() == pytest.approx(len(logs[5].t) / 5, rel=0.02)
+    quiet, late = _tau_d_error(logs[0], None), _tau_d_error(logs[5], None)
+    assert late < 1.5 * quiet + 0.01, (quiet, late)
+    # the same late readings through the observer as if one period had passed: far from quiet
+    sc = load_scenario("paper-2dof")
+    obs = nsmo.SlidingModeObserver(paper_arm, logs[5].gains, sc.dt)
+    naive = [obs.update(q, u).tau_d for q, u in zip(logs[5].q, np.vstack([np.zeros(2), logs[5].tau[:-1]]))]
+    naive = np.array(naive)[logs[5].t > 1.0]
+    assert np.sqrt((naive**2).mean()) > 2 * late, (quiet, late, np.sqrt((naive**2).mean()))
+    assert max(np.sqrt(((logs[5].q - logs[5].q_d) ** 2).mean(axis=0))) < 0.01
+
+
+def test_an_arm_that_carries_its_weight_is_sent_the_torque_above_gravity(ur5):
+    """The simulated UR5 adds G(q) itself (as a Franka does): the loop sends u - G(q) and logs u, so holding still
+    takes nearly no torque sent, the log's torque is the whole joint torque, and τ̂_d stays small."""
+    sc = load_scenario("ur5-model-error")
+    sc.events = []
+    sc.plant_robot = None                     # the model is the plant here: only the gravity handling is tested
+    arm = SimulatedArm(sc, compensates_gravity=True)
+    log = drive(arm, ur5, duration=1.5, protection=nsmo.ProtectionParams(n=6, strategy=0))
+    g = np.array([ur5.gravity(q) for q in log.q])
+    np.testing.assert_allclose(log.tau[-1], g[-1], atol=0.05)           # what acted: the gravity torque ...
+    assert np.abs(log.tau - g)[log.t > 0.5].max() < 0.05                 # ... of which the loop sent ~nothing
+    assert np.abs(g).max() > 5.0                                          # (and gravity is not small there)
+    assert np.abs(log.tau_d_hat[log.t > 0.5]).max() < 0.2
+    assert max(np.sqrt(((log.q - log.q_d) ** 2).mean(axis=0))) < 1e-3
+
+
+def test_a_push_while_holding_is_flagged_and_bounded(paper_arm):
+    """paper-2dof's ball hits link 2 at 5 s while the loop holds the arm (Strategy 1): flagged within 30 ms of the
+    contact, and no flag before it."""
+    sc = load_scenario("paper-2dof")
+    arm = SimulatedArm(sc)
+    log = drive(arm, paper_arm, duration=6.0, protection=sc.protection.replace(strategy=1))
+    truth_t = np.array([t for t, _ in arm.truth])
+    truth = np.array([tau for _, tau in arm.truth])
+    onset = truth_t[np.argmax(np.abs(truth).max(axis=1) > 0.05)]
+    flagged = log.t[log.flags.any(axis=1)]
+    assert flagged.size and 0 <= flagged[0] - onset <= 0.030, (onset, flagged[:3])
+    assert (log.mode == 1).any()                                          # the reaction acted
+
+
+def test_bad_input_is_refused_before_the_arm_moves(paper_arm, ur5, tmp_path):
+    sc = load_scenario("paper-2dof")
+    arm = SimulatedArm(sc)
+    with pytest.raises(nsmo.ConfigError, match=r"sim://paper-2dof: key 'joints'.*the joints of the model 'ur5'"):
+        drive(arm, ur5, duration=1.0)
+    for bad in (0, -1, float("nan"), 1e9):
+        with pytest.raises(nsmo.ConfigError, match="key 'duration'"):
+            drive(arm, paper_arm, duration=bad)
+    far = Target.hold(sc.q0 + np.array([0.1, 0.0]))
+    with pytest.raises(nsmo.ConfigError, match=r"joint 'joint1' is at .*0\.1000 away"):
+        drive(arm, paper_arm, target=far, duration=1.0)
+    outside = Target.hold(sc.q0)
+    outside.q[0, 1] = paper_arm.q_max[1] + 0.01
+    with pytest.raises(nsmo.ConfigError, match="within joint 'joint2''s limits"):
+        drive(arm, paper_arm, target=Target(np.vstack([sc.q0, outside.q]), np.zeros((2, 2)), np.zeros((2, 2)), "t"),
+              duration=1.0)
+    for address in ("ftp://x", "sim://", "franka:/x", "sim://paper-2dof?miss_every=1", "sim://paper-2dof?speed=2"):
+        with pytest.raises(nsmo.NsmoError, match=r"address|option|miss_every"):
+            open_arm(address)
+    with pytest.raises(nsmo.UnknownNameError):
+        open_arm("sim://no-such-scenario")
+    out = tmp_path / "x"
+    for args, match in ((["--hold"], "--hold needs --duration"), (["--hold", "--duration", "0"], "key 'duration'"),
+                        (["--hold", "--duration", "1", "--poles", "-40"], "--poles -40: expected two")):
+        proc = run_nsmo("drive", "sim://paper-2dof", "--robot", "paper_2dof", "--out", out, *args)
+        assert proc.returncode == 2 and match in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+        assert not out.exists()
+
+
+def test_sigterm_stops_cleanly_and_the_recording_is_readable(tmp_path):
+    """SIGTERM in the middle of a 60 s drive: exit status 130, the folder written whole, its log.csv read back by
+    `nsmo estimate`."""
+    out = tmp_path / "drv"
+    proc = subprocess.Popen([sys.executable, "-m", "nsmo.cli", "drive", "sim://paper-2dof?realtime=1", "--robot",
+                             "paper_2dof", "--out", str(out), "--hold", "--duration", "60", "--no-html"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(8.0)
+    proc.send_signal(signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["stop_reason"] == "signal SIGTERM" and 1.0 < m["duration_s"] < 60.0
+    est = run_nsmo("estimate", out / "log.csv", "--robot", "paper_2dof", "--out", tmp_path / "est", "--no-html")
+    assert est.returncode == 0, est.stderr
+    assert f"{m['states']} samples at 1000 Hz" in est.stdout
+
+
+def test_a_sensor_that_sticks_stops_the_loop(paper_arm):
+    """Joint 2's encoder jumps 0.5 rad and stays there (a loose encoder): the observer's gate rejects it, the loop
+    stops as a sensor fault, and no torque beyond the arm's limits was ever sent."""
+
+    class Glitch(SimulatedArm):
+        def read(self):
+            st = super().read()
+            if st.t > 1.0:
+                st.q[1] += 0.5
+            return st
+
+    sc = load_scenario("paper-2dof")
+    sc.events = []
+    arm = Glitch(sc)
+    log = drive(arm, paper_arm, duration=5.0, protection=sc.protection)
+    assert log.stop_reason.startswith("sensor fault on joint 'joint2'")
+    assert 1.0 < log.t[-1] < 1.1
+    assert np.all(np.abs(log.tau) <= arm.torque_limit + 1e-9)
+    assert not log.flags.any()

@@ -152,6 +152,8 @@ def _drive(sub) -> None:
     p.add_argument("--thresholds", help="a TOML [protection] table (e.g. from nsmo calibrate)")
     p.add_argument("--strategy", type=int, choices=[0, 1, 2], default=1,
                    help="0 flags only, 1 torque bounds (default), 2 trajectory change")
+    p.add_argument("--arm-gravity", metavar="URDF", help="the model the arm compensates its weight with, where it is not "
+                                                         "libfranka's own (franka-sim: the URDF it serves)")
     p.add_argument("--poles", default="-40,-80", help="the controller's two poles, rad/s (default -40,-80: stiff "
                                                       "enough that a load the model lacks costs millimetres)")
     _observer(p, counts=None)

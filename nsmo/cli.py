@@ -241,7 +241,8 @@ def _cmd_drive(args) -> int:
 
     robot = load_robot(args.robot)
     out = check_out_dir(args.out)
-    opts, pp, arm = observer_options(args), drive_protection(args, robot.n), open_arm(args.address)
+    opts, pp = observer_options(args), drive_protection(args, robot.n)
+    arm = open_arm(args.address, gravity_model=load_robot(args.arm_gravity) if args.arm_gravity else None)
     target = None
     if args.trajectory:
         ref = read_trajectory(args.trajectory, robot.joint_names, source=("--trajectory", args.trajectory))
@@ -254,8 +255,8 @@ def _cmd_drive(args) -> int:
         raise NsmoError(f"--poles {args.poles}: expected two negative poles (rad/s), comma-separated")
     log = drive(arm, robot, target=target, duration=duration, protection=pp, progress=Progress("drive", quiet=args.quiet),
                 poles=poles, **opts)
-    inputs = {k: getattr(args, k) for k in ("address", "robot", "trajectory", "thresholds", "strategy", "counts",
-                                            "bandwidth", "poles")}
+    inputs = {k: getattr(args, k) for k in ("address", "robot", "arm_gravity", "trajectory", "thresholds", "strategy",
+                                            "counts", "bandwidth", "poles")}
     inputs["duration_s"] = duration
     metrics = write_drive(out, log, robot, inputs, html=not args.no_html)
     print(drive_text(metrics))

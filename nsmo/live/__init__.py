@@ -20,12 +20,13 @@ from .simulated import SimulatedArm
 __all__ = ["Arm", "ArmState", "DriveLog", "FrankaArm", "SimulatedArm", "Target", "drive", "open_arm"]
 
 
-def open_arm(address: str):
-    """The arm at ``address``: ``franka://HOST`` (:class:`FrankaArm`) or ``sim://SCENARIO[?options]``
-    (:class:`SimulatedArm`). Nothing is connected yet (:meth:`Arm.connect` does)."""
+def open_arm(address: str, *, gravity_model=None):
+    """The arm at ``address``: ``franka://HOST`` (:class:`FrankaArm`; ``gravity_model``: the model it compensates its
+    weight with, if not libfranka's own) or ``sim://SCENARIO[?options]`` (:class:`SimulatedArm`). Nothing is
+    connected yet (:meth:`Arm.connect` does)."""
     scheme, sep, rest = str(address).partition("://")
     if not sep or not rest or scheme not in ("franka", "sim"):
         raise ConfigError("argument", "address", address, "franka://HOST or sim://SCENARIO")
     if scheme == "franka":
-        return FrankaArm(rest)
+        return FrankaArm(rest, gravity_model=gravity_model)
     return SimulatedArm.from_address(rest)

@@ -3,7 +3,11 @@
 
 * **Torque control.** ``Robot.start_torque_control()``, then per period ``readOnce()`` (the state and the time since
   the last one) and ``writeOnce(Torques)``. The arm compensates its own weight (and that of the load it is told
-  about): the torque sent is the torque above gravity, and the loop's model has no gravity.
+  about) with its own model: :meth:`FrankaArm.gravity` is libfranka's ``Model.gravity`` at the last state, which the
+  loop subtracts from what it sends (and a load the arm was not told about shows in τ̂_d and in the log, where
+  ``nsmo identify`` finds it). Where libfranka's model is not the one the arm compensates with — franka-sim's
+  ``Model.gravity`` is zero while its physics cancels the weight of the URDF's links — ``gravity_model`` (a
+  :class:`nsmo.Robot`; ``nsmo drive --arm-gravity URDF``) names the one it is.
 * **Reflexes.** libfranka stops the arm when its own external-torque estimate passes the *upper* collision
   thresholds. :meth:`FrankaArm.begin` sets them (``set_collision_behavior``) to the joints' effort limits, far above
   any threshold nsmo calibrates, so that nsmo's reaction acts first and libfranka's reflex stays the last line.
@@ -33,7 +37,7 @@ class FrankaArm:
     """A Franka arm at ``host`` (module docstring). ``joint_names`` are the URDF's (``joint1`` ... ``joint7``, as the FR3
     URDF franka-sim serves names them); a model whose names differ is refused by the loop."""
 
-    def __init__(self, host: str, *, realtime: bool = False, joint_names=JOINT_NAMES):
+    def __init__(self, host: str, *, realtime: bool = False, joint_names=JOINT_NAMES, gravity_model=None):
         self.host = host
         self.address = f"franka://{host}"
         self.joint_names = tuple(joint_names)
@@ -43,7 +47,8 @@ class FrankaArm:
         self.torque_rate_limit = FR3_TORQUE_RATE
         self.encoder_resolution = FR3_RESOLUTION
         self.realtime = realtime
-        self._robot = self._control = None
+        self.gravity_model = gravity_model
+        self._robot = self._control = self._model = self._raw = None
         self._pf = None
 
     def _fail(self, what: str, exc: Exception) -> ArmError:
@@ -63,7 +68,9 @@ class FrankaArm:
         config = pf.RealtimeConfig.kEnforce if self.realtime else pf.RealtimeConfig.kIgnore
         try:
             self._robot = pf.Robot(self.host, config)
-            return self._state(self._robot.read_once())
+            self._model = self._robot.load_model()
+            self._raw = self._robot.read_once()
+            return self._state(self._raw)
         except Exception as exc:               # libfranka's NetworkException, IncompatibleVersionException, ...
             raise self._fail("cannot connect", exc) from None
 
@@ -72,17 +79,24 @@ class FrankaArm:
         try:
             self._robot.set_collision_behavior(limits, limits, [100.0] * 6, [100.0] * 6)
             self._control = self._robot.start_torque_control()
-            st, _ = self._control.readOnce()
+            self._raw, _ = self._control.readOnce()
         except Exception as exc:
             raise self._fail("cannot start torque control", exc) from None
-        return self._state(st)
+        return self._state(self._raw)
 
     def read(self) -> ArmState:
         try:
-            st, _ = self._control.readOnce()
+            self._raw, _ = self._control.readOnce()
         except Exception as exc:               # a reflex, a lost connection: libfranka has stopped the arm
             raise self._fail("the control session ended", exc) from None
-        return self._state(st)
+        return self._state(self._raw)
+
+    def gravity(self) -> np.ndarray:
+        """The gravity torque the arm adds to every command, at the last state: libfranka's ``Model.gravity``, or
+        ``gravity_model``'s G(q) where one was given."""
+        if self.gravity_model is not None:
+            return self.gravity_model.gravity(np.array(self._raw.q))
+        return np.array(self._model.gravity(self._raw))
 
     def write(self, tau) -> None:
         try:

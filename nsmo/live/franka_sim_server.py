@@ -12,17 +12,24 @@ weight, as the real FR3 does, by MuJoCo's per-body gravcomp).
 
 The config (JSON), every key optional::
 
-    {"joints": {"frictionloss": [7], "damping": [7], "armature": [7]},
+    {"joints": {"frictionloss": [7], "damping": [7], "armature": [7] (default 0.1 each)},
      "payload": {"mass": kg, "com": [x, y, z] in the flange frame, "compensated": false},
      "pushes": [{"body": "link5", "start": s, "duration": s, "force": [fx, fy, fz] N in world axes}],
      "obstacles": [{"name": "wall", "pos": [x, y, z], "size": [hx, hy, hz]}]}
 
-**The robot's clock is the physics' clock.** franka-sim numbers its states by the count it has sent, and paces its
-physics to the wall clock: when the client falls behind, the physics runs on while the state counter does not, so
-the robot's time (``RobotState.time``, from the message id) runs slow against the arm's motion. A real FR3's clock
-is physical time: a period the client misses shows as a jump of the message id. This launcher stamps each state with
-the physics step it follows (:func:`_physics_clock`), so a late client sees the time that really passed, as on the
-arm.
+**The robot's clock is the physics' clock.** franka-sim numbers its states by the count it has sent, and runs its
+physics and its state stream on two threads, each paced to the wall clock: when one falls behind the other (two
+cores, three threads, one interpreter lock), a state carries the same positions as the one before under a new
+number, or the physics runs on while the counter does not. Either way the robot's time (``RobotState.time``, from
+the message id) is not the time the positions were taken at, and a derivative of them sees kicks that never
+happened. A real FR3 samples its joints every millisecond and numbers the state by that millisecond. This launcher
+does the same (:meth:`ScriptedSim.get_robot_state`): the state stream takes each new physics snapshot once, waits
+for the next if there is none yet, and stamps the state with the physics step it was taken at, so a period the
+client misses shows as a jump of the message id, as on the arm.
+
+The URDF has no rotor inertia, and joint 7's link inertia is tiny (1e-4 kg m^2 seen at the joint): without armature
+franka-sim's idle position servo cannot hold that joint at a 1 ms step. Unless the config says otherwise every joint
+gets the armature of MuJoCo Menagerie's Franka models, 0.1 kg m^2.
 
 Times of pushes count from the first torque command of the session (the client's start of control). The truth file
 A payload the arm was not told about (``"compensated": false``, the default) keeps its weight: the arm compensates
@@ -36,24 +43,26 @@ makes), and each obstacle contact's onset, peak normal force and end.
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import logging
 import re
 import signal
 import sys
 import tempfile
+import threading
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-import franka_sim.robot_state
 from franka_sim.control_modes import ControlMode
 from franka_sim.franka_sim_server import FrankaSimServer
 from franka_sim.mujoco_franka_sim import MujocoFrankaSim
 
 FLANGE = 0.107          # link7 → flange (the URDF's joint8)
 CONTACT_ON = 0.5        # N: a contact episode starts above this normal force
+DEFAULT_ARMATURE = 0.1  # kg m^2, MuJoCo Menagerie's Franka joints (module docstring)
 
 
 def _child_offset(body) -> np.ndarray:
@@ -71,7 +80,7 @@ def build_mjcf(config: dict, out: Path) -> Path:
         path = Path(tmp) / "fr3.urdf"
         path.write_text(urdf_text)
         spec = mujoco.MjSpec.from_file(str(path))
-    joints = config.get("joints", {})
+    joints = {"armature": [DEFAULT_ARMATURE] * 7, **config.get("joints", {})}
     arm = [j for j in spec.joints if re.fullmatch(r"joint[1-7]", j.name)]
     for key in ("frictionloss", "damping", "armature"):
         if key in joints:
@@ -110,15 +119,6 @@ def build_mjcf(config: dict, out: Path) -> Path:
     return out
 
 
-def _physics_clock(sim) -> None:
-    """Number every state by the physics step it follows (never less than the last number plus one): the robot's
-    clock is then the physics' clock (module docstring)."""
-    def update(state):
-        state.state["message_id"] = max(int(state.state["message_id"]) + 1, sim.steps)
-
-    franka_sim.robot_state.RobotState.update = update
-
-
 class ScriptedSim(MujocoFrankaSim):
     """franka-sim's MuJoCo FR3 with the config's pushes applied and its contacts watched (module docstring)."""
 
@@ -130,6 +130,8 @@ class ScriptedSim(MujocoFrankaSim):
         self.steps = 0
         self._active = set()
         self._contact = {}
+        self._snapshot = threading.Condition()
+        self._published = self._served = 0          # physics steps: of the last snapshot, of the last one streamed
 
     def initialize_simulation(self) -> None:
         """franka-sim's model, then the payload's weight left uncompensated unless the config says otherwise
@@ -138,6 +140,27 @@ class ScriptedSim(MujocoFrankaSim):
         payload = self.config.get("payload")
         if payload and not payload.get("compensated", False):
             self.model.body_gravcomp[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "payload")] = 0.0
+
+    def _read_and_publish_state(self) -> None:
+        with self._snapshot:
+            super()._read_and_publish_state()
+            self._published = self.steps
+            self._snapshot.notify_all()
+
+    def get_robot_state(self):
+        """The latest physics snapshot. To the state stream (module docstring): each snapshot once, stamped with the
+        physics step it was taken at (the robot's clock), waiting up to 50 ms for a new one; to franka-sim's other
+        readers, at once."""
+        caller = inspect.currentframe().f_back.f_code.co_name
+        if caller != "start_robot_state_transmission" or self.server is None:
+            return super().get_robot_state()
+        with self._snapshot:
+            self._snapshot.wait_for(lambda: self._published > self._served, timeout=0.05)
+            snapshot, step = super().get_robot_state(), self._published
+        if step > self._served:
+            self._served = step
+            self.server.robot_state.state["message_id"] = step
+        return snapshot
 
     def _log(self, **row) -> None:
         row["message_id"] = int(self.server.robot_state.state["message_id"]) if self.server is not None else None
@@ -217,7 +240,6 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
     with open(args.truth, "w") as truth:
         sim = ScriptedSim(mjcf, config, truth)
-        _physics_clock(sim)
         server = FrankaSimServer(host=args.host, port=args.port, physics_sim=sim, enable_gripper=False)
         sim.server = server
         print(f"nsmo franka-sim: FR3 from {mjcf} on {args.host}:{args.port}", flush=True)

@@ -43,8 +43,8 @@ class Arm(Protocol):
         address: How it was reached (``franka://HOST``, ``sim://SCENARIO``), for messages and records.
         joint_names: Its joints, in its order (must be the model's).
         dt: Its nominal control period, s.
-        compensates_gravity: Whether it adds the gravity torque to what it is sent (a Franka arm in torque
-            control): the loop's model then has no gravity, and the torque sent is the torque above gravity.
+        compensates_gravity: Whether it adds a gravity torque of its own to what it is sent (a Franka arm in torque
+            control, from its own model and the load it was told about): the loop then sends u − :meth:`gravity`.
         torque_limit: Largest |torque| it accepts per joint (n,), N m.
         torque_rate_limit: Largest |dτ/dt| it accepts, N m/s (``inf``: none).
         encoder_resolution: The resolution of its joint readings, rad (what the observer's default design uses).
@@ -66,6 +66,9 @@ class Arm(Protocol):
 
     def read(self) -> ArmState:
         """The next state (blocks until it arrives)."""
+
+    def gravity(self) -> np.ndarray:
+        """The gravity torque the arm adds to what it is sent, at its last state (n,); zeros if it adds none."""
 
     def write(self, tau: np.ndarray) -> None:
         """The torque to apply from now until the next write (n,)."""

@@ -10,11 +10,15 @@ Per state the arm sends, :func:`drive`
    effort limits) against the target: a trajectory (``nsmo excite``'s CSV) or the pose held;
 3. limits the torque's rate to the arm's (the FR3: 1000 N m/s) and its size to the arm's limits, and sends it; the
    torque that was sent is what the observer is told acted (``u_applied``), not what the controller wanted. An arm
-   that carries its own weight (a Franka in torque control) adds its gravity torque to what it is sent: the loop
-   sends u − G(q), G from the model at the measured q, and counts u as what acted (the arm's own gravity model
-   and a load it was not told about then show in τ̂_d, as they would in the log: the model stays complete and
-   the log's torques are the joints' whole torque, which ``nsmo identify`` fits);
-4. records every signal into preallocated arrays (the loop allocates almost nothing per period), with Python's
+   that carries its own weight (a Franka in torque control) adds a gravity torque of its own model to what it is
+   sent (:meth:`~nsmo.live.interface.Arm.gravity`): the loop sends u − that, and counts what was sent plus it as
+   what acted. The loop's model stays complete (with gravity), the log holds each joint's whole torque (which
+   ``nsmo identify`` fits), and what the arm's model lacks (a load it was not told about) shows in τ̂_d;
+4. keeps the flags down for the start-up, :data:`STARTUP` s or 3/ω if longer: the observer starts at rest with
+   f̂_d = 0 wherever the arm is, and the arm passes from whatever held it to the loop's torque (rate-limited from
+   zero), so the first milliseconds are the start's own transient, not a contact (on the franka-sim FR3 with a load
+   it was not told about, 1.2 N m on joint 2 for 10–20 ms; offline calibration skips its first second likewise);
+5. records every signal into preallocated arrays (the loop allocates almost nothing per period), with Python's
    garbage collector off, so that a collection never lands in a period.
 
 The loop stops at the end of
@@ -31,7 +35,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 
 from ..control import ControlCycle
 from ..design import design_controller, design_observer
@@ -39,12 +42,14 @@ from ..detect import ProtectionParams
 from ..errors import ArmError, ConfigError, NsmoError
 from .interface import ArmState
 
-__all__ = ["DriveLog", "Target", "drive", "MAX_DURATION", "START_TOLERANCE"]
+__all__ = ["DriveLog", "Target", "drive", "MAX_DURATION", "STARTUP", "START_TOLERANCE"]
 
 #: The longest drive, s (an hour at 1 kHz: 3.6 M periods of records).
 MAX_DURATION = 3600.0
 #: How far a trajectory may start from the arm's pose, rad (or m): farther, and the first period would jump.
 START_TOLERANCE = 0.05
+#: The shortest start-up during which the flags are kept down, s (module docstring).
+STARTUP = 0.1
 
 
 class Target:
@@ -97,15 +102,16 @@ class DriveLog:
         t: The robot's clock from the first state, s; t_start: the robot's clock at the first state. periods: Periods since the previous state (1, or more where
             the loop was late).
         q: Joint positions read. dq: The arm's measured velocities (``None`` if it sends none).
-        tau: The joint torque that acted from the state to the next, in the model's sense: what was sent, plus, for an
-            arm that carries its own weight, the gravity torque G(q) it added (the model's).
+        tau: The joint torque that acted from the state to the next: what was sent, plus, for an arm that carries its
+            own weight, the gravity torque its own model added.
         q_d, v_d: The target. q_hat, v_hat, tau_d_hat: The observer's estimate. flags: Fig. 5's flags.
         mode: The reaction's mode per state (0 tracking, 1 reacting, 2 returning).
         loop_s: The loop's own time per period (wall clock from the state's arrival to the command's send).
         success_rate: The arm's command success rate (NaN where it reports none).
         stop_reason: Why the loop ended. address, joint_names, dt: The arm and its period.
         gains, protection: The observer gains and the ``ProtectionParams`` used. model: The model's name.
-        compensates_gravity: Whether the arm carried its own weight (added G(q) to what it was sent).
+        compensates_gravity: Whether the arm carried its own weight (added its model's G(q) to what it was sent).
+        startup_s: The observer's start-up, during which the flags were kept down (module docstring).
     """
 
     t: np.ndarray
@@ -131,6 +137,7 @@ class DriveLog:
     protection: ProtectionParams
     model: str
     compensates_gravity: bool
+    startup_s: float = 0.0
     notes: list = field(default_factory=list)
 
 
@@ -218,21 +225,22 @@ def drive(arm, robot, *, target=None, duration: float, protection: ProtectionPar
     target.check(robot, first.q)
     m = int(round(duration / dt)) + 1
     R = _records(m, n)
-    reason, k, t_start = _run(arm, cycle, target, R, m, limit, progress)
+    startup = max(STARTUP, 3.0 / og.bandwidth if np.isfinite(og.bandwidth) and og.bandwidth > 0 else 0.0)
+    reason, k, t_start = _run(arm, cycle, target, R, m, limit, int(round(startup / dt)), progress)
     rows = slice(0, k)
     return DriveLog(**{key: val[rows] for key, val in R.items()}, t_start=t_start, stop_reason=reason, address=arm.address,
                     joint_names=tuple(robot.joint_names), dt=dt, gains=og, protection=pp, model=robot.name,
-                    compensates_gravity=arm.compensates_gravity)
+                    compensates_gravity=arm.compensates_gravity, startup_s=startup)
 
 
-def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.ndarray, progress):
+def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.ndarray, startup: int, progress):
     """The periods themselves; returns why they ended, how many rows were recorded and the robot's clock at the
     first state."""
     dt, n = arm.dt, cycle.n
     obs, est = cycle.observer, cycle.estimate
     rate = float(arm.torque_rate_limit) * dt
     sent, acted, bias = np.zeros(n), np.zeros(n), np.zeros(n)
-    gravity = (cycle.robot.model, cycle.robot.model.createData()) if arm.compensates_gravity else None
+    compensated = bool(arm.compensates_gravity)
     t_rec, q_rec, tau_rec, per_rec, loop_rec = R["t"], R["q"], R["tau"], R["periods"], R["loop_s"]
     tick = max(1, m // 100)
     k, reason, t0 = 0, "end of the target", float("nan")
@@ -252,8 +260,10 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
                 step = int(round((st.t - t0) / dt))
                 q_d, v_d, a_d = target.at(step)
                 u = cycle.step(st.q, q_d, v_d, a_d, u_applied=acted if k else None)
-                if gravity is not None:                     # the arm adds G(q): send what it should add it to
-                    bias[:] = pin.computeGeneralizedGravity(*gravity, st.q)
+                if k < startup:                             # the observer's own start-up: no flag, no reaction
+                    cycle.protection.reset()
+                if compensated:                             # the arm adds its G(q): send what it adds it to
+                    bias[:] = arm.gravity()
                 np.subtract(u, bias, out=u)
                 np.clip(u, sent - rate * periods, sent + rate * periods, out=sent)
                 np.clip(sent, -limit, limit, out=sent)
@@ -263,8 +273,9 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
                 t_rec[k], per_rec[k], q_rec[k], tau_rec[k] = st.t - t0, periods, st.q, acted
                 R["q_d"][k], R["v_d"][k] = q_d, v_d
                 R["q_hat"][k], R["v_hat"][k], R["tau_d_hat"][k] = est.q, est.v, est.tau_d
-                R["flags"][k] = cycle.reference.flags
-                R["mode"][k] = _MODES[cycle.reference.mode]
+                if k >= startup:
+                    R["flags"][k] = cycle.reference.flags
+                    R["mode"][k] = _MODES[cycle.reference.mode]
                 if st.dq is not None:
                     R["dq"][k] = st.dq
                 if st.success_rate is not None:

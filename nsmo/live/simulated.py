@@ -5,7 +5,8 @@ differs from the model), its events (ropes, balls, torques) and friction, its en
 gains and protection are *not* used — the live loop brings its own. So everything the loop does on a real arm can
 be tried, tested and measured here with nothing more installed. Options after ``?``:
 
-* ``gravity=compensated`` — the arm adds its own gravity torque G(q) to what it is sent, as a Franka arm does;
+* ``gravity=compensated`` — the arm adds the gravity torque of its *model* (the scenario's robot, not its
+  ``[plant]``) to what it is sent, as a Franka arm adds its own model's;
 * ``miss_every=N`` — every N-th period the state comes one period late (the command is held over two periods), as
   when a real loop misses its deadline;
 * ``noise=SIGMA`` — Gaussian encoder noise, rad (seeded);
@@ -35,7 +36,7 @@ class SimulatedArm:
 
     Args:
         scenario: A :class:`nsmo.sim.Scenario` (its plant, events, friction, encoders, q0 and period).
-        compensates_gravity: The arm adds G(q) to the torque it is sent.
+        compensates_gravity: The arm adds G(q) of the scenario's model to the torque it is sent.
         miss_every: Every this many periods, one state is skipped (0: none).
         noise: Encoder noise, rad (standard deviation).
         realtime: Pace the states to the wall clock.
@@ -51,7 +52,7 @@ class SimulatedArm:
         sc = scenario
         self.scenario = sc
         self.address = address or f"sim://{sc.name}"
-        self.plant_robot = sc.true_robot
+        self.plant_robot, self._own_model = sc.true_robot, sc.robot
         self.joint_names = tuple(sc.robot.joint_names)
         self.dt = sc.dt
         self.compensates_gravity = bool(compensates_gravity)
@@ -117,14 +118,16 @@ class SimulatedArm:
         periods = 2 if self.miss_every and self._reads % self.miss_every == 0 else 1
         for _ in range(periods):
             env.discrete_update(p.t, self.dt, p.q, p.v)
-            applied = self._u + (self.plant_robot.gravity(p.q) if self.compensates_gravity else 0.0)
-            p.step(applied, env)
+            p.step(self._u + self.gravity(), env)
             self.truth.append((p.t, p.event_torque.copy()))
         if self.realtime:
             wait = self._wall0 + p.t - time.perf_counter()
             if wait > 0:
                 time.sleep(wait)
         return self._state()
+
+    def gravity(self) -> np.ndarray:
+        return self._own_model.gravity(self._plant.q) if self.compensates_gravity else np.zeros(len(self.joint_names))
 
     def stop(self) -> None:
         self._u = np.zeros(len(self.joint_names))

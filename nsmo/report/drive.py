@@ -46,7 +46,7 @@ def drive_metrics(log) -> dict:
     return {
         "address": log.address, "model": log.model, "joints": list(log.joint_names), "states": int(len(log.t)),
         "duration_s": float(log.t[-1]) if len(log.t) else 0.0, "stop_reason": log.stop_reason,
-        "compensates_gravity": log.compensates_gravity,
+        "compensates_gravity": log.compensates_gravity, "startup_s": log.startup_s,
         "periods": {"nominal_s": log.dt,
                     "median_s": float(np.median(dts)) if dts.size else None,
                     "p99_s": float(np.percentile(dts, 99)) if dts.size else None,

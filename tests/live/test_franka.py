@@ -30,7 +30,8 @@ def test_hold_flags_every_push_within_30_ms_and_nothing_else(franka_server, fr3_
     thr = tmp_path / "thr.toml"
     thr.write_text("[protection]\ntau_s = [3.0, 3.0, 3.0, 3.0, 1.0, 1.0, 1.0]\n")
     out = tmp_path / "hold"
-    proc = run_nsmo("drive", server.address, "--robot", fr3_urdf, "--out", out, "--hold", "--duration", 4.5,
+    proc = run_nsmo("drive", server.address, "--robot", fr3_urdf, "--arm-gravity", fr3_urdf, "--out", out, "--hold",
+                    "--duration", 4.5,
                     "--thresholds", thr, "--strategy", 0, "--quiet", "--no-html")
     assert proc.returncode == 0, proc.stderr + proc.stdout
     m = json.loads((out / "metrics.json").read_text())
@@ -46,3 +47,93 @@ def test_hold_flags_every_push_within_30_ms_and_nothing_else(franka_server, fr3_
     assert max(m["tracking_rms"]) < 0.01
     assert m["command_success_rate"]["last"] >= 0.9
     assert m["periods"]["median_s"] == pytest.approx(1e-3)
+
+
+def test_bad_input_is_a_named_error_before_the_arm_moves(franka_server, fr3_urdf, tmp_path):
+    """An unreachable address, a trajectory 0.1 rad from the arm, a URDF whose joints are not the arm's, thresholds
+    for another robot and a duration of 0: each exit status 2 with one line, nothing written, the arm unmoved."""
+    server = franka_server({})
+    far = tmp_path / "far.csv"
+    rows = [[t, *(np.array(HOME) + np.array([0.1, 0, 0, 0, 0, 0, 0]))] for t in (0.0, 1.0)]
+    far.write_text("t," + ",".join(f"q.joint{i}" for i in range(1, 8)) + "\n"
+                   + "\n".join(",".join(f"{x:.6f}" for x in r) for r in rows) + "\n")
+    two = tmp_path / "two.toml"
+    two.write_text("[protection]\ntau_s = [1.0, 2.0]\n")
+    out = tmp_path / "out"
+    cases = [(["franka://127.0.0.254", "--robot", fr3_urdf, "--hold", "--duration", 1], "cannot connect"),
+             ([server.address, "--robot", fr3_urdf, "--arm-gravity", fr3_urdf, "--trajectory", far],
+              "joint 'joint1' is at"),
+             ([server.address, "--robot", "paper_2dof", "--hold", "--duration", 1], "key 'joints'"),
+             ([server.address, "--robot", fr3_urdf, "--hold", "--duration", 1, "--thresholds", two], "tau_s"),
+             ([server.address, "--robot", fr3_urdf, "--hold", "--duration", 0], "key 'duration'")]
+    for args, match in cases:
+        proc = run_nsmo("drive", *args, "--out", out, "--quiet", timeout=120)
+        assert proc.returncode == 2, (args, proc.stderr)
+        assert match in proc.stderr and "Traceback" not in proc.stderr, (args, proc.stderr)
+        assert not out.exists()
+    # the arm did not move: a fresh connection reads it at its home pose
+    import pylibfranka
+
+    q = np.array(pylibfranka.Robot(server.host, pylibfranka.RealtimeConfig.kIgnore).read_once().q)
+    np.testing.assert_allclose(q, HOME, atol=1e-3)
+
+
+def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
+    """On an FR3 whose MJCF has joint friction, damping and rotor inertia the URDF lacks and a 1 kg load on the
+    flange the arm was not told about (its weight not compensated): `nsmo excite` -> `nsmo drive --trajectory`
+    (recorded) -> `nsmo identify` (checked on a second recorded motion) -> `nsmo calibrate` on a contact-free
+    recording -> `nsmo drive --hold` with the identified model and the thresholds while the forearm is pushed (flags
+    only: Strategy 1's default bounds, δ = 5 N m on every joint, do not hold this arm; see docs/live.md).
+
+    The first drive uses the URDF with a rough guess of the rotor inertia (half the truth), as a user would."""
+    scene = {"joints": {"frictionloss": [0.5, 0.5, 0.4, 0.4, 0.2, 0.2, 0.15], "damping": [0.3, 0.3, 0.2, 0.2, 0.05, 0.05, 0.05],
+                        "armature": [0.1, 0.1, 0.08, 0.08, 0.03, 0.03, 0.02]},
+             "payload": {"mass": 1.0, "com": [0.0, 0.0, 0.05]}}
+    guess = tmp_path / "fr3.urdf"
+    guess.write_text(fr3_urdf.read_text())
+    guess.with_suffix(".toml").write_text("armature = [0.05, 0.05, 0.04, 0.04, 0.015, 0.015, 0.01]\n")
+    home = ",".join(str(x) for x in HOME)
+    for seed, duration, name in ((0, 20, "excite.csv"), (1, 10, "other.csv")):
+        proc = run_nsmo("excite", guess, "--duration", duration, "--pose", home, "--max-excursion", 0.6, "--seed",
+                        seed, "--iterations", 40, "--out", tmp_path / name)
+        assert proc.returncode == 0, proc.stderr
+    recorded = {}
+    server = franka_server(scene)
+    for name in ("excite", "other"):
+        out = tmp_path / f"drive-{name}"
+        proc = run_nsmo("drive", server.address, "--robot", guess, "--arm-gravity", fr3_urdf, "--trajectory",
+                        tmp_path / f"{name}.csv", "--out", out, "--strategy", 0, "--quiet", "--no-html")
+        assert proc.returncode == 0, proc.stderr + proc.stdout
+        recorded[name] = json.loads((out / "metrics.json").read_text())
+    m = recorded["excite"]
+    assert max(m["tracking_rms"]) <= 0.01, m["tracking_rms"]
+    assert m["command_success_rate"]["last"] >= 0.9
+    proc = run_nsmo("identify", tmp_path / "drive-excite" / "log.csv", "--robot", guess, "--validate",
+                    tmp_path / "drive-other" / "log.csv", "--max-gap", 20, "--out", tmp_path / "id")
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads((tmp_path / "id" / "report.json").read_text())
+    nominal, ident = np.array(report["validation"]["rms_nominal"]), np.array(report["validation"]["rms_identified"])
+    assert report["physically_consistent"]
+    assert np.all(ident <= 0.45 * nominal), ident / nominal                 # every joint; the loaded ones far more
+    assert np.all((ident / nominal)[[1, 3, 5]] <= 0.08), ident / nominal     # joints 2, 4, 6 carry the load
+    model = tmp_path / "id" / report["files"]["urdf"]
+    proc = run_nsmo("calibrate", tmp_path / "drive-other" / "log.csv", "--robot", model, "--max-gap", 20, "--static",
+                    "--out", tmp_path / "thr.toml")
+    assert proc.returncode == 0, proc.stderr
+    server.stop()
+    pushes = [{"body": "link5", "start": 2.0, "duration": 0.4, "force": [0, 25, 0]},
+              {"body": "link6", "start": 4.0, "duration": 0.4, "force": [0, 0, 15]}]
+    server = franka_server({**scene, "pushes": pushes})
+    out = tmp_path / "drive-hold"
+    proc = run_nsmo("drive", server.address, "--robot", model, "--arm-gravity", fr3_urdf, "--hold", "--duration", 6,
+                    "--thresholds",
+                    tmp_path / "thr.toml", "--strategy", 0, "--out", out, "--quiet", "--no-html")
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    hold = json.loads((out / "metrics.json").read_text())
+    onsets = [e for e in server.events() if e["kind"] == "push" and e["event"] == "onset"]
+    assert len(onsets) == 2
+    for push in onsets:
+        assert _flag_latency_ms(out, push["message_id"]) <= 30.0, push
+    for r in hold["flagged_intervals"]:           # nothing flagged but the pushes and the return after them
+        assert any(p["start"] - 0.05 <= r["start"] <= p["start"] + p["duration"] + 0.3 for p in pushes), r
+    assert max(hold["tracking_rms"]) < 0.01

@@ -290,7 +290,7 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
                 if stop.reason is not None:
                     reason = stop.reason
                     break
-                if k >= m:
+                if k >= m or step >= m - 1:                 # the duration on the robot's clock, or the records full
                     break
                 t_prev, y_prev = st.t, st.q
                 st = arm.read()

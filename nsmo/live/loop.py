@@ -239,7 +239,7 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
     dt, n = arm.dt, cycle.n
     obs, est = cycle.observer, cycle.estimate
     rate = float(arm.torque_rate_limit) * dt
-    sent, acted, bias = np.zeros(n), np.zeros(n), np.zeros(n)
+    sent, acted, bias, cmd = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
     compensated = bool(arm.compensates_gravity)
     t_rec, q_rec, tau_rec, per_rec, loop_rec = R["t"], R["q"], R["tau"], R["periods"], R["loop_s"]
     tick = max(1, m // 100)
@@ -264,8 +264,8 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
                     cycle.protection.reset()
                 if compensated:                             # the arm adds its G(q): send what it adds it to
                     bias[:] = arm.gravity()
-                np.subtract(u, bias, out=u)
-                np.clip(u, sent - rate * periods, sent + rate * periods, out=sent)
+                np.subtract(u, bias, out=cmd)
+                np.clip(cmd, sent - rate * periods, sent + rate * periods, out=sent)
                 np.clip(sent, -limit, limit, out=sent)
                 arm.write(sent)
                 np.add(sent, bias, out=acted)

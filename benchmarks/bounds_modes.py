@@ -17,7 +17,7 @@ from nsmo.sim import load_scenario, run_scenario
 for name, robot in (("paper-2dof", None), ("panda-rope-ball", None), ("generic-rope-ball", "ur5")):
     for bounds in ("any", "flagged", "always"):
         sc = load_scenario(name, robot=robot)
-        sc.protection = sc.protection.replace(bounds=bounds)
+        sc = sc.replace(protection=sc.protection.replace(bounds=bounds))
         tag = f"{name}{'' if robot is None else ' --robot ' + robot}, bounds = {bounds!r}:"
         try:
             log = run_scenario(sc, protected=True)

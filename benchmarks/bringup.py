@@ -52,6 +52,7 @@ from nsmo._toml import dumps  # noqa: E402
 from nsmo.identify.export import write_model  # noqa: E402
 from nsmo.report.experiment import run_log  # noqa: E402
 from nsmo.report.metrics import run_metrics  # noqa: E402
+from nsmo.sim.environment import TorqueEvent  # noqa: E402
 from nsmo.sim import Reference, load_scenario, run_scenario  # noqa: E402
 
 POSE = np.array([0.0, -1.2, 1.2, -1.5, -1.5, 0.0])
@@ -77,9 +78,9 @@ def scenario(model=None, thresholds=None):
         from nsmo.design import design_observer
 
         counts = OVERRIDES.get("counts") or sc.encoder_counts
-        sc.encoder_counts = float(counts)
-        sc.observer = design_observer(sc.robot, sc.dt, bandwidth=OVERRIDES.get("bandwidth"),
-                                      encoder_resolution=2 * np.pi / counts)
+        sc = sc.replace(encoder_counts=float(counts),
+                        observer=design_observer(sc.robot, sc.dt, bandwidth=OVERRIDES.get("bandwidth"),
+                                                 encoder_resolution=2 * np.pi / counts))
     return sc
 
 
@@ -100,7 +101,7 @@ def held_out(model=None, thresholds=None, amplitude=0.7, frequency=1.3) -> float
     times the amplitude and ``frequency`` times the frequency, 12 s."""
     sc = scenario(model, thresholds)
     sc.reference.amplitude, sc.reference.omega = amplitude * sc.reference.amplitude, frequency * sc.reference.omega
-    sc.events, sc.duration = [], HELD_OUT_S
+    sc = sc.replace(events=(), duration=HELD_OUT_S)
     log = run_scenario(sc, protected=False)
     return run_metrics(log, sc.protection.tau_s, sc.dt)["false_alarm_s"]
 
@@ -123,8 +124,7 @@ def flagged(model, thresholds, joint, at, amp) -> bool:
     sc = scenario(model, thresholds)
     torque = np.zeros(sc.robot.n)
     torque[joint] = amp
-    sc.events = [dict(kind="torque", name="pulse", start=at, end=at + 0.1, torque=torque, shape="pulse")]
-    sc.duration = at + 0.4
+    sc = sc.replace(events=[TorqueEvent("pulse", at, at + 0.1, torque, shape="pulse")], duration=at + 0.4)
     log = run_scenario(sc, protected=False)
     t, flags = log.signals["t"], log.signals["flags"].any(axis=1)
     return bool(flags[(t >= at) & (t < at + 0.3)].any() and not flags[(t > 1.0) & (t < at)].any())
@@ -150,14 +150,14 @@ def bring_up(work: Path, say=lambda msg: None):
     say("identifying from a 30 s excitation of the plant ...")
     traj, _ = excite(ur5, 30.0, harmonics=5, q0=POSE, iterations=40)
     sc = scenario()                               # the same plant, running the excitation instead of the task
-    sc.reference, sc.q0, sc.events, sc.duration = Reference("fourier", series=traj), POSE.copy(), [], 30.0
-    sc.protection = sc.protection.replace(strategy=0)
+    sc = sc.replace(reference=Reference("fourier", series=traj), q0=POSE.copy(), events=(), duration=30.0,
+                    protection=sc.protection.replace(strategy=0))
     log = run_log(run_scenario(sc, protected=False), ur5.joint_names)
     ident = identify(ur5, [samples_from_log(log)], method="consistent")
     urdf, _ = write_model(ur5, ident, work, "ur5_identified")
     say("calibrating on a contact-free 20 s run with the identified model ...")
     sc = scenario(str(urdf))
-    sc.events, sc.duration = [], 20.0
+    sc = sc.replace(events=(), duration=20.0)
     log = run_log(run_scenario(sc, protected=False), sc.robot.joint_names)
     est = estimate_log(sc.robot, log, gains=sc.observer)
     cal, centred = calibrate(est), calibrate(est, centre=True)

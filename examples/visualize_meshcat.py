@@ -19,8 +19,7 @@ name = sys.argv[1] if len(sys.argv) > 1 else "panda"
 robot = nsmo.load_robot(name)
 
 # A short generic run on this robot: sinusoids, a rope on the end effector, a ball on a middle link.
-scenario = load_scenario("generic-rope-ball", robot=name)
-scenario.duration = 6.0
+scenario = load_scenario("generic-rope-ball", robot=name).replace(duration=6.0)
 log = run_scenario(scenario, protected=True)
 out = f"{robot.name}-replay.html"
 write_replay_html(robot, run_replay(log), out)

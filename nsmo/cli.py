@@ -73,7 +73,7 @@ def _cmd_run(args) -> int:
         sc = load_scenario(source, robot=args.robot, model=args.model, protection=args.thresholds,
                            clip=args.clip_to_limits)
     if args.duration is not None:
-        left_out = sc.set_duration(args.duration)
+        sc, left_out = sc.with_duration(args.duration)
         if left_out:
             print(f"note: --duration {args.duration:g} s leaves out the events that start later: {left_out}")
     out = check_out_dir(args.out or f"nsmo-run-{sc.name}")

@@ -15,6 +15,7 @@ be tried, tested and measured here with nothing more installed. Options after ``
 
 from __future__ import annotations
 
+import copy
 import time
 from urllib.parse import parse_qs
 
@@ -22,13 +23,11 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..sim import load_scenario
-from ..sim.environment import Ball, Environment, PlantFriction, Rope, TorqueEvent
+from ..sim.environment import Environment, PlantFriction
 from ..sim.plant import Plant, quantize
 from .interface import ArmState
 
 __all__ = ["SimulatedArm"]
-
-_EVENTS = {"rope": Rope, "ball": Ball, "torque": TorqueEvent}
 
 
 class SimulatedArm:
@@ -63,7 +62,6 @@ class SimulatedArm:
         self._counts = sc.encoder_counts
         self.encoder_resolution = 2 * np.pi / sc.encoder_counts if sc.encoder_counts else 2 * np.pi / 2**20
         self._rng = np.random.default_rng(0)
-        self._events = [_EVENTS[e["kind"]](**{k: v for k, v in e.items() if k != "kind"}) for e in sc.events]
         self._plant = self._env = None
         self._u = np.zeros(len(self.joint_names))
         self._reads = 0
@@ -99,7 +97,8 @@ class SimulatedArm:
     def connect(self) -> ArmState:
         sc = self.scenario
         self._plant = Plant(self.plant_robot, self.dt, substeps=sc.substeps, q0=sc.q0)
-        self._env = Environment(self.plant_robot, self._events, PlantFriction(**sc.friction) if sc.friction else None)
+        events = [copy.deepcopy(e) for e in sc.events]          # bound and changed by the run: copies
+        self._env = Environment(self.plant_robot, events, PlantFriction(**sc.friction) if sc.friction else None)
         self._u[:] = 0.0
         return self._state()
 

@@ -136,9 +136,7 @@ def quality(*, encoders=(2**16, 2**20), noise_std: float = 1e-4, momentum_gains=
     for counts in encoders:
         for noise in (0.0, noise_std):
             sc = load_scenario("paper-2dof")
-            if duration is not None:
-                sc.duration = duration
-            sc.encoder_counts = counts
+            sc = sc.replace(encoder_counts=counts, **({} if duration is None else {"duration": duration}))
             robot, dt, n = sc.robot, sc.dt, sc.robot.n
             scenario_gains = sc.observer          # the scenario's observer (ω = 200 rad/s) runs the loop
             default_gains = design_observer(robot, dt, encoder_resolution=2 * np.pi / counts, noise_std=noise)

@@ -96,7 +96,7 @@ def write_experiment(scenario, runs, out_dir: str | Path, *, metrics: dict | Non
 
 def ball_radii(scenario) -> list:
     """The radii of the scenario's balls, in event order (what a replay draws them with)."""
-    return [e["radius"] for e in scenario.events if e["kind"] == "ball"]
+    return [e.radius for e in scenario.events if e.kind == "ball"]
 
 
 def summary_table(metrics: dict) -> str:

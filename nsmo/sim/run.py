@@ -8,6 +8,7 @@ reading. The :class:`RunLog` holds what Figs. 3–7 plot.
 
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass
 
@@ -18,7 +19,7 @@ from .._numba import all_finite
 from ..control import ControlCycle
 from ..errors import NsmoError
 from . import _kernels
-from .environment import Ball, Environment, PlantFriction, Rope, TorqueEvent
+from .environment import Environment, PlantFriction
 from .plant import Plant
 
 __all__ = ["RunLog", "run_scenario"]
@@ -26,9 +27,10 @@ __all__ = ["RunLog", "run_scenario"]
 
 @dataclass
 class RunLog:
-    """Every signal of a run against time (what Figs. 3–7 plot), as arrays of shape (steps, ...).
+    """Every signal of a run against time (what Figs. 3–7 plot), as arrays of shape (steps, ...): each a named
+    attribute (``log.q``, ``log.tau_d_hat``, ...), and all of them in :attr:`signals` by name.
 
-    Keys of :attr:`signals`: ``t``; ``q``, ``v`` (truth); ``y`` (encoder reading); ``q_hat``, ``v_hat``, ``tau_d_hat``;
+    The signals: ``t``; ``q``, ``v`` (truth); ``y`` (encoder reading); ``q_hat``, ``v_hat``, ``tau_d_hat``;
     ``rejected`` (the encoder reading rejected by the observer's innovation gate, per joint);
     ``tau_d`` (the true disturbance: environment plus unmodelled friction, plus, with a ``[plant]``
     table, the torque the model lacks at the plant's state, τ_model(q, q̇, q̈) − τ_plant(q, q̇, q̈));
@@ -49,6 +51,15 @@ class RunLog:
     wall_time_s: float
 
 
+#: The signals of a :class:`RunLog` (its docstring says what each is).
+SIGNALS = ("t", "q", "v", "y", "q_hat", "v_hat", "tau_d_hat", "rejected", "tau_d", "tau_env", "flags", "u", "u_ctrl",
+           "u_bound", "q_ref", "v_ref", "q_cmd", "v_cmd", "mode", "force", "event_a", "event_b")
+for _name in SIGNALS:
+    setattr(RunLog, _name, property(lambda log, key=_name: log.signals[key],
+                                    doc=f"The ``{_name}`` signal (see :class:`RunLog`)."))
+del _name
+
+
 def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0, seed: int = 0,
                  progress=None) -> RunLog:
     """Run a :class:`nsmo.sim.Scenario` once, with or without the protective reaction.
@@ -62,7 +73,7 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     robot, dt, n = sc.robot, sc.dt, sc.robot.n
     pp = sc.protection if protected else sc.protection.replace(strategy=0)
     cycle = ControlCycle(robot, sc.observer, sc.controller, pp, dt)
-    events = [_EVENTS[e["kind"]](**{k: v for k, v in e.items() if k != "kind"}) for e in sc.events]
+    events = [copy.deepcopy(e) for e in sc.events]        # a run binds and changes its own copies
     truth = sc.true_robot            # the [plant] table's robot, or the model itself
     env = Environment(truth, events, PlantFriction(**sc.friction) if sc.friction else None)
     plant = Plant(truth, dt, substeps=sc.substeps, q0=sc.q0)
@@ -81,7 +92,6 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     return RunLog(sc.name, protected, [e.name for e in events], [e.kind for e in events], S, labels, wall)
 
 
-_EVENTS = {"rope": Rope, "ball": Ball, "torque": TorqueEvent}
 _MODES = {"track": 0, "react": 1, "return": 2}
 
 

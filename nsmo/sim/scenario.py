@@ -13,7 +13,7 @@ negative counts from the end) or ``"@link:mid"``.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -28,7 +28,7 @@ from ..identify.excite import FourierTrajectory
 from ..model import load_robot
 from ..model.robot import frame_index
 from .plant import MAX_SPLIT
-from .environment import Ball, Rope
+from .environment import Ball, Rope, TorqueEvent
 from .reference import Reference, read_trajectory
 from .truth import PLANT_KEYS, read_plant
 
@@ -40,6 +40,13 @@ _REFERENCE = {"kind", "amplitude", "omega", "phase", "offset", "times", "positio
 _OBSERVER = {"preset", "bandwidth", "phi_ratio", "f_M", "f_m", "zeta", "switching", "boundary_layer", "substeps"}
 _CONTROLLER = {"preset", "poles", "rho", "switching", "boundary_layer", "injection"}
 _FRICTION = {"coulomb", "static", "drag", "load", "v_eps", "stick_velocity", "stick_time"}
+#: An event's keys in the order a resolved scenario writes them (as the reader builds them).
+_EVENT_ORDER = {
+    "torque": ("name", "start", "end", "torque", "shape"),
+    "rope": ("name", "start", "end", "frame", "stiffness", "damping", "length", "anchor", "pull", "rise", "offset"),
+    "ball": ("name", "start", "frame", "segment", "at", "direction", "speed", "mass", "radius", "link_radius", "gap",
+             "stiffness", "damping"),
+}
 _EVENT = {
     "rope": {"name", "kind", "start", "end", "frame", "offset", "anchor", "length", "stiffness", "damping", "pull",
              "rise"},
@@ -58,9 +65,13 @@ def bundled_scenarios() -> dict[str, Path]:
     return {p.stem: p for p in sorted(bundled_dir().glob("*.toml"))}
 
 
-@dataclass
+@dataclass(frozen=True)
 class Scenario:
-    """A parsed, validated scenario (see :func:`load_scenario`)."""
+    """A parsed, validated scenario (see :func:`load_scenario`): a frozen record of typed parts — the model and the
+    simulated arm (:class:`nsmo.Robot`), the :class:`~nsmo.sim.reference.Reference`, the gains, the
+    :class:`~nsmo.ProtectionParams`, the events (:class:`~nsmo.sim.environment.Rope`, ``Ball``, ``TorqueEvent``; a run
+    works on copies) — from which a run is built (:func:`nsmo.sim.run_scenario`). :meth:`replace` makes a changed
+    copy; :meth:`with_duration` a shorter or longer one, checked as the file's ``duration``."""
 
     name: str
     source: str
@@ -76,22 +87,30 @@ class Scenario:
     controller: ControllerGains
     protection: ProtectionParams
     friction: dict | None
-    events: list = field(default_factory=list)
+    events: tuple = ()
     description: str = ""
     plant_robot: Any = None
     plant: dict | None = None
     resolved: dict | None = None
 
-    def set_duration(self, duration, source: str = "--duration") -> list[str]:
-        """Change the duration, with the checks the file's ``duration`` gets (finite, at least 10 periods, at
-        most :data:`MAX_STEPS` periods); events that would start after it are left out (their names are
-        returned), so that no event is reported "not detected" for never having happened."""
-        later = [e["name"] for e in self.events if e["start"] >= float(duration)] if np.isfinite(
-            float(duration)) else []
-        kept = [e for e in self.events if e["name"] not in later]
-        self.duration = check_duration(duration, self.dt, kept, source, "duration")
-        self.events = kept
-        return later
+    def replace(self, **changes) -> "Scenario":
+        """A copy with ``changes`` (e.g. ``events=()``, ``protection=sc.protection.replace(strategy=0)``); a
+        ``duration`` goes through :meth:`with_duration` (checked; the events that would start after it left out), and
+        events become a tuple."""
+        if "events" in changes:
+            changes["events"] = tuple(changes["events"])
+        duration = changes.pop("duration", None)
+        sc = dataclasses.replace(self, **changes)
+        return sc if duration is None else sc.with_duration(duration, "duration")[0]
+
+    def with_duration(self, duration, source: str = "--duration"):
+        """A copy of another duration, with the checks the file's ``duration`` gets (finite, at least 10 periods, at
+        most :data:`MAX_STEPS` periods), and the names of the events left out: those that would start after it, so
+        that no event is reported "not detected" for never having happened."""
+        later = [e.name for e in self.events if e.start >= float(duration)] if np.isfinite(float(duration)) else []
+        kept = tuple(e for e in self.events if e.name not in later)
+        d = check_duration(duration, self.dt, kept, source, "duration")
+        return dataclasses.replace(self, duration=d, events=kept), later
 
     @property
     def true_robot(self):
@@ -146,8 +165,8 @@ def check_duration(duration, dt: float, events, src: str, key: str) -> float:
     if d / dt > MAX_STEPS:
         raise ConfigError(src, key, duration, f"at most {MAX_STEPS:.0e} control periods ({MAX_STEPS * dt:g} s at dt = {dt:g} s)")
     for e in events:
-        if e["start"] >= d:
-            raise ConfigError(src, f"event '{e['name']}'.start", e["start"], f"a time before {key} = {d:g} s")
+        if e.start >= d:
+            raise ConfigError(src, f"event '{e.name}'.start", e.start, f"a time before {key} = {d:g} s")
     return d
 
 
@@ -267,11 +286,13 @@ def _protection(data: dict, src: str, protection, n: int) -> ProtectionParams:
 
 def _check_ball_speeds(events, h: float, src: str) -> None:
     for i, e in enumerate(events):
-        reach = e.get("radius", 0.0) + e.get("link_radius", 0.0)
-        if e["kind"] == "ball" and e["speed"] * h > 0.5 * reach * MAX_SPLIT:
-            raise ConfigError(src, f"events[{i}].speed", e["speed"],
-                              f"a speed the plant can follow: at {e['speed']:g} m/s the ball moves "
-                              f"{e['speed'] * h * 1e3:.3g} mm per plant step (dt/substeps = {h * 1e3:g} ms), more than "
+        if e.kind != "ball":
+            continue
+        reach = e.radius + e.link_radius
+        if e.speed * h > 0.5 * reach * MAX_SPLIT:
+            raise ConfigError(src, f"events[{i}].speed", e.speed,
+                              f"a speed the plant can follow: at {e.speed:g} m/s the ball moves "
+                              f"{e.speed * h * 1e3:.3g} mm per plant step (dt/substeps = {h * 1e3:g} ms), more than "
                               f"{MAX_SPLIT} half contact reaches ({reach * 1e3:.3g} mm); the plant cuts its step while "
                               "a ball flies (a swept test), but not that finely: lower the speed or raise 'substeps'")
 
@@ -318,10 +339,9 @@ def scenario_from_dict(data: dict, source: str, base_dir: Path, *, name: str = "
     _check_friction_step(plant_robot or rb, q0, dt / substeps, substeps, src)
     sc = Scenario(name=top.string("name", name), source=src, robot_name=robot_name, robot=rb, dt=dt,
                   duration=duration, substeps=substeps, encoder_counts=counts, reference=ref, q0=q0, observer=og,
-                  controller=cg, protection=prot, friction=fric, events=events,
+                  controller=cg, protection=prot, friction=fric, events=tuple(events),
                   description=top.string("description", ""), plant_robot=plant_robot, plant=plant)
-    sc.resolved = _resolved(sc, arm, readers, model)
-    return sc
+    return dataclasses.replace(sc, resolved=_resolved(sc, arm, readers, model))
 
 
 def _robot_key(name: str) -> str:
@@ -360,7 +380,7 @@ def _resolved(sc: Scenario, arm, readers: dict, model) -> dict:
         if model is not None and "urdf" not in plant and arm.source is not None:
             plant["urdf"] = str(Path(arm.source).resolve())
         doc["plant"] = plant
-    doc["events"] = [dict(e) for e in sc.events]
+    doc["events"] = [event_table(e) for e in sc.events]
     return doc
 
 
@@ -371,7 +391,7 @@ def scenario_toml(sc: Scenario) -> str:
 
     doc = dict(sc.resolved)
     doc["duration"] = sc.duration
-    doc["events"] = [dict(e) for e in sc.events]
+    doc["events"] = [event_table(e) for e in sc.events]
     return dumps(doc, f"nsmo scenario '{sc.name}', every key resolved (from {sc.source}).\n"
                       "Run it again with: nsmo run --scenario scenario.toml")
 
@@ -470,13 +490,18 @@ def _read_friction(fr: Reader, n: int) -> dict[str, Any]:
     return fric
 
 
+def event_table(e) -> dict:
+    """An event as its ``[[events]]`` table (every key the file reader knows, with the values in force)."""
+    return {"kind": e.kind, **{k: getattr(e, k) for k in _EVENT_ORDER[e.kind]}}
+
+
 def _default(cls, name: str):
     """The default of an event class's field: the one place an event's defaults are written."""
     return next(f.default for f in dataclasses.fields(cls) if f.name == name)
 
 
-def _read_events(src: str, raw: Any, rb) -> list[dict]:
-    """``[[events]]``: ropes, balls and torque events, as keyword arguments of their classes."""
+def _read_events(src: str, raw: Any, rb) -> list:
+    """``[[events]]``: ropes, balls and torque events, as objects of their classes (a run binds copies of them)."""
     n = rb.n
     events = []
     if not isinstance(raw, list):
@@ -498,10 +523,11 @@ def _read_events(src: str, raw: Any, rb) -> list[dict]:
             end = er.number("end", positive=True)
             if end <= start:
                 raise ConfigError(src, f"events[{i}].end", end, f"a time after start = {start}")
-            events.append(dict(kind=kind, name=name, start=start, end=end, torque=er.vector("torque", n, length=None),
-                               shape=er.string("shape", "constant", ("constant", "pulse", "ramp"))))
-            if events[-1]["torque"] is None:
+            torque = er.vector("torque", n, length=None)
+            if torque is None:
                 raise ConfigError(src, f"events[{i}].torque", None, f"{n} joint torques (missing key)")
+            events.append(TorqueEvent(name=name, start=start, end=end, torque=torque,
+                                      shape=er.string("shape", "constant", ("constant", "pulse", "ramp"))))
             continue
         frame = _resolve_frame(rb, er.string("frame", "@end_effector" if kind == "rope" else "@link:mid"), src,
                                f"events[{i}].frame")
@@ -513,7 +539,7 @@ def _read_events(src: str, raw: Any, rb) -> list[dict]:
             if end <= start:
                 raise ConfigError(src, f"events[{i}].end", end, f"a time after start = {start}")
             anchor = er.vector("anchor", None, None, length=3)
-            events.append(dict(kind=kind, name=name, start=start, end=end, frame=frame, stiffness=stiff, damping=damp,
+            events.append(Rope(name=name, start=start, end=end, frame=frame, stiffness=stiff, damping=damp,
                                length=er.number("length", _default(Rope, "length"), positive=True), anchor=anchor,
                                pull=er.number("pull", _default(Rope, "pull"), nonneg=True),
                                rise=er.number("rise", _default(Rope, "rise"), nonneg=True),
@@ -534,7 +560,7 @@ def _read_events(src: str, raw: Any, rb) -> list[dict]:
             at = er.number("at", _default(Ball, "at"), nonneg=True)
             if at > 1:
                 raise ConfigError(src, f"events[{i}].at", at, "a fraction in [0, 1] along the link")
-            events.append(dict(kind=kind, name=name, start=start, frame=frame, segment=seg, at=at, direction=direction,
+            events.append(Ball(name=name, start=start, frame=frame, segment=seg, at=at, direction=direction,
                                speed=er.number("speed", _default(Ball, "speed"), positive=True),
                                mass=er.number("mass", _default(Ball, "mass"), positive=True),
                                radius=er.number("radius", _default(Ball, "radius"), positive=True),

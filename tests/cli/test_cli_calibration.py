@@ -20,7 +20,7 @@ def test_nsmo_calibrate_writes_a_centred_band_that_the_loaders_read(tmp_path, ca
     paths = []
     for i, duration in enumerate((8.0, 6.0)):
         sc = load_scenario("paper-2dof")
-        sc.events, sc.duration = [], duration
+        sc = sc.replace(events=(), duration=duration)
         paths.append(write_csv(run_log(run_scenario(sc, protected=False), names), tmp_path / f"free{i}.csv"))
     out = tmp_path / "th.toml"
     assert main(["calibrate", str(paths[0]), "--robot", "paper_2dof", "--out", str(out), "--validate", str(paths[1]),

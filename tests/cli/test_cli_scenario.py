@@ -1,5 +1,6 @@
 """`nsmo` commands of sim/ run end to end (moved from tests/sim/test_scenario.py)."""
 
+import dataclasses
 import subprocess
 import sys
 import numpy as np
@@ -32,8 +33,12 @@ def test_cli_duration_goes_through_the_same_checks(tmp_path, capsys):
         assert main(["run", "paper-2dof", "--duration", bad, "--out", str(tmp_path / "x"), "--no-html"]) == 2
         assert "duration" in capsys.readouterr().err
     sc = load_scenario("paper-2dof")
-    assert sc.set_duration(6.0) == ["t6 ball hit", "t8 rope pull", "t10 ball hit"]
-    assert [e["name"] for e in sc.events] == ["t2 rope pull", "t4 ball hit"]
+    short, left_out = sc.with_duration(6.0)
+    assert left_out == ["t6 ball hit", "t8 rope pull", "t10 ball hit"]
+    assert [e.name for e in short.events] == ["t2 rope pull", "t4 ball hit"] and short.duration == 6.0
+    assert len(sc.events) == 5 and sc.duration == 25.0            # the scenario itself is frozen: unchanged
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sc.duration = 1.0
 
 
 @pytest.mark.parametrize("robot", ["paper_2dof", "double_pendulum", "so100"])

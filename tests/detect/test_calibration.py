@@ -184,7 +184,7 @@ def test_calibrated_thresholds_keep_the_paper_runs_detections(tmp_path):
     from nsmo.sim import load_scenario, run_scenario
 
     sc = load_scenario("paper-2dof")
-    sc.events = []
+    sc = sc.replace(events=())
     log = run_log(run_scenario(sc, protected=False), sc.robot.joint_names)
     est = estimate_log(sc.robot, log, gains=sc.observer, protection=nsmo.ProtectionParams(n=2, strategy=0))
     cal = calibrate(est)
@@ -206,7 +206,7 @@ def test_ur5_model_error_flags_all_the_time_with_the_urdf():
     from nsmo.sim import load_scenario, run_scenario
 
     sc = load_scenario("ur5-model-error")
-    sc.events, sc.duration = [], 10.0
+    sc = sc.replace(events=(), duration=10.0)
     log = run_scenario(sc, protected=False)
     m = run_metrics(log, sc.protection.tau_s, sc.dt)
     assert m["false_alarm_s"] > 1.0

@@ -36,8 +36,7 @@ def test_late_periods_are_integrated_not_ignored(paper_arm):
     q0 = load_scenario("paper-2dof").q0
     logs = {}
     for miss in (0, 5):
-        sc = load_scenario("paper-2dof")
-        sc.events = []
+        sc = load_scenario("paper-2dof").replace(events=())
         arm = SimulatedArm(sc, miss_every=miss)
         logs[miss] = drive(arm, paper_arm, target=_sine(paper_arm, q0, 4.0, sc.dt), duration=4.0,
                            protection=nsmo.ProtectionParams(n=2, strategy=0))
@@ -56,9 +55,7 @@ def test_late_periods_are_integrated_not_ignored(paper_arm):
 def test_an_arm_that_carries_its_weight_is_sent_the_torque_above_gravity(ur5):
     """The simulated UR5 adds G(q) itself (as a Franka does): the loop sends u - G(q) and logs u, so holding still
     takes nearly no torque sent, the log's torque is the whole joint torque, and τ̂_d stays small."""
-    sc = load_scenario("ur5-model-error")
-    sc.events = []
-    sc.plant_robot = None                     # the model is the plant here: only the gravity handling is tested
+    sc = load_scenario("ur5-model-error").replace(events=(), plant_robot=None)   # only the gravity handling is tested
     arm = SimulatedArm(sc, compensates_gravity=True)
     log = drive(arm, ur5, duration=1.5, protection=nsmo.ProtectionParams(n=6, strategy=0))
     g = np.array([ur5.gravity(q) for q in log.q])
@@ -141,8 +138,7 @@ def test_a_sensor_that_sticks_stops_the_loop(paper_arm):
                 st.q[1] += 0.5
             return st
 
-    sc = load_scenario("paper-2dof")
-    sc.events = []
+    sc = load_scenario("paper-2dof").replace(events=())
     arm = Glitch(sc)
     log = drive(arm, paper_arm, duration=5.0, protection=sc.protection)
     assert log.stop_reason.startswith("sensor fault on joint 'joint2'")

@@ -49,7 +49,7 @@ def white_mask(img):
 
 def _replay(tmp_path, scenario, duration, name):
     sc = load_scenario(scenario)
-    sc.duration = duration
+    sc = sc.replace(duration=duration)
     log = run_scenario(sc, protected=True)
     return write_replay_html(sc.robot, run_replay(log), tmp_path / name), log
 
@@ -122,7 +122,7 @@ def test_no_server_unless_asked(tmp_path, monkeypatch, paper_arm):
 
     monkeypatch.setattr(meshcat.visualizer, "ViewerWindow", refuse)
     sc = load_scenario("paper-2dof")
-    sc.duration = 0.5
+    sc = sc.replace(duration=0.5)
     log = run_scenario(sc)
     write_replay_html(sc.robot, run_replay(log), tmp_path / "r.html")     # recording only
     rec = SceneRecorder()

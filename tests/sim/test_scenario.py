@@ -16,7 +16,7 @@ def test_bundled_scenarios_load():
     assert {"paper-2dof", "panda-rope-ball", "generic-rope-ball"} <= set(names)
     sc = load_scenario("paper-2dof")
     assert sc.robot.n == 2 and len(sc.events) == 5
-    assert [e["kind"] for e in sc.events] == ["rope", "ball", "ball", "rope", "ball"]
+    assert [e.kind for e in sc.events] == ["rope", "ball", "ball", "rope", "ball"]
     q, v, a = sc.reference(1.0)
     np.testing.assert_allclose(q, [1.5 * np.sin(np.pi / 5), 5 * np.sin(np.pi / 12)])
     assert load_scenario("panda-rope-ball").robot.n == 7
@@ -26,8 +26,8 @@ def test_generic_scenario_on_another_robot():
     for robot, n in (("ur5", 6), ("panda", 7), ("kinova", 6)):
         sc = load_scenario("generic-rope-ball", robot=robot)
         assert sc.robot.n == n
-        ball = [e for e in sc.events if e["kind"] == "ball"][0]
-        assert ball["frame"] == sc.robot.link_names[n // 2]   # "@link:mid"
+        ball = [e for e in sc.events if e.kind == "ball"][0]
+        assert ball.frame == sc.robot.link_names[n // 2]   # "@link:mid"
     # A robot-specific scenario names what does not fit.
     with pytest.raises(nsmo.ConfigError, match=r"panda-rope-ball.toml: key 'reference.amplitude'.*list of 6"):
         load_scenario("panda-rope-ball", robot="ur5")
@@ -296,8 +296,9 @@ def test_an_events_peak_joint_torque_is_its_own_not_the_friction(tmp_path):
     from nsmo.sim import run_scenario
 
     sc = load_scenario("paper-2dof")
-    sc.events = [dict(kind="torque", name="push", start=0.5, end=0.7, torque=np.array([2.0, 0.0]), shape="pulse")]
-    sc.duration = 1.0
+    from nsmo.sim.environment import TorqueEvent
+
+    sc = sc.replace(events=[TorqueEvent("push", 0.5, 0.7, np.array([2.0, 0.0]), shape="pulse")], duration=1.0)
     log = run_scenario(sc, protected=False)
     S = log.signals
     out = (S["t"] < 0.5) | (S["t"] > 0.7)
@@ -322,7 +323,7 @@ def test_event_defaults_are_the_event_classes_own(tmp_path):
     defaults = {cls: {f.name: f.default for f in dataclasses.fields(cls) if f.default is not dataclasses.MISSING}
                 for cls in (Rope, Ball)}
     for key in ("stiffness", "damping", "length", "pull", "rise"):
-        assert rope[key] == defaults[Rope][key], key
+        assert getattr(rope, key) == defaults[Rope][key], key
     for key in ("stiffness", "damping", "speed", "mass", "radius", "link_radius", "at", "gap"):
-        assert ball[key] == defaults[Ball][key], key
-    assert Rope("r", "link2", 0.2, 0.4).damping == 2.0 == rope["damping"]
+        assert getattr(ball, key) == defaults[Ball][key], key
+    assert Rope("r", "link2", 0.2, 0.4).damping == 2.0 == rope.damping

@@ -28,7 +28,7 @@ from .errors import (
 from .estimation import Estimate, MomentumObserver, SlidingModeObserver
 from .model import Robot, available_robots, load_robot
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 __all__ = [
     "CalibrationError",
@@ -55,3 +55,15 @@ __all__ = [
     "design_observer",
     "load_robot",
 ]
+
+#: The pipeline's stages, imported when first used (``nsmo.io.prepare_log(...)`` after ``import nsmo`` alone), so that
+#: ``import nsmo`` (and ``nsmo --version``) does not load what a script never touches.
+_STAGES = ("model", "design", "estimation", "detect", "control", "sim", "live", "report", "io", "identify")
+
+
+def __getattr__(name):
+    if name in _STAGES:
+        import importlib
+
+        return importlib.import_module(f"nsmo.{name}")
+    raise AttributeError(f"module 'nsmo' has no attribute {name!r}")

@@ -119,12 +119,18 @@ def _sized_generic(args):
 
 
 def _cmd_new_scenario(args) -> int:
+    from pathlib import Path
+
     from ._files import atomic_write_text
     from ._progress import Progress
     from .report._folder import check_out_file
     from .sim.sizing import size_scenario, starter_scenario_toml
 
     out = check_out_file(args.out, force=args.force)
+    sidecar = Path(args.robot).with_suffix(".toml")
+    if args.robot.endswith(".urdf") and out.resolve() == sidecar.resolve():
+        raise NsmoError(f"--out {out}: that is where {args.robot}'s sidecar is read from, so the scenario would be read as "
+                        f"the robot's settings; name it otherwise, e.g. {sidecar.with_name(sidecar.stem + '-scenario.toml')}")
     doc, rep = size_scenario(args.robot, duration=args.duration, progress=Progress("sizing", quiet=args.quiet))
     atomic_write_text(out, starter_scenario_toml(doc, rep))
     print(f"wrote {out}: tau_s = {rep['tau_s']} N m; rope and ball at "

@@ -35,3 +35,18 @@ def test_once_runs_the_body_on_the_first_call_only():
 
     warm(), warm(), warm()
     assert calls == [1]
+
+
+def test_import_nsmo_reaches_every_stage_on_use():
+    """`import nsmo` alone gives `nsmo.io`, `nsmo.detect`, `nsmo.report.viz`, ... (the README calls them so), loaded
+    when first used; an unknown name is still an AttributeError."""
+    import subprocess
+    import sys
+
+    code = ("import sys, nsmo; assert 'nsmo.report.viz' not in sys.modules; "
+            "print(nsmo.io.prepare_log.__name__, nsmo.detect.estimate_log.__name__, "
+            "nsmo.report.viz.write_replay_html.__name__, nsmo.live.drive.__name__)\n"
+            "try:\n    nsmo.no_such_stage\nexcept AttributeError as e:\n    print('refused', e)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.splitlines() == ["prepare_log estimate_log write_replay_html drive",
+                                "refused module 'nsmo' has no attribute 'no_such_stage'"]

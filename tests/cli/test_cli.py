@@ -73,7 +73,10 @@ def test_progress_lines_when_not_a_terminal_and_quiet(tmp_path, capsys):
     assert "%" not in captured.err and "running" not in captured.out
     with pytest.raises(SystemExit):
         main(["--version"])
-    assert capsys.readouterr().out.strip() == "nsmo 0.2.0"
+    import tomllib
+
+    version = tomllib.loads((Path(__file__).resolve().parents[2] / "pyproject.toml").read_text())["project"]["version"]
+    assert capsys.readouterr().out.strip() == f"nsmo {version}" == "nsmo 0.3.0"
 
 
 def test_scenarios_and_robots_check(capsys):

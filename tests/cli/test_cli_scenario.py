@@ -68,3 +68,22 @@ def test_new_scenario_is_sized_to_the_robot(tmp_path, robot, capsys):
                 assert 1.8 <= est.max() <= 3.5, name
     assert main(["new-scenario", "paper_2dof", "--out", str(out), "--quiet"]) == 2           # no silent overwrite
     assert "exists (give --force" in capsys.readouterr().err
+
+
+def test_new_scenario_refuses_the_urdf_sidecar_path(tmp_path, capsys):
+    """`nsmo new-scenario arm3.urdf --out arm3.toml` would write the scenario where the URDF's sidecar is read from
+    (and the robot would then be loaded with a scenario as its settings): refused, naming both and a name to use."""
+    from nsmo.cli import main
+
+    urdf = tmp_path / "arm3.urdf"
+    urdf.write_text(_paper_urdf())
+    assert main(["new-scenario", str(urdf), "--out", str(tmp_path / "arm3.toml"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "arm3.toml: that is where" in err and "arm3-scenario.toml" in err
+    assert not (tmp_path / "arm3.toml").exists()
+
+
+def _paper_urdf() -> str:
+    from nsmo.model.catalog import bundled_urdf_dir
+
+    return (bundled_urdf_dir() / "paper_2dof.urdf").read_text()

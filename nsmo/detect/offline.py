@@ -107,6 +107,24 @@ def motion_acceleration(q: np.ndarray, dt: float) -> np.ndarray:
     return np.gradient(np.gradient(qf, dt, axis=0), dt, axis=0)
 
 
+#: A joint flagged for more than this share of a log is flagged by the model's error, not by contacts.
+FLAGGED_MOST = 0.5
+
+
+def _model_notes(robot, tau_d_hat: np.ndarray, flags: np.ndarray, pp: ProtectionParams) -> list[str]:
+    """What to do when a joint is flagged most of the time: its τ̂_d is the model's error (a mean far from zero, or a
+    band the thresholds do not cover), which identification and calibration remove."""
+    notes = []
+    for j, name in enumerate(robot.joint_names):
+        share = float(flags[:, j].mean()) if flags.shape[0] else 0.0
+        if share > FLAGGED_MOST:
+            notes.append(f"joint {name} is flagged {share:.0%} of the log (tau_d_hat mean {tau_d_hat[:, j].mean():+.3g}, "
+                         f"std {tau_d_hat[:, j].std():.3g} {robot.units[j]['tau']}, against tau_s {pp.tau_s[j]:.3g}): that "
+                         "is the model's error, not contacts; identify the arm on an excitation (nsmo identify) and "
+                         "calibrate the thresholds on contact-free logs (nsmo calibrate)")
+    return notes
+
+
 def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection: ProtectionParams | None = None,
                  bandwidth: float | None = None, encoder_resolution: float = 2 * np.pi / 2**16) -> LogEstimate:
     """Run the sliding mode observer and the flags over a recorded log.
@@ -164,7 +182,7 @@ def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection:
     def cat(name):
         return None if getattr(pieces[0], name) is None else np.concatenate([getattr(p, name) for p in pieces])
 
-    notes = [note for p in pieces for note in p.notes]
+    notes = [note for p in pieces for note in p.notes] + _model_notes(robot, out["tau_d_hat"], flags, pp)
     return LogEstimate(t=cat("t"), q=cat("q"), v=cat("v"), tau=cat("tau"), flags=flags, piece=piece,
                        joint_names=tuple(robot.joint_names), gains=gains, protection=pp, dt=dt,
                        notes=list(dict.fromkeys(notes)), threshold=threshold, centre=centre, **out)

@@ -40,3 +40,20 @@ def test_estimate_on_a_plant_the_model_lacks_reads_the_missing_torque(paper_arm)
     assert np.sqrt((err ** 2).mean()) < 0.2 * np.sqrt((missing[sel] ** 2).mean())
 
 
+
+
+def test_a_joint_flagged_most_of_the_log_gets_a_note_that_says_what_to_do(paper_arm):
+    """Thresholds far below what the model's error makes: most of the log flagged, and the notes say it is the model
+    and point to identify and calibrate; with the scenario's thresholds, no such note."""
+    import nsmo
+    from nsmo.report.experiment import run_log
+    from nsmo.sim import load_scenario, run_scenario
+
+    sc = load_scenario("paper-2dof").replace(duration=3.0, events=())
+    log = run_log(run_scenario(sc, protected=False), paper_arm.joint_names)
+    low = estimate_log(paper_arm, log, gains=sc.observer, protection=nsmo.ProtectionParams(n=2, strategy=0, tau_s=1e-4))
+    notes = [n for n in low.notes if "flagged" in n]
+    assert len(notes) == 2 and all("nsmo identify" in n and "nsmo calibrate" in n for n in notes)
+    assert low.flags.mean() > 0.5
+    fine = estimate_log(paper_arm, log, gains=sc.observer, protection=sc.protection.replace(strategy=0))
+    assert not [n for n in fine.notes if "flagged" in n]

@@ -72,6 +72,8 @@ def _run(sub) -> None:
     p.add_argument("--duration", type=float, help="override the scenario's duration, s")
     p.add_argument("--html", help="write the meshcat replay of the protected run here (default OUT/replay.html)")
     p.add_argument("--no-html", action="store_true", help="do not write the HTML replay")
+    p.add_argument("--no-figures", action="store_true", help="do not draw Figs. 3-7 (metrics and logs only; with "
+                                                             "--no-html, a run writes in a second instead of ~15)")
     p.add_argument("--meshcat", action="store_true", help="stream the protected run to a live meshcat viewer (prints its URL)")
     p.add_argument("--speed", type=float, default=1.0, help="playback speed of --meshcat (1 = real time)")
     p.add_argument("--csv", action="store_true", help="also write the protected run as a joint log, OUT/log.csv "

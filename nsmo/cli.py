@@ -91,12 +91,14 @@ def _cmd_run(args) -> int:
         print(f"running '{sc.name}' on {sc.robot.name} ({sc.robot.n} joints), {sc.duration:g} s, protected and "
               "unprotected (the first run on a machine also compiles nsmo's kernels, 10-20 s) ...", flush=True)
     runs = run_experiment(sc, quiet=args.quiet)
-    metrics = write_experiment(sc, runs, out, csv=args.csv, replay=html.name if inside else None, quiet=args.quiet)
+    metrics = write_experiment(sc, runs, out, csv=args.csv, replay=html.name if inside else None, quiet=args.quiet,
+                               figures=not args.no_figures)
     if html is not None and not inside:
         write_replay_html(sc.robot, run_replay(runs.protected), html, ball_radii=ball_radii(sc))
     print(summary_table(metrics))
-    print(f"\nwrote {out}/: metrics.json, log.npz, gains.json{', log.csv' if args.csv else ''}, "
-          "fig3_state.png ... fig7_trajectory.png" + (f"; replay {html}" if html is not None else ""))
+    print(f"\nwrote {out}/: metrics.json, log.npz, gains.json{', log.csv' if args.csv else ''}"
+          + ("" if args.no_figures else ", fig3_state.png ... fig7_trajectory.png")
+          + (f"; replay {html}" if html is not None else ""))
     if args.meshcat:
         live_replay(sc.robot, run_replay(runs.protected), speed=args.speed, ball_radii=ball_radii(sc), vis=vis)
     return 0

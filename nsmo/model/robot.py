@@ -488,10 +488,12 @@ def _merge_sidecar(path: Path, sidecar, given: dict) -> tuple[dict, dict, Any]:
 
 
 def _warn_missing_meshes(path: Path, parsed: ParsedUrdf, pkg_dirs) -> None:
-    """One warning per URDF (not at every load) when some of its meshes cannot be found."""
+    """One warning per URDF file (not at every load, nor again when it is loaded by another path to it) when some of
+    its meshes cannot be found."""
     missing = [m for m in parsed.meshes if resolve_mesh_path(m, path.parent, pkg_dirs) is None]
-    if missing and str(path) not in _WARNED_MESHES:
-        _WARNED_MESHES.add(str(path))
+    key = str(path.resolve())
+    if missing and key not in _WARNED_MESHES:
+        _WARNED_MESHES.add(key)
         warnings.warn(f"{path}: {len(missing)} mesh file(s) not found (dynamics are unaffected; visualization will "
                       f"draw primitives), e.g. {missing[0]}", MissingMeshWarning, stacklevel=3)
 

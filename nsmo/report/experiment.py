@@ -58,7 +58,7 @@ def experiment_metrics(scenario, runs) -> dict:
 
 
 def write_experiment(scenario, runs, out_dir: str | Path, *, metrics: dict | None = None, csv: bool = False,
-                     replay: str | None = "replay.html", quiet: bool = True) -> dict:
+                     replay: str | None = "replay.html", quiet: bool = True, figures: bool = True) -> dict:
     """Write the outputs of an :class:`~nsmo.sim.experiment.Experiment` into ``out_dir``, whole or not at all; returns
     the metrics (``metrics``, or :func:`experiment_metrics`).
 
@@ -69,6 +69,7 @@ def write_experiment(scenario, runs, out_dir: str | Path, *, metrics: dict | Non
         csv: Also write the protected run as ``log.csv`` (:func:`run_log`).
         replay: File name of the protected run's HTML replay in the folder, ``None`` for none.
         quiet: No progress line.
+        figures: Draw Figs. 3–7.
     """
     from .plots import plot_all
     from .viz import run_replay, write_replay_html
@@ -88,7 +89,9 @@ def write_experiment(scenario, runs, out_dir: str | Path, *, metrics: dict | Non
             (tmp / "scenario.toml").write_text(scenario_toml(scenario))
         if csv:
             write_csv(run_log(protected, robot.joint_names), tmp / "log.csv")
-        plot_all(protected, unprotected, metrics, tmp, robot.joint_names, robot.units, limits=(robot.q_min, robot.q_max))
+        if figures:
+            plot_all(protected, unprotected, metrics, tmp, robot.joint_names, robot.units,
+                     limits=(robot.q_min, robot.q_max))
         if replay:
             write_replay_html(robot, run_replay(protected), tmp / replay, ball_radii=ball_radii(scenario))
     return metrics

@@ -175,3 +175,12 @@ def test_run_clip_to_limits(tmp_path, capsys):
     assert "limits" in capsys.readouterr().err
     assert main(args + ["--out", str(tmp_path / "b"), "--clip-to-limits"]) == 0
     assert "nsmo: warning:" in capsys.readouterr().err
+
+
+def test_run_without_figures_writes_metrics_and_logs_only(tmp_path, capsys):
+    out = tmp_path / "r"
+    assert main(["run", "paper-2dof", "--duration", "0.5", "--out", str(out), "--no-html", "--no-figures",
+                 "--quiet"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["gains.json", "log.npz", "metrics.json", "nsmo-output.json",
+                                                     "scenario.toml"]
+    assert "fig3" not in capsys.readouterr().out

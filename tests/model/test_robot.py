@@ -316,3 +316,19 @@ def test_all_errors_share_base_class():
         assert issubclass(cls, nsmo.NsmoError)
 
 
+
+
+def test_a_missing_mesh_warns_once_per_file_whatever_the_path(tmp_path, monkeypatch):
+    """Loaded by a relative path and then by the absolute one (as a scenario written by new-scenario does), a URDF with a
+    missing mesh warns once."""
+    import warnings
+
+    path = tmp_path / "cp_once.urdf"
+    path.write_text(CART_POLE.format(mc=1.5, mp=0.4, l=0.6, I=0.003))
+    monkeypatch.chdir(tmp_path)
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        Robot.from_urdf("cp_once.urdf")
+        Robot.from_urdf(str(path))
+        Robot.from_urdf(str(tmp_path / "." / "cp_once.urdf"))
+    assert len([w for w in seen if issubclass(w.category, nsmo.MissingMeshWarning)]) == 1

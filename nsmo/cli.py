@@ -141,7 +141,7 @@ def _cmd_new_scenario(args) -> int:
 
 
 def _cmd_estimate(args) -> int:
-    from .detect import estimate_log
+    from .detect import check_thresholds, estimate_log
     from .io import prepare_log
     from .model import load_robot
     from .report._folder import check_out_dir
@@ -151,6 +151,8 @@ def _cmd_estimate(args) -> int:
     out = check_out_dir(args.out)
     opts, pp = observer_options(args), flag_thresholds(args, robot.n)
     est = estimate_log(robot, prepare_log(args.log, robot, **log_options(args)), protection=pp, **opts)
+    if args.thresholds:
+        check_thresholds(args.thresholds, robot, dt=est.dt, gains=est.gains, encoder_resolution=opts["encoder_resolution"])
     print(estimate_text(robot, est.summary(), args.log))
     names = write_estimate(robot, est, out, html=args.html)
     print(f"wrote {out}/: {', '.join(names)}")
@@ -207,7 +209,7 @@ def _cmd_identify(args) -> int:
 
 
 def _cmd_calibrate(args) -> int:
-    from .detect import calibrate, estimate_log, false_alarm_seconds
+    from .detect import calibrate, calibration_record, estimate_log, false_alarm_seconds
     from .io import prepare_log
     from .model import load_robot
     from .report._folder import check_out_file
@@ -233,7 +235,8 @@ def _cmd_calibrate(args) -> int:
     for note in cal.notes:
         print(f"note: {note}")
     toml, report = write_calibration(out, robot, cal, args.logs, calibration_report(robot, cal, args.logs, validation),
-                                     static=args.static)
+                                     static=args.static, record=calibration_record(robot, data[0].dt, data[0].gains,
+                                                                                   obs["encoder_resolution"]))
     print(f"wrote {toml} ([protection] table for a scenario, ProtectionParams.from_toml, nsmo estimate --thresholds) "
           f"and {report}")
     return 0
@@ -250,6 +253,10 @@ def _cmd_drive(args) -> int:
     robot = load_robot(args.robot)
     out = check_out_dir(args.out)
     opts, pp = observer_options(args), drive_protection(args, robot.n)
+    if args.thresholds:
+        from .detect import check_thresholds
+
+        check_thresholds(args.thresholds, robot, encoder_resolution=opts["encoder_resolution"])
     arm = open_arm(args.address, gravity_model=load_robot(args.arm_gravity) if args.arm_gravity else None)
     target = None
     if args.trajectory:

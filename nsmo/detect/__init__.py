@@ -9,6 +9,7 @@ Between the observers (:mod:`nsmo.estimation`) and the reaction (:mod:`nsmo.cont
 * :mod:`~nsmo.detect.offline` — :func:`estimate_log`: the observer and the flag over a recorded log
   (``nsmo estimate``);
 * :mod:`~nsmo.detect.calibration` — :func:`calibrate`: thresholds from contact-free logs (``nsmo calibrate``);
+* :mod:`~nsmo.detect.provenance` — the robot and observer a thresholds file was calibrated for, checked on use;
 * ``_kernels`` — the flag's compiled loops.
 """
 
@@ -16,6 +17,8 @@ from .calibration import Calibration, calibrate, false_alarm_seconds
 from .flag import DisturbanceFlag, FlagRecord, flag_record, lag_factor
 from .offline import LogEstimate, estimate_log, motion_acceleration
 from .params import PROTECTION_KEYS, ProtectionParams
+from .provenance import calibration_record, check_thresholds
 
 __all__ = ["Calibration", "DisturbanceFlag", "FlagRecord", "LogEstimate", "PROTECTION_KEYS", "ProtectionParams",
-           "calibrate", "estimate_log", "false_alarm_seconds", "flag_record", "lag_factor", "motion_acceleration"]
+           "calibrate", "calibration_record", "check_thresholds", "estimate_log", "false_alarm_seconds", "flag_record",
+           "lag_factor", "motion_acceleration"]

@@ -55,14 +55,17 @@ def validation_line(log, duration: float, fa: dict) -> str:
             f"in {duration:.3g} s")
 
 
-def write_calibration(out: str | Path, robot, cal, logs, report: dict, *, static: bool = False) -> tuple[Path, Path]:
-    """Write the ``[protection]`` TOML (static thresholds with ``static``, else the dynamic ones) and the JSON report
-    beside it (same name, ``.json``); returns both paths."""
+def write_calibration(out: str | Path, robot, cal, logs, report: dict, *, static: bool = False,
+                      record: dict | None = None) -> tuple[Path, Path]:
+    """Write the ``[protection]`` TOML (static thresholds with ``static``, else the dynamic ones), with ``record`` as
+    its ``[calibrated]`` table (:func:`nsmo.detect.provenance.calibration_record`), and the JSON report beside it (same
+    name, ``.json``); returns both paths."""
     out = Path(out)
     comment = (f"nsmo calibrate on {', '.join(str(p) for p in logs)} ({cal.duration:.3g} s), robot {robot.name};\n"
                f"{'static' if static else 'dynamic'} thresholds, quantile {cal.quantile:g}, margin {cal.margin:g}.\n"
                f"Static alternative: tau_s = {np.round(cal.tau_s, 4).tolist()}")
     out.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out, dumps({"protection": cal.table(dynamic=not static)}, comment))
+    doc = {"protection": cal.table(dynamic=not static), **({"calibrated": record} if record else {})}
+    atomic_write_text(out, dumps(doc, comment))
     atomic_write_text(out.with_suffix(".json"), json.dumps(report, indent=2))
     return out, out.with_suffix(".json")

@@ -22,7 +22,7 @@ import numpy as np
 
 from .._toml import Reader, load_toml
 from ..design import ControllerGains, ObserverGains, design_controller, design_observer
-from ..detect import ProtectionParams
+from ..detect import ProtectionParams, check_thresholds
 from ..errors import ConfigError, DesignError, UnknownNameError
 from ..identify.excite import FourierTrajectory
 from ..model import load_robot
@@ -324,6 +324,8 @@ def scenario_from_dict(data: dict, source: str, base_dir: Path, *, name: str = "
     except DesignError as exc:            # e.g. a dt so small that the recommended Φ is singular
         raise ConfigError(src, "observer", f"dt = {dt:g}", f"gains the period allows ({exc})") from None
     prot = _protection(data, src, protection, n)
+    if protection is not None:
+        check_thresholds(protection, rb, dt=dt, gains=og, encoder_resolution=2 * np.pi / counts)
     fric = _read_friction(Reader(src, data["friction"], "friction.", _FRICTION), n) if "friction" in data else None
     plant_robot, plant = (None, None) if model is None else (arm, {"model": str(model)})
     if "plant" in data:

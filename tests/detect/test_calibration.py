@@ -213,3 +213,41 @@ def test_ur5_model_error_flags_all_the_time_with_the_urdf():
     assert sc.plant["payload"]["mass"] == 1.0 and sc.plant["mass_scale"] == [1.1] * 6
 
 
+
+
+def test_thresholds_record_what_they_were_calibrated_for_and_are_checked_on_use(tmp_path, paper_arm, ur5):
+    """`nsmo calibrate` writes a [calibrated] table (robot, joints, rate, bandwidth, counts, model hash); the file is
+    refused on another robot's joints and warns, naming both values, when used with another encoder resolution."""
+    import warnings
+
+    import tomllib
+
+    from nsmo.cli import main
+    from nsmo.detect import check_thresholds
+    from nsmo.errors import ConfigError
+    from nsmo.io import write_csv
+    from nsmo.report.experiment import run_log
+    from nsmo.sim import load_scenario, run_scenario
+
+    sc = load_scenario("paper-2dof").replace(events=(), duration=8.0)
+    log = tmp_path / "quiet.csv"
+    write_csv(run_log(run_scenario(sc, protected=False), paper_arm.joint_names), log)
+    thr = tmp_path / "thr.toml"
+    assert main(["calibrate", str(log), "--robot", "paper_2dof", "--out", str(thr), "--static"]) == 0
+    rec = tomllib.loads(thr.read_text())["calibrated"]
+    assert rec["robot"] == "paper_2dof" and rec["joints"] == list(paper_arm.joint_names)
+    assert rec["encoder_counts"] == 65536.0 and rec["rate_hz"] == pytest.approx(1000.0) and len(rec["model_sha256"]) == 64
+    assert rec["bandwidth_rad_s"] > 0
+    with pytest.raises(ConfigError, match=r"thr.toml: key 'calibrated.joints'.*thresholds of another robot"):
+        check_thresholds(thr, ur5)
+    with pytest.warns(UserWarning, match=r"calibrated at encoder_counts = 65536, used at 1.04858e\+06"):
+        check_thresholds(thr, paper_arm, encoder_resolution=2 * np.pi / 2**20)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                          # the same observer: silent
+        check_thresholds(thr, paper_arm, dt=1e-3, encoder_resolution=2 * np.pi / 2**16)
+    other = tmp_path / "other.toml"                               # as many joints, other names: another robot's
+    other.write_text(thr.read_text().replace('"joint1", "joint2"', '"elbow", "wrist"'))
+    assert main(["run", "paper-2dof", "--thresholds", str(other), "--out", str(tmp_path / "r"), "--quiet"]) == 2
+    assert main(["estimate", str(log), "--robot", "paper_2dof", "--thresholds", str(other), "--out",
+                 str(tmp_path / "e")]) == 2
+    assert not (tmp_path / "r").exists() and not (tmp_path / "e").exists()

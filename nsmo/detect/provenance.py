@@ -1,0 +1,91 @@
+"""What a thresholds file was calibrated for: the robot, its joints and the observer — recorded, and checked on use.
+
+Thresholds hold only for the observer they were calibrated with: τ̂_d's noise and lag grow with the bandwidth, and
+the bandwidth follows the encoder resolution and the rate (:func:`nsmo.design_observer`). Calibrated with 2¹⁶
+counts (ω = 110 rad/s) and used with 2²⁰ (ω = 333 rad/s), thresholds flag seconds of contact-free motion. So
+``nsmo calibrate`` writes a ``[calibrated]`` table beside ``[protection]``:
+
+.. code-block:: toml
+
+    [calibrated]
+    robot = "ur5"                       # the model's name
+    joints = ["shoulder_pan_joint", ...]
+    model_sha256 = "..."                # of the model's URDF (and sidecar), where it has a file
+    rate_hz = 1000.0
+    bandwidth_rad_s = 110.2
+    encoder_counts = 65536.0
+
+:func:`check_thresholds` is called wherever a thresholds file meets a robot and an observer (``nsmo run
+--thresholds``, ``nsmo estimate --thresholds``, ``nsmo drive --thresholds``): other joints are an error (the file
+is another robot's); another rate, bandwidth, encoder resolution or model is a warning naming both values. A file
+without the record (written by hand, or by nsmo before 0.3) is not checked.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError
+
+__all__ = ["calibration_record", "check_thresholds", "model_digest"]
+
+
+def model_digest(robot) -> str | None:
+    """SHA-256 of the model's URDF file and of its sidecar (where it has one), or ``None`` for a model with no file."""
+    if robot.source is None or not Path(robot.source).is_file():
+        return None
+    h = hashlib.sha256(Path(robot.source).read_bytes())
+    side = Path(robot.source).with_suffix(".toml")
+    if side.is_file():
+        h.update(side.read_bytes())
+    return h.hexdigest()
+
+
+def calibration_record(robot, dt: float, gains, encoder_resolution: float | None) -> dict:
+    """The ``[calibrated]`` table of thresholds fitted with ``robot``'s model, at period ``dt``, by ``gains``."""
+    rec = {"robot": robot.name, "joints": list(robot.joint_names), "rate_hz": 1.0 / dt}
+    digest = model_digest(robot)
+    if digest is not None:
+        rec["model_sha256"] = digest
+    if np.isfinite(getattr(gains, "bandwidth", np.nan)):
+        rec["bandwidth_rad_s"] = float(gains.bandwidth)
+    if encoder_resolution is not None:
+        rec["encoder_counts"] = float(2 * np.pi / encoder_resolution)
+    return rec
+
+
+def _differs(a: float, b: float) -> bool:
+    return abs(a - b) > 1e-3 * max(abs(a), abs(b))
+
+
+def check_thresholds(path, robot, *, dt: float | None = None, gains=None, encoder_resolution: float | None = None):
+    """Check a thresholds file's ``[calibrated]`` record against where it is used (module docstring).
+
+    Raises:
+        ConfigError: The file's joints are not the robot's.
+    Warns:
+        UserWarning: Another rate, bandwidth, encoder resolution or model than the calibration's, with both values.
+    """
+    from .._toml import load_toml
+
+    rec = load_toml(Path(path)).get("calibrated")
+    if not isinstance(rec, dict):
+        return
+    if list(rec.get("joints", [])) != list(robot.joint_names):
+        raise ConfigError(str(path), "calibrated.joints", rec.get("joints"),
+                          f"the joints of '{robot.name}', {list(robot.joint_names)} (thresholds of another robot)")
+    now = {"rate_hz": None if dt is None else 1.0 / dt,
+           "bandwidth_rad_s": getattr(gains, "bandwidth", None) if gains is not None else None,
+           "encoder_counts": None if encoder_resolution is None else 2 * np.pi / encoder_resolution}
+    for key, value in now.items():
+        if value is not None and key in rec and np.isfinite(value) and _differs(float(rec[key]), float(value)):
+            warnings.warn(f"{path}: calibrated at {key} = {float(rec[key]):.6g}, used at {value:.6g}: thresholds hold "
+                          "for the observer they were calibrated with (calibrate again, or give the same "
+                          "--counts/--bandwidth/rate)", stacklevel=2)
+    digest = model_digest(robot)
+    if digest is not None and rec.get("model_sha256") not in (None, digest):
+        warnings.warn(f"{path}: calibrated with another model file than {robot.source}", stacklevel=2)

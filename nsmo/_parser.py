@@ -111,12 +111,20 @@ def _excite(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the optimizer's starting point (default 0)")
 
 
+def _fit(sub, name: str, what: str, logs: str, robot: str, out: str, validate: str):
+    """A command that fits something to logs (identify, calibrate): its logs, model, output and held-out logs."""
+    p = sub.add_parser(name, help=what)
+    p.add_argument("logs", nargs="+", help=logs)
+    p.add_argument("--robot", required=True, help=robot)
+    p.add_argument("--out", required=True, help=out)
+    p.add_argument("--validate", nargs="+", help=validate)
+    return p
+
+
 def _identify(sub) -> None:
-    p = sub.add_parser("identify", help="identify the arm's dynamics (or a payload) from logs; write URDF + sidecar")
-    p.add_argument("logs", nargs="+", help="logs of an excitation (stacked)")
-    p.add_argument("--robot", required=True, help="the nominal robot (catalog name or URDF path)")
-    p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--validate", nargs="+", help="logs of another motion, to measure the prediction on")
+    p = _fit(sub, "identify", "identify the arm's dynamics (or a payload) from logs; write URDF + sidecar",
+             "logs of an excitation (stacked)", "the nominal robot (catalog name or URDF path)", "output folder",
+             "logs of another motion, to measure the prediction on")
     p.add_argument("--method", choices=["ols", "wls", "consistent"], default="consistent",
                    help="least squares, weighted, or physically consistent (SDP; default)")
     p.add_argument("--payload", metavar="FRAME", help="identify only a load attached to this frame (the arm known)")
@@ -125,11 +133,10 @@ def _identify(sub) -> None:
 
 
 def _calibrate(sub) -> None:
-    p = sub.add_parser("calibrate", help="fit flag thresholds (static and dynamic) to contact-free logs")
-    p.add_argument("logs", nargs="+", help="contact-free logs (as for nsmo estimate)")
-    p.add_argument("--robot", required=True, help="the model the observer uses (e.g. an identified URDF)")
-    p.add_argument("--out", required=True, help="TOML file to write (a [protection] table); a .json report beside it")
-    p.add_argument("--validate", nargs="+", help="held-out contact-free logs: false alarms of the thresholds")
+    p = _fit(sub, "calibrate", "fit flag thresholds (static and dynamic) to contact-free logs",
+             "contact-free logs (as for nsmo estimate)", "the model the observer uses (e.g. an identified URDF)",
+             "TOML file to write (a [protection] table); a .json report beside it",
+             "held-out contact-free logs: false alarms of the thresholds")
     p.add_argument("--quantile", type=float, default=0.999, help="quantile of |tau_d_hat| for static thresholds")
     p.add_argument("--margin", type=float, default=1.5, help="safety margin (default 1.5)")
     p.add_argument("--static", action="store_true", help="write the static thresholds (default: the dynamic ones)")

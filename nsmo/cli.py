@@ -55,7 +55,7 @@ def _cmd_design(args) -> int:
 def _cmd_run(args) -> int:
     from pathlib import Path
 
-    from .report._folder import check_out_dir, check_out_file
+    from .report.folder import check_out_dir, check_out_file
     from .report.experiment import ball_radii, summary_table, write_experiment
     from .report.viz import live_replay, run_replay, write_replay_html
     from .sim import load_scenario, run_experiment
@@ -125,7 +125,7 @@ def _cmd_new_scenario(args) -> int:
 
     from ._files import atomic_write_text
     from ._progress import Progress
-    from .report._folder import check_out_file
+    from .report.folder import check_out_file
     from .sim.sizing import size_scenario, starter_scenario_toml
 
     out = check_out_file(args.out, force=args.force)
@@ -144,7 +144,7 @@ def _cmd_estimate(args) -> int:
     from .detect import check_thresholds, estimate_log
     from .io import prepare_log
     from .model import load_robot
-    from .report._folder import check_out_dir
+    from .report.folder import check_out_dir
     from .report.estimate import estimate_text, write_estimate
 
     robot = load_robot(args.robot)
@@ -165,7 +165,7 @@ def _cmd_excite(args) -> int:
     from ._checks import per_joint
     from .identify.excite import excite, sinusoid_condition, write_trajectory
     from .model import load_robot
-    from .report._folder import check_out_file
+    from .report.folder import check_out_file
     from .report.identification import excitation_text
 
     robot = load_robot(args.robot)
@@ -187,7 +187,7 @@ def _cmd_identify(args) -> int:
     from .identify import identify, samples_from_log
     from .io import prepare_log
     from .model import load_robot
-    from .report._folder import check_out_dir
+    from .report.folder import check_out_dir
     from .report.identification import report_table, write_identification
 
     robot = load_robot(args.robot)
@@ -212,7 +212,7 @@ def _cmd_calibrate(args) -> int:
     from .detect import calibrate, calibration_record, estimate_log, false_alarm_seconds
     from .io import prepare_log
     from .model import load_robot
-    from .report._folder import check_out_file
+    from .report.folder import check_out_file
     from .report.calibration import calibration_report, calibration_text, validation_line, write_calibration
 
     robot = load_robot(args.robot)
@@ -246,7 +246,7 @@ def _cmd_drive(args) -> int:
     from ._progress import Progress
     from .live import Target, drive, open_arm
     from .model import load_robot
-    from .report._folder import check_out_dir
+    from .report.folder import check_out_dir
     from .report.drive import drive_text, write_drive
     from .sim.reference import read_trajectory
 
@@ -264,7 +264,7 @@ def _cmd_drive(args) -> int:
         target = Target.from_reference(ref, float(ref.times[-1]), arm.dt, what=f"--trajectory {args.trajectory}")
     if args.duration is None and target is None:
         raise NsmoError("--hold needs --duration (seconds)")
-    duration = args.duration if args.duration is not None else target.duration * arm.dt + 0.5
+    duration = args.duration if args.duration is not None else target.steps * arm.dt + 0.5
     poles = per_joint_option(args.poles, "--poles")
     if not (isinstance(poles, list) and len(poles) == 2 and all(p < 0 for p in poles)):
         raise NsmoError(f"--poles {args.poles}: expected two negative poles (rad/s), comma-separated")
@@ -322,10 +322,10 @@ COMMANDS = {"robots": _cmd_robots, "info": _cmd_info, "design": _cmd_design, "ru
 
 def main(argv: Sequence[str] | None = None) -> int:
     from ._terminal import command_session
-    from .report import _folder
+    from .report import folder
 
     args = build_parser().parse_args(argv)
-    _folder.COMMAND = ["nsmo", *(sys.argv[1:] if argv is None else argv)]
+    folder.COMMAND = ["nsmo", *(sys.argv[1:] if argv is None else argv)]
     with command_session():
         try:
             return int(COMMANDS[args.command](args) or 0)

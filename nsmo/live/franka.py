@@ -48,15 +48,15 @@ class FrankaArm:
         self.encoder_resolution = FR3_RESOLUTION
         self.realtime = realtime
         self.gravity_model = gravity_model
-        self._robot = self._control = self._model = self._raw = None
+        self._robot = self._control = self._model = self._raw = self._q = None
         self._pf = None
 
     def _fail(self, what: str, exc: Exception) -> ArmError:
         return ArmError(self.address, f"{what}: {exc}")
 
-    @staticmethod
-    def _state(st) -> ArmState:
-        return ArmState(st.time.to_sec(), np.array(st.q), np.array(st.tau_J_d), dq=np.array(st.dq),
+    def _state(self, st) -> ArmState:
+        self._raw, self._q = st, np.array(st.q)
+        return ArmState(st.time.to_sec(), self._q, np.array(st.tau_J_d), dq=np.array(st.dq),
                         tau_J=np.array(st.tau_J), success_rate=float(st.control_command_success_rate))
 
     def connect(self) -> ArmState:
@@ -69,8 +69,7 @@ class FrankaArm:
         try:
             self._robot = pf.Robot(self.host, config)
             self._model = self._robot.load_model()
-            self._raw = self._robot.read_once()
-            return self._state(self._raw)
+            return self._state(self._robot.read_once())
         except Exception as exc:               # libfranka's NetworkException, IncompatibleVersionException, ...
             raise self._fail("cannot connect", exc) from None
 
@@ -79,23 +78,23 @@ class FrankaArm:
         try:
             self._robot.set_collision_behavior(limits, limits, [100.0] * 6, [100.0] * 6)
             self._control = self._robot.start_torque_control()
-            self._raw, _ = self._control.readOnce()
+            st, _ = self._control.readOnce()
         except Exception as exc:
             raise self._fail("cannot start torque control", exc) from None
-        return self._state(self._raw)
+        return self._state(st)
 
     def read(self) -> ArmState:
         try:
-            self._raw, _ = self._control.readOnce()
+            st, _ = self._control.readOnce()
         except Exception as exc:               # a reflex, a lost connection: libfranka has stopped the arm
             raise self._fail("the control session ended", exc) from None
-        return self._state(self._raw)
+        return self._state(st)
 
     def gravity(self) -> np.ndarray:
         """The gravity torque the arm adds to every command, at the last state: libfranka's ``Model.gravity``, or
         ``gravity_model``'s G(q) where one was given."""
         if self.gravity_model is not None:
-            return self.gravity_model.gravity(np.array(self._raw.q))
+            return self.gravity_model.gravity(self._q)
         return np.array(self._model.gravity(self._raw))
 
     def write(self, tau) -> None:

@@ -36,7 +36,7 @@ A payload the arm was not told about (``"compensated": false``, the default) kee
 its own links' (the URDF's masses), as a real FR3 compensates its model and the load it was configured with.
 
 The truth file gets one JSON object per line, flushed as it happens: ``{"kind": "start", ...}`` when torque control starts, each
-push's onset and end (the robot state's ``message_id`` then, the time since the start, the joint torque J^T F it
+push's onset and end (the physics ``step`` then — the robot's clock, in ms, as the states are numbered —, the time since the start, the joint torque J^T F it
 makes), and each obstacle contact's onset, peak normal force and end.
 """
 
@@ -163,6 +163,9 @@ class ScriptedSim(MujocoFrankaSim):
         return snapshot
 
     def _log(self, **row) -> None:
+        """One truth row, stamped with the physics step (the robot's clock in ms: the state stream numbers each state
+        by the step it was taken at) and, for information, the state stream's current message id."""
+        row["step"] = self.steps
         row["message_id"] = int(self.server.robot_state.state["message_id"]) if self.server is not None else None
         self.truth.write(json.dumps(row) + "\n")
         self.truth.flush()

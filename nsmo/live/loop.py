@@ -16,8 +16,8 @@ Per state the arm sends, :func:`drive`
    ``nsmo identify`` fits), and what the arm's model lacks (a load it was not told about) shows in τ̂_d;
 4. keeps the flags down for the start-up, :data:`STARTUP` s or 3/ω if longer: the observer starts at rest with
    f̂_d = 0 wherever the arm is, and the arm passes from whatever held it to the loop's torque (rate-limited from
-   zero), so the first milliseconds are the start's own transient, not a contact (on the franka-sim FR3 with a load
-   it was not told about, 1.2 N m on joint 2 for 10–20 ms; offline calibration skips its first second likewise);
+   zero), so the first milliseconds are the start's own transient, not a contact (offline calibration skips its
+   first second likewise);
 5. records every signal into preallocated arrays (the loop allocates almost nothing per period), with Python's
    garbage collector off, so that a collection never lands in a period.
 
@@ -32,7 +32,7 @@ from __future__ import annotations
 import gc
 import signal
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -59,7 +59,7 @@ class Target:
     def __init__(self, q, v, a, what: str):
         self.q, self.v, self.a = (np.ascontiguousarray(x, dtype=float) for x in (q, v, a))
         self.what = what
-        self.duration = (self.q.shape[0] - 1)
+        self.steps = self.q.shape[0] - 1          # periods from the first sample to the last
 
     @classmethod
     def hold(cls, q0) -> "Target":
@@ -138,7 +138,6 @@ class DriveLog:
     model: str
     compensates_gravity: bool
     startup_s: float = 0.0
-    notes: list = field(default_factory=list)
 
 
 _MODES = {"track": 0, "react": 1, "return": 2}
@@ -201,7 +200,7 @@ def drive(arm, robot, *, target=None, duration: float, protection: ProtectionPar
         protection: Thresholds and reaction (default: ``ProtectionParams(n, strategy=1)``, torque bounds).
         observer_gains, controller_gains: Default: the recommended designs for the arm's period, the controller's with
             ``poles`` (rad/s; stiffer than the simulation's default −20, −40, so that a load the model lacks costs
-            millimetres: on the franka-sim FR3 with an unknown 1 kg load, 0.007 rad against 0.03 rad RMS on joint 6).
+            millimetres; docs/live.md).
         bandwidth, encoder_resolution: For the default observer design (default resolution: the arm's).
         progress: Called with the fraction done about a hundred times.
 
@@ -264,8 +263,10 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
                     cycle.protection.reset()
                 if compensated:                             # the arm adds its G(q): send what it adds it to
                     bias[:] = arm.gravity()
-                np.subtract(u, bias, out=cmd)
-                np.clip(cmd, sent - rate * periods, sent + rate * periods, out=sent)
+                np.subtract(u, bias, out=cmd)               # what to send, then its change limited in place
+                np.subtract(cmd, sent, out=cmd)
+                np.clip(cmd, -rate * periods, rate * periods, out=cmd)
+                np.add(sent, cmd, out=sent)
                 np.clip(sent, -limit, limit, out=sent)
                 arm.write(sent)
                 np.add(sent, bias, out=acted)

@@ -13,7 +13,7 @@ Submodules are imported on first use (``nsmo.report.viz`` after ``import nsmo``;
 loaded only when needed).
 """
 
-_MODULES = ("metrics", "plots", "viz", "experiment", "bench", "estimate", "identification", "calibration", "drive",
+_MODULES = ("metrics", "plots", "viz", "experiment", "bench", "estimate", "identification", "calibration", "drive", "folder",
             "design", "robot")
 
 

@@ -1,6 +1,6 @@
 """The outputs of ``nsmo drive``: what a live run recorded, its figures and its metrics, in one folder.
 
-Written whole or not at all (:func:`nsmo.report._folder.atomic_folder`):
+Written whole or not at all (:func:`nsmo.report.folder.atomic_folder`):
 
 * ``log.csv`` — the run as a joint log in nsmo's CSV format (``t, q.<joint>, tau.<joint>, v.<joint>``: the
   positions read, the torque sent — above gravity for an arm that carries its weight — and the arm's measured
@@ -20,8 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from .._signal import intervals
+from .._toml import plain
 from ..io import JointLog, write_csv
-from ._folder import atomic_folder
+from .folder import atomic_folder
 
 __all__ = ["drive_metrics", "drive_text", "write_drive"]
 
@@ -80,30 +81,42 @@ def drive_text(m: dict) -> str:
     return "\n".join(lines)
 
 
+def _joint_figure(log, path: Path, title: str, unit: str, units, draw) -> None:
+    """One axis per joint, ``draw(axis, joint)`` on each, saved to ``path``."""
+    import matplotlib.pyplot as plt
+
+    n = len(log.joint_names)
+    fig, axes = plt.subplots(n, 1, figsize=(11, max(2.6, 1.6 * n)), sharex=True, squeeze=False)
+    for i, jn in enumerate(log.joint_names):
+        draw(axes[i, 0], i)
+        axes[i, 0].set_ylabel(f"{jn}\n[{units[i][unit]}]", fontsize=8)
+    axes[0, 0].legend(fontsize=8, loc="upper right")
+    fig.suptitle(title, fontsize=11)
+    fig.supxlabel("t [s] (the robot's clock)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
 def _figures(log, out: Path, units) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    n, t = len(log.joint_names), log.t
-    for name, title, draw in (
-            ("fig_tracking.png", "Tracking: q against the target q_d", lambda a, i: (
-                a.plot(t, log.q_d[:, i], color="tab:blue", lw=1.0, label="q_d"),
-                a.plot(t, log.q[:, i], color="k", lw=0.8, label="q"))),
-            ("fig_tau_d_hat.png", "τ̂_d, flagged intervals shaded", lambda a, i: (
-                [a.axvspan(t[s], t[e - 1], color="#f4a6a6", alpha=0.5, lw=0) for s, e in intervals(log.flags[:, i])],
-                a.plot(t, log.tau_d_hat[:, i], color="tab:red", lw=0.8, label="τ̂_d")))):
-        fig, axes = plt.subplots(n, 1, figsize=(11, max(2.6, 1.6 * n)), sharex=True, squeeze=False)
-        for i, jn in enumerate(log.joint_names):
-            draw(axes[i, 0], i)
-            axes[i, 0].set_ylabel(f"{jn}\n[{units[i]['q' if name == 'fig_tracking.png' else 'tau']}]", fontsize=8)
-        axes[0, 0].legend(fontsize=8, loc="upper right")
-        fig.suptitle(title, fontsize=11)
-        fig.supxlabel("t [s] (the robot's clock)")
-        fig.tight_layout()
-        fig.savefig(out / name, dpi=90)
-        plt.close(fig)
+    t = log.t
+
+    def tracking(a, i):
+        a.plot(t, log.q_d[:, i], color="tab:blue", lw=1.0, label="q_d")
+        a.plot(t, log.q[:, i], color="k", lw=0.8, label="q")
+
+    def disturbance(a, i):
+        for s, e in intervals(log.flags[:, i]):
+            a.axvspan(t[s], t[e - 1], color="#f4a6a6", alpha=0.5, lw=0)
+        a.plot(t, log.tau_d_hat[:, i], color="tab:red", lw=0.8, label="τ̂_d")
+
+    _joint_figure(log, out / "fig_tracking.png", "Tracking: q against the target q_d", "q", units, tracking)
+    _joint_figure(log, out / "fig_tau_d_hat.png", "τ̂_d, flagged intervals shaded", "tau", units, disturbance)
     fig, axes = plt.subplots(2, 1, figsize=(11, 4.5), sharex=True)
     axes[0].plot(t, log.loop_s * 1e6, color="k", lw=0.5)
     axes[0].set_ylabel("loop's own time\n[us]", fontsize=8)
@@ -131,7 +144,7 @@ def write_drive(out_dir, log, robot, inputs: dict, *, html: bool = True) -> dict
                             joint_names=np.array(log.joint_names), t_start=log.t_start)
         (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2))
         (tmp / "gains.json").write_text(json.dumps({"observer": log.gains.to_dict()}, indent=1))
-        (tmp / "inputs.json").write_text(json.dumps({**inputs, "protection": _plain(log.protection.table())},
+        (tmp / "inputs.json").write_text(json.dumps({**inputs, "protection": plain(log.protection.table())},
                                                     indent=2))
         if len(log.t) > 1:
             _figures(log, tmp, robot.units)
@@ -140,6 +153,3 @@ def write_drive(out_dir, log, robot, inputs: dict, *, html: bool = True) -> dict
                                                 title=f"{robot.name}: nsmo drive {log.address}"), tmp / "replay.html")
     return metrics
 
-
-def _plain(table: dict) -> dict:
-    return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in table.items()}

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .._signal import intervals
-from ._folder import atomic_folder
+from .folder import atomic_folder
 
 __all__ = ["estimate_text", "write_estimate"]
 

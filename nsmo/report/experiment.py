@@ -27,7 +27,7 @@ import numpy as np
 
 from ..io import JointLog, write_csv
 from ..sim.scenario import scenario_toml
-from ._folder import atomic_folder
+from .folder import atomic_folder
 from .metrics import scenario_metrics
 
 __all__ = ["ball_radii", "experiment_metrics", "run_log", "summary_table", "write_experiment"]

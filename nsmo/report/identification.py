@@ -19,7 +19,7 @@ import numpy as np
 
 from ..identify.export import write_model
 from ..identify.fit import stack_samples
-from ._folder import atomic_folder
+from .folder import atomic_folder
 
 __all__ = ["excitation_text", "identification_report", "prediction_rms", "report_table", "write_identification"]
 

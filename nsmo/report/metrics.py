@@ -125,7 +125,7 @@ def scenario_metrics(scenario, protected_log, unprotected_log, tau_s: np.ndarray
     }
     if getattr(scenario, "plant", None):
         out["plant"] = scenario.plant          # how the simulated plant differs from the model
-    from ._folder import versions
+    from .folder import versions
 
     out["provenance"] = {"scenario_file": str(scenario.source), "resolved_scenario": "scenario.toml",
                          "robot_source": str(scenario.robot.source),

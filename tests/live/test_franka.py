@@ -12,12 +12,13 @@ from _shared import run_nsmo
 HOME = [0.0, 0.0, 0.0, -1.57, 0.0, 1.57, 0.785]
 
 
-def _flag_latency_ms(drive_dir, onset_message_id: int) -> float:
-    """Robot-clock ms from a push's onset to the first flag after it (the robot clock is the message id, in ms)."""
+def _flag_latency_ms(drive_dir, onset_step: int) -> float:
+    """Robot-clock ms from a push's onset to the first flag after it (the launcher numbers each state by the physics
+    step it was taken at, so the robot's clock in ms is the physics step)."""
     d = np.load(drive_dir / "drive.npz")
     t_abs = (d["t"] + float(d["t_start"])) * 1e3
-    after = np.flatnonzero((t_abs >= onset_message_id - 0.5) & d["flags"].any(axis=1))
-    return float(t_abs[after[0]] - onset_message_id) if after.size else np.inf
+    after = np.flatnonzero((t_abs >= onset_step - 0.5) & d["flags"].any(axis=1))
+    return float(t_abs[after[0]] - onset_step) if after.size else np.inf
 
 
 def test_hold_flags_every_push_within_30_ms_and_nothing_else(franka_server, fr3_urdf, tmp_path):
@@ -40,7 +41,7 @@ def test_hold_flags_every_push_within_30_ms_and_nothing_else(franka_server, fr3_
     for push in pushes:
         peak = max(abs(x) for x in push["tau"])
         assert 2.0 <= peak / 3.0 <= 4.0                      # each push is 2-4 times the thresholds
-        assert _flag_latency_ms(out, push["message_id"]) <= 30.0
+        assert _flag_latency_ms(out, push["step"]) <= 30.0
     flagged = m["flagged_intervals"]
     starts = sorted({round(r["start"], 1) for r in flagged})
     assert all(any(abs(s - p["t"]) < 0.1 for p in pushes) for s in starts), flagged   # no flag but at the pushes
@@ -133,7 +134,7 @@ def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
     onsets = [e for e in server.events() if e["kind"] == "push" and e["event"] == "onset"]
     assert len(onsets) == 2
     for push in onsets:
-        assert _flag_latency_ms(out, push["message_id"]) <= 30.0, push
+        assert _flag_latency_ms(out, push["step"]) <= 30.0, push
     for r in hold["flagged_intervals"]:           # nothing flagged but the pushes and the return after them
         assert any(p["start"] - 0.05 <= r["start"] <= p["start"] + p["duration"] + 0.3 for p in pushes), r
     assert max(hold["tracking_rms"]) < 0.01

@@ -145,3 +145,43 @@ def test_a_sensor_that_sticks_stops_the_loop(paper_arm):
     assert 1.0 < log.t[-1] < 1.1
     assert np.all(np.abs(log.tau) <= arm.torque_limit + 1e-9)
     assert not log.flags.any()
+
+
+def test_a_load_the_arm_does_not_know_shows_in_tau_d_hat(ur5):
+    """ur5-model-error's plant is 10 % heavier than its URDF and carries a 1 kg tool; the simulated arm adds the
+    *URDF's* gravity, as a Franka adds its own model's. Held still, τ̂_d is what that compensation misses,
+    G_model(q) - G_plant(q) (to 1 % and 0.02 N m); with the sign of the arm's gravity flipped in the loop, or the
+    arm's gravity left out of what acted, it would not be."""
+    sc = load_scenario("ur5-model-error").replace(events=())
+    arm = SimulatedArm(sc, compensates_gravity=True)
+    log = drive(arm, ur5, duration=3.0, protection=nsmo.ProtectionParams(n=6, strategy=0))
+    q = log.q[-1]
+    missed = ur5.gravity(q) - sc.true_robot.gravity(q)
+    assert np.abs(missed).max() > 5.0                                     # the difference is not small
+    np.testing.assert_allclose(log.tau_d_hat[-500:].mean(axis=0), missed, rtol=0.01, atol=0.02)
+    assert np.abs(log.q - log.q_d).max() < 0.005
+
+
+def test_the_torque_rate_and_size_are_the_arms(paper_arm):
+    """An arm that takes at most 20 N m/s and 1.5 N m: no two commands of the run differ by more than 20 N m/s times
+    the periods between them, and none exceeds 1.5 N m, through the ball's hit and the reaction."""
+    sc = load_scenario("paper-2dof")
+    arm = SimulatedArm(sc)
+    arm.torque_rate_limit, arm.torque_limit = 20.0, np.full(2, 1.5)
+    log = drive(arm, paper_arm, duration=6.0, protection=sc.protection.replace(strategy=1))
+    steps = np.abs(np.diff(log.tau, axis=0)) / log.periods[1:, None]
+    assert steps.max() <= 20.0 * sc.dt + 1e-12 and steps.max() > 0.9 * 20.0 * sc.dt   # the limit is reached
+    assert np.abs(log.tau).max() <= 1.5 + 1e-12
+
+
+def test_no_flag_during_the_start_up_and_flags_after_it(paper_arm):
+    """Thresholds far below the noise: flags everywhere, but none in the first STARTUP seconds (the observer's own
+    transient), and the reaction idle there."""
+    from nsmo.live.loop import STARTUP
+
+    sc = load_scenario("paper-2dof").replace(events=())
+    log = drive(SimulatedArm(sc, noise=1e-4), paper_arm, duration=0.5,
+                protection=nsmo.ProtectionParams(n=2, strategy=1, tau_s=1e-5))
+    start = log.t < STARTUP
+    assert log.startup_s == STARTUP and not log.flags[start].any() and not log.mode[start].any()
+    assert log.flags[~start].any(axis=1).mean() > 0.9

@@ -65,12 +65,14 @@ class LogEstimate:
     centre: np.ndarray | None = None
 
     def flagged_intervals(self) -> list[dict]:
-        """Every interval during which a joint was flagged: joint, start, end (s), peak |τ̂_d|."""
-        out = []
+        """Every interval during which a joint was flagged: joint, start, end (s, the log's stamps), the same from
+        the log's first sample (``start_rel``, ``end_rel``: a bag's stamps are epoch seconds), peak |τ̂_d|."""
+        out, t0 = [], float(self.t[0])
         for j, name in enumerate(self.joint_names):
             for a, b in intervals(self.flags[:, j]):
-                out.append({"joint": name, "start": float(self.t[a]), "end": float(self.t[b - 1]),
-                            "peak_tau_d_hat": float(np.abs(self.tau_d_hat[a:b, j]).max())})
+                start, end = float(self.t[a]), float(self.t[b - 1])
+                out.append({"joint": name, "start": start, "end": end, "start_rel": start - t0,
+                            "end_rel": end - t0, "peak_tau_d_hat": float(np.abs(self.tau_d_hat[a:b, j]).max())})
         return sorted(out, key=lambda r: (r["start"], r["joint"]))
 
     def summary(self) -> dict:

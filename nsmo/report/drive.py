@@ -22,11 +22,13 @@ import numpy as np
 from .._signal import intervals
 from .._toml import plain
 from ..io import JointLog, write_csv
+from ._figure import LABEL, LEGEND, save, subplots
 from .folder import atomic_folder
 
 __all__ = ["drive_metrics", "drive_text", "write_drive"]
 
 _MODE_NAMES = ("track", "react", "return")
+_ROBOT_CLOCK = "t [s] (the robot's clock)"
 
 
 def drive_metrics(log) -> dict:
@@ -83,27 +85,15 @@ def drive_text(m: dict) -> str:
 
 def _joint_figure(log, path: Path, title: str, unit: str, units, draw) -> None:
     """One axis per joint, ``draw(axis, joint)`` on each, saved to ``path``."""
-    import matplotlib.pyplot as plt
-
-    n = len(log.joint_names)
-    fig, axes = plt.subplots(n, 1, figsize=(11, max(2.6, 1.6 * n)), sharex=True, squeeze=False)
+    fig, axes = subplots(len(log.joint_names), 1, height=1.7)
     for i, jn in enumerate(log.joint_names):
         draw(axes[i, 0], i)
-        axes[i, 0].set_ylabel(f"{jn}\n[{units[i][unit]}]", fontsize=8)
-    axes[0, 0].legend(fontsize=8, loc="upper right")
-    fig.suptitle(title, fontsize=11)
-    fig.supxlabel("t [s] (the robot's clock)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+        axes[i, 0].set_ylabel(f"{jn}\n[{units[i][unit]}]", fontsize=LABEL)
+    axes[0, 0].legend(fontsize=LEGEND, loc="upper right")
+    save(fig, path, title, _ROBOT_CLOCK)
 
 
 def _figures(log, out: Path, units) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     t = log.t
 
     def tracking(a, i):
@@ -117,16 +107,12 @@ def _figures(log, out: Path, units) -> None:
 
     _joint_figure(log, out / "fig_tracking.png", "Tracking: q against the target q_d", "q", units, tracking)
     _joint_figure(log, out / "fig_tau_d_hat.png", "τ̂_d, flagged intervals shaded", "tau", units, disturbance)
-    fig, axes = plt.subplots(2, 1, figsize=(11, 4.5), sharex=True)
-    axes[0].plot(t, log.loop_s * 1e6, color="k", lw=0.5)
-    axes[0].set_ylabel("loop's own time\n[us]", fontsize=8)
-    axes[1].step(t, log.periods, where="post", color="tab:red", lw=0.8)
-    axes[1].set_ylabel("periods since\nthe last state", fontsize=8)
-    fig.suptitle("Timing: the loop's time per period, and late states", fontsize=11)
-    fig.supxlabel("t [s] (the robot's clock)")
-    fig.tight_layout()
-    fig.savefig(out / "fig_periods.png", dpi=90)
-    plt.close(fig)
+    fig, axes = subplots(2, 1, height=2.4)
+    axes[0, 0].plot(t, log.loop_s * 1e6, color="k", lw=0.5)
+    axes[0, 0].set_ylabel("loop's own time\n[us]", fontsize=LABEL)
+    axes[1, 0].step(t, log.periods, where="post", color="tab:red", lw=0.8)
+    axes[1, 0].set_ylabel("periods since\nthe last state", fontsize=LABEL)
+    save(fig, out / "fig_periods.png", "Timing: the loop's time per period, and late states", _ROBOT_CLOCK)
 
 
 def write_drive(out_dir, log, robot, inputs: dict, *, html: bool = True) -> dict:

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .._signal import intervals
+from ._figure import LABEL, LEGEND, save, subplots
 from .folder import atomic_folder
 
 __all__ = ["estimate_text", "write_estimate"]
@@ -29,49 +30,51 @@ def _csv(est, path: Path) -> None:
     np.savetxt(path, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
 
 
-def _figures(est, out: Path, units) -> list[Path]:
-    import matplotlib
+def _band(est, i: int):
+    """The flag's band on joint ``i``: (lower, upper) arrays over the log."""
+    if est.threshold is None or not est.protection.dynamic:
+        tau_s = est.protection.tau_s[i]
+        return np.full_like(est.t, -tau_s), np.full_like(est.t, tau_s)
+    return est.centre[:, i] - est.threshold[:, i], est.centre[:, i] + est.threshold[:, i]
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
+def _fig_tau_d_hat(est, path: Path, units) -> None:
+    """τ̂_d per joint against its band, flagged intervals shaded; on the right the same zoomed on the band (a band
+    of 0.02 N m disappears beside 3 N m peaks)."""
     n, t = len(est.joint_names), est.t
-    tau_s = est.protection.tau_s
-    paths = []
+    dynamic = est.threshold is not None and est.protection.dynamic
+    fig, axes = subplots(n, 2, height=1.9, gridspec_kw={"width_ratios": [3, 2]})
+    for i, name in enumerate(est.joint_names):
+        lo, hi = _band(est, i)
+        for a in axes[i]:
+            for s, e in intervals(est.flags[:, i]):
+                a.axvspan(t[s], t[e - 1], color="#f4a6a6", alpha=0.5, lw=0)
+            a.plot(t, est.tau_d_hat[:, i], color="tab:red", lw=0.8, label="τ̂_d")
+            a.plot(t, hi, color="tab:purple", lw=0.8, ls=":", label="b ± τ_s(t)" if dynamic else "±τ_s")
+            a.plot(t, lo, color="tab:purple", lw=0.8, ls=":")
+        mid, half = 0.5 * (np.max(hi) + np.min(lo)), 0.5 * (np.max(hi) - np.min(lo))
+        axes[i, 1].set_ylim(mid - 2.5 * half, mid + 2.5 * half)
+        axes[i, 0].set_ylabel(f"{name}\n[{units[i]['tau']}]", fontsize=LABEL)
+    axes[0, 1].set_title("zoomed on the band", fontsize=LABEL)
+    axes[0, 0].legend(fontsize=LEGEND, loc="upper right", ncol=2)
+    save(fig, path, "τ̂_d from the log; flagged intervals shaded")
 
-    def save(fig, axes, name, title):
-        axes[0, 0].legend(fontsize=7, loc="upper right", ncol=2)
-        fig.suptitle(title, fontsize=11)
-        fig.supxlabel("t [s]")
-        fig.tight_layout()
-        paths.append(out / name)
-        fig.savefig(paths[-1], dpi=90)
-        plt.close(fig)
 
-    fig, axes = plt.subplots(n, 1, figsize=(11, max(2.6, 1.8 * n)), sharex=True, squeeze=False)
+def _fig_velocity(est, path: Path, units) -> None:
+    fig, axes = subplots(len(est.joint_names), 1, height=1.8)
     for i, name in enumerate(est.joint_names):
         a = axes[i, 0]
-        for s, e in intervals(est.flags[:, i]):
-            a.axvspan(t[s], t[e - 1], color="#f4a6a6", alpha=0.5, lw=0)
-        a.plot(t, est.tau_d_hat[:, i], color="tab:red", lw=0.8, label="τ̂_d")
-        if est.threshold is None or not est.protection.dynamic:
-            for sgn in (-1, 1):
-                a.axhline(sgn * tau_s[i], color="tab:purple", lw=0.8, ls=":", label="±τ_s" if sgn > 0 else None)
-        else:                                                      # the dynamic band b(t) ± τ_s(t)
-            for sgn in (-1, 1):
-                a.plot(t, est.centre[:, i] + sgn * est.threshold[:, i], color="tab:purple", lw=0.7, ls=":",
-                       label="b ± τ_s(t)" if sgn > 0 else None)
-        a.set_ylabel(f"{name}\n[{units[i]['tau']}]", fontsize=8)
-    save(fig, axes, "fig_tau_d_hat.png", "τ̂_d from the log; flagged intervals shaded")
+        a.plot(est.t, est.v[:, i], color="k", lw=1.0, label="v (logged)")
+        a.plot(est.t, est.v_hat[:, i], color="tab:red", lw=0.8, ls="--", label="v̂ (observer)")
+        a.set_ylabel(f"{name}\n[{units[i]['v']}]", fontsize=LABEL)
+    axes[0, 0].legend(fontsize=LEGEND, loc="upper right", ncol=2)
+    save(fig, path, "Estimated joint velocity against the logged one")
+
+
+def _figures(est, out: Path, units) -> None:
+    _fig_tau_d_hat(est, out / "fig_tau_d_hat.png", units)
     if est.v is not None:
-        fig, axes = plt.subplots(n, 1, figsize=(11, max(2.6, 1.8 * n)), sharex=True, squeeze=False)
-        for i, name in enumerate(est.joint_names):
-            a = axes[i, 0]
-            a.plot(t, est.v[:, i], color="k", lw=1.0, label="v (logged)")
-            a.plot(t, est.v_hat[:, i], color="tab:red", lw=0.8, ls="--", label="v̂ (observer)")
-            a.set_ylabel(f"{name}\n[{units[i]['v']}]", fontsize=8)
-        save(fig, axes, "fig_velocity.png", "Estimated joint velocity against the logged one")
-    return paths
+        _fig_velocity(est, out / "fig_velocity.png", units)
 
 
 def _replay(robot, est, path: Path) -> None:
@@ -116,10 +119,12 @@ def estimate_text(robot, summary: dict, source) -> str:
         lines.append(f"  {name:24s} tau_d_hat mean {d['mean'][j]:+9.3f}  std {d['std'][j]:8.3f}  max |.| "
                      f"{d['max_abs'][j]:8.3f} {robot.units[j]['tau']}   flagged {s['flagged_s_per_joint'][j]:7.3f} s")
     intervals_ = s["flagged_intervals"]
-    lines.append(f"{len(intervals_)} flagged interval(s)" + (":" if intervals_ else ""))
-    for r in intervals_[:20]:
-        lines.append(f"  {r['joint']:24s} {r['start']:10.3f} .. {r['end']:10.3f} s   peak |tau_d_hat| "
-                     f"{r['peak_tau_d_hat']:.3f}")
+    lines.append(f"{len(intervals_)} flagged interval(s)" + (", times from the log's start:" if intervals_ else ""))
+    stamped = bool(intervals_) and abs(intervals_[0]["start"] - intervals_[0]["start_rel"]) > 1e-9
+    for r in intervals_[:20]:                   # from the log's start; the stamps too when they differ (a bag's)
+        stamps = f"   (stamps {r['start']:.3f} .. {r['end']:.3f})" if stamped else ""
+        lines.append(f"  {r['joint']:24s} {r['start_rel']:10.3f} .. {r['end_rel']:10.3f} s   peak |tau_d_hat| "
+                     f"{r['peak_tau_d_hat']:.3f}{stamps}")
     if len(intervals_) > 20:
         lines.append(f"  ... ({len(intervals_) - 20} more in summary.json)")
     return "\n".join(lines)

@@ -19,13 +19,14 @@ import numpy as np
 
 from ..identify.export import write_model
 from ..identify.fit import stack_samples
+from ._figure import LABEL, LEGEND, save, subplots
 from .folder import atomic_folder
 
 __all__ = ["excitation_text", "identification_report", "prediction_rms", "report_table", "write_identification"]
 
 
-def prediction_rms(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(nominal RMS, identified RMS) per joint on ``samples``, and the measured and identified torques."""
+def _predictions(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The measured torque, the nominal model's and the identified model's on ``samples``, each (T, n)."""
     Y, tau = stack_samples(robot, samples)
     n = robot.n
     if ident.payload is None:
@@ -35,12 +36,17 @@ def prediction_rms(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, np.nd
 
         nominal = Y @ standard_parameters(robot)
         pred = Y @ standard_parameters(ident.robot) if ident.robot is not None else nominal
-    meas = tau.reshape(-1, n)
+    return tau.reshape(-1, n), nominal.reshape(-1, n), pred.reshape(-1, n)
+
+
+def prediction_rms(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(nominal RMS, identified RMS) per joint on ``samples``, and the measured and identified torques."""
+    meas, nominal, pred = _predictions(robot, ident, samples)
 
     def rms(x):
-        return np.sqrt(((meas - x.reshape(-1, n)) ** 2).mean(axis=0))
+        return np.sqrt(((meas - x) ** 2).mean(axis=0))
 
-    return rms(nominal), rms(pred), meas, pred.reshape(-1, n)
+    return rms(nominal), rms(pred), meas, pred
 
 
 def identification_report(robot, ident, samples, validation=None) -> dict:
@@ -99,26 +105,17 @@ def report_table(report: dict, ident=None, out=None) -> str:
 
 
 def _figure(robot, ident, samples, path: Path, title: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    _, _, meas, pred = prediction_rms(robot, ident, samples)
+    meas, nominal, pred = _predictions(robot, ident, samples)
     t = np.concatenate([s.t for s in samples])
-    n = robot.n
-    fig, axes = plt.subplots(n, 1, figsize=(11, max(2.6, 1.7 * n)), sharex=True, squeeze=False)
+    fig, axes = subplots(robot.n, 1, height=1.8)
     for i, j in enumerate(robot.joint_names):
         a = axes[i, 0]
         a.plot(t, meas[:, i], color="k", lw=0.9, label="measured")
+        a.plot(t, nominal[:, i], color="0.55", lw=0.8, ls=":", label="nominal model (the URDF)")
         a.plot(t, pred[:, i], color="tab:red", lw=0.8, ls="--", label="identified model")
-        a.set_ylabel(f"{j}\n[{robot.units[i]['tau']}]", fontsize=8)
-    axes[0, 0].legend(fontsize=7, loc="upper right", ncol=2)
-    fig.suptitle(title, fontsize=11)
-    fig.supxlabel("t [s]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+        a.set_ylabel(f"{j}\n[{robot.units[i]['tau']}]", fontsize=LABEL)
+    axes[0, 0].legend(fontsize=LEGEND, loc="upper right", ncol=3)
+    save(fig, path, title)
 
 
 def write_identification(robot, ident, samples, out_dir, *, validation=None, name: str | None = None) -> dict:
@@ -139,8 +136,12 @@ def excitation_text(robot, traj, cond: float, base: float, out, rate: float) -> 
     """What ``nsmo excite`` prints: the condition number against a single sinusoid's, the largest excursion and
     speed, the file, and how a scenario reads it."""
     q, v, _ = traj.sample(np.linspace(0, traj.period, 2001))
-    return (f"condition number of the base regressor: {cond:.4g} (a single-frequency sinusoid within the same "
-            f"bounds: {base:.4g}; {base / cond:.3g} times lower)\n"
+    if base > 1e8:        # numerically singular: a single frequency cannot separate every base parameter
+        against = ("a single-frequency sinusoid within the same bounds cannot identify every base parameter: "
+                   f"its condition number, {base:.3g}, is that of a singular matrix")
+    else:
+        against = f"{base / cond:.1f} times lower than a single-frequency sinusoid's within the same bounds, {base:.4g}"
+    return (f"condition number of the base regressor: {cond:.4g} ({against})\n"
             f"largest excursion {np.round(np.abs(q - q[0]).max(axis=0), 3).tolist()}, "
             f"largest speed {np.round(np.abs(v).max(axis=0), 3).tolist()}\n"
             f"wrote {out}: t, q.<joint>, v.<joint>, a.<joint> at {rate:g} Hz; in a scenario:\n"

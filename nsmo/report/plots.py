@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ._figure import LABEL, LEGEND, NOTE, save, subplots
+
 __all__ = ["FIGURES", "fig3_state", "fig4_disturbance", "fig5_flags", "fig6_control", "fig7_trajectory", "plot_all"]
 
 FIGURES = ("fig3_state.png", "fig4_disturbance.png", "fig5_flags.png", "fig6_control.png", "fig7_trajectory.png")
@@ -25,7 +27,7 @@ def _event_key(ax, windows) -> None:
     kinds = sorted({k for _, _, k in windows})
     if kinds:                      # a second legend beside the curves' one (ax.legend would replace it)
         patches = [Patch(color=_EVENT_COLORS.get(k, "#dddddd"), alpha=0.45) for k in kinds]
-        ax.add_artist(Legend(ax, patches, [f"{k} event" for k in kinds], fontsize=8, loc="upper left", framealpha=0.8))
+        ax.add_artist(Legend(ax, patches, [f"{k} event" for k in kinds], fontsize=LEGEND, loc="upper left", framealpha=0.8))
 
 
 def _limits(ax, lo: float, hi: float, data: np.ndarray, unit: str) -> None:
@@ -39,51 +41,34 @@ def _limits(ax, lo: float, hi: float, data: np.ndarray, unit: str) -> None:
     near = [x for x in finite if dmin - 1.0 * span <= x <= dmax + 1.0 * span]
     for x in near:
         ax.axhline(x, color="0.35", lw=0.9, ls="--")
+        name = "upper" if x == hi else "lower"              # each dashed line says what it is, inside the axes
+        ax.annotate(f"{name} joint limit {x:.3g} {unit}", (0.5, x), xycoords=("axes fraction", "data"),
+                    xytext=(0, -2 if x == hi else 2), textcoords="offset points", ha="center",
+                    va="top" if x == hi else "bottom", fontsize=NOTE, color="0.35")
     if len(near) < len(finite):
-        ax.text(0.995, 0.04, f"limits [{lo:.3g}, {hi:.3g}] {unit}", transform=ax.transAxes, ha="right", fontsize=7,
-                color="0.35")
+        ax.text(0.995, 0.04, f"limits [{lo:.3g}, {hi:.3g}] {unit}", transform=ax.transAxes, ha="right",
+                fontsize=NOTE, color="0.35")
 
 
 def _windows(metrics_run):
     return [(e["start"], e["end"] + 0.02, e["kind"]) for e in metrics_run["events"] if e["start"] is not None]
 
 
-def _fig(n, ncols=1, height=1.9):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(n, ncols, figsize=(11, max(2.6, height * n)), sharex=True, squeeze=False)
-    return fig, axes
-
-
-def _save(fig, path: Path, title: str) -> Path:
-    import matplotlib.pyplot as plt
-
-    fig.suptitle(title, fontsize=11)
-    fig.supxlabel("t [s]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
-
-
 def fig3_state(P, win, joint_names, units, limits=None):
     """Fig. 3: the state x = (q, q̇) and its estimate x̂, per joint (protected run ``P``, its signals)."""
     n = P["q"].shape[1]
-    fig, ax = _fig(n, 2)
+    fig, ax = subplots(n, 2)
     for i in range(n):
         for c, (key, unit) in enumerate((("q", units[i]["q"]), ("v", units[i]["v"]))):
             a = ax[i, c]
             _shade(a, win)
             a.plot(P["t"], P[key][:, i], color="k", lw=1.0, label=f"{key} (true)")
             a.plot(P["t"], P[key + "_hat"][:, i], color="tab:red", lw=0.8, ls="--", label=f"{key} estimate")
-            a.set_ylabel(f"{joint_names[i]}\n{key} [{unit}]", fontsize=8)
+            a.set_ylabel(f"{joint_names[i]}\n{key} [{unit}]", fontsize=LABEL)
             if key == "q" and limits is not None:
                 _limits(a, limits[0][i], limits[1][i], P["q"][:, i], unit)
-    ax[0, 0].legend(fontsize=8, loc="upper right")
-    ax[0, 1].legend(fontsize=8, loc="upper right")
+    ax[0, 0].legend(fontsize=LEGEND, loc="upper right")
+    ax[0, 1].legend(fontsize=LEGEND, loc="upper right")
     _event_key(ax[0, 0], win)
     return fig
 
@@ -91,15 +76,15 @@ def fig3_state(P, win, joint_names, units, limits=None):
 def fig4_disturbance(P, U, win, joint_names, units):
     """Fig. 4: the disturbance τ_d (both runs) and its reconstruction τ̂_d (protected run)."""
     n = P["q"].shape[1]
-    fig, ax = _fig(n)
+    fig, ax = subplots(n)
     for i in range(n):
         a = ax[i, 0]
         _shade(a, win)
         a.plot(U["t"], U["tau_d"][:, i], color="0.6", lw=0.8, label="τ_d, unprotected run")
         a.plot(P["t"], P["tau_d"][:, i], color="k", lw=1.0, label="τ_d (true), protected run")
         a.plot(P["t"], P["tau_d_hat"][:, i], color="tab:red", lw=0.8, label="τ̂_d (estimate)")
-        a.set_ylabel(f"{joint_names[i]}\n[{units[i]['tau']}]", fontsize=8)
-    ax[0, 0].legend(fontsize=8, loc="upper right", ncol=3)
+        a.set_ylabel(f"{joint_names[i]}\n[{units[i]['tau']}]", fontsize=LABEL)
+    ax[0, 0].legend(fontsize=LEGEND, loc="upper right", ncol=3)
     _event_key(ax[0, 0], win)
     return fig
 
@@ -107,21 +92,21 @@ def fig4_disturbance(P, U, win, joint_names, units):
 def fig5_flags(P, U, win, joint_names, units, tau_s):
     """Fig. 5: τ̂_d against ±τ_s, and the strong-disturbance flags of both runs."""
     n, t = P["q"].shape[1], P["t"]
-    fig, ax = _fig(2 * n, height=1.3)
+    fig, ax = subplots(2 * n, height=1.4)
     for i in range(n):
         a = ax[2 * i, 0]
         _shade(a, win)
         a.plot(t, P["tau_d_hat"][:, i], color="tab:red", lw=0.8, label="τ̂_d")
         for s in (-1, 1):
             a.axhline(s * tau_s[i], color="tab:purple", lw=0.8, ls=":")
-        a.set_ylabel(f"{joint_names[i]}\nτ̂_d [{units[i]['tau']}]", fontsize=8)
+        a.set_ylabel(f"{joint_names[i]}\nτ̂_d [{units[i]['tau']}]", fontsize=LABEL)
         b = ax[2 * i + 1, 0]
         _shade(b, win)
         b.step(t, P["flags"][:, i].astype(float), where="post", color="tab:red", lw=1.0, label="flag, protected")
         b.step(t, U["flags"][:, i].astype(float) * 0.9, where="post", color="0.5", lw=0.8, label="flag, unprotected (×0.9)")
         b.set_ylim(-0.1, 1.15)
-        b.set_ylabel("flag", fontsize=8)
-    ax[1, 0].legend(fontsize=8, loc="upper right", ncol=2)
+        b.set_ylabel("flag", fontsize=LABEL)
+    ax[1, 0].legend(fontsize=LEGEND, loc="upper right", ncol=2)
     _event_key(ax[0, 0], win)
     return fig
 
@@ -129,7 +114,7 @@ def fig5_flags(P, U, win, joint_names, units, tau_s):
 def fig6_control(P, U, win, joint_names, units):
     """Fig. 6: the control input u of both runs and the bounds ±u_δ of eq. (36)."""
     n, t = P["q"].shape[1], P["t"]
-    fig, ax = _fig(n)
+    fig, ax = subplots(n)
     for i in range(n):
         a = ax[i, 0]
         _shade(a, win)
@@ -143,8 +128,8 @@ def fig6_control(P, U, win, joint_names, units):
         lim = max(np.percentile(np.abs(U["u"][:, i]), 99.5), np.percentile(np.abs(P["u"][:, i]), 99.5),
                   np.percentile(fb, 90) if fb.size else 0.0) * 1.3 + 1e-3
         a.set_ylim(-lim, lim)
-        a.set_ylabel(f"{joint_names[i]}\n[{units[i]['tau']}]", fontsize=8)
-    ax[0, 0].legend(fontsize=8, loc="upper right", ncol=3)
+        a.set_ylabel(f"{joint_names[i]}\n[{units[i]['tau']}]", fontsize=LABEL)
+    ax[0, 0].legend(fontsize=LEGEND, loc="upper right", ncol=3)
     _event_key(ax[0, 0], win)
     return fig
 
@@ -152,7 +137,7 @@ def fig6_control(P, U, win, joint_names, units):
 def fig7_trajectory(P, U, win, joint_names, units, limits=None):
     """Fig. 7: the desired trajectory q_d, the modified one q̃_d (eq. 38) and the motion of both runs."""
     n, t = P["q"].shape[1], P["t"]
-    fig, ax = _fig(n)
+    fig, ax = subplots(n)
     for i in range(n):
         a = ax[i, 0]
         _shade(a, win)
@@ -160,11 +145,11 @@ def fig7_trajectory(P, U, win, joint_names, units, limits=None):
         a.plot(t, P["q_cmd"][:, i], color="tab:orange", lw=1.0, ls="--", label="q̃_d (modified, eq. 38)")
         a.plot(t, P["q"][:, i], color="k", lw=0.8, label="q, protected")
         a.plot(t, U["q"][:, i], color="0.6", lw=0.8, ls=":", label="q, unprotected")
-        a.set_ylabel(f"{joint_names[i]}\n[{units[i]['q']}]", fontsize=8)
+        a.set_ylabel(f"{joint_names[i]}\n[{units[i]['q']}]", fontsize=LABEL)
         if limits is not None:
             _limits(a, limits[0][i], limits[1][i], np.concatenate([P["q"][:, i], P["q_ref"][:, i]]), units[i]["q"])
     # The key above the first axes, where it covers no curve.
-    ax[0, 0].legend(fontsize=8, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=4, frameon=False)
+    ax[0, 0].legend(fontsize=LEGEND, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=4, frameon=False)
     _event_key(ax[0, 0], win)
     return fig
 
@@ -181,15 +166,15 @@ def plot_all(protected, unprotected, metrics: dict, out_dir: Path, joint_names, 
     tau_s = np.asarray(metrics["tau_s"])
     out_dir = Path(out_dir)
     return [
-        _save(fig3_state(P, win, joint_names, units, limits), out_dir / FIGURES[0],
+        save(fig3_state(P, win, joint_names, units, limits), out_dir / FIGURES[0],
               "Fig. 3 — state x and its estimate x̂ (protected run)"),
-        _save(fig4_disturbance(P, U, win, joint_names, units), out_dir / FIGURES[1],
+        save(fig4_disturbance(P, U, win, joint_names, units), out_dir / FIGURES[1],
               "Fig. 4 — disturbance τ_d and its reconstruction τ̂_d"),
-        _save(fig5_flags(P, U, win, joint_names, units, tau_s), out_dir / FIGURES[2],
+        save(fig5_flags(P, U, win, joint_names, units, tau_s), out_dir / FIGURES[2],
               f"Fig. 5 — τ̂_d against τ_s = {tau_s.round(3).tolist()} (N m; N for prismatic joints), "
               "and the strong-disturbance flags"),
-        _save(fig6_control(P, U, win, joint_names, units), out_dir / FIGURES[3],
+        save(fig6_control(P, U, win, joint_names, units), out_dir / FIGURES[3],
               "Fig. 6 — control input u and its bounds"),
-        _save(fig7_trajectory(P, U, win, joint_names, units, limits), out_dir / FIGURES[4],
+        save(fig7_trajectory(P, U, win, joint_names, units, limits), out_dir / FIGURES[4],
               "Fig. 7 — desired trajectory and the modified desired trajectory"),
     ]

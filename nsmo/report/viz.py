@@ -36,7 +36,6 @@ from .._files import atomic_write_text
 __all__ = ["SceneRecorder", "live_replay", "replay_html", "show_configuration", "write_replay_html"]
 
 GHOST_RGBA = [0.35, 0.65, 1.0, 0.25]
-ARROW_RGB = (0.9, 0.1, 0.1)
 BALL_RGB = 0xE0199E          # magenta: no link of the bundled or example robots has it (link 2 of the paper arm is orange)
 ARROW_M_PER_NM = 0.05
 ARROW_POS_RGB, ARROW_NEG_RGB = (0.88, 0.09, 0.09), (0.45, 0.1, 0.9)   # τ̂_d > 0 red, < 0 violet
@@ -242,7 +241,7 @@ class _Scene:
                 node.set_transform(_cylinder_pose(base, base + axes[i] * length))
                 _set_scale(node, [1.0, length, 1.0])
                 _set_visible(node, tau != 0)
-                _set_color(node["shaft"], ARROW_POS_RGB if tau > 0 else ARROW_NEG_RGB)   # the sign as the colour
+                _set_color(node["shaft"]["<object>"], ARROW_POS_RGB if tau > 0 else ARROW_NEG_RGB)   # the sign as the colour
 
 
 def _translation(p):

@@ -57,3 +57,22 @@ def test_a_joint_flagged_most_of_the_log_gets_a_note_that_says_what_to_do(paper_
     assert low.flags.mean() > 0.5
     fine = estimate_log(paper_arm, log, gains=sc.observer, protection=sc.protection.replace(strategy=0))
     assert not [n for n in fine.notes if "flagged" in n]
+
+
+def test_a_bags_flagged_intervals_print_from_the_logs_start(paper_arm):
+    """Issue 27 item 6: a bag's stamps are epoch seconds; the intervals print from the log's first sample, the stamps
+    beside them; a log that starts at 0 prints them once."""
+    from nsmo.report.estimate import estimate_text
+    from nsmo.report.experiment import run_log
+    from nsmo.sim import load_scenario, run_scenario
+
+    sc = load_scenario("paper-2dof").replace(duration=2.5)           # the rope pulls at 1.5 s
+    log = run_log(run_scenario(sc, protected=False), paper_arm.joint_names)
+    epoch = JointLog(log.t + 1_000_000.0, log.q, log.joint_names, tau=log.tau)     # stamps 11.6 days on
+    for data, stamps in ((log, False), (epoch, True)):
+        est = estimate_log(paper_arm, data, gains=sc.observer, protection=sc.protection.replace(strategy=0))
+        rows = est.flagged_intervals()
+        assert rows and 1.5 <= rows[0]["start_rel"] <= 1.6
+        text = estimate_text(paper_arm, est.summary(), "arm.bag")
+        assert f"{rows[0]['start_rel']:10.3f} .. " in text
+        assert ("(stamps 1000001." in text) is stamps

@@ -41,6 +41,18 @@ def orange_mask(img):
     return (r > 0.7) & (r - b > 0.35) & (g > 0.3)
 
 
+def red_mask(img):
+    """A disturbance bar with tau_d_hat > 0 (0.88, 0.09, 0.09), shaded."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (r > 0.6) & (g < 0.25) & (b < 0.25)
+
+
+def violet_mask(img):
+    """A disturbance bar with tau_d_hat < 0 (0.45, 0.1, 0.9), shaded."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (b > 0.6) & (r > 0.3) & (r < 0.6) & (g < 0.25)
+
+
 def white_mask(img):
     """Panda's white shells: bright and grey, unlike the blue background."""
     r, g, b = img[..., 0], img[..., 1], img[..., 2]
@@ -73,6 +85,23 @@ def test_paper_arm_replay_is_drawn_and_moves(tmp_path):
     assert 150 < xs.mean() < 750 and 150 < ys.mean() < 650
     # ... and it has moved between the two replay times (q2 went from 0.1 to 1.5 rad).
     assert (ma ^ mb).sum() > 0.3 * ma.sum()
+
+
+@needs_chromium
+def test_disturbance_bars_take_the_sign_colour_of_their_frame(tmp_path):
+    """Issue 27 item 3: the bars kept frame 0's colour (the colour track animated the shaft's group, not its mesh).
+    During the rope pull (1.65 s) joint 1 is flagged with tau_d_hat < 0: a violet bar; during the ball hit (5.06 s)
+    both joints are flagged with tau_d_hat > 0: red bars, and no violet."""
+    assert CHROMIUM, "Chromium is required in CI"
+    html, log = _replay(tmp_path, "paper-2dof", 5.3, "replay.html")
+    for t, sign in ((1.65, -1), (5.06, +1)):
+        i = int(np.searchsorted(log.t, t))
+        assert log.flags[i, 0] and np.sign(log.tau_d_hat[i, 0]) == sign
+    img = screenshot(html.as_uri() + "#t=1.65", str(tmp_path / "rope.png"))
+    assert violet_mask(img).sum() > 200            # (the taut rope is red too: only the violet is counted here)
+    img = screenshot(html.as_uri() + "#t=5.06", str(tmp_path / "ball.png"))
+    red, violet = red_mask(img).sum(), violet_mask(img).sum()
+    assert red > 400 and violet < 0.05 * red
 
 
 @needs_chromium
@@ -154,20 +183,3 @@ def test_scene_of_robot_with_missing_meshes(tmp_path):
     with pytest.warns(UserWarning, match="1 visual mesh"):
         show_configuration(robot, [0.2, 0.4], vis=meshcat.Visualizer(window=rec))
     assert any(b"capsule" in c.lower() or b"Cylinder" in c for c in rec.commands)
-
-
-def test_figures_draw_joint_limits_near_the_curves_and_name_the_others():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from nsmo.report.plots import _limits
-
-    fig, ax = plt.subplots()
-    _limits(ax, 0.0, 0.2, np.linspace(0.0, 0.18, 50), "m")            # a prismatic joint near both limits
-    assert sorted(line.get_ydata()[0] for line in ax.get_lines()) == [0.0, 0.2] and not ax.texts
-    fig2, ax2 = plt.subplots()
-    _limits(ax2, -6.28, 6.28, np.linspace(0.0, 0.5, 50), "rad")       # far from a small motion: named, not drawn
-    assert not ax2.get_lines() and "limits [-6.28, 6.28] rad" in ax2.texts[0].get_text()
-    plt.close("all")

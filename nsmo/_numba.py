@@ -30,7 +30,7 @@ os.environ.setdefault(
 
 from numba import njit  # noqa: E402
 
-__all__ = ["all_finite", "njit", "once", "sigma", "warm_up"]
+__all__ = ["all_finite", "kernels_cached", "mark_kernels_cached", "njit", "once", "sigma", "warm_up"]
 
 
 @njit(cache=True)
@@ -78,3 +78,27 @@ def warm_up() -> None:
     for v in (z, ro):
         all_finite(v, v)
     sigma(1, 0.0)
+
+
+def _marker() -> Path:
+    """A file that says this installation's kernels are in the cache (one per nsmo version and install folder)."""
+    import hashlib
+
+    from . import __version__
+
+    here = str(Path(__file__).resolve().parent)
+    return Path(os.environ["NUMBA_CACHE_DIR"]) / f".compiled-{__version__}-{hashlib.sha1(here.encode()).hexdigest()[:12]}"
+
+
+def kernels_cached() -> bool:
+    """Whether a run of this installation has compiled its kernels into the cache (so a run starts at once)."""
+    return _marker().is_file()
+
+
+def mark_kernels_cached() -> None:
+    """Record that the kernels are compiled (after a run that used them); quietly nothing if the cache is read-only."""
+    try:
+        _marker().parent.mkdir(parents=True, exist_ok=True)
+        _marker().touch()
+    except OSError:
+        pass

@@ -16,11 +16,14 @@ LMI_MAX_JOINTS = 12
 
 
 def _observer(p: argparse.ArgumentParser, gains: bool = True, counts=2**16) -> None:
-    """--bandwidth, --counts (and --gains): the observer's design, checked by one helper (:func:`observer_options`)."""
+    """--bandwidth, --counts (and --gains): the observer's design, checked by one helper (:func:`observer_options`).
+    ``counts``: the default where the robot's sidecar has no ``encoder_counts`` (``None``: the arm's own)."""
     p.add_argument("--bandwidth", type=float, help="observer bandwidth, rad/s (default: the largest the rate and the "
                                                    "encoder carry)")
-    p.add_argument("--counts", type=float, default=counts,
-                   help=f"encoder counts per revolution (default {counts or 'the arm' + chr(39) + 's resolution'})")
+    fallback = "the arm's resolution" if counts is None else f"{counts}"
+    p.add_argument("--counts", type=float,
+                   help=f"encoder counts per revolution (default: the robot sidecar's encoder_counts, else {fallback})")
+    p.set_defaults(counts_fallback=counts)
     if gains:
         p.add_argument("--gains", help="observer gains as JSON (e.g. the gains.json of an `nsmo run` folder)")
 
@@ -39,6 +42,8 @@ def _log(p: argparse.ArgumentParser) -> None:
     p.add_argument("--columns", help="column map of a CSV not in nsmo's format, e.g. 't,q:1-6,current:13-18' (0-based), "
                                      "or a TOML file with a [columns] table")
     p.add_argument("--time-unit", choices=["s", "ms", "us", "ns"], help="unit of the CSV's time column (default s)")
+    p.add_argument("--delimiter", choices=[",", ";", "tab"],
+                   help="the CSV's cell separator (default: the first of , ; tab its first line holds)")
     p.add_argument("--run", choices=["protected", "unprotected"], default="protected",
                    help="which run of an `nsmo run` log.npz")
 
@@ -186,7 +191,8 @@ def _tools(sub) -> None:
     p.add_argument("--no-quality", action="store_true", help="speed only")
     p = sub.add_parser("new-scenario", help="write a starter scenario sized to a robot (thresholds, events, limits)")
     _robot(p)
-    p.add_argument("--out", required=True, help="TOML file to write")
+    p.add_argument("--out", help="TOML file to write (default ROBOT-scenario.toml here; never ROBOT.toml, the name of a "
+                                 "URDF's sidecar)")
     p.add_argument("--duration", type=float, default=7.0, help="duration, s (default 7: rope at 2 s, ball at 5 s)")
     p.add_argument("--force", action="store_true", help="replace an existing file")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -221,16 +227,18 @@ def per_joint_option(text: str | None, option: str):
     return vals[0] if len(vals) == 1 else vals
 
 
-def observer_options(args) -> dict:
+def observer_options(args, robot) -> dict:
     """``--bandwidth``, ``--counts`` (and ``--gains`` where the command has it), checked once for every command:
-    the keyword arguments of the observer's design (:func:`nsmo.detect.estimate_log`)."""
+    the keyword arguments of the observer's design (:func:`nsmo.detect.estimate_log`). The encoder counts are
+    ``--counts``, else the robot sidecar's ``encoder_counts``, else the command's default."""
     import numpy as np
 
     if args.counts is not None and not args.counts >= 4:
         raise NsmoError(f"--counts {args.counts:g}: expected at least 4 encoder counts per revolution")
     if args.bandwidth is not None and not args.bandwidth > 0:
         raise NsmoError(f"--bandwidth {args.bandwidth:g}: expected a positive bandwidth in rad/s")
-    opts = {"bandwidth": args.bandwidth, "encoder_resolution": None if args.counts is None else 2 * np.pi / args.counts}
+    counts = next((c for c in (args.counts, robot.encoder_counts, args.counts_fallback) if c is not None), None)
+    opts = {"bandwidth": args.bandwidth, "encoder_resolution": None if counts is None else 2 * np.pi / counts}
     if getattr(args, "gains", None) is not None:
         from .design import ObserverGains
 
@@ -243,7 +251,8 @@ def log_options(args) -> dict:
     return dict(rate=args.rate, gaps=args.gaps, max_gap=args.max_gap,
                 drive_gain=per_joint_option(args.drive_gain, "--drive-gain"),
                 torque_sign=per_joint_option(args.torque_sign, "--torque-sign"),
-                columns=args.columns, topic=args.topic, run=args.run, time_unit=args.time_unit, effort=args.effort)
+                columns=args.columns, topic=args.topic, run=args.run, time_unit=args.time_unit, effort=args.effort,
+                delimiter="\t" if args.delimiter == "tab" else args.delimiter)
 
 
 def flag_thresholds(args, n: int):

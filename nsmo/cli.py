@@ -33,10 +33,10 @@ def _cmd_design(args) -> int:
     from .model import load_robot
     from .report.design import design_text
 
-    opts = observer_options(args)
     if args.lipschitz_samples < 1:
         raise NsmoError(f"--lipschitz-samples {args.lipschitz_samples}: expected at least 1 sample")
     robot = load_robot(args.robot)
+    opts = observer_options(args, robot)
     lmi = not args.no_lmi and robot.n <= LMI_MAX_JOINTS
     if not args.no_lmi and not lmi:
         print(f"note: the Appendix I LMI is skipped above {LMI_MAX_JOINTS} joints (it grows as (3n)^2 variables; "
@@ -55,6 +55,7 @@ def _cmd_design(args) -> int:
 def _cmd_run(args) -> int:
     from pathlib import Path
 
+    from ._numba import kernels_cached, mark_kernels_cached
     from .report.folder import check_out_dir, check_out_file
     from .report.experiment import ball_radii, summary_table, write_experiment
     from .report.viz import live_replay, run_replay, write_replay_html
@@ -88,9 +89,11 @@ def _cmd_run(args) -> int:
         vis = meshcat.Visualizer()
         print(f"meshcat viewer: {vis.url()} (the run is streamed there once simulated)", flush=True)
     if not args.quiet:
+        first = "" if kernels_cached() else " (this first run also compiles nsmo's kernels, 10-20 s)"
         print(f"running '{sc.name}' on {sc.robot.name} ({sc.robot.n} joints), {sc.duration:g} s, protected and "
-              "unprotected (the first run on a machine also compiles nsmo's kernels, 10-20 s) ...", flush=True)
+              f"unprotected{first} ...", flush=True)
     runs = run_experiment(sc, quiet=args.quiet)
+    mark_kernels_cached()
     metrics = write_experiment(sc, runs, out, csv=args.csv, replay=html.name if inside else None, quiet=args.quiet,
                                figures=not args.no_figures)
     if html is not None and not inside:
@@ -126,15 +129,15 @@ def _cmd_new_scenario(args) -> int:
     from ._files import atomic_write_text
     from ._progress import Progress
     from .report.folder import check_out_file
-    from .sim.sizing import size_scenario, starter_scenario_toml
+    from .sim.sizing import scenario_file_name, size_scenario, starter_scenario_toml
 
-    out = check_out_file(args.out, force=args.force)
+    out = check_out_file(args.out or scenario_file_name(args.robot), force=args.force)
     sidecar = Path(args.robot).with_suffix(".toml")
     if args.robot.endswith(".urdf") and out.resolve() == sidecar.resolve():
         raise NsmoError(f"--out {out}: that is where {args.robot}'s sidecar is read from, so the scenario would be read as "
-                        f"the robot's settings; name it otherwise, e.g. {sidecar.with_name(sidecar.stem + '-scenario.toml')}")
+                        f"the robot's settings; name it otherwise, e.g. {sidecar.with_name(scenario_file_name(args.robot))}")
     doc, rep = size_scenario(args.robot, duration=args.duration, progress=Progress("sizing", quiet=args.quiet))
-    atomic_write_text(out, starter_scenario_toml(doc, rep))
+    atomic_write_text(out, starter_scenario_toml(doc, rep, out.parent))
     print(f"wrote {out}: tau_s = {rep['tau_s']} N m; rope and ball at "
           + ", ".join(f"{v:.2f}" for v in rep["peak_ratio"].values()) + f" times tau_s. Run: nsmo run --scenario {out}")
     return 0
@@ -149,7 +152,7 @@ def _cmd_estimate(args) -> int:
 
     robot = load_robot(args.robot)
     out = check_out_dir(args.out)
-    opts, pp = observer_options(args), flag_thresholds(args, robot.n)
+    opts, pp = observer_options(args, robot), flag_thresholds(args, robot.n)
     est = estimate_log(robot, prepare_log(args.log, robot, **log_options(args)), protection=pp, **opts)
     if args.thresholds:
         check_thresholds(args.thresholds, robot, dt=est.dt, gains=est.gains, encoder_resolution=opts["encoder_resolution"])
@@ -163,7 +166,7 @@ def _cmd_excite(args) -> int:
     import numpy as np
 
     from ._checks import per_joint
-    from .identify.excite import excite, sinusoid_condition, write_trajectory
+    from .identify.excite import excite, sinusoid_condition, start_pose, write_trajectory
     from .model import load_robot
     from .report.folder import check_out_file
     from .report.identification import excitation_text
@@ -173,13 +176,14 @@ def _cmd_excite(args) -> int:
     q0 = None if args.pose is None else per_joint(per_joint_option(args.pose, "--pose"), robot.n)
     if args.pose is not None and (q0 is None or not np.isfinite(q0).all()):
         raise NsmoError(f"--pose {args.pose}: expected one or {robot.n} finite positions (rad or m), comma-separated")
+    q0, moved = start_pose(robot, args.margin) if q0 is None else (q0, None)
     print(f"optimizing a {args.duration:g} s excitation of {robot.name} ({args.harmonics} harmonics, "
           f"at most {args.iterations} iterations) ...", flush=True)
     traj, cond = excite(robot, args.duration, harmonics=args.harmonics, q0=q0, max_excursion=args.max_excursion,
                         margin=args.margin, iterations=args.iterations, seed=args.seed)
     base = sinusoid_condition(robot, args.duration, q0=q0, max_excursion=args.max_excursion, margin=args.margin)
     write_trajectory(traj, robot.joint_names, out, rate=args.rate)
-    print(excitation_text(robot, traj, cond, base, out, args.rate))
+    print(excitation_text(robot, traj, cond, base, out, args.rate, moved=moved))
     return 0
 
 
@@ -217,7 +221,7 @@ def _cmd_calibrate(args) -> int:
 
     robot = load_robot(args.robot)
     out = check_out_file(args.out, suffix=".toml")
-    opts, obs = log_options(args), observer_options(args)
+    opts, obs = log_options(args), observer_options(args, robot)
 
     def estimates(paths):
         return [estimate_log(robot, prepare_log(p, robot, **opts), **obs) for p in paths]
@@ -252,7 +256,7 @@ def _cmd_drive(args) -> int:
 
     robot = load_robot(args.robot)
     out = check_out_dir(args.out)
-    opts, pp = observer_options(args), drive_protection(args, robot.n)
+    opts, pp = observer_options(args, robot), drive_protection(args, robot.n)
     if args.thresholds:
         from .detect import check_thresholds
 

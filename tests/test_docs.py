@@ -64,3 +64,26 @@ def test_readme_python_runs_verbatim():
         namespace: dict = {}
         exec(compile(code, "README.md", "exec"), namespace)
         assert namespace["cycle"].n == namespace["robot"].n == 7
+
+
+def test_readme_new_scenario_row_runs_verbatim(tmp_path):
+    """Issue 27 item 1: the README's `new-scenario` row, as written, on a URDF of the user's (here the paper arm's,
+    copied as ARM.urdf without a sidecar): the scenario lands beside it as ARM-scenario.toml, names the URDF
+    relative to itself, and runs."""
+    import os
+    import re
+    import shutil
+    import subprocess
+
+    row = next(line for line in (ROOT / "README.md").read_text().splitlines() if "`nsmo new-scenario" in line)
+    command = re.search(r"`(nsmo new-scenario [^`]+)`", row).group(1)
+    assert "ARM.urdf" in command and "--scenario ARM-scenario.toml" in command
+    shutil.copy(ROOT / "urdf" / "paper_2dof.urdf", tmp_path / "ARM.urdf")
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}   # the venv's nsmo
+    proc = subprocess.run(["bash", "-c", command], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    text = (tmp_path / "ARM-scenario.toml").read_text()
+    assert 'robot = "ARM.urdf"' in text and "An nsmo scenario (not a robot sidecar)" in text
+    assert not (tmp_path / "ARM.toml").exists()
+    metrics = json.loads(next(tmp_path.glob("nsmo-run-*/metrics.json")).read_text())
+    assert all(e["detected"] for e in metrics["runs"]["protected"]["events"])

@@ -34,6 +34,7 @@ from ..estimation import Estimate, SlidingModeObserver
 from . import _kernels
 from .controller import SlidingModeController
 from ..detect import ProtectionParams
+from ..detect.provenance import check_record
 from .reaction import Protection, ProtectionOutput
 
 __all__ = ["ControlCycle"]
@@ -104,6 +105,9 @@ class ControlCycle:
         if params.n != n:
             raise InputError("protection", f"ProtectionParams for {params.n} joints on the {n}-joint robot '{robot.name}'")
         _check_period(observer_gains, controller_gains, dt)
+        if params.calibrated is not None:       # thresholds hold for the observer they were calibrated with
+            check_record(params.calibrated, params.calibrated.get("source", "thresholds"), robot, dt=dt,
+                         gains=observer_gains)
         self.protection = Protection(params, dt, tau_max=robot.tau_max)
         self.u = np.zeros(n)
         self.u_ctrl = np.zeros(n)

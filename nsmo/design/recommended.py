@@ -31,7 +31,7 @@ LAYER_GAIN_RATIO = 0.5
 def design_observer(robot, dt: float, *, bandwidth: float | None = None, phi_ratio: float = 0.002,
                     f_M: float = 20.0, f_m: float = 100.0, zeta: float = 0.1, switching: str = "sat",
                     boundary_layer: float | None = None, substeps: int = 1,
-                    encoder_resolution: float = 2 * np.pi / 2**16, noise_std: float = 0.0) -> ObserverGains:
+                    encoder_resolution: float | None = None, noise_std: float = 0.0) -> ObserverGains:
     r"""A recommended sliding mode observer for any robot, needing no control theory from the caller.
 
     The design (docs/reproduction.md has the measurements behind each choice):
@@ -74,7 +74,8 @@ def design_observer(robot, dt: float, *, bandwidth: float | None = None, phi_rat
         phi_ratio: φ/ω.
         f_M, f_m, zeta: Bounds of eq. (7) on |f_d| (rad/s²) and |ḟ_d| (rad/s³), and ζ of eq. (14).
         switching, boundary_layer, substeps: See :class:`ObserverGains`.
-        encoder_resolution: Δ, rad per count (default 2¹⁶ counts per revolution).
+        encoder_resolution: Δ, rad per count (default: 2π / ``robot.encoder_counts``, the sidecar's
+            ``encoder_counts``, else 2¹⁶ counts per revolution).
         noise_std: Standard deviation of any other position noise, rad. The design uses the
             effective step max(Δ, √12 σ): the step whose quantization noise has that σ.
 
@@ -84,6 +85,8 @@ def design_observer(robot, dt: float, *, bandwidth: float | None = None, phi_rat
     n = robot.n
     if not dt > 0:
         raise InputError("dt", f"expected a positive control period, got {dt!r}")
+    if encoder_resolution is None:
+        encoder_resolution = 2 * np.pi / (getattr(robot, "encoder_counts", None) or 2**16)
     if not encoder_resolution > 0:
         raise InputError("encoder_resolution", f"expected a positive step in rad, got {encoder_resolution!r}")
     if not np.isfinite(noise_std) or noise_std < 0:

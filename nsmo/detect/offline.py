@@ -128,7 +128,7 @@ def _model_notes(robot, tau_d_hat: np.ndarray, flags: np.ndarray, pp: Protection
 
 
 def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection: ProtectionParams | None = None,
-                 bandwidth: float | None = None, encoder_resolution: float = 2 * np.pi / 2**16) -> LogEstimate:
+                 bandwidth: float | None = None, encoder_resolution: float | None = None) -> LogEstimate:
     """Run the sliding mode observer and the flags over a recorded log.
 
     Args:

@@ -102,6 +102,9 @@ class ProtectionParams:
             the label: the reaction (l_s, k_s) depends on the signs of τ̂ and q̂̇ alone.
             ``"geometry"``: the simulation computes φ_p from the known obstacle positions
             (:meth:`nsmo.sim.environment.Environment.obstacle_side`); +1 where none is known.
+        calibrated: The ``[calibrated]`` record of the thresholds file these came from (robot, joints, rate,
+            bandwidth, encoder counts, model hash; :mod:`nsmo.detect.provenance`), kept by :meth:`from_toml` and
+            :meth:`replace`, checked by :class:`nsmo.ControlCycle`; not a ``[protection]`` key.
 
     Raises:
         ConfigError: A value of the wrong type, size or range, naming the key (and the file, through
@@ -132,6 +135,7 @@ class ProtectionParams:
     b_velocity: float = 0.01
     b_vmax: np.ndarray = None
     b_lag: np.ndarray = None
+    calibrated: dict | None = field(default=None, compare=False)
 
     def __post_init__(self):
         n = self.n
@@ -205,7 +209,7 @@ class ProtectionParams:
 
     def replace(self, **changes) -> "ProtectionParams":
         """A copy with ``changes`` (e.g. ``strategy=0``), validated as any other."""
-        return ProtectionParams(n=self.n, **{**self.table(), **changes})
+        return ProtectionParams(n=self.n, **{"calibrated": self.calibrated, **self.table(), **changes})
 
     @classmethod
     def from_tables(cls, tables, *, n: int, **overrides) -> "ProtectionParams":
@@ -240,7 +244,12 @@ class ProtectionParams:
         data = load_toml(Path(path))
         if "protection" not in data:
             raise ConfigError(str(path), "protection", None, "a [protection] table")
-        return cls.from_tables([(data["protection"], str(path))], n=n, **overrides)
+        rec = data.get("calibrated")
+        if rec is not None and not isinstance(rec, dict):
+            raise ConfigError(str(path), "calibrated", rec, "a [calibrated] table (what nsmo calibrate writes)")
+        if rec is not None:
+            rec = {**rec, "source": str(path)}
+        return cls.from_tables([(data["protection"], str(path))], n=n, **{"calibrated": rec, **overrides})
 
     def flag(self, dt: float) -> DisturbanceFlag:
         """A :class:`~nsmo.detect.flag.DisturbanceFlag` with these thresholds and settings."""
@@ -251,5 +260,5 @@ class ProtectionParams:
 
 
 #: The keys of a ``[protection]`` table (scenario files, ``nsmo calibrate`` output): the fields of
-#: :class:`ProtectionParams` but ``n``.
-PROTECTION_KEYS = frozenset(f.name for f in fields(ProtectionParams) if f.name != "n")
+#: :class:`ProtectionParams` but ``n`` and ``calibrated``.
+PROTECTION_KEYS = frozenset(f.name for f in fields(ProtectionParams) if f.name not in ("n", "calibrated"))

@@ -16,8 +16,9 @@ counts (ω = 110 rad/s) and used with 2²⁰ (ω = 333 rad/s), thresholds flag s
     encoder_counts = 65536.0
 
 :func:`check_thresholds` is called wherever a thresholds file meets a robot and an observer (``nsmo run
---thresholds``, ``nsmo estimate --thresholds``, ``nsmo drive --thresholds``): other joints are an error (the file
-is another robot's); another rate, bandwidth, encoder resolution or model is a warning naming both values. A file
+--thresholds``, ``nsmo estimate --thresholds``, ``nsmo drive --thresholds``), and :class:`nsmo.ControlCycle`
+checks the record :meth:`~nsmo.ProtectionParams.from_toml` keeps (``ProtectionParams.calibrated``): other joints
+are an error (the file is another robot's); another rate, bandwidth, encoder resolution or model is a warning naming both values. A file
 without the record (written by hand, or by nsmo before 0.3) is not checked.
 """
 
@@ -31,7 +32,7 @@ import numpy as np
 
 from ..errors import ConfigError
 
-__all__ = ["calibration_record", "check_thresholds", "model_digest"]
+__all__ = ["calibration_record", "check_record", "check_thresholds", "model_digest"]
 
 
 def model_digest(robot) -> str | None:
@@ -62,30 +63,39 @@ def _differs(a: float, b: float) -> bool:
     return abs(a - b) > 1e-3 * max(abs(a), abs(b))
 
 
-def check_thresholds(path, robot, *, dt: float | None = None, gains=None, encoder_resolution: float | None = None):
-    """Check a thresholds file's ``[calibrated]`` record against where it is used (module docstring).
+def check_record(rec, source, robot, *, dt: float | None = None, gains=None,
+                 encoder_resolution: float | None = None) -> None:
+    """Check a ``[calibrated]`` record (``rec``, read from ``source``) against the robot and the observer it is used
+    with; ``None`` for what is not known where it is used. :func:`check_thresholds` and
+    :class:`nsmo.ControlCycle` call it.
 
     Raises:
-        ConfigError: The file's joints are not the robot's.
+        ConfigError: The record's joints are not the robot's.
     Warns:
         UserWarning: Another rate, bandwidth, encoder resolution or model than the calibration's, with both values.
     """
-    from .._toml import load_toml
-
-    rec = load_toml(Path(path)).get("calibrated")
     if not isinstance(rec, dict):
         return
     if list(rec.get("joints", [])) != list(robot.joint_names):
-        raise ConfigError(str(path), "calibrated.joints", rec.get("joints"),
+        raise ConfigError(str(source), "calibrated.joints", rec.get("joints"),
                           f"the joints of '{robot.name}', {list(robot.joint_names)} (thresholds of another robot)")
     now = {"rate_hz": None if dt is None else 1.0 / dt,
            "bandwidth_rad_s": getattr(gains, "bandwidth", None) if gains is not None else None,
            "encoder_counts": None if encoder_resolution is None else 2 * np.pi / encoder_resolution}
     for key, value in now.items():
         if value is not None and key in rec and np.isfinite(value) and _differs(float(rec[key]), float(value)):
-            warnings.warn(f"{path}: calibrated at {key} = {float(rec[key]):.6g}, used at {value:.6g}: thresholds hold "
-                          "for the observer they were calibrated with (calibrate again, or give the same "
-                          "--counts/--bandwidth/rate)", stacklevel=2)
+            warnings.warn(f"{source}: calibrated at {key} = {float(rec[key]):.6g}, used at {value:.6g}: thresholds "
+                          "hold for the observer they were calibrated with (calibrate again, or give the same "
+                          "--counts/--bandwidth/rate)", stacklevel=1)   # here: one warning per process, per text
     digest = model_digest(robot)
     if digest is not None and rec.get("model_sha256") not in (None, digest):
-        warnings.warn(f"{path}: calibrated with another model file than {robot.source}", stacklevel=2)
+        warnings.warn(f"{source}: calibrated with another model file than {robot.source}", stacklevel=1)
+
+
+def check_thresholds(path, robot, *, dt: float | None = None, gains=None, encoder_resolution: float | None = None):
+    """Check a thresholds file's ``[calibrated]`` record against where it is used (module docstring and
+    :func:`check_record`)."""
+    from .._toml import load_toml
+
+    check_record(load_toml(Path(path)).get("calibrated"), path, robot, dt=dt, gains=gains,
+                 encoder_resolution=encoder_resolution)

@@ -30,7 +30,7 @@ from .._files import atomic_write
 from ..errors import IdentificationError, InputError
 from .regressor import base_parameters, stack
 
-__all__ = ["FourierTrajectory", "excite", "sinusoid_condition", "write_trajectory"]
+__all__ = ["FourierTrajectory", "excite", "sinusoid_condition", "start_pose", "write_trajectory"]
 
 
 @dataclass(frozen=True)
@@ -82,6 +82,18 @@ def _cond(robot, base_cols, q, v, a) -> float:
     return float(s[0] / s[-1]) if s[-1] > 0 else 1e12
 
 
+def start_pose(robot, margin: float = 0.1) -> tuple[np.ndarray, list[str]]:
+    """The default start pose of an excitation: the robot's neutral pose, and the middle of the position range on the
+    joints where neutral is outside the range less ``margin`` of it at each end (an FR3's joint 4 and 6: q = 0 is
+    beyond their limits). Returns the pose and the names of the joints moved to their middle."""
+    q = robot.neutral().astype(float)
+    lo, hi = robot.q_min, robot.q_max
+    span = np.where(np.isfinite(hi - lo), hi - lo, 0.0)
+    out = (q < lo + margin * span) | (q > hi - margin * span)
+    q[out] = 0.5 * (lo[out] + hi[out])
+    return q, [robot.joint_names[i] for i in np.flatnonzero(out)]
+
+
 def _limits(robot, q0, max_excursion, margin):
     lo = np.where(np.isfinite(robot.q_min), robot.q_min, -np.inf)
     hi = np.where(np.isfinite(robot.q_max), robot.q_max, np.inf)
@@ -101,7 +113,7 @@ def sinusoid_condition(robot, duration: float, *, q0=None, max_excursion: float 
     """Condition number of a single-frequency sinusoid, q_i = q0_i + A_i sin(ω_f t + 2π i/n) (period T, the
     joints' phases spread), with the largest amplitude the same position and velocity bounds allow: the
     baseline an optimized excitation is compared with."""
-    q0 = robot.neutral() if q0 is None else np.asarray(q0, dtype=float)
+    q0 = start_pose(robot, margin)[0] if q0 is None else np.asarray(q0, dtype=float)
     lo, hi, vmax, _ = _limits(robot, q0, max_excursion, margin)
     w = 2 * np.pi / duration
     amp = np.minimum(np.minimum(hi - q0, q0 - lo), vmax / w)
@@ -123,7 +135,8 @@ def excite(robot, duration: float = 20.0, *, harmonics: int = 5, q0=None, max_ex
         robot: The nominal :class:`nsmo.Robot` (limits and the torque check).
         duration: T, s: one period of the series (base frequency 1/T).
         harmonics: N.
-        q0: Start and end pose (default the robot's neutral pose).
+        q0: Start and end pose (default :func:`start_pose`: neutral, or the middle of the range where neutral is
+            outside it).
         max_excursion: Largest distance of any joint from q0 (rad or m), besides its limits.
         margin: Fraction of the position range, of the velocity and of the torque limit kept free.
         points: Time samples the condition number is computed on; check_points: samples the
@@ -140,7 +153,7 @@ def excite(robot, duration: float = 20.0, *, harmonics: int = 5, q0=None, max_ex
         raise InputError("harmonics", f"expected at least 2 harmonics, got {harmonics!r}")
     if not duration > 0:
         raise InputError("duration", f"expected a positive duration in s, got {duration!r}")
-    q0 = robot.neutral() if q0 is None else np.asarray(q0, dtype=float)
+    q0 = start_pose(robot, margin)[0] if q0 is None else np.asarray(q0, dtype=float)
     lo, hi, vmax, tmax = _limits(robot, q0, max_excursion, margin)
     base = base_parameters(robot)
     cols = base.independent

@@ -33,6 +33,8 @@ def _sidecar(robot, ident) -> dict:
         doc["drive_gain"] = robot.drive_gain.tolist()
     if np.any(robot.torque_sign != 1):
         doc["torque_sign"] = robot.torque_sign.astype(int).tolist()
+    if robot.encoder_counts is not None:
+        doc["encoder_counts"] = robot.encoder_counts
     if ident.payload is None:
         o = 10 * n
         doc["armature"] = ident.pi[o:o + n].tolist()

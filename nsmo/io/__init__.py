@@ -31,13 +31,13 @@ def _is_bag(path: Path) -> bool:
 
 
 def read_log(path: str | Path, robot=None, *, columns: Any = None, topic: str = DEFAULT_TOPIC, run: str = "protected",
-             time_unit: str | None = None, effort: str = "tau") -> JointLog:
+             time_unit: str | None = None, effort: str = "tau", delimiter: str | None = None) -> JointLog:
     """Read a log as recorded, by its kind: ``.csv``, ``.npz``, or a ROS bag (``.bag``, a ROS 2 folder, ``.db3``, ``.mcap``).
 
     Args:
         path: The file (or ROS 2 bag folder).
         robot: Needed for bags and column maps (its joint names select and order the columns).
-        columns, time_unit: For CSV: see :func:`nsmo.io.csv.read_csv`.
+        columns, time_unit, delimiter: For CSV: see :func:`nsmo.io.csv.read_csv`.
         topic, effort: For bags: see :func:`nsmo.io.bag.read_bag`.
         run: For an ``nsmo run`` log.npz: which run.
     """
@@ -52,7 +52,7 @@ def read_log(path: str | Path, robot=None, *, columns: Any = None, topic: str = 
     if path.suffix == ".npz":
         return read_npz(path, run=run)
     if path.suffix in (".csv", ".txt"):
-        return read_csv(path, columns=columns, joint_names=names, time_unit=time_unit)
+        return read_csv(path, columns=columns, joint_names=names, time_unit=time_unit, delimiter=delimiter)
     raise LogError(path, "unknown log format: expected .csv, .npz, a ROS 1 .bag, or a ROS 2 bag (folder, .db3, .mcap)")
 
 

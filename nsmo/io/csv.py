@@ -11,6 +11,10 @@ Other tools' tables (a headerless file, or a header nsmo does not know): a colum
 names the columns, 0-based, in the robot's joint order, e.g. ``"t,q:1-6,current:13-18"``
 (``t`` alone is column 0), or the same as a TOML table ``[columns]`` with ``t = 0``,
 ``q = [1, 6]``, ``current = [13, 18]`` (inclusive ranges) and optional ``time_unit``.
+
+Cells are separated by commas, semicolons or tabs: the one the first line holds (commas first),
+or ``delimiter``. A semicolon table whose numbers have decimal commas (``0,25;1,5``, what a
+spreadsheet in a German or French locale exports) is read as such.
 """
 
 from __future__ import annotations
@@ -26,7 +30,10 @@ from .._toml import load_toml
 from ..errors import ConfigError, LogError
 from .log import SIGNALS, JointLog
 
-__all__ = ["TIME_UNITS", "parse_columns", "read_csv", "write_csv"]
+__all__ = ["DELIMITERS", "TIME_UNITS", "parse_columns", "read_csv", "write_csv"]
+
+#: The cell separators a CSV may use.
+DELIMITERS = (",", ";", "\t")
 
 #: Seconds per unit of the time column.
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
@@ -87,22 +94,37 @@ def parse_columns(spec: str | Path | dict, n: int, source: Any = "--columns") ->
     return out, unit
 
 
-def _load_table(path: Path, skip: int) -> np.ndarray:
+def _load_table(path: Path, skip: int, delimiter: str, decimal_comma: bool) -> np.ndarray:
     import warnings
 
+    number = (lambda cell: float(cell.replace(",", "."))) if decimal_comma else None
     try:
         with open(path, "r", encoding="utf-8") as fh, warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)      # "input contained no data": the caller names it
-            data = np.loadtxt(fh, delimiter=",", skiprows=skip, ndmin=2)
+            data = np.loadtxt(fh, delimiter=delimiter, skiprows=skip, ndmin=2, converters=number)
     except UnicodeDecodeError as exc:
         raise LogError(path, f"not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
     except ValueError as exc:
-        raise LogError(path, f"not a table of numbers: {exc}") from None
+        hint = "" if delimiter != "," else " (a table separated otherwise: give its delimiter, e.g. --delimiter ';')"
+        raise LogError(path, f"not a table of numbers: {exc}{hint}") from None
     return data
 
 
+def _delimiter(path: Path, lines: list[str], delimiter: str | None) -> tuple[str, bool]:
+    """The cell separator (given, or the first of :data:`DELIMITERS` the first line holds) and whether the numbers
+    have decimal commas (a semicolon or tab table whose first data row holds a comma)."""
+    if delimiter is not None:
+        if delimiter not in DELIMITERS:
+            raise LogError(path, f"delimiter {delimiter!r}: expected one of {', '.join(map(repr, DELIMITERS))}")
+        sep = delimiter
+    else:
+        sep = next((d for d in DELIMITERS if d in lines[0]), ",")
+    data_row = next((ln for ln in lines[1:] if ln.strip()), lines[0])
+    return sep, sep != "," and "," in data_row
+
+
 def read_csv(path: str | Path, *, columns: str | Path | dict | None = None, joint_names: Sequence[str] | None = None,
-             time_unit: str | None = None) -> JointLog:
+             time_unit: str | None = None, delimiter: str | None = None) -> JointLog:
     """Read a joint log from CSV.
 
     Args:
@@ -111,6 +133,7 @@ def read_csv(path: str | Path, *, columns: str | Path | dict | None = None, join
             needs ``joint_names``.
         joint_names: The robot's joint names, in the order of the mapped columns.
         time_unit: Unit of the time column: ``"s"`` (default), ``"ms"``, ``"us"`` or ``"ns"``.
+        delimiter: ``","``, ``";"`` or ``"\\t"``; default: the one the first line holds (module docstring).
 
     Raises:
         LogError: Missing file or column, text that is not numbers, NaN, bad time stamps.
@@ -120,10 +143,11 @@ def read_csv(path: str | Path, *, columns: str | Path | dict | None = None, join
         raise LogError(path, "file not found")
     try:
         with open(path, "r", encoding="utf-8") as fh:
-            first = fh.readline()
+            lines = [fh.readline(), fh.readline()]
     except UnicodeDecodeError as exc:
         raise LogError(path, f"not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
-    cells = [c.strip() for c in first.strip().split(",")]
+    sep, decimal_comma = _delimiter(path, lines, delimiter)
+    cells = [c.strip() for c in lines[0].strip().split(sep)]
     has_header = any(_not_number(c) for c in cells)
     notes = []
     if columns is not None:
@@ -131,7 +155,7 @@ def read_csv(path: str | Path, *, columns: str | Path | dict | None = None, join
             raise LogError(path, "a column map needs the robot's joint names (give --robot)")
         cmap, unit = parse_columns(columns, len(joint_names))
         time_unit = time_unit or unit
-        data = _load_table(path, 1 if has_header else 0)
+        data = _load_table(path, 1 if has_header else 0, sep, decimal_comma)
         width = data.shape[1]
         over = [c for cols in cmap.values() for c in cols if c >= width]
         if over:
@@ -142,7 +166,7 @@ def read_csv(path: str | Path, *, columns: str | Path | dict | None = None, join
     else:
         if not has_header:
             raise LogError(path, "no header row: give a column map (--columns 't,q:1-6,tau:7-12', 0-based)")
-        data = _load_table(path, 1)
+        data = _load_table(path, 1, sep, decimal_comma)
         if data.shape[1] != len(cells):
             raise LogError(path, f"the header has {len(cells)} columns, the rows {data.shape[1]}")
         if "t" not in cells:

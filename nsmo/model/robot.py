@@ -76,6 +76,8 @@ class Robot:
         drive_gain: Joint torque per unit of logged motor current (N m/A), NaN where unknown;
             logs of currents are converted with τ = torque_sign · drive_gain · current.
         torque_sign: +1 or −1 per joint: the sign from a logged torque or current to the URDF axis.
+        encoder_counts: Counts per revolution of the joint encoders (the sidecar's ``encoder_counts``), or ``None``
+            where unknown (the observer's design then assumes 2¹⁶ unless told).
         payload: The payload added to the model (``{frame, mass, com, inertia}``), or ``None``.
         gravity_vector: Gravity in the world frame (3,).
         end_effector: Name of the end-effector frame.
@@ -98,6 +100,7 @@ class Robot:
         coulomb_velocity: float = 0.01,
         drive_gain: Any = None,
         torque_sign: Any = None,
+        encoder_counts: float | None = None,
         payload: Mapping | None = None,
         gravity: Sequence[float] | None = None,
         end_effector: str | None = None,
@@ -126,6 +129,9 @@ class Robot:
         self._has_coulomb = bool(self.coulomb.any())  # hot-path shortcut; coulomb is fixed after construction
         self.drive_gain = per_joint(drive_gain, self.joint_names, "drive_gain", origin, np.full(self.n, np.nan), positive)
         self.torque_sign = per_joint(torque_sign, self.joint_names, "torque_sign", origin, np.ones(self.n), unit_sign)
+        self.encoder_counts = None if encoder_counts is None else positive(encoder_counts, "encoder_counts", origin)
+        if self.encoder_counts is not None and self.encoder_counts < 4:
+            raise ConfigError(origin, "encoder_counts", encoder_counts, "at least 4 counts per revolution")
         self.coulomb_velocity = nonneg(coulomb_velocity, "coulomb_velocity", origin)
         if self.coulomb_velocity == 0:
             raise ConfigError(origin, "coulomb_velocity", coulomb_velocity, "a positive number")
@@ -213,6 +219,7 @@ class Robot:
         coulomb_velocity: float | None = None,
         drive_gain: Any = None,
         torque_sign: Any = None,
+        encoder_counts: float | None = None,
         payload: Mapping | None = None,
         gravity: Sequence[float] | None = None,
         end_effector: str | None = None,
@@ -233,6 +240,7 @@ class Robot:
             coulomb_velocity: Smoothing velocity of the Coulomb term (rad/s).
             drive_gain, torque_sign: Per joint, for logs of motor currents: τ = torque_sign ·
                 drive_gain · current (drive_gain in N m/A: motor constant × gear ratio; sign ±1).
+            encoder_counts: Counts per revolution of the joint encoders (for the observer's design).
             payload: A load rigidly attached to a frame, ``{frame, mass, com, inertia}`` (com in
                 the frame, inertia about the com in the frame's axes); added to the body of the
                 frame's joint (what ``nsmo identify --payload`` finds).
@@ -253,7 +261,7 @@ class Robot:
         parsed = parse_urdf(path)
         given = dict(joints=joints, locked=locked, armature=armature, viscous=viscous, coulomb=coulomb,
                      coulomb_velocity=coulomb_velocity, drive_gain=drive_gain, torque_sign=torque_sign,
-                     payload=payload, gravity=gravity, end_effector=end_effector, name=name)
+                     encoder_counts=encoder_counts, payload=payload, gravity=gravity, end_effector=end_effector, name=name)
         params, sources, side_src = _merge_sidecar(path, sidecar, given)
         pkg_dirs = [Path(p) for p in package_dirs]
         _warn_missing_meshes(path, parsed, pkg_dirs)
@@ -264,7 +272,8 @@ class Robot:
                                     for nm in model.names[1:]],
                        armature=params.get("armature"), viscous=params.get("viscous"), coulomb=params.get("coulomb"),
                        coulomb_velocity=params.get("coulomb_velocity", 0.01), drive_gain=params.get("drive_gain"),
-                       torque_sign=params.get("torque_sign"), payload=params.get("payload"),
+                       torque_sign=params.get("torque_sign"), encoder_counts=params.get("encoder_counts"),
+                       payload=params.get("payload"),
                        gravity=params.get("gravity"), end_effector=params.get("end_effector"), source=path,
                        urdf=parsed, package_dirs=pkg_dirs, locked=locked_info)
         except ConfigError as exc:
@@ -437,7 +446,7 @@ class Robot:
                       viscous=self.viscous if viscous is None else viscous,
                       coulomb=self.coulomb if coulomb is None else coulomb, coulomb_velocity=self.coulomb_velocity,
                       drive_gain=self.drive_gain if np.isfinite(self.drive_gain).all() else None,
-                      torque_sign=self.torque_sign, payload=payload,
+                      torque_sign=self.torque_sign, encoder_counts=self.encoder_counts, payload=payload,
                       gravity=self.gravity_vector if gravity is None else gravity,
                       end_effector=self.end_effector, source=self.source, urdf=self.urdf,
                       package_dirs=self.package_dirs, locked=self.locked)

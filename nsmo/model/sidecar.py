@@ -35,6 +35,8 @@ SIDECAR_KEYS: dict[str, str] = {
     "coulomb_velocity": "velocity v_c of the tanh smoothing of Coulomb friction, rad/s; default 0.01",
     "drive_gain": "joint torque per unit of logged motor current, N m/A (motor constant x gear ratio); for logs of currents",
     "torque_sign": "+1 or -1 per joint: sign from a logged torque or current to the URDF joint axis; default +1",
+    "encoder_counts": "counts per revolution of the joint encoders (one number): the observer's design, estimate and "
+                      "calibrate use it where --counts is not given; default 65536 (2^16)",
     "payload": "a load rigidly attached to a frame: {frame, mass (kg), com (m, in the frame), inertia (kg m^2 about "
                "the com, frame axes: 3 principal, 6 as ixx, ixy, ixz, iyy, iyz, izz, or 3x3)}",
 }
@@ -48,10 +50,21 @@ def read_sidecar(path: Path) -> dict[str, Any]:
         raise ConfigError(path, "<file>", str(path), "an existing TOML sidecar file") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(path, "<file>", str(path), f"valid TOML ({exc})") from None
+    scenario = sorted(k for k in data if k in _SCENARIO_KEYS)
+    if scenario:                      # a scenario saved where the URDF's sidecar is read: say so, and what to do
+        raise ConfigError(path, scenario[0], data[scenario[0]],
+                          f"a robot sidecar key; this file has the scenario keys {scenario}: it is an nsmo scenario, "
+                          f"read as the sidecar of {path.with_suffix('.urdf').name} because of its name. Rename it "
+                          f"(e.g. {path.stem}-scenario.toml) and run it with nsmo run --scenario")
     for key in data:
         if key not in SIDECAR_KEYS:
             raise ConfigError(path, key, data[key], "one of the sidecar keys " + ", ".join(SIDECAR_KEYS))
     return data
+
+
+#: Top-level keys of a scenario file that no sidecar has (how a scenario in a sidecar's place is recognised).
+_SCENARIO_KEYS = frozenset({"robot", "duration", "dt", "events", "reference", "protection", "observer", "controller",
+                            "plant", "q0"})
 
 
 def per_joint(value: Any, names: Sequence[str], key: str, source: Any, default: np.ndarray,

@@ -132,16 +132,23 @@ def write_identification(robot, ident, samples, out_dir, *, validation=None, nam
     return report
 
 
-def excitation_text(robot, traj, cond: float, base: float, out, rate: float) -> str:
-    """What ``nsmo excite`` prints: the condition number against a single sinusoid's, the largest excursion and
-    speed, the file, and how a scenario reads it."""
+def excitation_text(robot, traj, cond: float, base: float, out, rate: float, moved=None) -> str:
+    """What ``nsmo excite`` prints: the start pose where it was chosen (``moved``: the joints
+    :func:`~nsmo.identify.excite.start_pose` put in the middle of their range), the condition number against a
+    single sinusoid's, the largest excursion and speed, the file, and how a scenario reads it."""
     q, v, _ = traj.sample(np.linspace(0, traj.period, 2001))
+    pose = "" if moved is None else (
+        f"start pose {np.round(q[0], 4).tolist()}: neutral" + (f", the middle of the range on {moved} (neutral "
+        "is outside their limits)" if moved else "") + "; --pose to choose\n")
     if base > 1e8:        # numerically singular: a single frequency cannot separate every base parameter
         against = ("a single-frequency sinusoid within the same bounds cannot identify every base parameter: "
                    f"its condition number, {base:.3g}, is that of a singular matrix")
-    else:
+    elif base >= cond:
         against = f"{base / cond:.1f} times lower than a single-frequency sinusoid's within the same bounds, {base:.4g}"
-    return (f"condition number of the base regressor: {cond:.4g} ({against})\n"
+    else:
+        against = (f"{cond / base:.1f} times HIGHER than a single-frequency sinusoid's within the same bounds, "
+                   f"{base:.4g}: give more --iterations or --harmonics")
+    return (f"{pose}condition number of the base regressor: {cond:.4g} ({against})\n"
             f"largest excursion {np.round(np.abs(q - q[0]).max(axis=0), 3).tolist()}, "
             f"largest speed {np.round(np.abs(v).max(axis=0), 3).tolist()}\n"
             f"wrote {out}: t, q.<joint>, v.<joint>, a.<joint> at {rate:g} Hz; in a scenario:\n"

@@ -309,7 +309,8 @@ def scenario_from_dict(data: dict, source: str, base_dir: Path, *, name: str = "
     dt = top.number("dt", 1e-3, positive=True)
     duration = top.number("duration", positive=True)
     substeps = top.number("substeps", 10, positive=True, integer=True)
-    counts = top.number("encoder_counts", 2.0**16, positive=True) if top.has("encoder_counts") else 2.0**16
+    default = arm.encoder_counts or 2.0**16              # the robot sidecar's encoder_counts, else 2^16
+    counts = top.number("encoder_counts", default, positive=True) if top.has("encoder_counts") else default
     if counts < 4:
         raise ConfigError(src, "encoder_counts", counts, "at least 4 counts per revolution")
     readers = {k: Reader(src, data.get(k, {"kind": "sinusoid"} if k == "reference" else {}), k + ".", keys)

@@ -30,7 +30,7 @@ import numpy as np
 from .._toml import dumps
 from ..errors import NsmoError
 
-__all__ = ["TARGET_RATIO", "size_scenario", "starter_scenario_toml"]
+__all__ = ["TARGET_RATIO", "scenario_file_name", "size_scenario", "starter_scenario_toml"]
 
 #: The observer's peak |τ̂_d| over each event, in units of τ_s, the sizing aims at (accepting 1.8–3.5).
 TARGET_RATIO = 2.5
@@ -195,15 +195,26 @@ def size_scenario(robot_name: str, *, duration: float = 7.0, dt: float = 1e-3, p
     return doc, report
 
 
-def starter_scenario_toml(doc: dict, report: dict) -> str:
-    """The sized scenario as a commented TOML file."""
+def scenario_file_name(robot_name: str) -> str:
+    """Where ``nsmo new-scenario`` writes by default: ``<stem>-scenario.toml`` (never ``<stem>.toml``, the name of
+    a URDF's sidecar)."""
+    return f"{Path(robot_name).stem if Path(robot_name).suffix else robot_name}-scenario.toml"
+
+
+def starter_scenario_toml(doc: dict, report: dict, out_dir: str | Path | None = None) -> str:
+    """The sized scenario as a commented TOML file; with ``out_dir`` (the folder it is written to), a URDF path
+    relative to it, as scenario files hold them."""
+    import os
+
     r = report
+    if out_dir is not None and Path(doc["robot"]).suffix:
+        doc = dict(doc, robot=Path(os.path.relpath(doc["robot"], Path(out_dir).resolve())).as_posix())
     head = (f"Starter scenario for {r['robot']}, written by nsmo new-scenario (nsmo.sim.sizing).\n"
             f"tau_s: 3 x the largest |tau_d_hat| on 4 s of contact-free motion (at least 2 % of the largest torque\n"
             f"the motion takes): {r['tau_s']} N m. Events sized so that the observer reads about {TARGET_RATIO} x tau_s:\n"
             + "".join(f"  {k}: estimate {v:.2f} x tau_s, true peak joint torque {r['true_peak_ratio'][k]:.2f} x tau_s\n"
                       for k, v in r["peak_ratio"].items())
-            + "Keys: docs/scenarios.md. Run: nsmo run --scenario THIS_FILE")
+            + "An nsmo scenario (not a robot sidecar). Keys: docs/scenarios.md. Run: nsmo run --scenario THIS_FILE")
     return dumps(doc, head)
 
 

@@ -64,7 +64,7 @@ def test_design_refuses_bad_options_and_skips_the_lmi_when_asked(capsys):
 def test_progress_lines_when_not_a_terminal_and_quiet(tmp_path, capsys):
     import pytest
 
-    assert main(["run", "paper-2dof", "--duration", "0.5", "--out", str(tmp_path / "a"), "--no-html"]) == 0
+    assert main(["run", "paper-2dof", "--duration", "2", "--out", str(tmp_path / "a"), "--no-html"]) == 0   # a rope
     err = capsys.readouterr().err
     for line in ("protected run: 20 %", "protected run: 100 %", "unprotected run: 100 %", "writing metrics"):
         assert line in err

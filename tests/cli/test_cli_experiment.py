@@ -74,3 +74,15 @@ def test_a_run_folder_reproduces_itself(tmp_path):
     x, y = (np.load(tmp_path / d / "log.npz") for d in "ab")
     for k in x.files:
         np.testing.assert_array_equal(x[k], y[k], err_msg=k)
+
+
+def test_the_compile_notice_prints_on_the_first_run_only(tmp_path, monkeypatch, capsys):
+    """Issue 27 item 8: "the first run also compiles nsmo's kernels" printed on every run; now only until a run of
+    this installation has filled the cache."""
+    from nsmo.cli import main
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))       # where the marker is looked for
+    for k, expected in ((0, True), (1, False)):
+        assert main(["run", "paper-2dof", "--duration", "0.5", "--out", str(tmp_path / f"r{k}"), "--no-html",
+                     "--no-figures"]) == 0
+        assert ("also compiles nsmo's kernels" in capsys.readouterr().out) is expected

@@ -1,6 +1,7 @@
 """`nsmo` commands of identify/ run end to end (moved from tests/identify/test_identify.py)."""
 
 import numpy as np
+import pytest
 from nsmo.io import JointLog
 
 
@@ -31,3 +32,38 @@ def test_cli_excite_and_identify(tmp_path, capsys):
     write_csv(log, tmp_path / "still.csv")
     assert main(["identify", str(tmp_path / "still.csv"), "--robot", "paper_2dof", "--out", str(tmp_path / "id")]) == 2
     assert "too short to filter" in capsys.readouterr().err and not (tmp_path / "id").exists()
+
+
+def test_excite_starts_inside_the_limits_where_neutral_is_outside_them(tmp_path, capsys):
+    """Issue 27 item 8: an FR3's neutral pose is outside the limits of joints 4 and 6, and `nsmo excite` without
+    --pose failed; now it starts at neutral with such joints in the middle of their range, and says so (here a
+    3-joint arm whose joint 2 cannot reach 0)."""
+    from nsmo.cli import main
+    from nsmo.identify.excite import start_pose
+
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(_three_joint_urdf(lower2=-3.0, upper2=-0.1))
+    import nsmo
+
+    robot = nsmo.load_robot(str(urdf))
+    q0, moved = start_pose(robot)
+    assert moved == ["j2"] and q0[1] == pytest.approx(-1.55) and q0[0] == 0.0 and q0[2] == 0.0
+    assert main(["excite", str(urdf), "--duration", "4", "--harmonics", "2", "--iterations", "2",
+                 "--out", str(tmp_path / "e.csv")]) == 0
+    out = capsys.readouterr().out
+    assert "start pose [0.0, -1.55, 0.0]: neutral, the middle of the range on ['j2']" in out
+
+
+def _three_joint_urdf(lower2: float, upper2: float) -> str:
+    def link(name):
+        return (f'<link name="{name}"><inertial><mass value="1"/><origin xyz="0.1 0 0"/><inertia ixx="0.01" ixy="0" '
+                'ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>')
+
+    def joint(name, parent, child, lo, hi):
+        return (f'<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+                f'<origin xyz="0.2 0 0"/><axis xyz="0 1 0"/><limit lower="{lo}" upper="{hi}" effort="50" '
+                'velocity="2"/></joint>')
+
+    return ('<robot name="arm3"><link name="base"/>' + link("l1") + link("l2") + link("l3")
+            + joint("j1", "base", "l1", -3, 3) + joint("j2", "l1", "l2", lower2, upper2) + joint("j3", "l2", "l3", -3, 3)
+            + "</robot>")

@@ -87,3 +87,15 @@ def _paper_urdf() -> str:
     from nsmo.model.catalog import bundled_urdf_dir
 
     return (bundled_urdf_dir() / "paper_2dof.urdf").read_text()
+
+
+def test_a_scenario_in_the_sidecars_place_is_named_as_one(tmp_path):
+    """Issue 27 item 1: a scenario saved as arm3.toml beside arm3.urdf (by hand, or by an older nsmo) is read as the
+    sidecar; the error says it is a scenario, and what to rename it to."""
+    import nsmo
+
+    (tmp_path / "arm3.urdf").write_text(_paper_urdf())
+    (tmp_path / "arm3.toml").write_text('robot = "arm3.urdf"\nduration = 2.0\n[[events]]\nkind = "rope"\n')
+    with pytest.raises(nsmo.ConfigError, match=r"arm3.toml.*scenario keys \['duration', 'events', 'robot'\]: it is an "
+                                               r"nsmo scenario.*Rename it \(e.g. arm3-scenario.toml\)"):
+        nsmo.load_robot(str(tmp_path / "arm3.urdf"))

@@ -251,3 +251,46 @@ def test_thresholds_record_what_they_were_calibrated_for_and_are_checked_on_use(
     assert main(["estimate", str(log), "--robot", "paper_2dof", "--thresholds", str(other), "--out",
                  str(tmp_path / "e")]) == 2
     assert not (tmp_path / "r").exists() and not (tmp_path / "e").exists()
+    # ControlCycle checks the record ProtectionParams.from_toml keeps: another rate warns, naming both.
+    from nsmo import ControlCycle, ProtectionParams, design_controller, design_observer
+
+    pp = ProtectionParams.from_toml(thr, n=2, strategy=1)
+    assert pp.calibrated["rate_hz"] == pytest.approx(1000.0) and pp.replace(strategy=0).calibrated == pp.calibrated
+    og = design_observer(paper_arm, 2e-3)
+    with pytest.warns(UserWarning, match=r"thr.toml: calibrated at rate_hz = 1000, used at 500"):
+        ControlCycle(paper_arm, og, design_controller(paper_arm, og), pp, 2e-3)
+
+
+def test_encoder_counts_in_the_sidecar_remove_the_silent_default(tmp_path, paper_arm):
+    """Issue 27 item 2: with `encoder_counts = 1048576` in the robot's sidecar, design_observer, estimate and
+    calibrate design for 2^20 counts (ω = 333 rad/s at 1 kHz, not 2^16's 110) and the thresholds file records it;
+    --counts still wins; a count below 4 is refused naming the file."""
+    import shutil
+
+    import tomllib
+
+    import nsmo
+    from nsmo.cli import main
+    from nsmo.io import write_csv
+    from nsmo.report.experiment import run_log
+    from nsmo.sim import load_scenario, run_scenario
+
+    urdf = tmp_path / "arm.urdf"
+    shutil.copy(paper_arm.source, urdf)
+    side = tmp_path / "arm.toml"
+    side.write_text(paper_arm.source.with_suffix(".toml").read_text() + "\nencoder_counts = 1048576\n")
+    robot = nsmo.load_robot(str(urdf))
+    assert robot.encoder_counts == 2**20
+    assert nsmo.design_observer(robot, 1e-3).bandwidth == pytest.approx(nsmo.design_observer(
+        paper_arm, 1e-3, encoder_resolution=2 * np.pi / 2**20).bandwidth)
+    assert nsmo.design_observer(robot, 1e-3).bandwidth > 2.5 * nsmo.design_observer(paper_arm, 1e-3).bandwidth
+    sc = load_scenario("paper-2dof").replace(events=(), duration=7.0)
+    log = tmp_path / "quiet.csv"
+    write_csv(run_log(run_scenario(sc, protected=False), paper_arm.joint_names), log)
+    for extra, counts in (([], 2.0**20), (["--counts", "65536"], 2.0**16)):
+        thr = tmp_path / f"thr{len(extra)}.toml"
+        assert main(["calibrate", str(log), "--robot", str(urdf), "--out", str(thr), "--static", *extra]) == 0
+        assert tomllib.loads(thr.read_text())["calibrated"]["encoder_counts"] == counts
+    side.write_text("encoder_counts = 2\n")
+    with pytest.raises(nsmo.ConfigError, match=r"arm.toml: key 'encoder_counts' = 2: expected at least 4 counts"):
+        nsmo.load_robot(str(urdf))

@@ -173,3 +173,31 @@ def test_any_bytes_give_a_log_or_a_log_error(tmp_path, data):
     except nsmo.NsmoError:
         return
     assert np.isfinite(log.q).all() and np.all(np.diff(log.t) > 0)
+
+
+def test_semicolon_and_tab_tables_read_as_the_comma_one(tmp_path, paper_arm):
+    """Issue 27 item 8: semicolon-delimited CSVs were refused. The separator is the one the first line holds (or
+    --delimiter); a semicolon table with decimal commas (a spreadsheet's export in a German locale) reads too."""
+    from nsmo.cli import main
+    from nsmo.io import read_csv, write_csv
+    from nsmo.errors import LogError
+
+    t = np.arange(200) * 1e-3
+    q = np.column_stack([np.sin(t), np.cos(t)])
+    log = JointLog(t, q, paper_arm.joint_names, tau=0.5 * q)
+    comma = write_csv(log, tmp_path / "comma.csv")
+    text = comma.read_text()
+    variants = {"semi.csv": text.replace(",", ";"), "tab.csv": text.replace(",", "\t"),
+                "german.csv": text.replace(",", ";").replace(".", ",").replace("q,joint", "q.joint")
+                .replace("tau,joint", "tau.joint")}
+    ref = read_csv(comma)
+    for name, body in variants.items():
+        (tmp_path / name).write_text(body)
+        got = read_csv(tmp_path / name)
+        assert got.joint_names == ref.joint_names, name
+        np.testing.assert_array_equal(got.q, ref.q)
+        np.testing.assert_array_equal(got.tau, ref.tau)
+    with pytest.raises(LogError, match=r"semi.csv.*give its delimiter, e.g. --delimiter ';'"):
+        read_csv(tmp_path / "semi.csv", delimiter=",")
+    assert main(["estimate", str(tmp_path / "semi.csv"), "--robot", "paper_2dof", "--delimiter", ";", "--out",
+                 str(tmp_path / "e"), "--no-html"]) == 0

@@ -327,3 +327,23 @@ def test_event_defaults_are_the_event_classes_own(tmp_path):
     for key in ("stiffness", "damping", "speed", "mass", "radius", "link_radius", "at", "gap"):
         assert getattr(ball, key) == defaults[Ball][key], key
     assert Rope("r", "link2", 0.2, 0.4).damping == 2.0 == rope.damping
+
+
+def test_a_scenario_without_events_and_flags_runs_once(monkeypatch):
+    """Issue 27 item 8: a contact-free scenario ran twice; with no event and no flag the unprotected run is the
+    protected one sample for sample (checked here by running both), so it runs once. A flag brings the second run
+    back (ur5-model-error flags without events: its plant is not its model)."""
+    import nsmo.sim.experiment as experiment
+    from nsmo.sim import run_experiment, run_scenario
+
+    sc = load_scenario("paper-2dof").replace(events=(), duration=2.0)
+    calls = []
+    monkeypatch.setattr(experiment, "run_scenario", lambda *a, **k: calls.append(k["protected"]) or run_scenario(*a, **k))
+    runs = run_experiment(sc)
+    assert calls == [True] and runs.unprotected.protected is False and runs.protected.protected is True
+    truly = run_scenario(sc, protected=False)
+    for key in ("y", "u", "q", "tau_d_hat", "flags", "u_bound"):
+        np.testing.assert_array_equal(runs.unprotected.signals[key], truly.signals[key])
+    calls.clear()
+    runs = run_experiment(load_scenario("ur5-model-error").replace(events=(), duration=3.0))
+    assert calls == [True, False] and runs.protected.flags.any()

@@ -34,6 +34,9 @@ def _log(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gaps", choices=["error", "split"], default="error",
                    help="a gap longer than --max-gap periods: refuse the log (default) or estimate the pieces apart")
     p.add_argument("--max-gap", type=float, default=5.0, help="longest tolerated interval, in periods (default 5)")
+    p.add_argument("--stamps", choices=["auto", "regular", "measured"], default="auto",
+                   help="jittered stamps of periodic samples: put the samples on the fitted grid when every stamp is "
+                        "within 0.3 periods of it (auto, default), always (regular), or use the stamps as they are")
     p.add_argument("--topic", default="/joint_states", help="JointState topic of a bag (default /joint_states)")
     p.add_argument("--effort", choices=["tau", "current"], default="tau",
                    help="what a bag's effort field holds: joint torques (default) or motor currents")
@@ -248,7 +251,7 @@ def observer_options(args, robot) -> dict:
 
 def log_options(args) -> dict:
     """The log-reading options shared by estimate, identify and calibrate."""
-    return dict(rate=args.rate, gaps=args.gaps, max_gap=args.max_gap,
+    return dict(rate=args.rate, gaps=args.gaps, max_gap=args.max_gap, stamps=args.stamps,
                 drive_gain=per_joint_option(args.drive_gain, "--drive-gain"),
                 torque_sign=per_joint_option(args.torque_sign, "--torque-sign"),
                 columns=args.columns, topic=args.topic, run=args.run, time_unit=args.time_unit, effort=args.effort,

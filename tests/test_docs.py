@@ -87,3 +87,48 @@ def test_readme_new_scenario_row_runs_verbatim(tmp_path):
     assert not (tmp_path / "ARM.toml").exists()
     metrics = json.loads(next(tmp_path.glob("nsmo-run-*/metrics.json")).read_text())
     assert all(e["detected"] for e in metrics["runs"]["protected"]["events"])
+
+
+def test_logs_md_stamp_jitter_table_is_a_fresh_run():
+    """docs/logs.md's jitter table equals `python benchmarks/stamp_jitter.py` now (deterministic, a few seconds):
+    the jitter raises the flagged time only where the stamps are not the sampling instants, and `auto` removes it
+    for periodic samples."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import stamp_jitter
+    finally:
+        sys.path.pop(0)
+    out = stamp_jitter.run()
+    tab = stamp_jitter.table(out)
+    assert f"<!-- stamp_jitter -->\n{tab}\n<!-- /stamp_jitter -->" in (ROOT / "docs" / "logs.md").read_text()
+    worst = out["rows"][-1]
+    assert worst["stamps_measured_flagged_s"] > 5 * out["rows"][0]["stamps_measured_flagged_s"]
+    assert worst["stamps_auto_flagged_s"] == out["rows"][0]["stamps_auto_flagged_s"]
+
+
+def test_the_dynamic_bands_ceiling_is_what_the_docs_say():
+    """Issue 27 item 9: "capped at the static threshold" did not hold where τ_0 is above it (a centred band's
+    floor); the docs now say τ_cap = max(static, τ_0), which is what calibrate writes."""
+    import numpy as np
+
+    from nsmo.detect.calibration import Calibration
+
+    fields = {f: np.zeros(2) for f in Calibration.__dataclass_fields__ if f not in ("duration", "notes")}
+    cal = Calibration(**{**fields, "tau_s": np.array([0.0229, 0.5]), "tau_0": np.array([0.0270, 0.1]),
+                         "duration": 1.0})
+    np.testing.assert_array_equal(cal.tau_cap, [0.0270, 0.5])
+    for doc in ("python.md", "bringup.md"):
+        text = (ROOT / "docs" / doc).read_text()
+        assert "(capped at the static threshold, or at τ_0 where the band's floor is higher" in text, doc
+
+
+def test_testing_md_names_where_the_kernels_are_cached():
+    """Issue 27 item 9: docs/testing.md said `__pycache__`; the cache is NUMBA_CACHE_DIR as nsmo sets it."""
+    import os
+
+    import nsmo._numba  # noqa: F401  (sets NUMBA_CACHE_DIR)
+
+    text = (ROOT / "docs" / "testing.md").read_text()
+    assert "`__pycache__`" not in text and "`~/.cache/nsmo/numba`" in text
+    if "XDG_CACHE_HOME" not in os.environ and os.environ["NUMBA_CACHE_DIR"].startswith(str(Path.home())):
+        assert os.environ["NUMBA_CACHE_DIR"] == str(Path.home() / ".cache" / "nsmo" / "numba")

@@ -57,8 +57,9 @@ def read_log(path: str | Path, robot=None, *, columns: Any = None, topic: str = 
 
 
 def prepare_log(path: str | Path, robot, *, rate: float | None = None, gaps: str = "error", max_gap: float = 5.0,
-                drive_gain=None, torque_sign=None, **read_options: Any) -> list[JointLog]:
-    """Read a log and make it ready for the observer: the robot's joints, torques, a uniform grid.
+                drive_gain=None, torque_sign=None, stamps: str = "auto", **read_options: Any) -> list[JointLog]:
+    """Read a log and make it ready for the observer: the robot's joints, torques, a uniform grid
+    (:meth:`JointLog.resample` with ``rate``, ``max_gap`` and ``stamps``).
 
     Returns one log, or one per piece between gaps with ``gaps="split"``.
     """
@@ -66,7 +67,7 @@ def prepare_log(path: str | Path, robot, *, rate: float | None = None, gaps: str
         raise LogError(path, f"gaps {gaps!r}: expected one of {GAPS}")
     log = read_log(path, robot, **read_options).for_robot(robot, drive_gain=drive_gain, torque_sign=torque_sign)
     pieces = log.split_gaps(max_gap) if gaps == "split" else [log]
-    return [p.resample(rate, max_gap=max_gap) for p in pieces]
+    return [p.resample(rate, max_gap=max_gap, stamps=stamps) for p in pieces]
 
 
 def write_log(log: JointLog, path: str | Path) -> Path:

@@ -13,6 +13,18 @@ fit a robot and the observer:
    given rate) by linear interpolation, and refuses gaps longer than ``max_gap`` periods
    (or splits the log there, :meth:`JointLog.split_gaps`).
 
+**Jittered stamps.** A robot samples its encoders on its own real-time clock; a ROS driver
+stamps each message when the PC receives it, tens of microseconds off. Interpolating at such
+stamps puts each position at the wrong time by the jitter e, an error q̇·e that the observer
+amplifies by about ω³ (its bandwidth cubed); the same samples with their true stamps are
+estimated as if there were no jitter (docs/logs.md's table, ``python benchmarks/stamp_jitter.py``).
+So with ``stamps="auto"`` (the default) a log whose stamps all lie within 0.3 periods of a
+regular grid is taken to be sampled periodically: the samples are placed on the grid fitted to
+their stamps (least squares; a missing sample leaves a hole that is interpolated), which removes
+the jitter. Stamps further off are used as they are (``"measured"``, which is right for an arm
+that samples irregularly and stamps each sample when it is taken). Calibrate on logs recorded
+the same way as the logs you estimate.
+
 The convention of ``tau``: row k holds the torque the drives applied at t_k, i.e. over
 [t_k, t_k+1) for a zero-order-hold drive; the observer's update at t_k uses row k − 1.
 """
@@ -129,9 +141,11 @@ class JointLog:
 
     @property
     def uniform(self) -> bool:
-        """Whether every period equals the median one to 10⁻⁶ of it."""
+        """Whether every period equals the median one to 10⁻⁶ of it (or to what float64 resolves at the stamps'
+        size: a bag's epoch stamps, 1.7·10⁹ s, resolve 0.24 µs)."""
         d = np.diff(self.t)
-        return bool(np.abs(d - self.period).max() <= 1e-6 * self.period)
+        tol = max(1e-6 * self.period, 4 * float(np.spacing(np.abs(self.t).max())))
+        return bool(np.abs(d - self.period).max() <= tol)
 
     def signals(self) -> dict[str, np.ndarray]:
         """The per-joint signals present, by name."""
@@ -212,17 +226,32 @@ class JointLog:
             raise LogError(self.source, f"no piece between gaps has {MIN_SAMPLES} samples")
         return pieces
 
-    def resample(self, rate: float | None = None, *, max_gap: float = 5.0) -> "JointLog":
+    def resample(self, rate: float | None = None, *, max_gap: float = 5.0, stamps: str = "auto") -> "JointLog":
         """The log on a uniform grid t₀ + k/rate (default rate: 1 / the median period).
 
         Positions, torques and the other signals are interpolated linearly. A log that is
         already uniform at that rate is returned as it is (no interpolation).
 
+        Args:
+            rate: The grid's rate, Hz (default: the samples' own).
+            max_gap: Longest tolerated interval, in periods.
+            stamps: ``"auto"`` (default): periodic samples with jittered stamps are put on the grid fitted to
+                their stamps when every stamp is within 0.3 periods of it (module docstring), else the stamps are
+                used as they are; ``"regular"``: the same, refused when a stamp is further off; ``"measured"``:
+                the stamps as they are.
+
         Raises:
             LogError: An interval longer than ``max_gap`` periods (say where; use
                 :meth:`split_gaps` first to estimate the pieces apart), a non-positive rate,
-                or fewer than :data:`MIN_SAMPLES` samples on the grid.
+                fewer than :data:`MIN_SAMPLES` samples on the grid, or ``stamps="regular"`` on stamps that are
+                not near a regular grid.
         """
+        if stamps not in ("auto", "regular", "measured"):
+            raise LogError(self.source, f"stamps {stamps!r}: expected 'auto', 'regular' or 'measured'")
+        if stamps != "measured" and not self.uniform and not self.gaps(max_gap, self.period):
+            regular = self._regular_stamps(stamps == "regular")
+            if regular is not None:
+                return regular.resample(rate, max_gap=max_gap, stamps="measured")
         if rate is not None and not (np.isfinite(rate) and rate > 0):
             raise LogError(self.source, f"rate {rate!r}: expected a positive sample rate in Hz")
         T = self.period if rate is None else 1.0 / float(rate)
@@ -244,3 +273,21 @@ class JointLog:
         note = (f"resampled from {len(self)} samples (median period {self.period * 1e3:.4g} ms, largest deviation "
                 f"{jitter * 1e3:.3g} ms) to {m} at {1 / T:.6g} Hz")
         return replace(self, t=grid, notes=self.notes + [note], **sig)
+
+    def _regular_stamps(self, required: bool) -> "JointLog | None":
+        """The log with its samples on the regular grid fitted to its stamps (t_i ≈ t₀ + k_i T, k_i the nearest
+        index), or ``None`` (``required``: a LogError) when a stamp is 0.3 periods or more off it."""
+        T0 = self.period
+        k = np.concatenate([[0.0], np.cumsum(np.rint(np.diff(self.t) / T0))])   # per step: no drift of a biased T0
+        A = np.column_stack([np.ones_like(k), k])
+        (t0, T), *_ = np.linalg.lstsq(A, self.t - self.t[0], rcond=None)
+        off = float(np.abs(self.t - self.t[0] - (t0 + k * T)).max()) if T > 0 else np.inf
+        if off >= 0.3 * T0 or (np.diff(k) < 1).any():
+            if required:
+                raise LogError(self.source, f"stamps up to {off * 1e3:.3g} ms off the regular grid of "
+                                            f"{T0 * 1e3:.4g} ms: not periodic samples (give stamps 'measured')")
+            return None
+        note = (f"stamps jitter by up to {off * 1e6:.3g} us around a regular grid of {T * 1e3:.6g} ms: samples placed "
+                "on the grid (periodic sampling, jittered stamps; stamps 'measured' to use them as they are)")
+        grid = self.t[0] + t0 + k * T
+        return replace(self, t=grid, notes=self.notes + [note])

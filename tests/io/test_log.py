@@ -201,3 +201,33 @@ def test_semicolon_and_tab_tables_read_as_the_comma_one(tmp_path, paper_arm):
         read_csv(tmp_path / "semi.csv", delimiter=",")
     assert main(["estimate", str(tmp_path / "semi.csv"), "--robot", "paper_2dof", "--delimiter", ";", "--out",
                  str(tmp_path / "e"), "--no-html"]) == 0
+
+
+def test_periodic_samples_with_jittered_stamps_go_back_on_their_grid():
+    """Issue 27 item 7: a driver's stamps jitter around the robot's periodic sampling; `stamps="auto"` puts the
+    samples on the grid fitted to the stamps (a missing sample interpolated), so the positions are the samples
+    themselves, not interpolated at the wrong times; `"measured"` interpolates at the stamps; stamps further off than
+    0.3 periods are not a grid ('regular' refuses them). Epoch stamps (1.7e9 s) count as uniform where float64
+    cannot resolve better."""
+    from nsmo.errors import LogError
+
+    T, m = 2e-3, 3000
+    k = np.delete(np.arange(m), 1234)                          # one sample lost
+    rng = np.random.default_rng(3)
+    stamps = 5.0 + k * T + rng.uniform(-60e-6, 60e-6, k.size)
+    q = np.column_stack([np.sin(3 * k * T), k * T])
+    log = JointLog(stamps, q, ("a", "b"), tau=np.zeros_like(q))
+    auto = log.resample()
+    assert auto.uniform and "stamps jitter by up to" in auto.notes[0] and len(auto) == m
+    np.testing.assert_allclose(auto.t[1:] - auto.t[:-1], T, rtol=1e-5)         # the fitted period
+    keep = np.ones(m, bool)
+    keep[1234] = False
+    np.testing.assert_allclose(auto.q[keep], q, atol=1e-12)      # the samples themselves
+    measured = log.resample(stamps="measured")
+    assert np.abs(measured.q[:, 1] - (measured.t - 5.0)).max() > 1e-5         # interpolated at jittered stamps
+    far = JointLog(5.0 + k * T + rng.uniform(-0.8e-3, 0.8e-3, k.size), q, ("a", "b"), tau=np.zeros_like(q))
+    assert "stamps jitter" not in far.resample().notes[0]                    # not periodic: stamps as they are
+    with pytest.raises(LogError, match=r"ms off the regular grid of [0-9.]+ ms: not periodic samples"):
+        far.resample(stamps="regular")
+    epoch = JointLog(1.7e9 + np.arange(m) * T, np.zeros((m, 2)), ("a", "b"), tau=np.zeros((m, 2)))
+    assert epoch.uniform and epoch.resample(500.0).uniform

@@ -14,7 +14,7 @@ from nsmo.sim import load_scenario, run_scenario
 
 # Parts, by the functions whose cumulative time they are (each excludes the parts nested in it).
 PARTS = {
-    "plant: RK4 stages (ABA + compiled stage)": ("simulation.py", "step"),
+    "plant: RK4 stages (ABA + compiled stage)": ("plant.py", "step"),
     "environment: events' forces at the stages": ("environment.py", "event_torque"),
     "environment: once per period (friction state, launches)": ("environment.py", "discrete_update"),
     "control cycle (observer, protection, controller, bounds)": ("cycle.py", "step"),
@@ -33,7 +33,7 @@ for (file, _, func), (_, _, _, ct, _) in st.stats.items():
         if file.endswith(f) and func == fn:
             cum[part] = cum.get(part, 0.0) + ct
 total = next(ct for (file, _, func), (_, _, _, ct, _) in st.stats.items()
-             if file.endswith("simulation.py") and func == "run_scenario")
+             if file.endswith("run.py") and func == "run_scenario")
 nested = {"plant: RK4 stages (ABA + compiled stage)": "environment: events' forces at the stages",
           "control cycle (observer, protection, controller, bounds)": "obstacle side for Strategy 2 (while flagged)"}
 own = dict(cum)

@@ -67,6 +67,15 @@ def smc_step(qd, vd, ad, qh, vh, y, P, V, kind, C):
 
 
 @njit(cache=True)
+def smc_finish(r, V, tau_d, compensate, out):
+    """out = r + F(q̂̇) (eq. 28, r = M(q̂) a + C(q̂, q̂̇) q̂̇ + G(q̂) from RNEA, F in V row 7), less τ̂_d where the gains
+    compensate the disturbance."""
+    n = out.shape[0]
+    for i in range(n):
+        out[i] = r[i] + V[7, i] - (tau_d[i] if compensate else 0.0)
+
+
+@njit(cache=True)
 def saturate_step(u, lim, V, out):
     """out = u clipped to ±lim (the effort limits); where a joint saturates, this period's increment of the
     controller's integral (V row 8, as smc_step left it) is taken back on its two rows (anti-windup by
@@ -159,4 +168,6 @@ def warm_up() -> None:
         bound_step(z, z, flags, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())
     vectors_ok(z, z, z, z, n)
     saturate_step(z, np.ones(n), np.zeros((9, 2 * n)), z.copy())
+    for v in (z, ro):
+        smc_finish(z, np.zeros((9, 2 * n)), v, True, z.copy())
     hermite_step(z, z, z, z, z, 0.5, 1.0, np.zeros((3, n)))

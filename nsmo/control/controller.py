@@ -77,6 +77,7 @@ class SlidingModeController:
         self._s.flags.writeable = False
         self._model, self._data = robot.model, robot.model.createData()
         self._compensate = bool(gains.compensate_disturbance)
+        self._u = np.zeros(n)                                        # the torque of eq. (28), reused per period
         _kernels.warm_up()
 
     def reset(self) -> None:
@@ -128,14 +129,13 @@ class SlidingModeController:
             for val, size, name in ((x_d, 2 * n, "x_d"), (xdot_d, 2 * n, "xdot_d"), (q_measured, n, "q_measured"),
                                     (estimate.q, n, "estimate.q"), (estimate.v, n, "estimate.v")):
                 as_vector(val, size, name)                          # raises with the index
-        return self.advance(xd[:n], xd[n:], xdd[n:], qh, vh, y, estimate.tau_d)
+        return self.advance(xd[:n], xd[n:], xdd[n:], qh, vh, y, estimate.tau_d).copy()
 
     def advance(self, qd, vd, ad, qh, vh, y, tau_d) -> np.ndarray:
         """The law of :meth:`update`, unchecked: on float64 vectors of the robot's size, already checked finite (the
-        1 kHz loop's entry)."""
+        1 kHz loop's entry). Returns a view the next call overwrites (:meth:`update` returns a copy)."""
         # ς = x_d − x̂ (eq. 23), ŝ (eq. 24), a = B⁺Û_κ (eqs. 29–30) and F(q̂̇), in one compiled step.
         _kernels.smc_step(qd, vd, ad, qh, vh, y, self._P, self._V, self._kind, self._C)
-        u = pin.rnea(self._model, self._data, qh, vh, self._a) + self._fric   # eq. (28)
-        if self._compensate:
-            u -= tau_d
-        return u
+        u = self._u
+        _kernels.smc_finish(pin.rnea(self._model, self._data, qh, vh, self._a), self._V, tau_d, self._compensate, u)
+        return u                                                     # eq. (28), a view the next period overwrites

@@ -89,8 +89,9 @@ class DisturbanceFlag:
             z = self._zero
             _kernels.moving_threshold(self._F, self._C, z if v is None else v, z if a is None else a,
                                       z if u is None else u, self._keep)
-        self.any = _kernels.flag_step(np.asarray(tau_hat, dtype=float), self._F, self.flags, self._I,
-                                      self._on_steps, self._hold_steps)
+        if type(tau_hat) is not np.ndarray or tau_hat.dtype != np.float64:
+            tau_hat = np.asarray(tau_hat, dtype=float)
+        self.any = _kernels.flag_step(tau_hat, self._F, self.flags, self._I, self._on_steps, self._hold_steps)
         return self.flags
 
     def run(self, tau_hat, v, a, u, out_flags, out_threshold, out_centre) -> None:

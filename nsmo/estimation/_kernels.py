@@ -87,6 +87,26 @@ def smo_begin(V, X, y, u, C):
 
 
 @njit(cache=True)
+def gate_begin(y, u, X, G, dt, out, run, Y, relock, V, C, counts):
+    """One sample's start in one call (the 1 kHz loop's): :func:`gate_reading` of y into ``out``, then
+    :func:`smo_begin` with ``out``; ``counts`` row 0 += the joints rejected (a glitch predicted through), row 1 +=
+    the joints re-locked. Returns −1 (and nothing changed) if y or u is not finite, 1 if a joint re-locked (the
+    caller restarts the estimate at ``out``), else 0."""
+    bad = gate_reading(y, u, X, G, dt, out, run, Y, relock)
+    if bad < 0 or not smo_begin(V, X, out, u, C):
+        return -1
+    n = y.shape[0]
+    again = 0
+    for i in range(n):
+        if bad and run[i] > 0:
+            counts[0, i] += 1
+        if Y[1, i] < 0:
+            counts[1, i] += 1
+            again = 1
+    return again
+
+
+@njit(cache=True)
 def smo_output(V, X, H, M):
     """q̂, q̂̇, f̂_d, s = H (q̂ − y) of this sample's reading y = V[9] (eq. 15) and τ̂_d = M f̂_d (eq. 18)
     into V[10:14] and V[7], M given by its upper triangle (as CRBA fills it).
@@ -220,7 +240,8 @@ def warm_up() -> None:
     V, X, C = np.ones((15, n)), np.zeros((3, 7 * n)), np.ones(3)
     smo_begin(V, X, z, z, C)
     for v in (z, ro):
-        gate_reading(v, z, X, np.ones(n), 1e-3, z.copy(), np.zeros(n, dtype=np.int64), np.zeros((2, n)), 50.0)
+        gate_begin(v, z, X, np.ones(n), 1e-3, z.copy(), np.zeros(n, dtype=np.int64), np.zeros((2, n)), 50.0, V, C,
+                   np.zeros((2, n), dtype=np.int64))
     smo_update(V, X, np.zeros((3 * n, 7 * n)), zz, z, zz, 0, 1, 1, C)
     smo_output(V, X, zz, zz)
     Vm, Cm = np.ones((9, n)), np.ones(3)

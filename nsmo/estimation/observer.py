@@ -190,9 +190,13 @@ class SlidingModeObserver:
         self._relock = float(max(int(round(relock / self.dt)), self.fault_after + 1))
         self._run = np.zeros(n, dtype=np.int64)          # consecutive rejected readings per joint
         self._Y = np.zeros((2, n))                       # last raw reading, consistent rejections in a row
-        self.relocked = np.zeros(n, dtype=np.int64)      # re-locks per joint since the start
-        self.rejected = np.zeros(n, dtype=np.int64)      # rejected readings per joint since the start
+        self._counts = np.zeros((2, n), dtype=np.int64)  # per joint since the start: rejected readings, re-locks
+        self.rejected, self.relocked = self._counts[0], self._counts[1]    # views, counted by the gating kernel
         self._ygate = np.zeros(n)
+        # The kernels' fixed arguments, gathered once (the loop passes them as they are).
+        self._gate_args = (X, self._G, self.dt, self._ygate, self._run, self._Y, self._relock, V, self._C,
+                           self._counts)
+        self._smo_args = (V, X, self._W, self._H)
         _kernels.warm_up()
 
     @property
@@ -280,25 +284,26 @@ class SlidingModeObserver:
         ``y`` and ``u`` already (float64 vectors of the robot's size; a non-finite entry still raises InputError with
         the state unchanged). The observer must be started (:attr:`initialized`); the result is in :attr:`estimate`
         (views that the next sample overwrites)."""
-        V, X, W, H, C, g_in = self._V, self._X, self._W, self._H, self._C, self._tau
-        yg = self._ygate
-        bad = _kernels.gate_reading(y, u, X, self._G, self.dt, yg, self._run, self._Y, self._relock)
-        if bad < 0 or not _kernels.smo_begin(V, X, yg, u, C):
-            as_vector(y, self.n, "q"), as_vector(u, self.n, "u_prev")   # raises with the index
-        if bad:
-            self.rejected += self._run > 0               # a glitch: predicted through (module docstring)
-        if self._Y[1].min() < 0:                         # a steady reading: re-lock (module docstring)
-            self.relocked += self._Y[1] < 0
-            self.reset(yg)
+        # Gate the reading (a glitch is predicted through), start the sample, count rejections and re-locks.
+        code = _kernels.gate_begin(y, u, *self._gate_args)
+        if code:
+            if code < 0:
+                as_vector(y, self.n, "q"), as_vector(u, self.n, "u_prev")   # raises with the index
+            self.reset(self._ygate)                      # a steady reading elsewhere: re-lock (module docstring)
             return
-        model, data, qhat, vh, sub, kind = self._model, self._data, self._qhat, self._vh, self._sub, self._kind
+        model, data, sub, kind, C = self._model, self._data, self._sub, self._kind, self._C
         M = pin.crba(model, data, self._yv)                             # upper triangle of M(q), for eq. (18)
-        for k in range(sub):
-            g = pin.aba(model, data, qhat, vh, g_in)                   # g(x̂, u) of eq. (12)
-            ok = _kernels.smo_update(V, X, W, H, g, M, k, sub, kind, C)
+        if sub == 1:
+            ok = _kernels.smo_update(*self._smo_args, pin.aba(model, data, self._qhat, self._vh, self._tau), M, 0, 1,
+                                     kind, C)                          # g(x̂, u) of eq. (12) from ABA
+        else:
+            for k in range(sub):
+                g = pin.aba(model, data, self._qhat, self._vh, self._tau)   # g(x̂, u) of eq. (12)
+                ok = _kernels.smo_update(*self._smo_args, g, M, k, sub, kind, C)
         if not ok:  # non-finite estimate: only reachable with allow_unstable=True
+            V, X = self._V, self._X
             X[0, :3 * self.n] = X[2, :3 * self.n]                       # the last sub-step's start
-            _kernels.smo_output(V, X, H, M)                             # ... and the estimate read from it
+            _kernels.smo_output(V, X, self._H, M)                       # ... and the estimate read from it
             raise NsmoError("observer diverged (non-finite estimate; only possible with allow_unstable=True); "
                             "state left at the last finite value")
 

@@ -304,12 +304,13 @@ def test_parameters_are_checked_where_they_are_read(tmp_path):
 
 
 def test_protection_keys_are_the_fields_and_replace_keeps_geometry():
-    """PROTECTION_KEYS are the dataclass's fields (but n); replace() keeps phi_p = "geometry" and absent ceilings."""
+    """PROTECTION_KEYS are the dataclass's fields (but n, and the calibration record, which is not a key); replace()
+    keeps phi_p = "geometry" and absent ceilings."""
     import dataclasses
 
     from nsmo.detect import PROTECTION_KEYS
 
-    assert PROTECTION_KEYS == {f.name for f in dataclasses.fields(ProtectionParams)} - {"n"}
+    assert PROTECTION_KEYS == {f.name for f in dataclasses.fields(ProtectionParams)} - {"n", "calibrated"}
     p = ProtectionParams(n=2, phi_p="geometry", tau_s=[1.0, 2.0])
     q = p.replace(strategy=0)
     assert q.strategy == 0 and q.geometric and q.tau_s.tolist() == [1.0, 2.0] and np.isinf(q.tau_cap).all()

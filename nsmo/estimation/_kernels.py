@@ -91,7 +91,7 @@ def gate_begin(y, u, X, G, dt, out, run, Y, relock, V, C, counts):
     """One sample's start in one call (the 1 kHz loop's): :func:`gate_reading` of y into ``out``, then
     :func:`smo_begin` with ``out``; ``counts`` row 0 += the joints rejected (a glitch predicted through), row 1 +=
     the joints re-locked. Returns −1 (and nothing changed) if y or u is not finite, 1 if a joint re-locked (the
-    caller restarts the estimate at ``out``), else 0."""
+    caller restarts the estimate at ``out``), 2 if a joint's reading was rejected, else 0."""
     bad = gate_reading(y, u, X, G, dt, out, run, Y, relock)
     if bad < 0 or not smo_begin(V, X, out, u, C):
         return -1
@@ -103,7 +103,7 @@ def gate_begin(y, u, X, G, dt, out, run, Y, relock, V, C, counts):
         if Y[1, i] < 0:
             counts[1, i] += 1
             again = 1
-    return again
+    return again if again else (2 if bad else 0)
 
 
 @njit(cache=True)

@@ -192,6 +192,7 @@ class SlidingModeObserver:
         self._Y = np.zeros((2, n))                       # last raw reading, consistent rejections in a row
         self._counts = np.zeros((2, n), dtype=np.int64)  # per joint since the start: rejected readings, re-locks
         self.rejected, self.relocked = self._counts[0], self._counts[1]    # views, counted by the gating kernel
+        self.any_rejected = False                        # whether the last sample rejected a reading (cheap test)
         self._ygate = np.zeros(n)
         # The kernels' fixed arguments, gathered once (the loop passes them as they are).
         self._gate_args = (X, self._G, self.dt, self._ygate, self._run, self._Y, self._relock, V, self._C,
@@ -248,6 +249,7 @@ class SlidingModeObserver:
         self._V[8] = self._V[9] = q0
         self._V[7] = 0.0
         self._run[:] = 0
+        self.any_rejected = False
         self._Y[0], self._Y[1] = q0, 0.0
         self._started = True
         _kernels.smo_output(self._V, self._X, self._H, pin.crba(self._model, self._data, q0))
@@ -286,7 +288,8 @@ class SlidingModeObserver:
         (views that the next sample overwrites)."""
         # Gate the reading (a glitch is predicted through), start the sample, count rejections and re-locks.
         code = _kernels.gate_begin(y, u, *self._gate_args)
-        if code:
+        self.any_rejected = code == 2
+        if code == 1 or code < 0:
             if code < 0:
                 as_vector(y, self.n, "q"), as_vector(u, self.n, "u_prev")   # raises with the index
             self.reset(self._ygate)                      # a steady reading elsewhere: re-lock (module docstring)

@@ -123,8 +123,10 @@ def quantize(q, step, out):
 
 @njit(cache=True)
 def implausible(q, v, bounds):
-    """The first joint whose state is beyond bounds (rows: q low, q high, |v| high), or −1."""
+    """The first joint whose state is not finite or beyond bounds (rows: q low, q high, |v| high), or −1."""
     for i in range(q.shape[0]):
+        if not (math.isfinite(q[i]) and math.isfinite(v[i])):
+            return i
         if q[i] < bounds[0, i] or q[i] > bounds[1, i] or abs(v[i]) > bounds[2, i]:
             return i
     return -1

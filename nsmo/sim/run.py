@@ -15,7 +15,6 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .._numba import all_finite
 from ..control import ControlCycle
 from ..errors import NsmoError
 from . import _kernels
@@ -158,7 +157,7 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
         S["u"][k] = u
         S["u_ctrl"][k] = cycle.u_ctrl
         S["flags"][k] = ref.flags
-        if cycle.observer.rejected.any():
+        if cycle.observer.any_rejected:
             S["rejected"][k] = cycle.observer.rejecting
         if ref.mode != "track":
             S["mode"][k] = _MODES[ref.mode]
@@ -181,8 +180,8 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
                                              + robot.friction_torque(v_now) - applied)
         if env.live:
             S["force"][k] = env.forces
-        if not all_finite(plant.q, plant.v) or _kernels.implausible(plant.q, plant.v, bounds) >= 0:
-            j = max(_kernels.implausible(plant.q, plant.v, bounds), 0)
+        j = _kernels.implausible(plant.q, plant.v, bounds)
+        if j >= 0:
             raise NsmoError(f"scenario '{sc.name}': the simulated plant left the physically plausible at t = {t:.3f} s "
                             f"(joint '{robot.joint_names[j]}': q = {plant.q[j]:.4g}, v = {plant.v[j]:.4g}; an event's "
                             "force or torque too large for the arm, or a contact too stiff for the plant step: "

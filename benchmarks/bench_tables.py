@@ -1,28 +1,78 @@
-"""Print the Markdown tables of docs/benchmarks.md from the JSON of `nsmo bench --json FILE`.
+"""The Markdown tables of docs/benchmarks.md from the JSON of `nsmo bench --json FILE`.
 
-    python benchmarks/bench_tables.py benchmarks/results/bench.json
+    python benchmarks/bench_tables.py [benchmarks/results/bench.json]   # print them
+    python benchmarks/bench_tables.py --write-docs [FILE]               # put them into docs/benchmarks.md
+
+The speed table and the machine line come from the JSON (wall-clock figures: machine-dependent); the detection
+quality tables are deterministic, and tests/test_docs.py checks them against a fresh `nsmo.report.bench.quality()`.
 """
+
+from __future__ import annotations
 
 import json
 import sys
+from pathlib import Path
 
-doc = json.load(open(sys.argv[1] if len(sys.argv) > 1 else "benchmarks/results/bench.json"))
-print("| robot | n | observer | momentum observer | controller | cycle | cycle, 99th pct | cycle, reacting "
-      "| pinocchio | ratio |")
-print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-for name, r in doc["speed"].items():
-    print(f"| {name} | {r['n']} | {r['observer_us']:.1f} | {r['momentum_observer_us']:.1f} | {r['controller_us']:.1f} | "
-          f"{r['cycle_us']:.1f} | {r['cycle_p99_us']:.1f} | {r['cycle_reacting_us']:.1f} | {r['pinocchio_us']:.2f} "
-          f"| **{r['ratio']:.1f}** |")
-print(f"\nreal-time factor: {doc['speed']['paper_2dof']['realtime_factor']:.1f}\n")
-rows = doc["quality"]
-for counts, noise in sorted({(r["encoder_counts"], r["noise_std_rad"]) for r in rows}):
-    sel = [r for r in rows if r["encoder_counts"] == counts and r["noise_std_rad"] == noise]
-    obs = list(dict.fromkeys(r["observer"] for r in sel))
-    print(f"**{counts} counts/rev, noise {noise:g} rad**\n")
-    print("| metric | " + " | ".join(obs) + " |")
-    print("| --- |" + " --- |" * len(obs))
-    for m in dict.fromkeys(r["metric"] for r in sel):
-        vals = [next(r["value"] for r in sel if r["observer"] == o and r["metric"] == m) for o in obs]
-        print(f"| {m} | " + " | ".join("-" if v is None else f"{v:.3g}" for v in vals) + " |")
-    print()
+ROOT = Path(__file__).resolve().parent.parent
+DOC = ROOT / "docs" / "benchmarks.md"
+RESULTS = ROOT / "benchmarks" / "results" / "bench.json"
+
+
+def machine_line(doc: dict) -> str:
+    m = doc["machine"]
+    versions = ", ".join(f"{k} {v}" for k, v in m.get("versions", {}).items())
+    return (f"Machine of the speed figures: {m.get('cpu', m['processor'])}, {m.get('cores', '?')} cores "
+            f"({m['system']}), Python {m['python']}" + (f", {versions}" if versions else "") + ".")
+
+
+def speed_markdown(doc: dict) -> str:
+    lines = [machine_line(doc), "",
+             "| robot | n | observer | momentum observer | controller | cycle | cycle, 99th pct | cycle, reacting "
+             "| pinocchio | ratio |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for name, r in doc["speed"].items():
+        if not isinstance(r, dict):
+            continue
+        lines.append(f"| {name} | {r['n']} | {r['observer_us']:.1f} | {r['momentum_observer_us']:.1f} | "
+                     f"{r['controller_us']:.1f} | {r['cycle_us']:.1f} | {r['cycle_p99_us']:.1f} | "
+                     f"{r['cycle_reacting_us']:.1f} | {r['pinocchio_us']:.2f} | **{r['ratio']:.1f}** |")
+    rtf = doc["speed"]["paper_2dof"].get("realtime_factor")
+    if rtf is not None:
+        lines += ["", f"Real-time factor of `nsmo run paper-2dof` in this run: **{rtf:.1f}**."]
+    return "\n".join(lines)
+
+
+def quality_markdown(rows: list) -> str:
+    out = []
+    for counts, noise in sorted({(r["encoder_counts"], r["noise_std_rad"]) for r in rows}):
+        sel = [r for r in rows if r["encoder_counts"] == counts and r["noise_std_rad"] == noise]
+        obs = list(dict.fromkeys(r["observer"] for r in sel))
+        power = {65536: "2¹⁶", 1048576: "2²⁰"}.get(counts, str(counts))
+        out += [f"**{power} counts/rev, noise {noise:g} rad**", "", "| metric | " + " | ".join(obs) + " |",
+                "| --- |" + " --- |" * len(obs)]
+        for m in dict.fromkeys(r["metric"] for r in sel):
+            vals = [next(r["value"] for r in sel if r["observer"] == o and r["metric"] == m) for o in obs]
+            out.append(f"| {m} | " + " | ".join("-" if v is None else f"{v:.3g}" for v in vals) + " |")
+        out.append("")
+    return "\n".join(out).rstrip("\n")
+
+
+def doc_tables(doc: dict) -> dict:
+    return {"speed": speed_markdown(doc), "quality": quality_markdown(doc["quality"])}
+
+
+def write_docs(doc: dict) -> None:
+    text = DOC.read_text()
+    for name, tab in doc_tables(doc).items():
+        start, end = f"<!-- bench:{name} -->", f"<!-- /bench:{name} -->"
+        a, b = text.index(start) + len(start), text.index(end)
+        text = text[:a] + "\n" + tab + "\n" + text[b:]
+    DOC.write_text(text)
+
+
+if __name__ == "__main__":
+    args = [a for a in sys.argv[1:] if a != "--write-docs"]
+    doc = json.loads(Path(args[0] if args else RESULTS).read_text())
+    if "--write-docs" in sys.argv:
+        write_docs(doc)
+    for tab in doc_tables(doc).values():
+        print(tab, end="\n\n")

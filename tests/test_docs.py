@@ -132,3 +132,22 @@ def test_testing_md_names_where_the_kernels_are_cached():
     assert "`__pycache__`" not in text and "`~/.cache/nsmo/numba`" in text
     if "XDG_CACHE_HOME" not in os.environ and os.environ["NUMBA_CACHE_DIR"].startswith(str(Path.home())):
         assert os.environ["NUMBA_CACHE_DIR"] == str(Path.home() / ".cache" / "nsmo" / "numba")
+
+
+def test_benchmarks_md_tables_hold_the_committed_json_and_a_fresh_quality_run():
+    """Issue 27 item 9: docs/benchmarks.md's speed block is `python benchmarks/bench_tables.py` of the committed
+    bench.json (with the machine it was measured on), and its detection-quality tables equal a fresh
+    `nsmo.report.bench.quality()` (deterministic; about 10 s)."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import bench_tables
+    finally:
+        sys.path.pop(0)
+    from nsmo.report.bench import quality
+
+    doc = json.loads((ROOT / "benchmarks" / "results" / "bench.json").read_text())
+    text = (ROOT / "docs" / "benchmarks.md").read_text()
+    assert f"<!-- bench:speed -->\n{bench_tables.speed_markdown(doc)}\n<!-- /bench:speed -->" in text
+    assert "Machine of the speed figures: " in bench_tables.speed_markdown(doc)
+    fresh = bench_tables.quality_markdown(quality())
+    assert f"<!-- bench:quality -->\n{fresh}\n<!-- /bench:quality -->" in text

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["quality", "quality_tables", "realtime_factor", "speed", "speed_table", "write_bench"]
+__all__ = ["machine", "quality", "quality_tables", "realtime_factor", "speed", "speed_table", "write_bench"]
 
 
 def _times_us(fn, repeats: int) -> np.ndarray:
@@ -199,16 +199,30 @@ def quality_tables(rows: list) -> str:
     return "\n".join(lines)
 
 
+def machine() -> dict:
+    """What the speed figures were measured on: CPU model and cores, system, Python and the packages that set them."""
+    import os
+    import platform
+    from importlib.metadata import version
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            cpu = next((ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")), cpu)
+    except OSError:
+        pass
+    return {"cpu": cpu, "processor": platform.processor() or platform.machine(), "cores": os.cpu_count(),
+            "system": platform.platform(), "python": platform.python_version(),
+            "versions": {p: version(p) for p in ("nsmo", "pin", "numpy", "numba")}}
+
+
 def write_bench(path, sp: dict, rows: list) -> Path:
     """The figures as JSON, with the machine they were measured on (written whole or not at all)."""
     import json
-    import platform
 
     from .._files import atomic_write_text
 
-    doc = {"machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine(),
-                       "system": platform.platform()},
-           "speed": sp, "quality": rows}
+    doc = {"machine": machine(), "speed": sp, "quality": rows}
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     return atomic_write_text(path, json.dumps(doc, indent=2))

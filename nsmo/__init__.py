@@ -10,9 +10,7 @@ Reference: "Protective Control for Robot Manipulator by Sliding Mode Based
 Disturbance Reconstruction Approach" (equation numbers in docstrings refer to it).
 """
 
-from .control import ControlCycle, SlidingModeController
-from .design import ControllerGains, ObserverGains, design_controller, design_observer
-from .detect import ProtectionParams
+from ._cache import set_numba_cache_dir
 from .errors import (
     CalibrationError,
     ConfigError,
@@ -25,8 +23,8 @@ from .errors import (
     UnknownNameError,
     UrdfError,
 )
-from .estimation import Estimate, MomentumObserver, SlidingModeObserver
-from .model import Robot, available_robots, load_robot
+
+set_numba_cache_dir()
 
 __version__ = "0.3.0"
 
@@ -56,14 +54,27 @@ __all__ = [
     "load_robot",
 ]
 
-#: The pipeline's stages, imported when first used (``nsmo.io.prepare_log(...)`` after ``import nsmo`` alone), so that
-#: ``import nsmo`` (and ``nsmo --version``) does not load what a script never touches.
+#: The pipeline's stages and the names above, imported when first used (``nsmo.io.prepare_log(...)`` after ``import
+#: nsmo`` alone; ``nsmo.ControlCycle`` loads the control stage), so that ``import nsmo`` and ``nsmo --version`` load
+#: neither Pinocchio nor numba (PEP 562).
 _STAGES = ("model", "design", "estimation", "detect", "control", "sim", "live", "report", "io", "identify")
+_NAMES = {"ControlCycle": "control", "SlidingModeController": "control", "ControllerGains": "design",
+          "ObserverGains": "design", "design_controller": "design", "design_observer": "design",
+          "ProtectionParams": "detect", "Estimate": "estimation", "MomentumObserver": "estimation",
+          "SlidingModeObserver": "estimation", "Robot": "model", "available_robots": "model", "load_robot": "model"}
 
 
 def __getattr__(name):
-    if name in _STAGES:
-        import importlib
+    import importlib
 
+    if name in _STAGES:
         return importlib.import_module(f"nsmo.{name}")
+    if name in _NAMES:
+        value = getattr(importlib.import_module(f"nsmo.{_NAMES[name]}"), name)
+        globals()[name] = value                      # once: later lookups are plain attribute reads
+        return value
     raise AttributeError(f"module 'nsmo' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__) | set(_STAGES))

@@ -21,12 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-# Compiled kernels are cached in the user's cache folder, not beside the installed sources:
-# files numba writes into site-packages/nsmo/__pycache__ are unknown to pip, survive an
-# uninstall and would leave a stray namespace package "nsmo" behind. (Takes effect when
-# nsmo is imported before numba, as usual; NUMBA_CACHE_DIR set by the user wins.)
-os.environ.setdefault(
-    "NUMBA_CACHE_DIR", str(Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "nsmo" / "numba"))
+from ._cache import set_numba_cache_dir
+
+set_numba_cache_dir()         # before numba reads it (nsmo/__init__ has set it already, as a rule)
 
 from numba import njit  # noqa: E402
 

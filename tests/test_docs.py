@@ -151,3 +151,10 @@ def test_benchmarks_md_tables_hold_the_committed_json_and_a_fresh_quality_run():
     assert "Machine of the speed figures: " in bench_tables.speed_markdown(doc)
     fresh = bench_tables.quality_markdown(quality())
     assert f"<!-- bench:quality -->\n{fresh}\n<!-- /bench:quality -->" in text
+
+
+def test_bringup_rtde_sketch_paces_at_the_controllers_rate():
+    """Issue 27 item 9: the UR RTDE sketch used dt = 1e-3; ur_rtde paces at 500 Hz on e-Series, 125 Hz on CB3."""
+    text = (ROOT / "docs" / "bringup.md").read_text()
+    sketch = text[text.index("robot = nsmo.load_robot(\"my-arm-id/my_arm_identified.urdf\")"):]
+    assert "dt = 1 / 500" in sketch[:400] and "CB3 125 Hz" in sketch[:400] and "dt = 1e-3" not in sketch[:2000]

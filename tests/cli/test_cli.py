@@ -184,3 +184,26 @@ def test_run_without_figures_writes_metrics_and_logs_only(tmp_path, capsys):
     assert sorted(p.name for p in out.iterdir()) == ["gains.json", "log.npz", "metrics.json", "nsmo-output.json",
                                                      "scenario.toml"]
     assert "fig3" not in capsys.readouterr().out
+
+
+def test_version_and_import_nsmo_load_neither_pinocchio_nor_numba(tmp_path):
+    """Issue 27 item 8: `nsmo --version` took 4 s; `import nsmo` now defers every stage (and the names it exports)
+    to first use, so the version and the error types come without Pinocchio, numba or NumPy."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom nsmo.cli import main\ntry:\n    main(['--version'])\nexcept SystemExit:\n    pass\n"
+            "import nsmo\nassert issubclass(nsmo.ConfigError, nsmo.NsmoError)\n"
+            "print(sorted(m for m in ('pinocchio', 'numba', 'numpy') if m in sys.modules))\n"
+            "print(nsmo.ControlCycle.__module__, 'pinocchio' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True).stdout
+    assert out.splitlines()[1:] == ["[]", "nsmo.control.cycle True"]
+
+
+def test_design_says_what_to_do_when_theorem_1_does_not_cover_the_estimate():
+    """Issue 27 item 8: "does NOT cover the estimate" gave no next step."""
+    from nsmo.report.design import _theorem1
+
+    text = "\n".join(_theorem1({"gamma_certified": 0.5, "holds_for_estimate": False}))
+    assert "does NOT cover" in text and "Nothing to do unless" in text and "nsmo estimate" in text
+    assert "does NOT" not in "\n".join(_theorem1({"gamma_certified": 5.0, "holds_for_estimate": True}))

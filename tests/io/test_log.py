@@ -110,11 +110,12 @@ def test_resampling_interpolates_onto_the_median_period():
     t = np.arange(200) * 0.01 + rng.uniform(-2e-3, 2e-3, 200)
     t[0] = 0.0
     q = np.column_stack([3.0 * t, -t + 1.0])                     # linear: interpolation is exact
-    log = JointLog(t, q, ("a", "b"), tau=q.copy()).resample()
+    # the stamps as they are (a sampler that truly jitters; the default would put periodic samples on their grid)
+    log = JointLog(t, q, ("a", "b"), tau=q.copy()).resample(stamps="measured")
     assert log.uniform
     np.testing.assert_allclose(np.diff(log.t), np.median(np.diff(t)), rtol=1e-12)
     np.testing.assert_allclose(log.q, np.column_stack([3.0 * log.t, -log.t + 1.0]), atol=1e-12)
-    up = JointLog(t, q, ("a", "b"), tau=q.copy()).resample(rate=250.0)
+    up = JointLog(t, q, ("a", "b"), tau=q.copy()).resample(rate=250.0, stamps="measured")
     np.testing.assert_allclose(np.diff(up.t), 0.004, rtol=1e-12)
 
 

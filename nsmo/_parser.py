@@ -8,11 +8,28 @@ import argparse
 
 from .errors import NsmoError
 
-__all__ = ["LMI_MAX_JOINTS", "build_parser", "drive_protection", "flag_thresholds", "log_options", "observer_options",
-           "per_joint_option"]
+__all__ = ["LMI_MAX_JOINTS", "attach_negative_values", "build_parser", "drive_protection", "flag_thresholds", "input_paths", "log_options",
+           "observer_options", "per_joint_option"]
 
 #: `nsmo design` solves the Appendix I LMI only up to this many joints (15 joints take about 10 s, 30 minutes).
 LMI_MAX_JOINTS = 12
+
+
+def _number(low: float, high: float = float("inf"), *, open_low: bool = True, what: str = "a number"):
+    """An argparse type: a finite float in (low, high] (or [low, high] without ``open_low``), else a named error."""
+    import math
+
+    def convert(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            x = math.nan
+        if not (math.isfinite(x) and (x > low if open_low else x >= low) and x <= high):
+            span = f"{'(' if open_low else '['}{low:g}, {high:g}]"
+            raise argparse.ArgumentTypeError(f"{text!r}: expected {what} in {span}")
+        return x
+
+    return convert
 
 
 def _observer(p: argparse.ArgumentParser, gains: bool = True, counts=2**16) -> None:
@@ -30,10 +47,12 @@ def _observer(p: argparse.ArgumentParser, gains: bool = True, counts=2**16) -> N
 
 def _log(p: argparse.ArgumentParser) -> None:
     """The options that say how to read a log (estimate, identify, calibrate)."""
-    p.add_argument("--rate", type=float, help="resample to this rate, Hz (default: the log's median rate)")
+    p.add_argument("--rate", type=_number(0, 1e5, what="a rate in Hz"),
+                   help="resample to this rate, Hz (default: the log's median rate)")
     p.add_argument("--gaps", choices=["error", "split"], default="error",
                    help="a gap longer than --max-gap periods: refuse the log (default) or estimate the pieces apart")
-    p.add_argument("--max-gap", type=float, default=5.0, help="longest tolerated interval, in periods (default 5)")
+    p.add_argument("--max-gap", type=_number(1, 1e9, open_low=False, what="a number of periods"), default=5.0,
+                   help="longest tolerated interval, in periods (default 5)")
     p.add_argument("--stamps", choices=["auto", "regular", "measured"], default="auto",
                    help="jittered stamps of periodic samples: put the samples on the fitted grid when every stamp is "
                         "within 0.3 periods of it (auto, default), always (regular), or use the stamps as they are")
@@ -108,15 +127,20 @@ def _estimate(sub) -> None:
 def _excite(sub) -> None:
     p = sub.add_parser("excite", help="an excitation trajectory for identification (Fourier series, optimized)")
     _robot(p)
-    p.add_argument("--duration", type=float, default=20.0, help="period of the trajectory, s (default 20)")
+    p.add_argument("--duration", type=_number(0, 3600, what="a period in s"), default=20.0,
+                   help="period of the trajectory, s (default 20)")
     p.add_argument("--harmonics", type=int, default=5, help="harmonics per joint (default 5)")
     p.add_argument("--out", required=True, help="CSV file to write (t, q.<joint>, v.<joint>, a.<joint>)")
     p.add_argument("--pose", help="start and end pose, comma-separated per joint (default the neutral pose)")
-    p.add_argument("--max-excursion", type=float, default=1.0, help="largest distance from the pose, rad or m (default 1)")
-    p.add_argument("--margin", type=float, default=0.1, help="fraction of the limits kept free (default 0.1)")
-    p.add_argument("--rate", type=float, default=1000.0, help="sample rate of the CSV, Hz (default 1000)")
+    p.add_argument("--max-excursion", type=_number(0, 1e3, what="a distance (rad or m)"), default=1.0,
+                   help="largest distance from the pose, rad or m (default 1)")
+    p.add_argument("--margin", type=_number(0, 0.49, open_low=False, what="a fraction"), default=0.1,
+                   help="fraction of the limits kept free (default 0.1)")
+    p.add_argument("--rate", type=_number(0, 10_000, what="a rate in Hz"), default=1000.0,
+                   help="sample rate of the CSV, Hz (default 1000)")
     p.add_argument("--iterations", type=int, default=60, help="largest number of optimizer iterations (default 60)")
     p.add_argument("--seed", type=int, default=0, help="seed of the optimizer's starting point (default 0)")
+    p.add_argument("--force", action="store_true", help="replace an existing file nsmo excite did not write")
 
 
 def _fit(sub, name: str, what: str, logs: str, robot: str, out: str, validate: str):
@@ -152,6 +176,7 @@ def _calibrate(sub) -> None:
                    help="centre the dynamic band on the fitted offset and friction: far more sensitive on loaded joints, "
                         "for motions no faster than the logs' (default: a band about zero)")
     p.add_argument("--allow-outliers", action="store_true", help="fit even if a log holds a clear outlier (a contact)")
+    p.add_argument("--force", action="store_true", help="replace existing files nsmo calibrate did not write")
     _observer(p)
     _log(p)
 
@@ -281,3 +306,38 @@ def drive_protection(args, n: int):
     if args.thresholds:
         return ProtectionParams.from_toml(args.thresholds, n=n, strategy=args.strategy)
     return ProtectionParams(n=n, strategy=args.strategy)
+
+
+#: The arguments that name input files (a robot or model may be a catalog name: only existing paths count).
+_INPUTS = ("log", "logs", "validate", "robot", "model", "scenario_file", "thresholds", "gains", "columns", "trajectory",
+           "arm_gravity")
+
+
+def input_paths(args) -> list[str]:
+    """Every input file a command was given (what its output must not overwrite or hold)."""
+    out = []
+    for key in _INPUTS:
+        value = getattr(args, key, None)
+        out += [] if value is None else [str(v) for v in (value if isinstance(value, list) else [value])]
+    return out
+
+
+#: Options whose value is a comma-separated list that may start with a minus sign (``--torque-sign -1,1``).
+_LIST_OPTIONS = ("--torque-sign", "--poles", "--pose", "--tau-s", "--drive-gain")
+
+
+def attach_negative_values(argv: list[str]) -> list[str]:
+    """``--torque-sign -1,1`` as ``--torque-sign=-1,1``: argparse takes a value that starts with a minus sign and is
+    not a plain number for an option, and refuses the documented spelling."""
+    import re
+
+    out, i = [], 0
+    while i < len(argv):
+        a = argv[i]
+        if a in _LIST_OPTIONS and i + 1 < len(argv) and re.match(r"^-[\d.]", argv[i + 1]):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out

@@ -23,12 +23,17 @@ __all__ = ["Reader", "dumps", "load_toml", "plain"]
 
 
 def load_toml(path: Path) -> dict:
-    """Parse a TOML file; a syntax error raises :class:`ConfigError` naming the file."""
+    """Parse a TOML file; a missing file, a folder, an unreadable file or a syntax error raises :class:`ConfigError`
+    naming the file."""
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(str(path), "<file>", Path(path).name, f"valid UTF-8 TOML ({exc})") from None
+    except IsADirectoryError:
+        raise ConfigError(str(path), "<file>", str(path), "a TOML file (this is a folder)") from None
+    except OSError as exc:
+        raise ConfigError(str(path), "<file>", str(path), f"a readable TOML file ({exc.strerror or exc})") from None
 
 
 def plain(value: Any) -> Any:

@@ -7,8 +7,8 @@ from __future__ import annotations
 import sys
 from typing import Sequence
 
-from ._parser import (LMI_MAX_JOINTS, build_parser, drive_protection, flag_thresholds, log_options, observer_options,
-                      per_joint_option)
+from ._parser import (LMI_MAX_JOINTS, attach_negative_values, build_parser, drive_protection, flag_thresholds,
+                      input_paths, log_options, observer_options, per_joint_option)
 from .errors import NsmoError
 
 
@@ -77,7 +77,7 @@ def _cmd_run(args) -> int:
         sc, left_out = sc.with_duration(args.duration)
         if left_out:
             print(f"note: --duration {args.duration:g} s leaves out the events that start later: {left_out}")
-    out = check_out_dir(args.out or f"nsmo-run-{sc.name}")
+    out = check_out_dir(args.out or f"nsmo-run-{sc.name}", inputs=input_paths(args))
     html = None if args.no_html else Path(args.html) if args.html else out / "replay.html"
     inside = html is not None and html.parent.resolve() == out.resolve()
     if html is not None and not inside:
@@ -151,7 +151,7 @@ def _cmd_estimate(args) -> int:
     from .report.estimate import estimate_text, write_estimate
 
     robot = load_robot(args.robot)
-    out = check_out_dir(args.out)
+    out = check_out_dir(args.out, inputs=input_paths(args))
     opts, pp = observer_options(args, robot), flag_thresholds(args, robot.n)
     est = estimate_log(robot, prepare_log(args.log, robot, **log_options(args)), protection=pp, **opts)
     if args.thresholds:
@@ -169,10 +169,10 @@ def _cmd_excite(args) -> int:
     from .identify.excite import excite, sinusoid_condition, start_pose, write_trajectory
     from .model import load_robot
     from .report.folder import check_out_file
-    from .report.identification import excitation_text
+    from .report.identification import excitation_file, excitation_text
 
     robot = load_robot(args.robot)
-    out = check_out_file(args.out, suffix=".csv")
+    out = check_out_file(args.out, suffix=".csv", force=args.force, ours=excitation_file)
     q0 = None if args.pose is None else per_joint(per_joint_option(args.pose, "--pose"), robot.n)
     if args.pose is not None and (q0 is None or not np.isfinite(q0).all()):
         raise NsmoError(f"--pose {args.pose}: expected one or {robot.n} finite positions (rad or m), comma-separated")
@@ -195,7 +195,7 @@ def _cmd_identify(args) -> int:
     from .report.identification import report_table, write_identification
 
     robot = load_robot(args.robot)
-    check_out_dir(args.out)
+    check_out_dir(args.out, inputs=input_paths(args))
     opts = log_options(args)
 
     def samples(paths):
@@ -216,11 +216,11 @@ def _cmd_calibrate(args) -> int:
     from .detect import calibrate, calibration_record, estimate_log, false_alarm_seconds
     from .io import prepare_log
     from .model import load_robot
-    from .report.folder import check_out_file
-    from .report.calibration import calibration_report, calibration_text, validation_line, write_calibration
+    from .report.calibration import (calibration_report, calibration_text, check_thresholds_out, validation_line,
+                                     write_calibration)
 
     robot = load_robot(args.robot)
-    out = check_out_file(args.out, suffix=".toml")
+    out = check_thresholds_out(args.out, force=args.force, inputs=input_paths(args))
     opts, obs = log_options(args), observer_options(args, robot)
 
     def estimates(paths):
@@ -255,7 +255,7 @@ def _cmd_drive(args) -> int:
     from .sim.reference import read_trajectory
 
     robot = load_robot(args.robot)
-    out = check_out_dir(args.out)
+    out = check_out_dir(args.out, inputs=input_paths(args))
     opts, pp = observer_options(args, robot), drive_protection(args, robot.n)
     if args.thresholds:
         from .detect import check_thresholds
@@ -328,7 +328,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from ._terminal import command_session
     from .report import folder
 
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(attach_negative_values(sys.argv[1:] if argv is None else list(argv)))
     folder.COMMAND = ["nsmo", *(sys.argv[1:] if argv is None else argv)]
     with command_session():
         try:

@@ -82,6 +82,20 @@ def _cond(robot, base_cols, q, v, a) -> float:
     return float(s[0] / s[-1]) if s[-1] > 0 else 1e12
 
 
+#: Bounds of an excitation's design: an hour-long period or thousands of harmonics are a typing mistake (and would
+#: exhaust memory), as is a sample rate beyond what any arm's interface runs at.
+MAX_DURATION, MAX_HARMONICS, MAX_RATE = 3600.0, 50, 10_000.0
+
+
+def _check_design(duration, max_excursion, margin) -> None:
+    if not (np.isfinite(duration) and 0 < duration <= MAX_DURATION):
+        raise InputError("duration", f"expected a period in (0, {MAX_DURATION:g}] s, got {duration!r}")
+    if not (np.isfinite(max_excursion) and max_excursion > 0):
+        raise InputError("max_excursion", f"expected a positive distance (rad or m), got {max_excursion!r}")
+    if not (np.isfinite(margin) and 0 <= margin < 0.5):
+        raise InputError("margin", f"expected a fraction in [0, 0.5) of the limits kept free, got {margin!r}")
+
+
 def start_pose(robot, margin: float = 0.1) -> tuple[np.ndarray, list[str]]:
     """The default start pose of an excitation: the robot's neutral pose, and the middle of the position range on the
     joints where neutral is outside the range less ``margin`` of it at each end (an FR3's joint 4 and 6: q = 0 is
@@ -113,6 +127,7 @@ def sinusoid_condition(robot, duration: float, *, q0=None, max_excursion: float 
     """Condition number of a single-frequency sinusoid, q_i = q0_i + A_i sin(ω_f t + 2π i/n) (period T, the
     joints' phases spread), with the largest amplitude the same position and velocity bounds allow: the
     baseline an optimized excitation is compared with."""
+    _check_design(duration, max_excursion, margin)
     q0 = start_pose(robot, margin)[0] if q0 is None else np.asarray(q0, dtype=float)
     lo, hi, vmax, _ = _limits(robot, q0, max_excursion, margin)
     w = 2 * np.pi / duration
@@ -149,10 +164,9 @@ def excite(robot, duration: float = 20.0, *, harmonics: int = 5, q0=None, max_ex
     from scipy.optimize import minimize
 
     n, N = robot.n, int(harmonics)
-    if N < 2:
-        raise InputError("harmonics", f"expected at least 2 harmonics, got {harmonics!r}")
-    if not duration > 0:
-        raise InputError("duration", f"expected a positive duration in s, got {duration!r}")
+    if not 2 <= N <= MAX_HARMONICS:
+        raise InputError("harmonics", f"expected 2 to {MAX_HARMONICS} harmonics, got {harmonics!r}")
+    _check_design(duration, max_excursion, margin)
     q0 = start_pose(robot, margin)[0] if q0 is None else np.asarray(q0, dtype=float)
     lo, hi, vmax, tmax = _limits(robot, q0, max_excursion, margin)
     base = base_parameters(robot)
@@ -202,6 +216,8 @@ def write_trajectory(traj: FourierTrajectory, joint_names, path, rate: float = 1
     from pathlib import Path
 
     path = Path(path)
+    if not (np.isfinite(rate) and 0 < rate <= MAX_RATE):
+        raise InputError("rate", f"expected a sample rate in (0, {MAX_RATE:g}] Hz, got {rate!r}")
     t = np.arange(int(round(traj.period * rate)) + 1) / rate
     q, v, a = traj.sample(t)
     header = ["t"] + [f"{k}.{j}" for k in ("q", "v", "a") for j in joint_names]

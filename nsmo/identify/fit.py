@@ -94,6 +94,10 @@ def _payload_map(robot, frame: str) -> tuple[int, np.ndarray]:
     """The frame's joint j and T (10 × 10): joint-frame parameters = T · frame parameters (exactly linear)."""
     fid = robot.frame_id(frame)
     f = robot.model.frames[fid]
+    if f.parentJoint == 0:                      # on the fixed base: no joint carries it, no torque sees it
+        moving = [fr.name for fr in robot.model.frames if fr.parentJoint > 0 and str(fr.type) == "BODY"]
+        raise InputError("payload", f"frame '{frame}' is on the fixed base (joint 'universe'): a payload must be "
+                                    f"carried by a moving link, e.g. {moving[-1] if moving else robot.end_effector!r}")
     base = np.array([1.0, 0, 0, 0, 1.0, 0, 1.0, 0, 0, 1.0])
 
     def to_joint(p):

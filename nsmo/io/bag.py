@@ -76,8 +76,11 @@ def read_bag(path: str | Path, joint_names: Sequence[str], *, topic: str = DEFAU
                 raise LogError(f"{path}: topic {topic}", f"message {len(t) + skipped} (t = {stamp * 1e-9:.6f} s) lacks "
                                                          f"joint(s) {missing}; it has {present}")
             idx = [present.index(j) for j in names]
+            if len(msg.position) != len(present):
+                raise LogError(f"{path}: topic {topic}", f"message {len(t) + skipped} (t = {stamp * 1e-9:.6f} s) has "
+                                                         f"{len(msg.position)} positions for {len(present)} names")
             hs = msg.header.stamp
-            t.append(hs.sec + hs.nanosec * 1e-9 if (hs.sec or hs.nanosec) else stamp * 1e-9)
+            t.append(hs.sec * 1_000_000_000 + hs.nanosec if (hs.sec or hs.nanosec) else stamp)   # integer ns
             q.append(np.asarray(msg.position, dtype=float)[idx])
             vel, eff = np.asarray(msg.velocity, dtype=float), np.asarray(msg.effort, dtype=float)
             have_v = have_v and vel.shape[0] == len(present)
@@ -90,10 +93,16 @@ def read_bag(path: str | Path, joint_names: Sequence[str], *, topic: str = DEFAU
         raise LogError(f"{path}: topic {topic}", f"no message carries the robot's joints {names}")
     if not have_e:
         raise LogError(f"{path}: topic {topic}", "the messages have no effort for every joint: a log needs torques or currents")
-    order = np.argsort(np.asarray(t), kind="stable")      # messages are stored by receive time
-    notes = [f"{len(t)} JointState messages on {topic}"] + ([f"skipped {skipped} messages without the robot's joints"]
-                                                            if skipped else [])
+    ns = np.asarray(t, dtype=np.int64)
+    order = np.argsort(ns, kind="stable")                # messages are stored by receive time
+    ns = ns[order]
+    # Seconds from the first stamp, subtracted in integer nanoseconds: an epoch stamp (1.7e9 s) held as float64
+    # resolves only 0.24 us, enough to make a 1 kHz log look non-uniform.
+    notes = [f"{len(t)} JointState messages on {topic}; t from the first stamp, {ns[0] // 1_000_000_000}."
+             f"{ns[0] % 1_000_000_000:09d} s"] + ([f"skipped {skipped} messages without the robot's joints"]
+                                                 if skipped else [])
     arr = {effort: np.asarray(e)[order]}
     if have_v:
         arr["v"] = np.asarray(v)[order]
-    return JointLog(np.asarray(t)[order], np.asarray(q)[order], tuple(names), source=f"{path} ({topic})", notes=notes, **arr)
+    return JointLog((ns - ns[0]) * 1e-9, np.asarray(q)[order], tuple(names), source=f"{path} ({topic})", notes=notes,
+                    **arr)

@@ -14,7 +14,9 @@ names the columns, 0-based, in the robot's joint order, e.g. ``"t,q:1-6,current:
 
 Cells are separated by commas, semicolons or tabs: the one the first line holds (commas first),
 or ``delimiter``. A semicolon table whose numbers have decimal commas (``0,25;1,5``, what a
-spreadsheet in a German or French locale exports) is read as such.
+spreadsheet in a German or French locale exports) is read as such. A byte-order mark, ``#``
+comment lines, quoted cells and a delimiter ending every row are read too; an empty file, or a
+header with no rows, is named as such.
 """
 
 from __future__ import annotations
@@ -94,20 +96,47 @@ def parse_columns(spec: str | Path | dict, n: int, source: Any = "--columns") ->
     return out, unit
 
 
-def _load_table(path: Path, skip: int, delimiter: str, decimal_comma: bool) -> np.ndarray:
+def _load_table(path: Path, skip: int, delimiter: str, decimal_comma: bool, quoted: bool = False,
+                width: int | None = None) -> np.ndarray:
     import warnings
 
-    number = (lambda cell: float(cell.replace(",", "."))) if decimal_comma else None
+    def number(cell: str) -> float:
+        cell = cell.strip().strip('"').strip("'")
+        return float(cell.replace(",", ".") if decimal_comma else cell)
+
     try:
-        with open(path, "r", encoding="utf-8") as fh, warnings.catch_warnings():
+        with open(path, "r", encoding="utf-8-sig") as fh, warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)      # "input contained no data": the caller names it
-            data = np.loadtxt(fh, delimiter=delimiter, skiprows=skip, ndmin=2, converters=number)
+            data = np.loadtxt(fh, delimiter=delimiter, skiprows=skip, ndmin=2,
+                              converters=number if (decimal_comma or quoted) else None,
+                              usecols=None if width is None else range(width))
     except UnicodeDecodeError as exc:
         raise LogError(path, f"not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
     except ValueError as exc:
         hint = "" if delimiter != "," else " (a table separated otherwise: give its delimiter, e.g. --delimiter ';')"
         raise LogError(path, f"not a table of numbers: {exc}{hint}") from None
+    if data.shape[0] == 0:
+        raise LogError(path, "no rows of data" + (" after the header" if skip else ""))
     return data
+
+
+def _head(path: Path) -> tuple[list[str], int]:
+    """The first two lines that are not ``#`` comments (a BOM dropped), and how many comment lines came before."""
+    head, comments = [], 0
+    try:
+        with open(path, "r", encoding="utf-8-sig") as fh:      # Excel's "CSV UTF-8" starts with a BOM
+            for line in fh:
+                if not head and line.lstrip().startswith("#"):
+                    comments += 1
+                    continue
+                head.append(line)
+                if len(head) == 2:
+                    break
+    except UnicodeDecodeError as exc:
+        raise LogError(path, f"not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
+    if not head or not head[0].strip():
+        raise LogError(path, "empty file" + (f" ({comments} comment line(s) only)" if comments else ""))
+    return head + [""] * (2 - len(head)), comments
 
 
 def _delimiter(path: Path, lines: list[str], delimiter: str | None) -> tuple[str, bool]:
@@ -141,21 +170,21 @@ def read_csv(path: str | Path, *, columns: str | Path | dict | None = None, join
     path = Path(path)
     if not path.is_file():
         raise LogError(path, "file not found")
-    try:
-        with open(path, "r", encoding="utf-8") as fh:
-            lines = [fh.readline(), fh.readline()]
-    except UnicodeDecodeError as exc:
-        raise LogError(path, f"not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
+    lines, comments = _head(path)
     sep, decimal_comma = _delimiter(path, lines, delimiter)
-    cells = [c.strip() for c in lines[0].strip().split(sep)]
+    cells = [c.strip().strip('"').strip("'") for c in lines[0].strip().split(sep)]
+    width = len(cells) - 1 if len(cells) > 1 and cells[-1] == "" else None     # a delimiter ending every row
+    cells = cells[:width]
+    quoted = '"' in lines[1] or "'" in lines[1]
     has_header = any(_not_number(c) for c in cells)
+    skip = comments + int(has_header)
     notes = []
     if columns is not None:
         if joint_names is None:
             raise LogError(path, "a column map needs the robot's joint names (give --robot)")
         cmap, unit = parse_columns(columns, len(joint_names))
         time_unit = time_unit or unit
-        data = _load_table(path, 1 if has_header else 0, sep, decimal_comma)
+        data = _load_table(path, skip, sep, decimal_comma, quoted, width)
         width = data.shape[1]
         over = [c for cols in cmap.values() for c in cols if c >= width]
         if over:
@@ -166,7 +195,7 @@ def read_csv(path: str | Path, *, columns: str | Path | dict | None = None, join
     else:
         if not has_header:
             raise LogError(path, "no header row: give a column map (--columns 't,q:1-6,tau:7-12', 0-based)")
-        data = _load_table(path, 1, sep, decimal_comma)
+        data = _load_table(path, skip, sep, decimal_comma, quoted, width)
         if data.shape[1] != len(cells):
             raise LogError(path, f"the header has {len(cells)} columns, the rows {data.shape[1]}")
         if "t" not in cells:

@@ -39,6 +39,9 @@ from ..errors import LogError
 
 __all__ = ["MIN_SAMPLES", "JointLog", "SIGNALS"]
 
+#: A log is resampled to at most this many times its own rate.
+MAX_UPSAMPLE = 10.0
+
 #: A log needs at least this many samples (after resampling) to be estimated on.
 MIN_SAMPLES = 10
 #: The per-joint signals a log may carry, and what they mean.
@@ -49,6 +52,15 @@ SIGNALS = {
     "v": "measured joint velocities, rad/s (m/s)",
     "tau_cmd": "commanded joint torques, N m (N)",
 }
+
+
+def _numbers(value, name: str, source) -> np.ndarray:
+    """``value`` as a float array, or a LogError naming the signal (an NPZ whose t holds strings, say)."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        kind = getattr(np.asarray(value), "dtype", type(value))
+        raise LogError(source, f"'{name}' is not numbers (it holds {kind})") from None
 
 
 @dataclass
@@ -84,13 +96,13 @@ class JointLog:
         if len(set(self.joint_names)) != n:
             dup = sorted({j for j in self.joint_names if self.joint_names.count(j) > 1})
             raise LogError(src, f"joint(s) {dup} appear more than once")
-        self.t = np.asarray(self.t, dtype=float).reshape(-1)
+        self.t = _numbers(self.t, "t", src).reshape(-1)
         m = self.t.shape[0]
         for name in ("q", *(k for k in SIGNALS if k != "q")):
             val = getattr(self, name)
             if val is None:
                 continue
-            arr = np.asarray(val, dtype=float)
+            arr = _numbers(val, name, src)
             if arr.ndim == 1 and n == 1:
                 arr = arr.reshape(-1, 1)
             if arr.shape != (m, n):
@@ -248,6 +260,11 @@ class JointLog:
         """
         if stamps not in ("auto", "regular", "measured"):
             raise LogError(self.source, f"stamps {stamps!r}: expected 'auto', 'regular' or 'measured'")
+        if not (np.isfinite(max_gap) and max_gap >= 1):
+            raise LogError(self.source, f"max gap {max_gap!r}: expected a number of periods >= 1")
+        if rate is not None and np.isfinite(rate) and rate > MAX_UPSAMPLE * self.rate:
+            raise LogError(self.source, f"rate {rate:g} Hz: more than {MAX_UPSAMPLE:g} times the log's own "
+                                        f"{self.rate:.6g} Hz (resampling would invent the samples between)")
         if stamps != "measured" and not self.uniform and not self.gaps(max_gap, self.period):
             regular = self._regular_stamps(stamps == "regular")
             if regular is not None:

@@ -17,8 +17,10 @@ import numpy as np
 
 from .._files import atomic_write_text
 from .._toml import dumps
+from .folder import check_out_file, first_line_has
 
-__all__ = ["calibration_report", "calibration_text", "validation_line", "write_calibration"]
+__all__ = ["SIGNATURE", "calibration_report", "calibration_text", "check_thresholds_out", "validation_line",
+           "write_calibration"]
 
 
 def calibration_report(robot, cal, logs, validation=()) -> dict:
@@ -55,17 +57,35 @@ def validation_line(log, duration: float, fa: dict) -> str:
             f"in {duration:.3g} s")
 
 
+#: The first line of every thresholds file and report ``nsmo calibrate`` writes (how it knows its own files).
+SIGNATURE = "nsmo calibrate"
+
+
+def _ours(path: Path) -> bool:
+    return first_line_has(path, SIGNATURE) or (path.suffix == ".json" and first_line_has(path, "{") and
+                                               f'"written_by": "{SIGNATURE}"' in path.read_text(errors="replace"))
+
+
+def check_thresholds_out(out, *, force: bool = False, inputs=()) -> Path:
+    """Refuse, before any work, a thresholds file (and its ``.json`` report beside it) that would replace a file
+    ``nsmo calibrate`` did not write, unless ``force``; or an input of the command; or a place nothing can be
+    written."""
+    out = check_out_file(out, suffix=".toml", force=force, inputs=inputs, ours=_ours)
+    check_out_file(out.with_suffix(".json"), force=force, inputs=inputs, ours=_ours)
+    return out
+
+
 def write_calibration(out: str | Path, robot, cal, logs, report: dict, *, static: bool = False,
                       record: dict | None = None) -> tuple[Path, Path]:
     """Write the ``[protection]`` TOML (static thresholds with ``static``, else the dynamic ones), with ``record`` as
     its ``[calibrated]`` table (:func:`nsmo.detect.provenance.calibration_record`), and the JSON report beside it (same
     name, ``.json``); returns both paths."""
     out = Path(out)
-    comment = (f"nsmo calibrate on {', '.join(str(p) for p in logs)} ({cal.duration:.3g} s), robot {robot.name};\n"
+    comment = (f"{SIGNATURE} on {', '.join(str(p) for p in logs)} ({cal.duration:.3g} s), robot {robot.name};\n"
                f"{'static' if static else 'dynamic'} thresholds, quantile {cal.quantile:g}, margin {cal.margin:g}.\n"
                f"Static alternative: tau_s = {np.round(cal.tau_s, 4).tolist()}")
     out.parent.mkdir(parents=True, exist_ok=True)
     doc = {"protection": cal.table(dynamic=not static), **({"calibrated": record} if record else {})}
     atomic_write_text(out, dumps(doc, comment))
-    atomic_write_text(out.with_suffix(".json"), json.dumps(report, indent=2))
+    atomic_write_text(out.with_suffix(".json"), json.dumps({"written_by": SIGNATURE, **report}, indent=2))
     return out, out.with_suffix(".json")

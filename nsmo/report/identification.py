@@ -22,7 +22,8 @@ from ..identify.fit import stack_samples
 from ._figure import LABEL, LEGEND, save, subplots
 from .folder import atomic_folder
 
-__all__ = ["excitation_text", "identification_report", "prediction_rms", "report_table", "write_identification"]
+__all__ = ["excitation_file", "excitation_text", "identification_report", "prediction_rms", "report_table",
+           "write_identification"]
 
 
 def _predictions(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -130,6 +131,19 @@ def write_identification(robot, ident, samples, out_dir, *, validation=None, nam
         _figure(robot, ident, which, tmp / "fig_torque.png",
                 f"Measured and predicted torque ({'validation' if validation else 'identification'} data)")
     return report
+
+
+def excitation_file(path: Path) -> bool:
+    """Whether ``path`` is a trajectory ``nsmo excite`` wrote (a header of t and q., v., a. columns only, in that
+    order): a file it may replace without ``--force``; a recorded log (torques, currents) is not."""
+    try:
+        with open(path, "r", encoding="utf-8", errors="replace") as fh:
+            cells = fh.readline().strip().split(",")
+    except OSError:
+        return False
+    n = (len(cells) - 1) // 3
+    kinds = [c.partition(".")[0] for c in cells[1:]]
+    return cells[0] == "t" and n > 0 and len(cells) == 3 * n + 1 and kinds == ["q"] * n + ["v"] * n + ["a"] * n
 
 
 def excitation_text(robot, traj, cond: float, base: float, out, rate: float, moved=None) -> str:

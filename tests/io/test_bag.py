@@ -63,10 +63,12 @@ def test_bag_estimate_equals_the_csv_path(tmp_path, ur5, kind):
     csv = write_csv(JointLog(t, q, ur5.joint_names, tau=tau), tmp_path / "arm.csv")
     from_bag = prepare_log(bag, ur5)
     from_csv = prepare_log(csv, ur5)
-    np.testing.assert_array_equal(from_bag[0].t, from_csv[0].t)
-    np.testing.assert_array_equal(from_bag[0].q, from_csv[0].q)
+    # The bag's t counts from its first stamp (in integer ns: exact at epoch stamps); the CSV's holds the stamps.
+    assert "t from the first stamp, 5.0" in from_bag[0].notes[0]
+    np.testing.assert_allclose(from_bag[0].t - from_bag[0].t[0], from_csv[0].t - from_csv[0].t[0], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(from_bag[0].q, from_csv[0].q, rtol=0, atol=1e-12)
     a, b = estimate_log(ur5, from_bag), estimate_log(ur5, from_csv)
-    np.testing.assert_allclose(a.tau_d_hat, b.tau_d_hat, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.tau_d_hat, b.tau_d_hat, rtol=0, atol=1e-9)
     assert abs(a.dt - 0.002) < 1e-5 and a.gains.bandwidth == 110.0
 
 

@@ -175,7 +175,8 @@ def _calibrate(sub) -> None:
     p.add_argument("--centre", action="store_true",
                    help="centre the dynamic band on the fitted offset and friction: far more sensitive on loaded joints, "
                         "for motions no faster than the logs' (default: a band about zero)")
-    p.add_argument("--allow-outliers", action="store_true", help="fit even if a log holds a clear outlier (a contact)")
+    p.add_argument("--allow-contacts", "--allow-outliers", dest="allow_outliers", action="store_true",
+                   help="fit even where a log looks like it holds a contact (refused by default, with its time)")
     p.add_argument("--force", action="store_true", help="replace existing files nsmo calibrate did not write")
     _observer(p)
     _log(p)

@@ -42,8 +42,10 @@ observer run offline (:func:`nsmo.detect.offline.estimate_log`):
   terms in the joint's own velocity enter the centre: with q̈ and u as well it would fit the
   calibration motion's gravity and inertia errors too, which do not carry over to another motion.
 
-A contact in a "contact-free" log would inflate every threshold: a sample above 3 times the
-joint's 99th percentile is refused as a clear outlier, with its time.
+A contact in a "contact-free" log would inflate every threshold (a 3 N m, 200 ms pulse raised
+one 600-fold): a time span where |τ̂_d| stands above 20 times the joint's median (a statistic
+a contact as long as half the logs does not move) is refused as a contact, with its start, end
+and peak; ``allow_outliers`` (``--allow-contacts``) fits anyway and notes it.
 """
 
 from __future__ import annotations
@@ -64,8 +66,47 @@ MIN_DURATION = 5.0
 #: The lags of the band's centre calibration tries, in units of 1/ω (ω the observer's bandwidth; 110 rad/s if the
 #: gains do not say).
 LAG_RATIOS = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
-#: A sample above this many times the joint's 99th percentile of |τ̂_d| is a clear outlier (a contact).
-OUTLIER_RATIO = 3.0
+#: A sample above this many times the joint's median |τ̂_d| is a clear outlier (a contact). The median, not a high
+#: quantile: a contact as long as half the logs leaves it where the contact-free motion puts it (the 99th percentile
+#: moves once a contact lasts 1 % of the logs, and then hides it). Measured on the bundled scenarios' contact-free
+#: motion, the largest |τ̂_d| is 1.2–13 times the median (paper arm 6.8–10, Panda 5.8–13, UR5 1.2–3.8); with the
+#: paper arm's and the Panda's ropes and balls 16–680 times (``python benchmarks/calibration_contacts.py``; on
+#: ``ur5-model-error`` with the URDF as the model, its model error hides the events at every threshold).
+OUTLIER_RATIO = 20.0
+#: |τ̂_d| quantiles below this (N m) are no signal at all: a still arm logged without noise.
+MIN_SIGNAL = 1e-9
+
+
+def _contacts(tau, t, names, allow: bool) -> list[str]:
+    """Refuse (or, with ``allow``, note) the time spans where a joint's |τ̂_d| stands above :data:`OUTLIER_RATIO`
+    times its median, naming the largest span's start, end and peak, and the joint."""
+    from .._signal import intervals
+
+    q50 = np.median(tau, axis=0)
+    notes = []
+    for i, name in enumerate(names):
+        spans = intervals(tau[:, i] > OUTLIER_RATIO * max(q50[i], 1e-12))
+        if not spans:
+            continue
+        a, b = max(spans, key=lambda ab: tau[ab[0]:ab[1], i].max())
+        peak = float(tau[a:b, i].max())
+        msg = (f"joint {name} from t = {t[a]:.3f} to {t[b - 1]:.3f} s ({len(spans)} span(s) in all): |tau_d_hat| "
+               f"up to {peak:.4g}, {peak / q50[i]:.3g} times its median ({q50[i]:.4g}): a contact in a "
+               "contact-free log?")
+        if not allow:
+            raise CalibrationError(msg + " Cut it out of the log, or pass --allow-contacts", joint=name,
+                                   time=float(t[a]))
+        notes.append("contact kept: " + msg)
+    return notes
+
+
+def _check_signal(tau, names) -> None:
+    """Refuse logs in which a joint's τ̂_d is zero throughout (no motion, no noise): no threshold can be sized."""
+    still = [name for i, name in enumerate(names) if np.quantile(tau[:, i], 0.999) < MIN_SIGNAL]
+    if still:
+        raise CalibrationError(f"joint(s) {still}: |tau_d_hat| stays below {MIN_SIGNAL:g} N m throughout the logs "
+                               "(an arm that did not move, logged without noise): thresholds sized on that would "
+                               "flag any real motion; calibrate on logs of the task's motion", joint=still[0])
 
 
 @dataclass
@@ -173,14 +214,15 @@ def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_sa
         quantile: p of the static thresholds.
         margin: m ≥ 1.
         max_samples: The LP uses at most this many samples (evenly spread).
-        allow_outliers: Fit even with a clear outlier (else :class:`CalibrationError`).
+        allow_outliers: Fit even where a joint's |τ̂_d| looks like a contact (else :class:`CalibrationError`).
         skip: Seconds left out at the start of each log: the observer's start-up (it starts at rest
             with f̂_d = 0 wherever the arm is), as the metrics' warm-up.
         centre: Fit the band's centre b(t) too (for motions no faster than the logs'); default: a band about zero.
         b_velocity: v_b of the centre's tanh term, rad/s (the robot model's Coulomb smoothing, 0.01 by default).
 
     Raises:
-        CalibrationError: Less than :data:`MIN_DURATION` s of data, or a clear outlier.
+        CalibrationError: Less than :data:`MIN_DURATION` s of data, a time span that looks like a contact, or a
+            joint whose τ̂_d is zero throughout.
     """
     from scipy.optimize import linprog
 
@@ -198,16 +240,8 @@ def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_sa
     names = estimates[0].joint_names
     n = tau.shape[1]
     notes = []
-    q99 = np.quantile(tau, 0.99, axis=0)
-    for i in range(n):
-        k = int(np.argmax(tau[:, i]))
-        if tau[k, i] > OUTLIER_RATIO * max(q99[i], 1e-12):
-            msg = (f"joint {names[i]} at t = {t[k]:.3f} s: |tau_d_hat| = {tau[k, i]:.4g}, {tau[k, i] / q99[i]:.3g} times "
-                   f"its 99th percentile ({q99[i]:.4g}): a contact in a contact-free log?")
-            if not allow_outliers:
-                raise CalibrationError(msg + " Cut it out of the log, or pass --allow-outliers", joint=names[i],
-                                       time=float(t[k]))
-            notes.append("outlier kept: " + msg)
+    notes += _contacts(tau, t, names, allow_outliers)
+    _check_signal(tau, names)
     tau_s = margin * np.quantile(tau, quantile, axis=0)
     step = max(1, tau.shape[0] // max_samples)
     T, V, A, U, ST = tau[::step], v[::step], a[::step], u[::step], signed_tau[::step]

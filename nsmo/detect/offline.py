@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._signal import default_cutoff, intervals, lowpass
-from ..design import ObserverGains, design_observer
-from ..errors import InputError
+from ..design import RATE_LIMIT, ObserverGains, design_observer
+from ..errors import DesignError, InputError
 from ..estimation import SlidingModeObserver
 from .flag import flag_record
 from .params import ProtectionParams
@@ -155,6 +155,10 @@ def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection:
         raise InputError("log", f"pieces have different periods {[p.period for p in pieces]}")
     if gains is None:
         gains = design_observer(robot, dt, bandwidth=bandwidth, encoder_resolution=encoder_resolution)
+    elif np.isfinite(gains.bandwidth) and gains.bandwidth * dt > RATE_LIMIT:     # as ControlCycle refuses them
+        raise DesignError(f"observer gains '{gains.name}' (bandwidth {gains.bandwidth:g} rad/s) need a period of at "
+                          f"most {RATE_LIMIT / gains.bandwidth:.4g} s, not the log's {dt:.4g} s ({1 / dt:.4g} Hz): "
+                          "give no --gains (designed for the log's rate) or gains designed for it")
     pp = ProtectionParams(n=n, strategy=0) if protection is None else protection
     obs = SlidingModeObserver(robot, gains, dt)
     est = obs.estimate

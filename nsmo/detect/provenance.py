@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import ConfigError
 
-__all__ = ["calibration_record", "check_record", "check_thresholds", "model_digest"]
+__all__ = ["calibration_record", "check_record", "check_thresholds", "check_within_effort", "model_digest"]
 
 
 def model_digest(robot) -> str | None:
@@ -97,5 +97,25 @@ def check_thresholds(path, robot, *, dt: float | None = None, gains=None, encode
     :func:`check_record`)."""
     from .._toml import load_toml
 
-    check_record(load_toml(Path(path)).get("calibrated"), path, robot, dt=dt, gains=gains,
-                 encoder_resolution=encoder_resolution)
+    doc = load_toml(Path(path))
+    check_record(doc.get("calibrated"), path, robot, dt=dt, gains=gains, encoder_resolution=encoder_resolution)
+    check_within_effort(doc.get("protection", {}).get("tau_s"), robot, str(path))
+
+
+def check_within_effort(tau_s, robot, source: str) -> None:
+    """Refuse thresholds at or above a joint's effort limit: no contact could raise the flag there (thresholds in
+    other units, or calibrated on a log in degrees or holding contacts)."""
+    if tau_s is None:
+        return
+    try:
+        tau_s = np.broadcast_to(np.asarray(tau_s, dtype=float), (robot.n,))
+    except (TypeError, ValueError):
+        return                                   # the protection table's own check names a malformed value
+    over = [(name, float(x), float(lim)) for name, x, lim in zip(robot.joint_names, tau_s, robot.tau_max)
+            if np.isfinite(lim) and x >= lim]
+    if over:
+        name, x, lim = over[0]
+        raise ConfigError(source, "protection.tau_s", [round(float(v), 6) for v in tau_s],
+                          f"thresholds below the effort limits: joint {name}'s {x:.4g} N m is at or above its "
+                          f"limit {lim:.4g} N m, where no contact could raise the flag (a log in other units, or one "
+                          "that held contacts?)")

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .._toml import dumps
+from ..errors import IdentificationError, NsmoError
 from ..model.urdf import resolve_mesh_path
 from .regressor import INERTIAL
 
@@ -60,8 +61,20 @@ def _inertial(p) -> ET.Element:
 
 
 def write_model(robot, ident, out_dir: str | Path, name: str) -> tuple[Path, Path]:
-    """Write ``out_dir/<name>.urdf`` and ``out_dir/<name>.toml`` from an :class:`~nsmo.identify.Identification`."""
+    """Write ``out_dir/<name>.urdf`` and ``out_dir/<name>.toml`` from an :class:`~nsmo.identify.Identification`,
+    then load them back with the checks of :meth:`nsmo.Robot.from_urdf`.
+
+    Raises:
+        IdentificationError: The estimate is not a robot nsmo (or Pinocchio) would load (an OLS/WLS fit whose
+            bodies are not physical, a payload the logs do not show); written into ``out_dir`` only as far as the
+            check, which is why callers write into a temporary folder (:func:`nsmo.report.folder.atomic_folder`).
+    """
     out = Path(out_dir)
+    if ident.robot is None:
+        why = "; ".join(ident.notes)
+        advice = ident.method != "consistent" and "--method consistent" not in why
+        raise IdentificationError(f"the {ident.method} estimate is not a physical robot ({why}); nothing was "
+                                  "written" + (": use --method consistent" if advice else ""))
     root = ET.parse(robot.source).getroot()
     links = {link.get("name"): link for link in root.iter("link")}
     if ident.payload is None:
@@ -90,4 +103,11 @@ def write_model(robot, ident, out_dir: str | Path, name: str) -> tuple[Path, Pat
     side.write_text(dumps(_sidecar(robot, ident), header=(
         f"Identified by nsmo identify ({ident.method}) from the model of {robot.source}.\n"
         f"Inertial parameters per body ({params}) are in {urdf.name}.")))
+    from ..model import Robot
+
+    try:                                       # what a user will do next: load it
+        Robot.from_urdf(urdf)
+    except NsmoError as exc:
+        raise IdentificationError(f"the {ident.method} estimate does not load as a robot ({exc})" +
+                                  ("" if ident.method == "consistent" else ": use --method consistent")) from None
     return urdf, side

@@ -90,6 +90,10 @@ def stack_samples(robot, samples) -> tuple[np.ndarray, np.ndarray]:
     return Y, tau
 
 
+#: A payload fit below this mass, kg, is no payload: the logs do not show one.
+MIN_PAYLOAD = 1e-3
+
+
 def _payload_map(robot, frame: str) -> tuple[int, np.ndarray]:
     """The frame's joint j and T (10 × 10): joint-frame parameters = T · frame parameters (exactly linear)."""
     fid = robot.frame_id(frame)
@@ -209,10 +213,15 @@ def identify_payload(robot, samples, frame: str, *, method: str = "consistent") 
         I_c = np.array([[x[4], x[5], x[7]], [x[5], x[6], x[8]], [x[7], x[8], x[9]]])   # about the frame's origin
     spec = {"frame": frame, "mass": mass, "com": com.tolist(), "inertia": I_c.tolist()}
     ident = None
-    try:
-        ident = robot.modified(payload=spec)
-    except (NsmoError, ValueError, RuntimeError) as exc:  # a non-physical OLS payload (negative mass, ...)
-        notes.append(f"the identified payload is not physical ({exc}); use --method consistent")
+    if mass < MIN_PAYLOAD:
+        notes.append(f"the logs show no payload on {frame}: the fit gives {mass:.3g} kg (less than "
+                     f"{MIN_PAYLOAD * 1e3:g} g); log the arm carrying the load")
+    else:
+        try:
+            ident = robot.modified(payload=spec)
+        except (NsmoError, ValueError, RuntimeError) as exc:  # a non-physical OLS payload (negative mass, ...)
+            notes.append(f"the identified payload is not physical ({exc})" +
+                         ("" if method == "consistent" else "; use --method consistent"))
     res = (b - A @ x).reshape(-1, n)
     return Identification(method, names, x, np.zeros(10), None, x, std, cond, _rms(nominal_res), _rms(res),
                           ident, spec, [float(np.linalg.eigvalsh(pseudo_inertia(x)).min())], notes)

@@ -54,6 +54,42 @@ SIGNALS = {
 }
 
 
+#: Plausible sample rates of a joint log, Hz: outside them the time column is in another unit than assumed.
+RATE_RANGE = (5.0, 100_000.0)
+
+
+def _plausible_positions(source, q: np.ndarray, robot) -> None:
+    """Refuse positions further than one range beyond a joint's limits (a log in degrees reads 57 times too far),
+    naming the joint and, where the values in degrees would fit, saying so."""
+    lo, hi = robot.q_min, robot.q_max
+    span = hi - lo
+    for j, name in enumerate(robot.joint_names):
+        if not np.isfinite(span[j]) or span[j] <= 0:
+            continue                                    # a continuous joint: any angle is a position
+        qmin, qmax = float(q[:, j].min()), float(q[:, j].max())
+        if qmin >= lo[j] - span[j] and qmax <= hi[j] + span[j]:
+            continue
+        deg = np.deg2rad([qmin, qmax])
+        hint = (" The values fit the limits in degrees: convert the log to radians." if deg[0] >= lo[j] - 0.1 * span[j]
+                and deg[1] <= hi[j] + 0.1 * span[j] and robot.joint_types[j] != "prismatic" else "")
+        raise LogError(source, f"joint {name}: positions {qmin:.4g} .. {qmax:.4g}, beyond its limits "
+                               f"[{lo[j]:.4g}, {hi[j]:.4g}] by more than their range.{hint}")
+
+
+def _plausible_rate(source, t: np.ndarray) -> None:
+    """Refuse a median rate outside :data:`RATE_RANGE`, with the time unit that would make it plausible."""
+    if t.shape[0] < 2:
+        return
+    rate = 1.0 / float(np.median(np.diff(t)))
+    if RATE_RANGE[0] <= rate <= RATE_RANGE[1]:
+        return
+    guess = next((f"--time-unit {u} would make it {rate * f:.6g} Hz" for u, f in (("ms", 1e3), ("us", 1e6), ("ns", 1e9))
+                  if RATE_RANGE[0] <= rate * f <= RATE_RANGE[1]), None) if rate < RATE_RANGE[0] else None
+    raise LogError(source, f"{t.shape[0]} samples at {rate:.6g} Hz over {float(t[-1] - t[0]):.6g} s: not a joint "
+                           f"log's rate ({RATE_RANGE[0]:g} to {RATE_RANGE[1]:g} Hz); is the time column in another "
+                           f"unit?" + (f" ({guess})" if guess else ""))
+
+
 def _numbers(value, name: str, source) -> np.ndarray:
     """``value`` as a float array, or a LogError naming the signal (an NPZ whose t holds strings, say)."""
     try:
@@ -207,6 +243,8 @@ class JointLog:
             notes.append(f"torque = torque_sign * drive_gain * current (gains {gain.tolist()} N m/A)")
         if np.any(sign < 0):
             notes.append(f"torque signs {sign.tolist()}")
+        _plausible_positions(self.source, sig["q"], robot)
+        _plausible_rate(self.source, self.t)
         return JointLog(self.t, sig["q"], robot.joint_names, tau=tau, v=sig.get("v"),
                         tau_cmd=None if "tau_cmd" not in sig else sig["tau_cmd"] * sign, source=self.source, notes=notes)
 

@@ -80,7 +80,10 @@ def write_calibration(out: str | Path, robot, cal, logs, report: dict, *, static
     """Write the ``[protection]`` TOML (static thresholds with ``static``, else the dynamic ones), with ``record`` as
     its ``[calibrated]`` table (:func:`nsmo.detect.provenance.calibration_record`), and the JSON report beside it (same
     name, ``.json``); returns both paths."""
+    from ..detect.provenance import check_within_effort
+
     out = Path(out)
+    check_within_effort(cal.tau_s if static else cal.tau_cap, robot, "nsmo calibrate")   # before anything is written
     comment = (f"{SIGNATURE} on {', '.join(str(p) for p in logs)} ({cal.duration:.3g} s), robot {robot.name};\n"
                f"{'static' if static else 'dynamic'} thresholds, quantile {cal.quantile:g}, margin {cal.margin:g}.\n"
                f"Static alternative: tau_s = {np.round(cal.tau_s, 4).tolist()}")

@@ -148,3 +148,26 @@ def test_an_npz_whose_time_is_text_is_named(tmp_path):
              joint_names=np.array(["joint1", "joint2"]))
     with pytest.raises(LogError, match=r"bad.npz: 't' is not numbers \(it holds <U1\)"):
         read_npz(tmp_path / "bad.npz")
+
+
+def test_unit_mistakes_are_named(run_dir, tmp_path, capsys):
+    """Issue 26 item 3: a log in degrees, stamps in ms without --time-unit, thresholds at the effort limit, and
+    (item 7) gains designed for 1 kHz run on a 50 Hz log: each is refused, saying what was probably meant."""
+    from nsmo.io import JointLog, read_csv, write_csv
+
+    log = read_csv(run_dir / "log.csv")
+    write_csv(JointLog(log.t, np.rad2deg(log.q), log.joint_names, tau=log.tau), tmp_path / "deg.csv")
+    write_csv(JointLog(log.t * 1e3, log.q, log.joint_names, tau=log.tau), tmp_path / "ms.csv")
+    _refused(capsys, ["estimate", str(tmp_path / "deg.csv"), "--robot", "paper_2dof", "--out", str(tmp_path / "a")],
+             "joint joint1: positions", "fit the limits in degrees")
+    _refused(capsys, ["estimate", str(tmp_path / "ms.csv"), "--robot", "paper_2dof", "--out", str(tmp_path / "b")],
+             "at 1 Hz", "--time-unit ms would make it 1000 Hz")
+    assert main(["estimate", str(tmp_path / "ms.csv"), "--robot", "paper_2dof", "--time-unit", "ms", "--no-html",
+                 "--out", str(tmp_path / "c")]) == 0
+    thr = tmp_path / "thr.toml"
+    thr.write_text("[protection]\ntau_s = [42.0, 1.0]\n")                    # the paper arm's limits are 10 N m
+    _refused(capsys, ["run", "paper-2dof", "--thresholds", str(thr), "--out", str(tmp_path / "r")],
+             "joint joint1's 42 N m is at or above its limit 10 N m")
+    _refused(capsys, ["estimate", str(run_dir / "log.csv"), "--robot", "paper_2dof", "--rate", "50", "--gains",
+                      str(run_dir / "gains.json"), "--out", str(tmp_path / "g")], "need a period of at most",
+             "not the log's 0.02 s (50 Hz)")

@@ -169,7 +169,8 @@ def test_calibration_refuses_a_contact_and_too_little_data():
     tau = 0.1 * np.abs(rng.normal(size=(8000, 2)))
     v = np.ones((8000, 2)) * 0.1
     tau[5000:5050, 1] = 5.0                                                  # a push in a "contact-free" log
-    with pytest.raises(CalibrationError, match=r"joint j1 at t = 5.0\d* s: \|tau_d_hat\| = 5, .* a contact"):
+    with pytest.raises(CalibrationError, match=r"joint j1 from t = 5.000 to 5.049 s .*: \|tau_d_hat\| up to 5, .* a "
+                                               r"contact.*--allow-contacts"):
         calibrate(_estimate(tau, v))
     assert calibrate(_estimate(tau, v), allow_outliers=True).notes
     with pytest.raises(CalibrationError, match=r"at least 5 s of contact-free motion .* have 2 s"):
@@ -294,3 +295,34 @@ def test_encoder_counts_in_the_sidecar_remove_the_silent_default(tmp_path, paper
     side.write_text("encoder_counts = 2\n")
     with pytest.raises(nsmo.ConfigError, match=r"arm.toml: key 'encoder_counts' = 2: expected at least 4 counts"):
         nsmo.load_robot(str(urdf))
+
+
+def test_calibration_refuses_the_audits_contact_logs_and_a_still_log(paper_arm):
+    """Issue 26 item 1: a paper-2dof log with a rope (1.5–1.8 s) and a ball (5.0–5.1 s) was calibrated (τ_s 3.8 N m,
+    then nothing flagged); a 3 N m and (on a closely modelled arm, |τ̂_d| ~ 0.005 N m) a 0.25 N m pulse of 200 ms
+    inflated the threshold 600 and 50 times. All are refused now, naming the span; the clean logs are not; a log
+    whose τ̂_d is zero throughout is refused too."""
+    from nsmo.detect import estimate_log
+    from nsmo.io import JointLog
+    from nsmo.report.experiment import run_log
+    from nsmo.sim import load_scenario, run_scenario
+
+    sc = load_scenario("paper-2dof").replace(duration=8.0)
+    with_events = run_log(run_scenario(sc, protected=False), paper_arm.joint_names)
+    with pytest.raises(CalibrationError, match=r"joint joint\d from t = 1\.5\d\d to 1\.\d+ s .*a contact"):
+        calibrate(estimate_log(paper_arm, with_events, gains=sc.observer))
+    clean = run_log(run_scenario(sc.replace(events=()), protected=False), paper_arm.joint_names)
+    est = estimate_log(paper_arm, clean, gains=sc.observer)
+    quiet = 0.005 * np.abs(np.random.default_rng(2).normal(size=est.tau_d_hat.shape))   # an arm modelled closely
+    for clean_tau, size in ((est.tau_d_hat, 3.0), (quiet, 0.25)):
+        base = calibrate(_estimate(clean_tau, est.v_hat, dt=est.dt))
+        pulsed = clean_tau.copy()
+        on = (est.t >= 4.0) & (est.t < 4.2)
+        pulsed[on, 1] += size
+        with pytest.raises(CalibrationError, match=r"joint j1 from t = 4\.000 to 4\.199 s"):
+            calibrate(_estimate(pulsed, est.v_hat, dt=est.dt))
+        kept = calibrate(_estimate(pulsed, est.v_hat, dt=est.dt), allow_outliers=True)
+        assert kept.notes and kept.tau_s[1] > 5 * base.tau_s[1]        # what --allow-contacts costs
+    still = JointLog(clean.t, np.zeros_like(clean.q), clean.joint_names, tau=np.zeros_like(clean.q))
+    with pytest.raises(CalibrationError, match=r"stays below 1e-09 N m throughout"):
+        calibrate(estimate_log(paper_arm, still, gains=sc.observer))

@@ -140,3 +140,26 @@ def test_payload_sidecar_key(tmp_path):
         nsmo.Robot.from_urdf(tmp_path / "arm.urdf")
 
 
+
+
+def test_unphysical_estimates_and_absent_payloads_write_nothing(ur5, tmp_path):
+    """Issue 26 item 6: `identify --method ols|wls` wrote a URDF that Robot.from_urdf refuses, and --payload on a log
+    that shows no payload wrote a 0.1 g load. Both are refused now with the reason, and nothing is written."""
+    from nsmo.cli import main
+    from nsmo.io import write_csv
+
+    log = _excitation_log(ur5, tmp_path)
+    csv = write_csv(log, tmp_path / "excite.csv")
+    for method in ("ols", "wls"):
+        assert main(["identify", str(csv), "--robot", "ur5", "--method", method, "--out", str(tmp_path / method)]) == 2
+        assert not (tmp_path / method).exists()
+    S = samples_from_log(log)
+    with pytest.raises(nsmo.IdentificationError, match=r"the ols estimate is not a physical robot .*--method consistent"):
+        write_model(ur5, identify(ur5, S, method="ols"), tmp_path, "x")
+    assert not (tmp_path / "x.urdf").exists()
+    # the model already carries everything the plant has (its payload too): no load is left to find on tool0
+    full = bench.known_arm(ur5).modified(payload=bench.PAYLOAD)
+    none = identify(full, S, payload="tool0")
+    assert none.robot is None and any("show no payload on tool0" in n for n in none.notes)
+    with pytest.raises(nsmo.IdentificationError, match=r"show no payload on tool0.*nothing was written$"):
+        write_model(full, none, tmp_path, "p")

@@ -99,12 +99,13 @@ def check_thresholds(path, robot, *, dt: float | None = None, gains=None, encode
 
     doc = load_toml(Path(path))
     check_record(doc.get("calibrated"), path, robot, dt=dt, gains=gains, encoder_resolution=encoder_resolution)
-    check_within_effort(doc.get("protection", {}).get("tau_s"), robot, str(path))
+    check_within_effort(doc.get("protection", {}).get("tau_s"), robot, str(path), refuse=False)
 
 
-def check_within_effort(tau_s, robot, source: str) -> None:
-    """Refuse thresholds at or above a joint's effort limit: no contact could raise the flag there (thresholds in
-    other units, or calibrated on a log in degrees or holding contacts)."""
+def check_within_effort(tau_s, robot, source: str, *, refuse: bool = True) -> None:
+    """Refuse (or with ``refuse=False`` warn about) thresholds at or above a joint's effort limit: no contact could
+    raise the flag there (thresholds in other units, or calibrated on a log in degrees or holding contacts). Read
+    from a file it warns, since a threshold set that high on purpose turns detection off on that joint."""
     if tau_s is None:
         return
     try:
@@ -115,7 +116,9 @@ def check_within_effort(tau_s, robot, source: str) -> None:
             if np.isfinite(lim) and x >= lim]
     if over:
         name, x, lim = over[0]
-        raise ConfigError(source, "protection.tau_s", [round(float(v), 6) for v in tau_s],
-                          f"thresholds below the effort limits: joint {name}'s {x:.4g} N m is at or above its "
-                          f"limit {lim:.4g} N m, where no contact could raise the flag (a log in other units, or one "
-                          "that held contacts?)")
+        what = (f"joint {name}'s {x:.4g} N m is at or above its limit {lim:.4g} N m, where no contact could raise the "
+                "flag (a log in other units, or one that held contacts?)")
+        if refuse:
+            raise ConfigError(source, "protection.tau_s", [round(float(v), 6) for v in tau_s],
+                              f"thresholds below the effort limits: {what}")
+        warnings.warn(f"{source}: thresholds tau_s: {what}", stacklevel=1)

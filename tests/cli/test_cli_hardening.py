@@ -166,8 +166,14 @@ def test_unit_mistakes_are_named(run_dir, tmp_path, capsys):
                  "--out", str(tmp_path / "c")]) == 0
     thr = tmp_path / "thr.toml"
     thr.write_text("[protection]\ntau_s = [42.0, 1.0]\n")                    # the paper arm's limits are 10 N m
-    _refused(capsys, ["run", "paper-2dof", "--thresholds", str(thr), "--out", str(tmp_path / "r")],
-             "joint joint1's 42 N m is at or above its limit 10 N m")
+    assert main(["run", "paper-2dof", "--duration", "0.5", "--thresholds", str(thr), "--out", str(tmp_path / "r"),
+                 "--no-html", "--no-figures", "--quiet"]) == 0          # on purpose, it turns detection off: a warning
+    assert "warning: " in capsys.readouterr().err
+    from nsmo import ConfigError, load_robot
+    from nsmo.detect.provenance import check_within_effort
+
+    with pytest.raises(ConfigError, match="joint joint1's 42 N m is at or above its limit 10 N m"):
+        check_within_effort([42.0, 1.0], load_robot("paper_2dof"), "nsmo calibrate")     # calibrate refuses it
     _refused(capsys, ["estimate", str(run_dir / "log.csv"), "--robot", "paper_2dof", "--rate", "50", "--gains",
                       str(run_dir / "gains.json"), "--out", str(tmp_path / "g")], "need a period of at most",
              "not the log's 0.02 s (50 Hz)")

@@ -73,7 +73,7 @@ def test_fitting_to_a_robot_by_name_with_currents_and_signs(ur5):
     names = list(ur5.joint_names)
     order = [3, 0, 5, 1, 4, 2]
     cur = np.random.default_rng(3).normal(size=(30, 6))
-    raw = JointLog(np.arange(30) * 0.002, np.arange(30 * 7, dtype=float).reshape(30, 7),
+    raw = JointLog(np.arange(30) * 0.002, np.arange(30 * 7, dtype=float).reshape(30, 7) * 0.01,   # within the limits
                    [names[i] for i in order] + ["gripper_finger"], current=np.column_stack([cur[:, order], np.ones(30)]))
     gain = np.array([12.0, 12.0, 10.0, 4.0, 4.0, 3.0])
     sign = np.array([1, -1, 1, 1, -1, 1])

@@ -89,7 +89,7 @@ def test_identification_figure_shows_the_nominal_model(tmp_path, figures, paper_
     q, v, a = traj.sample(t)
     tau = np.array([paper_arm.inverse_dynamics(q[k], v[k], a[k]) for k in range(len(t))]) * 1.1
     S = samples_from_log(JointLog(t, q, paper_arm.joint_names, tau=tau))
-    write_identification(paper_arm, identify(paper_arm, S, method="ols"), [S], tmp_path / "id")
+    write_identification(paper_arm, identify(paper_arm, S, method="consistent"), [S], tmp_path / "id")
     fig = dict(figures)["fig_torque.png"]
     assert not _small_texts(fig)
     labels = [line.get_label() for line in fig.axes[0].get_lines()]

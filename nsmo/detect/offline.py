@@ -127,6 +127,23 @@ def _model_notes(robot, tau_d_hat: np.ndarray, flags: np.ndarray, pp: Protection
     return notes
 
 
+def _startup_notes(robot, flags, piece, gains, dt: float) -> list[str]:
+    """Say so when a piece's first flag rises within the observer's start-up: it starts at rest with f̂_d = 0
+    wherever the arm is, so a log that begins mid-motion reads that motion as a disturbance until it catches up."""
+    w = gains.bandwidth if np.isfinite(gains.bandwidth) and gains.bandwidth > 0 else 110.0
+    window = max(int(round(10.0 / w / dt)), 1)          # about 10 / ω: the triple pole's step response settled
+    out = []
+    for ip in np.unique(piece):
+        rows = np.flatnonzero(piece == ip)[:window]
+        hit = [name for j, name in enumerate(robot.joint_names) if flags[rows, j].any()]
+        if hit:
+            out.append(f"piece {ip + 1}: flags on {hit} within its first {window * dt:.3g} s are the observer's "
+                       "start-up (it starts at rest with f_d = 0 wherever the arm is: a log that begins mid-motion "
+                       "reads the motion as a disturbance until the estimate catches up); cut the log's first "
+                       "moments, or start it at rest")
+    return out
+
+
 def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection: ProtectionParams | None = None,
                  bandwidth: float | None = None, encoder_resolution: float | None = None) -> LogEstimate:
     """Run the sliding mode observer and the flags over a recorded log.
@@ -189,6 +206,7 @@ def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection:
         return None if getattr(pieces[0], name) is None else np.concatenate([getattr(p, name) for p in pieces])
 
     notes = [note for p in pieces for note in p.notes] + _model_notes(robot, out["tau_d_hat"], flags, pp)
+    notes += _startup_notes(robot, flags, piece, gains, dt)
     return LogEstimate(t=cat("t"), q=cat("q"), v=cat("v"), tau=cat("tau"), flags=flags, piece=piece,
                        joint_names=tuple(robot.joint_names), gains=gains, protection=pp, dt=dt,
                        notes=list(dict.fromkeys(notes)), threshold=threshold, centre=centre, **out)

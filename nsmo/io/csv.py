@@ -88,6 +88,10 @@ def parse_columns(spec: str | Path | dict, n: int, source: Any = "--columns") ->
         want = 1 if name == "t" else n
         if len(cols) != want:
             raise ConfigError(source, f"columns.{name}", f"{a}-{b}", f"{want} column(s) ({'time' if name == 't' else f'one per joint, n = {n}'})")
+        taken = next((other for other, c in out.items() if set(c) & set(cols)), None)
+        if taken is not None:
+            raise ConfigError(source, f"columns.{name}", f"{a}-{b}", f"columns not already given to '{taken}' "
+                                                                     f"({out[taken][0]}-{out[taken][-1]})")
         out[name] = cols
     if "t" not in out or "q" not in out:
         raise ConfigError(source, "columns", spec, "at least 't' and 'q' columns")

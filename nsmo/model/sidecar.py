@@ -146,4 +146,8 @@ def payload_inertia(spec: Any, source: Any, key: str = "payload"):
     if not (np.isfinite(com).all() and np.isfinite(inertia).all()) or np.linalg.eigvalsh(inertia).min() < -1e-12:
         raise ConfigError(source, f"{key}.inertia" if np.isfinite(com).all() else f"{key}.com", raw,
                           "finite values; inertia about the com positive semidefinite (3, 6 or 3x3 numbers)")
+    p = np.sort(np.linalg.eigvalsh(inertia))           # a rigid body's principal moments: I1 + I2 >= I3
+    if p[0] + p[1] < p[2] * (1 - 1e-9) - 1e-12:
+        raise ConfigError(source, f"{key}.inertia", raw, f"the inertia of a rigid body: its principal moments "
+                                                         f"{np.round(p, 9).tolist()} break I1 + I2 >= I3")
     return frame, mass, com, inertia

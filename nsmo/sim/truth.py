@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._toml import Reader
-from ..errors import ConfigError
+from ..errors import ConfigError, UnknownNameError
 
 __all__ = ["PLANT_KEYS", "read_plant"]
 
@@ -83,6 +83,9 @@ def read_plant(r: Reader, nominal, base_dir: Path) -> tuple[Any, dict]:
             robot = robot.modified(inertias=inertias, payload=payload, name=f"{nominal.name} (plant)", **joint)
         except ConfigError as exc:
             raise ConfigError(src, "plant." + exc.key, exc.value, exc.expected) from None
+        except UnknownNameError as exc:                  # the payload's frame: name the file and key too
+            raise ConfigError(src, "plant.payload.frame", exc.name, f"a frame of {nominal.name} "
+                                                                   f"({', '.join(exc.known)})") from None
         desc.update({k: v.tolist() for k, v in joint.items() if v is not None})
         if payload is not None:
             desc["payload"] = robot.payload

@@ -76,3 +76,19 @@ def test_a_bags_flagged_intervals_print_from_the_logs_start(paper_arm):
         text = estimate_text(paper_arm, est.summary(), "arm.bag")
         assert f"{rows[0]['start_rel']:10.3f} .. " in text
         assert ("(stamps 1000001." in text) is stamps
+
+
+def test_flags_during_the_observers_start_up_are_said_to_be_its(paper_arm):
+    """Issue 26 item 8: a log that starts mid-motion flagged the observer's start-up with no mention of it."""
+    from nsmo.report.experiment import run_log
+    from nsmo.sim import load_scenario, run_scenario
+
+    sc = load_scenario("paper-2dof").replace(duration=4.0, events=())
+    log = run_log(run_scenario(sc, protected=False), paper_arm.joint_names)
+    mid = JointLog(log.t[1200:] - log.t[1200], log.q[1200:], log.joint_names, tau=log.tau[1200:])  # at 1.2 rad/s
+    low = nsmo.ProtectionParams(n=2, strategy=0, tau_s=0.5)
+    est = estimate_log(paper_arm, mid, gains=sc.observer, protection=low)
+    assert est.flags[:50].any()
+    assert any("observer's start-up" in n and "piece 1" in n for n in est.notes)
+    calm = estimate_log(paper_arm, log, gains=sc.observer, protection=low)     # from rest: no such note
+    assert not any("start-up" in n for n in calm.notes)

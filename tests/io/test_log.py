@@ -232,3 +232,11 @@ def test_periodic_samples_with_jittered_stamps_go_back_on_their_grid():
         far.resample(stamps="regular")
     epoch = JointLog(1.7e9 + np.arange(m) * T, np.zeros((m, 2)), ("a", "b"), tau=np.zeros((m, 2)))
     assert epoch.uniform and epoch.resample(500.0).uniform
+
+
+def test_overlapping_column_ranges_are_refused():
+    """Issue 26 item 8: `--columns t,q:1-6,tau:5-10` gave two signals the same columns."""
+    with pytest.raises(nsmo.ConfigError, match=r"key 'columns.tau' = '5-10': expected columns not already given to "
+                                               r"'q' \(1-6\)"):
+        parse_columns("t,q:1-6,tau:5-10", 6)
+    assert parse_columns("t,q:1-6,tau:7-12", 6)[0]["tau"] == list(range(7, 13))

@@ -103,3 +103,14 @@ def test_any_inertial_values_give_a_valid_robot_or_an_nsmo_error(tmp_path, mass,
         return
     M = robot.mass_matrix(robot.neutral())
     assert np.linalg.eigvalsh(M).min() > 0                                 # what loads is physical
+
+
+def test_a_payload_inertia_no_rigid_body_has_is_refused():
+    """Issue 26 item 8: a payload's inertia was checked for PSD but not for the triangle inequality."""
+    import nsmo
+
+    arm = nsmo.load_robot("ur5")
+    with pytest.raises(nsmo.ConfigError, match=r"payload.inertia.*break I1 \+ I2 >= I3"):
+        arm.modified(payload={"frame": "tool0", "mass": 1.0, "com": [0, 0, 0], "inertia": [0.001, 0.001, 0.01]})
+    ok = arm.modified(payload={"frame": "tool0", "mass": 1.0, "com": [0, 0, 0], "inertia": [0.001, 0.001, 0.002]})
+    assert ok.payload["mass"] == 1.0

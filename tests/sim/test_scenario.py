@@ -347,3 +347,12 @@ def test_a_scenario_without_events_and_flags_runs_once(monkeypatch):
     calls.clear()
     runs = run_experiment(load_scenario("ur5-model-error").replace(events=(), duration=3.0))
     assert calls == [True, False] and runs.protected.flags.any()
+
+
+def test_a_plant_payload_on_an_unknown_frame_names_the_file_and_key(tmp_path):
+    """Issue 26 item 8: [plant] errors named neither the scenario file nor the key."""
+    p = tmp_path / "s.toml"
+    p.write_text('robot = "paper_2dof"\nduration = 1.0\n[plant]\npayload = { frame = "nope", mass = 1.0 }\n')
+    with pytest.raises(nsmo.ConfigError, match=r"s.toml: key 'plant.payload.frame' = 'nope': expected a frame of "
+                                               r"paper_2dof \(universe, base_link"):
+        load_scenario(p)

@@ -77,9 +77,10 @@ OUTLIER_RATIO = 20.0
 MIN_SIGNAL = 1e-9
 
 
-def _contacts(tau, t, names, allow: bool) -> list[str]:
+def _contacts(tau, t, names, allow: bool, also=()) -> list[str]:
     """Refuse (or, with ``allow``, note) the time spans where a joint's |τ̂_d| stands above :data:`OUTLIER_RATIO`
-    times its median, naming the largest span's start, end and peak, and the joint."""
+    times its median, naming the largest span's start, end and peak, and the joint (and ``also``: why the logs may
+    disagree)."""
     from .._signal import intervals
 
     q50 = np.median(tau, axis=0)
@@ -94,10 +95,31 @@ def _contacts(tau, t, names, allow: bool) -> list[str]:
                f"up to {peak:.4g}, {peak / q50[i]:.3g} times its median ({q50[i]:.4g}): a contact in a "
                "contact-free log?")
         if not allow:
-            raise CalibrationError(msg + " Cut it out of the log, or pass --allow-contacts", joint=name,
-                                   time=float(t[a]))
+            raise CalibrationError(msg + " Cut it out of the log, or pass --allow-contacts" +
+                                   "".join(f" (and: {x})" for x in also), joint=name, time=float(t[a]))
         notes.append("contact kept: " + msg)
     return notes
+
+
+#: Logs whose median |τ̂_d| differ by more than this factor on a joint are not alike (another arm, payload or model).
+UNLIKE_LOGS = 5.0
+
+
+def _unlike_logs(estimates, skip: float) -> list[str]:
+    """A note when the logs' median |τ̂_d| differ by more than :data:`UNLIKE_LOGS` times on a joint: logs of
+    different arms (or payloads) with the same joint names, fitted together, give thresholds that suit neither."""
+    if len(estimates) < 2:
+        return []
+    med = np.array([np.median(np.abs(e.tau_d_hat[(e.t - e.t[0]) >= skip]), axis=0) for e in estimates])
+    lo, hi = med.min(axis=0), med.max(axis=0)
+    ratio = hi / np.maximum(lo, 1e-12)
+    j = int(np.argmax(ratio))
+    if ratio[j] <= UNLIKE_LOGS:
+        return []
+    a, b = int(np.argmin(med[:, j])), int(np.argmax(med[:, j]))
+    return [f"the logs are not alike on joint {estimates[0].joint_names[j]}: median |tau_d_hat| {med[b, j]:.3g} in "
+            f"log {b + 1} against {med[a, j]:.3g} in log {a + 1} ({ratio[j]:.3g} times): logs of different arms, "
+            "payloads or models? Thresholds fitted to both suit neither"]
 
 
 def _check_signal(tau, names) -> None:
@@ -240,7 +262,8 @@ def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_sa
     names = estimates[0].joint_names
     n = tau.shape[1]
     notes = []
-    notes += _contacts(tau, t, names, allow_outliers)
+    unlike = _unlike_logs(estimates, skip)
+    notes += unlike + _contacts(tau, t, names, allow_outliers, also=unlike)
     _check_signal(tau, names)
     tau_s = margin * np.quantile(tau, quantile, axis=0)
     step = max(1, tau.shape[0] // max_samples)

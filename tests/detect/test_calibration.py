@@ -326,3 +326,17 @@ def test_calibration_refuses_the_audits_contact_logs_and_a_still_log(paper_arm):
     still = JointLog(clean.t, np.zeros_like(clean.q), clean.joint_names, tau=np.zeros_like(clean.q))
     with pytest.raises(CalibrationError, match=r"stays below 1e-09 N m throughout"):
         calibrate(estimate_log(paper_arm, still, gains=sc.observer))
+
+
+def test_logs_that_are_not_alike_get_a_note():
+    """Issue 26 item 8: logs of different robots with the same joint names were fitted together without a word."""
+    rng = np.random.default_rng(5)
+    v = np.ones((8000, 2)) * 0.1
+    a = _estimate(rng.uniform(0.04, 0.06, size=(8000, 2)), v)
+    b = _estimate(rng.uniform(0.04, 0.06, size=(8000, 2)) * [1.0, 9.0], v)     # joint 2: another arm's error
+    notes = calibrate([a, b]).notes
+    assert any("not alike on joint j1" in n and "log 2" in n and "log 1" in n for n in notes)
+    c = _estimate(np.abs(rng.normal(0.0, 0.05, size=(8000, 2))) * [1.0, 30.0], v)  # so unlike it reads as contacts
+    with pytest.raises(CalibrationError, match=r"a contact .* \(and: the logs are not alike on joint j1"):
+        calibrate([a, c])
+    assert not any("not alike" in n for n in calibrate([a, _estimate(a.tau_d_hat * 1.2, v)]).notes)

@@ -122,7 +122,7 @@ def test_plant_table_makes_the_simulated_arm_differ_from_the_model(tmp_path):
     ("mass_scale = -1", r"'plant.mass_scale' = -1"),
     ("com_shift = [0.1, 0.2]", r"'plant.com_shift' = \[0.1, 0.2\]: expected a 3-vector"),
     ("colour = 1", r"'plant.colour'"),
-    ('payload = { frame = "nope", mass = 1 }', r"unknown frame 'nope'"),
+    ('payload = { frame = "nope", mass = 1 }', r"key 'plant.payload.frame' = 'nope': expected a frame of"),
     ('urdf = "missing.urdf"', r"missing.urdf"),
 ])
 def test_bad_plant_table_is_named(tmp_path, line, match):

@@ -76,6 +76,13 @@ def smc_finish(r, V, tau_d, compensate, out):
 
 
 @njit(cache=True)
+def smc_finish_saturate(r, V, tau_d, compensate, u, lim, out):
+    """:func:`smc_finish` into u, then :func:`saturate_step` of u into out (the period no bound acts: one call)."""
+    smc_finish(r, V, tau_d, compensate, u)
+    return saturate_step(u, lim, V, out)
+
+
+@njit(cache=True)
 def saturate_step(u, lim, V, out):
     """out = u clipped to ±lim (the effort limits); where a joint saturates, this period's increment of the
     controller's integral (V row 8, as smc_step left it) is taken back on its two rows (anti-windup by
@@ -170,4 +177,5 @@ def warm_up() -> None:
     saturate_step(z, np.ones(n), np.zeros((9, 2 * n)), z.copy())
     for v in (z, ro):
         smc_finish(z, np.zeros((9, 2 * n)), v, True, z.copy())
+        smc_finish_saturate(z, np.zeros((9, 2 * n)), v, True, z.copy(), np.ones(n), z.copy())
     hermite_step(z, z, z, z, z, 0.5, 1.0, np.zeros((3, n)))

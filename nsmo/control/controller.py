@@ -93,6 +93,18 @@ class SlidingModeController:
         for rows in (idx, n + idx):
             V[0, rows] -= V[8, rows]
 
+    def advance_saturate(self, qd, vd, ad, qh, vh, y, tau_d, limit: np.ndarray, out: np.ndarray) -> bool:
+        """:meth:`advance` then :meth:`saturate` of its torque into ``out``, in one call (the period no bound of
+        eqs. 35–36 acts); the unsaturated torque stays in :attr:`torque`. Returns whether any joint saturated."""
+        _kernels.smc_step(qd, vd, ad, qh, vh, y, self._P, self._V, self._kind, self._C)
+        return _kernels.smc_finish_saturate(pin.rnea(self._model, self._data, qh, vh, self._a), self._V, tau_d,
+                                            self._compensate, self._u, limit, out)
+
+    @property
+    def torque(self) -> np.ndarray:
+        """The torque of eq. (28) of the last :meth:`advance` (a view the next call overwrites)."""
+        return self._u
+
     def saturate(self, u: np.ndarray, limit: np.ndarray, out: np.ndarray) -> bool:
         """``out`` = u clipped to ±limit (the effort limits); where a joint saturates, the last :meth:`advance`'s
         increment of the eq. (24) integral is taken back there (anti-windup by conditional integration, as

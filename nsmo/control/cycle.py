@@ -169,12 +169,15 @@ class ControlCycle:
         ref = prot.reference(q_d, v_d, a_d, y, est, phi_p, self.u)
         if prot.released:
             self.controller.reset()            # no integral wind-up carried out of the reaction
-        u_ctrl = self.controller.advance(ref.q_d, ref.v_d, ref.a_d, est.q, est.v, y, est.tau_d)
-        bias = None
-        if self._gravity is not None and prot.bounding:
-            bias = pin.computeGeneralizedGravity(*self._gravity, est.q)
-        u = prot.limit(u_ctrl, est, ref.flags, bias)
+        ctl = self.controller
         self.u = np.empty(self.n)
-        self.saturated = self.controller.saturate(u, self.torque_limit, self.u)
+        if prot.bounding:                      # eqs. (35)–(36) about the gravity torque, then the effort limits
+            u_ctrl = ctl.advance(ref.q_d, ref.v_d, ref.a_d, est.q, est.v, y, est.tau_d)
+            bias = None if self._gravity is None else pin.computeGeneralizedGravity(*self._gravity, est.q)
+            self.saturated = ctl.saturate(prot.limit(u_ctrl, est, ref.flags, bias), self.torque_limit, self.u)
+        else:                                  # no bound acts: the law and the effort limits in one call
+            self.saturated = ctl.advance_saturate(ref.q_d, ref.v_d, ref.a_d, est.q, est.v, y, est.tau_d,
+                                                  self.torque_limit, self.u)
+            u_ctrl = ctl.torque
         self.u_ctrl, self.reference = u_ctrl, ref
         return self.u

@@ -158,6 +158,7 @@ class Protection:
             s = self._return_s()
             if s >= 1.0:
                 self.mode = "track"
+                self.bound = self._no_bound               # what limit() records while it bounds nothing
             else:
                 _kernels.hermite_step(q_d, v_d, a_d, *self._return_from, s, p.return_time, out)
                 return ProtectionOutput(out[0], out[1], out[2], flags, "return", labels)

@@ -28,13 +28,14 @@ def machine_line(doc: dict) -> str:
 def speed_markdown(doc: dict) -> str:
     lines = [machine_line(doc), "",
              "| robot | n | observer | momentum observer | controller | cycle | cycle, 99th pct | cycle, reacting "
-             "| pinocchio | ratio |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| pinocchio | ratio | public path |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for name, r in doc["speed"].items():
         if not isinstance(r, dict):
             continue
         lines.append(f"| {name} | {r['n']} | {r['observer_us']:.1f} | {r['momentum_observer_us']:.1f} | "
                      f"{r['controller_us']:.1f} | {r['cycle_us']:.1f} | {r['cycle_p99_us']:.1f} | "
-                     f"{r['cycle_reacting_us']:.1f} | {r['pinocchio_us']:.2f} | **{r['ratio']:.1f}** |")
+                     f"{r['cycle_reacting_us']:.1f} | {r['pinocchio_us']:.2f} | **{r['ratio']:.1f}** | "
+                     f"{r['public_path_us']:.1f} |")
     rtf = doc["speed"]["paper_2dof"].get("realtime_factor")
     if rtf is not None:
         lines += ["", f"Real-time factor of `nsmo run paper-2dof` in this run: **{rtf:.1f}**."]

@@ -7,7 +7,8 @@ Speed (wall-clock, so machine-dependent; medians of many repetitions):
   while no flag is up (``cycle_us``, and its 99th percentile ``cycle_p99_us``: the jitter
   a 1 kHz loop sees) and while the protection reacts (``cycle_reacting_us``);
 * in the same process, the Pinocchio calls such a cycle cannot avoid (forward dynamics,
-  mass matrix, nonlinear effects), and the ratio cycle / unavoidable;
+  mass matrix, nonlinear effects), and the ratio cycle / unavoidable; and the same quiet period
+  through the objects' public methods called in turn (``public_path_us``: what the fused cycle saves);
 * the real-time factor of ``nsmo run paper-2dof`` (one protected run, simulated seconds
   per wall second, plant integration and logging included).
 
@@ -89,6 +90,7 @@ def speed(robots=("paper_2dof", "ur5", "panda"), repeats: int = 5000) -> dict:
             pin.crba(m, d, q)
             pin.nonLinearEffects(m, d, q, v)
 
+        public_path = _public_path(robot, og, cg, dt, q, u)
         cycle_ts = _times_us(lambda: quiet.step(q, q, zeros, zeros), repeats)
         row = {
             "n": n,
@@ -99,10 +101,35 @@ def speed(robots=("paper_2dof", "ur5", "panda"), repeats: int = 5000) -> dict:
             "cycle_p99_us": float(np.percentile(cycle_ts, 99)),
             "cycle_reacting_us": _median_us(lambda: react.step(q, q + 0.05, zeros, zeros), repeats),
             "pinocchio_us": _median_us(unavoidable, repeats),
+            "public_path_us": _median_us(public_path, repeats),
         }
         row["ratio"] = row["cycle_us"] / row["pinocchio_us"]
         out[name] = row
     return out
+
+
+def _public_path(robot, og, cg, dt, q, u):
+    """The same quiet period through the objects' public methods, each checking its input and returning copies
+    (observer update, protection reference, controller update, bounds, effort limits): what the fused
+    :class:`~nsmo.ControlCycle` saves, side by side in the same run."""
+    from ..control.controller import SlidingModeController
+    from ..control.reaction import Protection
+    from ..detect import ProtectionParams
+    from ..estimation import SlidingModeObserver
+
+    n = robot.n
+    obs, ctl = SlidingModeObserver(robot, og, dt), SlidingModeController(robot, cg, dt)
+    prot = Protection(ProtectionParams(n=n, tau_s=1e9), dt, tau_max=robot.tau_max)
+    zeros, lim = np.zeros(n), np.where(np.isfinite(robot.tau_max), robot.tau_max, 1e9)
+    obs.update(q, u)
+
+    def period():
+        e = obs.update(q, u)
+        ref = prot.reference(q, zeros, zeros, q, e, None, u)
+        uc = ctl.update(0.0, np.concatenate([ref.q_d, ref.v_d]), np.concatenate([ref.v_d, ref.a_d]), e, q)
+        return np.clip(prot.limit(uc, e, ref.flags), -lim, lim)
+
+    return period
 
 
 def realtime_factor() -> float:
@@ -175,7 +202,7 @@ def speed_table(sp: dict) -> str:
     """The speed figures of :func:`speed` as ``nsmo bench`` prints them, microseconds."""
     cols = (("robot", 12, None), ("n", 2, "n"), ("observer", 9, "observer_us"), ("controller", 10, "controller_us"),
             ("cycle", 8, "cycle_us"), ("reacting", 9, "cycle_reacting_us"), ("pinocchio", 9, "pinocchio_us"),
-            ("ratio", 6, "ratio"), ("momentum obs.", 13, "momentum_observer_us"))
+            ("ratio", 6, "ratio"), ("public path", 11, "public_path_us"), ("momentum obs.", 13, "momentum_observer_us"))
     fmt = {"n": "d", "pinocchio_us": ".2f"}
     lines = [" ".join(f"{h:{w}s}" if key is None else f"{h:>{w}s}" for h, w, key in cols)]
     for name, r in sp.items():

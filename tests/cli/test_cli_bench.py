@@ -16,7 +16,7 @@ def test_bench_json_keys(tmp_path, monkeypatch):
     doc = json.loads(out.read_text())
     for robot in ("paper_2dof", "ur5"):
         for key in ("cycle_us", "cycle_p99_us", "cycle_reacting_us", "pinocchio_us", "ratio", "observer_us",
-                    "controller_us", "momentum_observer_us"):
+                    "controller_us", "momentum_observer_us", "public_path_us"):
             assert doc["speed"][robot][key] > 0
         assert doc["speed"][robot]["ratio"] == doc["speed"][robot]["cycle_us"] / doc["speed"][robot]["pinocchio_us"]
     assert doc["speed"]["paper_2dof"]["realtime_factor"] == 12.5

@@ -28,7 +28,7 @@ def machine_line(doc: dict) -> str:
 def speed_markdown(doc: dict) -> str:
     lines = [machine_line(doc), "",
              "| robot | n | observer | momentum observer | controller | cycle | cycle, 99th pct | cycle, reacting "
-             "| pinocchio | ratio | public path |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| pinocchio | ratio | public path |", "|" + " --- |" * 11]
     for name, r in doc["speed"].items():
         if not isinstance(r, dict):
             continue

@@ -78,7 +78,8 @@ def table(out: dict) -> str:
     lines = ["| stamp jitter | periodic samples, jittered stamps: measured | auto | jittered samples, true stamps: "
              "measured | auto |", "| --- | --- | --- | --- | --- |"]
     for r in out["rows"]:
-        lines.append(f"| ±{r['jitter_us']:g} µs | {r['stamps_measured_flagged_s']:.2f} s | {r['stamps_auto_flagged_s']:.2f} s "
+        lines.append(f"| ±{r['jitter_us']:g} µs | {r['stamps_measured_flagged_s']:.2f} s | "
+                     f"{r['stamps_auto_flagged_s']:.2f} s "
                      f"| {r['samples_measured_flagged_s']:.2f} s | {r['samples_auto_flagged_s']:.2f} s |")
     return "\n".join(lines)
 

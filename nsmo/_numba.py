@@ -84,7 +84,8 @@ def _marker() -> Path:
     from . import __version__
 
     here = str(Path(__file__).resolve().parent)
-    return Path(os.environ["NUMBA_CACHE_DIR"]) / f".compiled-{__version__}-{hashlib.sha1(here.encode()).hexdigest()[:12]}"
+    tag = hashlib.sha1(here.encode()).hexdigest()[:12]
+    return Path(os.environ["NUMBA_CACHE_DIR"]) / f".compiled-{__version__}-{tag}"
 
 
 def kernels_cached() -> bool:

@@ -8,8 +8,8 @@ import argparse
 
 from .errors import NsmoError
 
-__all__ = ["LMI_MAX_JOINTS", "attach_negative_values", "build_parser", "drive_protection", "flag_thresholds", "input_paths", "log_options",
-           "observer_options", "per_joint_option"]
+__all__ = ["LMI_MAX_JOINTS", "attach_negative_values", "build_parser", "drive_protection", "flag_thresholds",
+           "input_paths", "log_options", "observer_options", "per_joint_option"]
 
 #: `nsmo design` solves the Appendix I LMI only up to this many joints (15 joints take about 10 s, 30 minutes).
 LMI_MAX_JOINTS = 12

@@ -18,8 +18,9 @@ counts (ω = 110 rad/s) and used with 2²⁰ (ω = 333 rad/s), thresholds flag s
 :func:`check_thresholds` is called wherever a thresholds file meets a robot and an observer (``nsmo run
 --thresholds``, ``nsmo estimate --thresholds``, ``nsmo drive --thresholds``), and :class:`nsmo.ControlCycle`
 checks the record :meth:`~nsmo.ProtectionParams.from_toml` keeps (``ProtectionParams.calibrated``): other joints
-are an error (the file is another robot's); another rate, bandwidth, encoder resolution or model is a warning naming both values. A file
-without the record (written by hand, or by nsmo before 0.3) is not checked.
+are an error (the file is another robot's); another rate, bandwidth, encoder resolution or model is a warning
+naming both values. A file without the record (written by hand, or by nsmo before 0.3) is not checked. Thresholds
+at or above a joint's effort limit warn where a file is read (:func:`check_within_effort`).
 """
 
 from __future__ import annotations

@@ -256,18 +256,24 @@ def per_joint_option(text: str | None, option: str):
     return vals[0] if len(vals) == 1 else vals
 
 
-def observer_options(args, robot) -> dict:
+def observer_options(args, robot, calibrated: dict | None = None) -> dict:
     """``--bandwidth``, ``--counts`` (and ``--gains`` where the command has it), checked once for every command:
     the keyword arguments of the observer's design (:func:`nsmo.detect.estimate_log`). The encoder counts are
-    ``--counts``, else the robot sidecar's ``encoder_counts``, else the command's default."""
+    ``--counts``, else the robot sidecar's ``encoder_counts``, else the command's default. With neither
+    ``--bandwidth`` nor ``--counts``, the observer a thresholds file was calibrated with (``calibrated``, its
+    ``[calibrated]`` record) is the one designed: thresholds hold for that observer only."""
     import numpy as np
 
     if args.counts is not None and not args.counts >= 4:
         raise NsmoError(f"--counts {args.counts:g}: expected at least 4 encoder counts per revolution")
     if args.bandwidth is not None and not args.bandwidth > 0:
         raise NsmoError(f"--bandwidth {args.bandwidth:g}: expected a positive bandwidth in rad/s")
-    counts = next((c for c in (args.counts, robot.encoder_counts, args.counts_fallback) if c is not None), None)
-    opts = {"bandwidth": args.bandwidth, "encoder_resolution": None if counts is None else 2 * np.pi / counts}
+    rec = calibrated if (calibrated and args.bandwidth is None and args.counts is None
+                         and getattr(args, "gains", None) is None) else {}
+    counts = next((c for c in (args.counts, rec.get("encoder_counts"), robot.encoder_counts, args.counts_fallback)
+                   if c is not None), None)
+    opts = {"bandwidth": args.bandwidth if "bandwidth_rad_s" not in rec else float(rec["bandwidth_rad_s"]),
+            "encoder_resolution": None if counts is None else 2 * np.pi / counts}
     if getattr(args, "gains", None) is not None:
         from .design import ObserverGains
 

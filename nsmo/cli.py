@@ -152,7 +152,8 @@ def _cmd_estimate(args) -> int:
 
     robot = load_robot(args.robot)
     out = check_out_dir(args.out, inputs=input_paths(args))
-    opts, pp = observer_options(args, robot), flag_thresholds(args, robot.n)
+    pp = flag_thresholds(args, robot.n)
+    opts = observer_options(args, robot, pp.calibrated)           # the observer the thresholds were fitted with
     est = estimate_log(robot, prepare_log(args.log, robot, **log_options(args)), protection=pp, **opts)
     if args.thresholds:
         check_thresholds(args.thresholds, robot, dt=est.dt, gains=est.gains, encoder_resolution=opts["encoder_resolution"])
@@ -248,6 +249,7 @@ def _cmd_calibrate(args) -> int:
 
 def _cmd_drive(args) -> int:
     from ._progress import Progress
+    from .detect import check_thresholds
     from .live import Target, drive, open_arm
     from .model import load_robot
     from .report.folder import check_out_dir
@@ -256,10 +258,9 @@ def _cmd_drive(args) -> int:
 
     robot = load_robot(args.robot)
     out = check_out_dir(args.out, inputs=input_paths(args))
-    opts, pp = observer_options(args, robot), drive_protection(args, robot.n)
+    pp = drive_protection(args, robot.n)
+    opts = observer_options(args, robot, pp.calibrated)           # the observer the thresholds were fitted with
     if args.thresholds:
-        from .detect import check_thresholds
-
         check_thresholds(args.thresholds, robot, encoder_resolution=opts["encoder_resolution"])
     arm = open_arm(args.address, gravity_model=load_robot(args.arm_gravity) if args.arm_gravity else None)
     target = None

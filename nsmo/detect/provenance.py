@@ -20,7 +20,10 @@ counts (ω = 110 rad/s) and used with 2²⁰ (ω = 333 rad/s), thresholds flag s
 checks the record :meth:`~nsmo.ProtectionParams.from_toml` keeps (``ProtectionParams.calibrated``): other joints
 are an error (the file is another robot's); another rate, bandwidth, encoder resolution or model is a warning
 naming both values. A file without the record (written by hand, or by nsmo before 0.3) is not checked. Thresholds
-at or above a joint's effort limit warn where a file is read (:func:`check_within_effort`).
+at or above a joint's effort limit warn where a file is read (:func:`check_within_effort`). ``nsmo estimate`` and
+``nsmo drive`` given ``--thresholds`` and neither ``--bandwidth`` nor ``--counts`` design the observer of the
+record (its bandwidth and encoder counts): on an FR3, whose encoders would otherwise give 333 rad/s, thresholds
+calibrated at 110 rad/s flagged a contact-free motion 25 times in 10 s, and none with the record's observer.
 """
 
 from __future__ import annotations

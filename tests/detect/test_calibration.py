@@ -340,3 +340,31 @@ def test_logs_that_are_not_alike_get_a_note():
     with pytest.raises(CalibrationError, match=r"a contact .* \(and: the logs are not alike on joint j1"):
         calibrate([a, c])
     assert not any("not alike" in n for n in calibrate([a, _estimate(a.tau_d_hat * 1.2, v)]).notes)
+
+
+def test_estimate_and_drive_design_the_observer_the_thresholds_were_calibrated_with(tmp_path, paper_arm):
+    """Found on the FR3: `nsmo drive` designed its observer for the arm's 2^20-count encoders (333 rad/s) while the
+    thresholds had been calibrated at 2^16 (110 rad/s), and flagged a contact-free motion dozens of times. With no
+    --bandwidth or --counts, the observer of the thresholds' [calibrated] record is the one designed."""
+    import json
+
+    from nsmo.cli import main
+    from nsmo.io import write_csv
+    from nsmo.report.experiment import run_log
+    from nsmo.sim import load_scenario, run_scenario
+
+    sc = load_scenario("paper-2dof").replace(events=(), duration=7.0)
+    log = write_csv(run_log(run_scenario(sc, protected=False), paper_arm.joint_names), tmp_path / "quiet.csv")
+    thr = tmp_path / "thr.toml"
+    assert main(["calibrate", str(log), "--robot", "paper_2dof", "--counts", "1048576", "--out", str(thr),
+                 "--static"]) == 0
+    for extra, bandwidth in (([], 333.458), (["--bandwidth", "150"], 150.0)):
+        out = tmp_path / f"e{len(extra)}"
+        assert main(["estimate", str(log), "--robot", "paper_2dof", "--thresholds", str(thr), "--out", str(out),
+                     "--no-html", *extra]) == 0
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["observer"]["bandwidth_rad_s"] == pytest.approx(bandwidth, rel=1e-3)
+    held = tmp_path / "held"
+    assert main(["drive", "sim://paper-2dof", "--robot", "paper_2dof", "--hold", "--duration", "0.3", "--thresholds",
+                 str(thr), "--strategy", "0", "--out", str(held), "--no-html", "--quiet"]) == 0
+    assert json.loads((held / "gains.json").read_text())["observer"]["bandwidth"] == pytest.approx(333.458, rel=1e-3)

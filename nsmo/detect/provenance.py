@@ -23,7 +23,8 @@ naming both values. A file without the record (written by hand, or by nsmo befor
 at or above a joint's effort limit warn where a file is read (:func:`check_within_effort`). ``nsmo estimate`` and
 ``nsmo drive`` given ``--thresholds`` and neither ``--bandwidth`` nor ``--counts`` design the observer of the
 record (its bandwidth and encoder counts): on an FR3, whose encoders would otherwise give 333 rad/s, thresholds
-calibrated at 110 rad/s flagged a contact-free motion 25 times in 10 s, and none with the record's observer.
+calibrated at 110 rad/s flagged a contact-free 10 s motion 26 times, and twice (both in its first 0.2 s) with the
+record's observer.
 """
 
 from __future__ import annotations

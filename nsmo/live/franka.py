@@ -11,6 +11,10 @@
 * **Reflexes.** libfranka stops the arm when its own external-torque estimate passes the *upper* collision
   thresholds. :meth:`FrankaArm.begin` sets them (``set_collision_behavior``) to the joints' effort limits, far above
   any threshold nsmo calibrates, so that nsmo's reaction acts first and libfranka's reflex stays the last line.
+* **Latency.** ``franka://HOST?latency=N``: the torque of a write acts N periods later than the loop otherwise
+  assumes. franka-sim's is 2 (a trajectory's start, where the torque ramps at its rate limit, reads 2.3 N m on joint
+  2 with 0 and 0.6 N m with 2; ``python benchmarks/live_latency.py`` measures it on a recording); measure a real
+  arm's the same way.
 * **Real time.** A real arm wants ``RealtimeConfig.kEnforce`` on a real-time kernel (``realtime=True``); the default
   here, ``kIgnore``, runs anywhere (franka-sim, a development machine) and lets the loop measure its own lateness.
 """
@@ -33,13 +37,28 @@ FR3_RESOLUTION = 2 * np.pi / 2**20
 JOINT_NAMES = tuple(f"joint{i}" for i in range(1, 8))
 
 
+def _latency(query: str, address: str) -> int:
+    """``latency=N`` of a ``franka://HOST?latency=N`` address: periods between a write and the torque acting."""
+    from urllib.parse import parse_qs
+
+    from ..errors import ConfigError
+
+    opts = {k: v[-1] for k, v in parse_qs(query).items()}
+    if set(opts) != {"latency"} or not opts["latency"].isdigit() or int(opts["latency"]) > 10:
+        raise ConfigError(address, "option", query, "latency=N, the periods (0 to 10) between a write and the torque "
+                                                    "acting (franka-sim: 2, python benchmarks/live_latency.py)")
+    return int(opts["latency"])
+
+
 class FrankaArm:
     """A Franka arm at ``host`` (module docstring). ``joint_names`` are the URDF's (``joint1`` ... ``joint7``, as the FR3
     URDF franka-sim serves names them); a model whose names differ is refused by the loop."""
 
-    def __init__(self, host: str, *, realtime: bool = False, joint_names=JOINT_NAMES, gravity_model=None):
-        self.host = host
+    def __init__(self, host: str, *, realtime: bool = False, joint_names=JOINT_NAMES, gravity_model=None,
+                 latency: int = 0):
+        self.host, _, query = host.partition("?")
         self.address = f"franka://{host}"
+        self.latency = _latency(query, self.address) if query else int(latency)
         self.joint_names = tuple(joint_names)
         self.dt = 1e-3
         self.compensates_gravity = True

@@ -48,6 +48,10 @@ class Arm(Protocol):
         torque_limit: Largest |torque| it accepts per joint (n,), N m.
         torque_rate_limit: Largest |dτ/dt| it accepts, N m/s (``inf``: none).
         encoder_resolution: The resolution of its joint readings, rad (what the observer's default design uses).
+        latency: Periods between a write and the torque acting on the joints, beyond the one the loop assumes (the
+            torque of a write acts over the next period): the observer is told a torque acted that many periods
+            later, and the log records it there. 0 for nsmo's simulated arm; measure it for a real one
+            (``python benchmarks/live_latency.py``).
     """
 
     address: str
@@ -57,6 +61,7 @@ class Arm(Protocol):
     torque_limit: np.ndarray
     torque_rate_limit: float
     encoder_resolution: float
+    latency: int
 
     def connect(self) -> ArmState:
         """Reach the arm and read its state, without moving it."""

@@ -9,7 +9,9 @@ Per state the arm sends, :func:`drive`
 2. runs the cycle (observer → flags of Fig. 5 → reaction, Strategies 1/2 → sliding mode controller → bounds and
    effort limits) against the target: a trajectory (``nsmo excite``'s CSV) or the pose held;
 3. limits the torque's rate to the arm's (the FR3: 1000 N m/s) and its size to the arm's limits, and sends it; the
-   torque that was sent is what the observer is told acted (``u_applied``), not what the controller wanted. An arm
+   torque that was sent is what the observer is told acted (``u_applied``), not what the controller wanted, and
+   :attr:`~nsmo.live.interface.Arm.latency` periods later where the arm applies a write that much later (a torque
+   ramp read against the wrong period is a disturbance: 2.3 N m on an FR3's joint 2 as a trajectory starts). An arm
    that carries its own weight (a Franka in torque control) adds a gravity torque of its own model to what it is
    sent (:meth:`~nsmo.live.interface.Arm.gravity`): the loop sends u − that, and counts what was sent plus it as
    what acted. The loop's model stays complete (with gravity), the log holds each joint's whole torque (which
@@ -240,6 +242,9 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
     rate = float(arm.torque_rate_limit) * dt
     sent, acted, bias, cmd = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
     compensated = bool(arm.compensates_gravity)
+    lag = int(getattr(arm, "latency", 0))
+    applied = np.zeros((lag + 1, n))                # what each of the last writes made act, by iteration mod lag + 1
+    told = applied[0]                               # the torque that acted over the period that just ended
     t_rec, q_rec, tau_rec, per_rec, loop_rec = R["t"], R["q"], R["tau"], R["periods"], R["loop_s"]
     tick = max(1, m // 100)
     k, reason, t0 = 0, "end of the target", float("nan")
@@ -250,15 +255,19 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
         with _Stop() as stop:
             st: ArmState = arm.begin()
             t0, t_prev, y_prev = st.t, st.t, st.q
+            if compensated:                             # before the first write acts, the arm's own weight torque
+                applied[:] = arm.gravity()
             while True:
                 w0 = clock()
                 periods = max(1, int(round((st.t - t_prev) / dt))) if k else 1
+                if k:                                       # the write of `lag` iterations before the last acted
+                    told = applied[(k - 1 - lag) % (lag + 1)]
                 if periods > 1 and obs.initialized:        # the time that passed: the held torque, readings between
                     for j in range(1, periods):
-                        obs.advance(y_prev + (st.q - y_prev) * (j / periods), acted)
+                        obs.advance(y_prev + (st.q - y_prev) * (j / periods), told)
                 step = int(round((st.t - t0) / dt))
                 q_d, v_d, a_d = target.at(step)
-                u = cycle.step(st.q, q_d, v_d, a_d, u_applied=acted if k else None)
+                u = cycle.step(st.q, q_d, v_d, a_d, u_applied=told if k else None)
                 if k < startup:                             # the observer's own start-up: no flag, no reaction
                     cycle.protection.reset()
                 if compensated:                             # the arm adds its G(q): send what it adds it to
@@ -270,8 +279,10 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
                 np.clip(sent, -limit, limit, out=sent)
                 arm.write(sent)
                 np.add(sent, bias, out=acted)
+                applied[k % (lag + 1)] = acted
                 loop_rec[k] = clock() - w0
-                t_rec[k], per_rec[k], q_rec[k], tau_rec[k] = st.t - t0, periods, st.q, acted
+                # row k: the torque acting over [t_k, t_k+1), the write of `lag` iterations before (nsmo's log convention)
+                t_rec[k], per_rec[k], q_rec[k], tau_rec[k] = st.t - t0, periods, st.q, applied[(k - lag) % (lag + 1)]
                 R["q_d"][k], R["v_d"][k] = q_d, v_d
                 R["q_hat"][k], R["v_hat"][k], R["tau_d_hat"][k] = est.q, est.v, est.tau_d
                 if k >= startup:

@@ -10,11 +10,14 @@ be tried, tested and measured here with nothing more installed. Options after ``
 * ``miss_every=N`` — every N-th period the state comes one period late (the command is held over two periods), as
   when a real loop misses its deadline;
 * ``noise=SIGMA`` — Gaussian encoder noise, rad (seeded);
-* ``realtime=1`` — states come at the wall clock's pace, as from a real arm (default: as fast as the loop runs).
+* ``realtime=1`` — states come at the wall clock's pace, as from a real arm (default: as fast as the loop runs);
+* ``delay=N`` — a write acts N periods later (a real interface's command latency; franka-sim's is 2), and
+  ``latency=N`` — what the loop is told it is (:attr:`~nsmo.live.interface.Arm.latency`).
 """
 
 from __future__ import annotations
 
+import collections
 import copy
 import time
 from urllib.parse import parse_qs
@@ -40,6 +43,8 @@ class SimulatedArm:
         noise: Encoder noise, rad (standard deviation).
         realtime: Pace the states to the wall clock.
         address: How it is named in records.
+        delay: Periods a write waits before the plant applies it (a real interface's command latency; franka-sim's
+            is 2); ``latency``: what the loop is told it is (:attr:`~nsmo.live.interface.Arm.latency`).
 
     Attributes:
         truth: Per state read, the events' joint torque acting then (a list of (t, τ_env) pairs): what the loop's
@@ -47,7 +52,7 @@ class SimulatedArm:
     """
 
     def __init__(self, scenario, *, compensates_gravity: bool = False, miss_every: int = 0, noise: float = 0.0,
-                 realtime: bool = False, address: str | None = None):
+                 realtime: bool = False, address: str | None = None, delay: int = 0, latency: int = 0):
         sc = scenario
         self.scenario = sc
         self.address = address or f"sim://{sc.name}"
@@ -57,6 +62,8 @@ class SimulatedArm:
         self.compensates_gravity = bool(compensates_gravity)
         self.torque_limit = np.where(np.isfinite(sc.true_robot.tau_max), sc.true_robot.tau_max, 1e4)
         self.torque_rate_limit = np.inf
+        self.latency = int(latency)                         # what the loop is told (Arm.latency)
+        self.delay = int(delay)                             # what the plant does: a write acts this much later
         self.miss_every, self.noise, self.realtime = int(miss_every), float(noise), bool(realtime)
         self._wall0 = 0.0
         self._counts = sc.encoder_counts
@@ -64,6 +71,7 @@ class SimulatedArm:
         self._rng = np.random.default_rng(0)
         self._plant = self._env = None
         self._u = np.zeros(len(self.joint_names))
+        self._queue: collections.deque = collections.deque()
         self._reads = 0
         self.truth: list = []
 
@@ -72,11 +80,13 @@ class SimulatedArm:
         """``SCENARIO[?key=value&...]`` of a ``sim://`` address (module docstring)."""
         name, _, query = rest.partition("?")
         opts = {k: v[-1] for k, v in parse_qs(query, strict_parsing=False).items()} if query else {}
-        unknown = set(opts) - {"gravity", "miss_every", "noise", "realtime"}
+        unknown = set(opts) - {"gravity", "miss_every", "noise", "realtime", "delay", "latency"}
+        lags = [opts.get(k, "0") for k in ("delay", "latency")]
         if unknown or opts.get("gravity", "compensated") not in ("compensated", "model") \
-                or opts.get("realtime", "0") not in ("0", "1"):
+                or opts.get("realtime", "0") not in ("0", "1") or not all(x.isdigit() and int(x) <= 10 for x in lags):
             raise ConfigError(f"sim://{rest}", "option", sorted(unknown) or query,
-                              "gravity=compensated|model, miss_every=N, noise=SIGMA, realtime=0|1")
+                              "gravity=compensated|model, miss_every=N, noise=SIGMA, realtime=0|1, delay=N and "
+                              "latency=N (periods, 0 to 10)")
         try:
             miss, noise = int(opts.get("miss_every", 0)), float(opts.get("noise", 0.0))
         except ValueError:
@@ -85,7 +95,8 @@ class SimulatedArm:
             raise ConfigError(f"sim://{rest}", "miss_every/noise", query,
                               "miss_every 0 (none) or at least 2, and a non-negative noise")
         return cls(load_scenario(name), compensates_gravity=opts.get("gravity") == "compensated", miss_every=miss,
-                   noise=noise, realtime=opts.get("realtime") == "1", address=f"sim://{rest}")
+                   noise=noise, realtime=opts.get("realtime") == "1", address=f"sim://{rest}",
+                   delay=int(lags[0]), latency=int(lags[1]))
 
     def _state(self) -> ArmState:
         p = self._plant
@@ -100,6 +111,7 @@ class SimulatedArm:
         events = [copy.deepcopy(e) for e in sc.events]          # bound and changed by the run: copies
         self._env = Environment(self.plant_robot, events, PlantFriction(**sc.friction) if sc.friction else None)
         self._u[:] = 0.0
+        self._queue = collections.deque(np.zeros(len(self.joint_names)) for _ in range(self.delay))
         return self._state()
 
     def begin(self) -> ArmState:
@@ -109,7 +121,8 @@ class SimulatedArm:
         return self._state()
 
     def write(self, tau) -> None:
-        self._u = np.clip(np.asarray(tau, dtype=float), -self.torque_limit, self.torque_limit)
+        self._queue.append(np.clip(np.asarray(tau, dtype=float), -self.torque_limit, self.torque_limit))
+        self._u = self._queue.popleft()                   # the write of `delay` periods ago acts now
 
     def read(self) -> ArmState:
         p, env = self._plant, self._env

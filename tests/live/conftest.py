@@ -68,6 +68,9 @@ class Server:
     def __init__(self, host, proc, truth, log):
         self.host, self.proc, self.truth, self.log = host, proc, truth, log
         self.address = f"franka://{host}"
+        # franka-sim applies a torque write 2 periods after the loop otherwise counts it as acting (measured by
+        # benchmarks/live_latency.py on a recorded trajectory start)
+        self.drive_address = f"franka://{host}?latency=2"
 
     def events(self) -> list:
         return [json.loads(line) for line in self.truth.read_text().splitlines() if line.strip()]

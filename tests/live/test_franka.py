@@ -84,7 +84,8 @@ def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
     flange the arm was not told about (its weight not compensated): `nsmo excite` -> `nsmo drive --trajectory`
     (recorded) -> `nsmo identify` (checked on a second recorded motion) -> `nsmo calibrate` on a contact-free
     recording -> `nsmo drive --hold` with the identified model and the thresholds while the forearm is pushed (flags
-    only: Strategy 1's default bounds, δ = 5 N m on every joint, do not hold this arm; see docs/live.md).
+    only: Strategy 1's default bounds, δ = 5 N m on every joint, do not hold this arm; see docs/live.md) -> 60 s of
+    contact-free motion and holding with them, without a flag.
 
     The first drive uses the URDF with a rough guess of the rotor inertia (half the truth), as a user would."""
     scene = {"joints": {"frictionloss": [0.5, 0.5, 0.4, 0.4, 0.2, 0.2, 0.15], "damping": [0.3, 0.3, 0.2, 0.2, 0.05, 0.05, 0.05],
@@ -102,7 +103,7 @@ def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
     server = franka_server(scene)
     for name in ("excite", "other"):
         out = tmp_path / f"drive-{name}"
-        proc = run_nsmo("drive", server.address, "--robot", guess, "--arm-gravity", fr3_urdf, "--trajectory",
+        proc = run_nsmo("drive", server.drive_address, "--robot", guess, "--arm-gravity", fr3_urdf, "--trajectory",
                         tmp_path / f"{name}.csv", "--out", out, "--strategy", 0, "--quiet", "--no-html")
         assert proc.returncode == 0, proc.stderr + proc.stdout
         recorded[name] = json.loads((out / "metrics.json").read_text())
@@ -126,7 +127,7 @@ def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
               {"body": "link6", "start": 4.0, "duration": 0.4, "force": [0, 0, 15]}]
     server = franka_server({**scene, "pushes": pushes})
     out = tmp_path / "drive-hold"
-    proc = run_nsmo("drive", server.address, "--robot", model, "--arm-gravity", fr3_urdf, "--hold", "--duration", 6,
+    proc = run_nsmo("drive", server.drive_address, "--robot", model, "--arm-gravity", fr3_urdf, "--hold", "--duration", 6,
                     "--thresholds",
                     tmp_path / "thr.toml", "--strategy", 0, "--out", out, "--quiet", "--no-html")
     assert proc.returncode == 0, proc.stderr + proc.stdout
@@ -138,3 +139,20 @@ def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
     for r in hold["flagged_intervals"]:           # nothing flagged but the pushes and the return after them
         assert any(p["start"] - 0.05 <= r["start"] <= p["start"] + p["duration"] + 0.3 for p in pushes), r
     assert max(hold["tracking_rms"]) < 0.01
+    # 60 s with nothing touching the arm, with the identified model and the thresholds (the observer they were
+    # calibrated with, from their [calibrated] record): both trajectories (20 s, and the 10 s one calibrated on) and
+    # 30 s of holding, flags only: not one flag.
+    server.stop()
+    server = franka_server(scene)
+    quiet = []
+    for k, what in enumerate((["--trajectory", tmp_path / "excite.csv"], ["--trajectory", tmp_path / "other.csv"],
+                              ["--hold", "--duration", 30])):
+        out = tmp_path / f"quiet-{k}"
+        proc = run_nsmo("drive", server.drive_address, "--robot", model, "--arm-gravity", fr3_urdf, *what,
+                        "--thresholds", tmp_path / "thr.toml", "--strategy", 0, "--out", out, "--quiet", "--no-html",
+                        timeout=180)
+        assert proc.returncode == 0, proc.stderr + proc.stdout
+        quiet.append(json.loads((out / "metrics.json").read_text()))
+        assert json.loads((out / "gains.json").read_text())["observer"]["bandwidth"] == pytest.approx(110.0)
+    assert [m["flagged_intervals"] for m in quiet] == [[], [], []], [m["flagged_intervals"][:3] for m in quiet]
+    assert sum(m["duration_s"] for m in quiet) >= 60.0

@@ -185,3 +185,23 @@ def test_no_flag_during_the_start_up_and_flags_after_it(paper_arm):
     start = log.t < STARTUP
     assert log.startup_s == STARTUP and not log.flags[start].any() and not log.mode[start].any()
     assert log.flags[~start].any(axis=1).mean() > 0.9
+
+
+def test_a_command_latency_is_told_to_the_observer(paper_arm):
+    """An arm that applies each write 2 periods late (franka-sim does): told nothing, the loop reads the torque's
+    changes as disturbances; told `latency=2`, τ̂_d is as quiet as on an arm without latency (the plant is the
+    model here: τ̂_d is only the timing error), and the log records each torque where it acted."""
+    q0 = load_scenario("paper-2dof").q0
+
+    def quiet_rms(options):
+        arm = open_arm(f"sim://paper-2dof{options}")
+        log = drive(arm, paper_arm, target=_sine(paper_arm, q0, 1.0, arm.dt, amp=0.3, w=10.0), duration=1.0,
+                    protection=nsmo.ProtectionParams(n=2, strategy=0))
+        return float(np.sqrt((log.tau_d_hat[log.t > 0.2] ** 2).mean())), log
+
+    none, base = quiet_rms("")
+    blind, _ = quiet_rms("?delay=2")
+    told, log = quiet_rms("?delay=2&latency=2")
+    assert blind > 3 * none and told < 1.5 * none, (none, blind, told)
+    np.testing.assert_array_equal(log.tau[:2], 0.0)            # nothing acted before the first write did
+    np.testing.assert_allclose(log.tau[2:12], base.tau[:10], atol=1e-9)   # then each write, 2 periods on

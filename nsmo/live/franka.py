@@ -13,7 +13,7 @@
   any threshold nsmo calibrates, so that nsmo's reaction acts first and libfranka's reflex stays the last line.
 * **Latency.** ``franka://HOST?latency=N``: the torque of a write acts N periods later than the loop otherwise
   assumes. franka-sim's is 2 (a trajectory's start, where the torque ramps at its rate limit, reads 2.3 N m on joint
-  2 with 0 and 0.6 N m with 2; ``python benchmarks/live_latency.py`` measures it on a recording); measure a real
+  2 with 0 and 0.6-0.75 N m with 2; ``python benchmarks/live_latency.py`` measures it on a recording); measure a real
   arm's the same way.
 * **Real time.** A real arm wants ``RealtimeConfig.kEnforce`` on a real-time kernel (``realtime=True``); the default
   here, ``kIgnore``, runs anywhere (franka-sim, a development machine) and lets the loop measure its own lateness.

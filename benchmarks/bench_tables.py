@@ -43,16 +43,14 @@ def speed_markdown(doc: dict) -> str:
 
 
 def quality_markdown(rows: list) -> str:
+    from nsmo.report.bench import quality_grid
+
     out = []
-    for counts, noise in sorted({(r["encoder_counts"], r["noise_std_rad"]) for r in rows}):
-        sel = [r for r in rows if r["encoder_counts"] == counts and r["noise_std_rad"] == noise]
-        obs = list(dict.fromkeys(r["observer"] for r in sel))
+    for counts, noise, obs, table in quality_grid(rows):
         power = {65536: "2¹⁶", 1048576: "2²⁰"}.get(counts, str(counts))
         out += [f"**{power} counts/rev, noise {noise:g} rad**", "", "| metric | " + " | ".join(obs) + " |",
                 "| --- |" + " --- |" * len(obs)]
-        for m in dict.fromkeys(r["metric"] for r in sel):
-            vals = [next(r["value"] for r in sel if r["observer"] == o and r["metric"] == m) for o in obs]
-            out.append(f"| {m} | " + " | ".join("-" if v is None else f"{v:.3g}" for v in vals) + " |")
+        out += [f"| {m} | " + " | ".join("-" if v is None else f"{v:.3g}" for v in vals) + " |" for m, vals in table]
         out.append("")
     return "\n".join(out).rstrip("\n")
 

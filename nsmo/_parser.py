@@ -15,8 +15,8 @@ __all__ = ["LMI_MAX_JOINTS", "attach_negative_values", "build_parser", "drive_pr
 LMI_MAX_JOINTS = 12
 
 
-def _number(low: float, high: float = float("inf"), *, open_low: bool = True, what: str = "a number"):
-    """An argparse type: a finite float in (low, high] (or [low, high] without ``open_low``), else a named error."""
+def _rate(high: float):
+    """An argparse type: a finite rate in (0, high] Hz, else a named error (not a NaN, nor a rate nothing runs at)."""
     import math
 
     def convert(text: str) -> float:
@@ -24,9 +24,8 @@ def _number(low: float, high: float = float("inf"), *, open_low: bool = True, wh
             x = float(text)
         except ValueError:
             x = math.nan
-        if not (math.isfinite(x) and (x > low if open_low else x >= low) and x <= high):
-            span = f"{'(' if open_low else '['}{low:g}, {high:g}]"
-            raise argparse.ArgumentTypeError(f"{text!r}: expected {what} in {span}")
+        if not (math.isfinite(x) and 0 < x <= high):
+            raise argparse.ArgumentTypeError(f"{text!r}: expected a rate in Hz in (0, {high:g}]")
         return x
 
     return convert
@@ -47,12 +46,11 @@ def _observer(p: argparse.ArgumentParser, gains: bool = True, counts=2**16) -> N
 
 def _log(p: argparse.ArgumentParser) -> None:
     """The options that say how to read a log (estimate, identify, calibrate)."""
-    p.add_argument("--rate", type=_number(0, 1e5, what="a rate in Hz"),
+    p.add_argument("--rate", type=_rate(1e5),
                    help="resample to this rate, Hz (default: the log's median rate)")
     p.add_argument("--gaps", choices=["error", "split"], default="error",
                    help="a gap longer than --max-gap periods: refuse the log (default) or estimate the pieces apart")
-    p.add_argument("--max-gap", type=_number(1, 1e9, open_low=False, what="a number of periods"), default=5.0,
-                   help="longest tolerated interval, in periods (default 5)")
+    p.add_argument("--max-gap", type=float, default=5.0, help="longest tolerated interval, in periods (default 5)")
     p.add_argument("--stamps", choices=["auto", "regular", "measured"], default="auto",
                    help="jittered stamps of periodic samples: put the samples on the fitted grid when every stamp is "
                         "within 0.3 periods of it (auto, default), always (regular), or use the stamps as they are")
@@ -127,16 +125,13 @@ def _estimate(sub) -> None:
 def _excite(sub) -> None:
     p = sub.add_parser("excite", help="an excitation trajectory for identification (Fourier series, optimized)")
     _robot(p)
-    p.add_argument("--duration", type=_number(0, 3600, what="a period in s"), default=20.0,
-                   help="period of the trajectory, s (default 20)")
+    p.add_argument("--duration", type=float, default=20.0, help="period of the trajectory, s (default 20)")
     p.add_argument("--harmonics", type=int, default=5, help="harmonics per joint (default 5)")
     p.add_argument("--out", required=True, help="CSV file to write (t, q.<joint>, v.<joint>, a.<joint>)")
     p.add_argument("--pose", help="start and end pose, comma-separated per joint (default the neutral pose)")
-    p.add_argument("--max-excursion", type=_number(0, 1e3, what="a distance (rad or m)"), default=1.0,
-                   help="largest distance from the pose, rad or m (default 1)")
-    p.add_argument("--margin", type=_number(0, 0.49, open_low=False, what="a fraction"), default=0.1,
-                   help="fraction of the limits kept free (default 0.1)")
-    p.add_argument("--rate", type=_number(0, 10_000, what="a rate in Hz"), default=1000.0,
+    p.add_argument("--max-excursion", type=float, default=1.0, help="largest distance from the pose, rad or m (default 1)")
+    p.add_argument("--margin", type=float, default=0.1, help="fraction of the limits kept free (default 0.1)")
+    p.add_argument("--rate", type=_rate(10_000), default=1000.0,
                    help="sample rate of the CSV, Hz (default 1000)")
     p.add_argument("--iterations", type=int, default=60, help="largest number of optimizer iterations (default 60)")
     p.add_argument("--seed", type=int, default=0, help="seed of the optimizer's starting point (default 0)")

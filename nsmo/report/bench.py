@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["machine", "quality", "quality_tables", "realtime_factor", "speed", "speed_table", "write_bench"]
+__all__ = ["machine", "quality", "quality_grid", "quality_tables", "realtime_factor", "speed", "speed_table", "write_bench"]
 
 
 def _times_us(fn, repeats: int) -> np.ndarray:
@@ -211,17 +211,25 @@ def speed_table(sp: dict) -> str:
     return "\n".join(lines)
 
 
-def quality_tables(rows: list) -> str:
-    """The detection-quality rows of :func:`quality`, one table per encoder setting, one column per observer."""
-    lines = []
+def quality_grid(rows: list):
+    """The detection-quality rows of :func:`quality` as one table per encoder setting: yields ``(counts, noise,
+    observers, [(metric, [value per observer]), ...])`` (the value ``None`` where an event was not detected)."""
     for counts, noise in sorted({(r["encoder_counts"], r["noise_std_rad"]) for r in rows}):
         sel = [r for r in rows if r["encoder_counts"] == counts and r["noise_std_rad"] == noise]
         observers = list(dict.fromkeys(r["observer"] for r in sel))
+        table = [(m, [next(r["value"] for r in sel if r["observer"] == o and r["metric"] == m) for o in observers])
+                 for m in dict.fromkeys(r["metric"] for r in sel)]
+        yield counts, noise, observers, table
+
+
+def quality_tables(rows: list) -> str:
+    """The detection-quality rows of :func:`quality`, one table per encoder setting, one column per observer."""
+    lines = []
+    for counts, noise, observers, table in quality_grid(rows):
         width = max(22, *(len(o) for o in observers))
         lines += ["", f"encoder 2^{int(round(np.log2(counts)))} counts/rev, noise {noise:g} rad",
                   f"{'metric':28s} " + " ".join(f"{o:>{width}s}" for o in observers)]
-        for m in dict.fromkeys(r["metric"] for r in sel):
-            vals = [next(r["value"] for r in sel if r["observer"] == o and r["metric"] == m) for o in observers]
+        for m, vals in table:
             lines.append(f"{m[:28]:28s} " + " ".join(f"{'-' if v is None else f'{v:.3g}':>{width}s}" for v in vals))
     return "\n".join(lines)
 

@@ -90,8 +90,8 @@ def test_the_folder_swap_puts_the_previous_output_back_when_interrupted(tmp_path
     (["--thresholds", "."], "a TOML file (this is a folder)"),
     (["--rate", "1e7"], "argument --rate"),
     (["--rate", "20000"], "more than 10 times the log's own"),
-    (["--max-gap", "nan"], "argument --max-gap"),
-    (["--max-gap", "0"], "argument --max-gap"),
+    (["--max-gap", "nan"], "max gap nan: expected a number of periods >= 1"),
+    (["--max-gap", "0"], "max gap 0.0: expected a number of periods >= 1"),
 ])
 def test_estimate_options_are_bounded_and_files_named(run_dir, tmp_path, capsys, argv, fragment):
     _refused(capsys, ["estimate", str(run_dir / "log.csv"), "--robot", "paper_2dof", "--out", str(tmp_path / "e"),
@@ -101,8 +101,9 @@ def test_estimate_options_are_bounded_and_files_named(run_dir, tmp_path, capsys,
 
 @pytest.mark.parametrize("argv, fragment", [
     (["--rate", "0"], "argument --rate"), (["--rate", "-10"], "argument --rate"), (["--rate", "1e9"], "argument --rate"),
-    (["--duration", "1e5"], "argument --duration"), (["--max-excursion", "nan"], "argument --max-excursion"),
-    (["--margin", "-0.2"], "argument --margin"), (["--pose", "0,0,0"], "--pose 0,0,0"),
+    (["--duration", "1e5"], "duration: expected a period in (0, 3600] s"),
+    (["--max-excursion", "nan"], "max_excursion: expected a positive distance"),
+    (["--margin", "-0.2"], "margin: expected a fraction in [0, 0.5)"), (["--pose", "0,0,0"], "--pose 0,0,0"),
 ])
 def test_excite_options_are_bounded(tmp_path, capsys, argv, fragment):
     _refused(capsys, ["excite", "paper_2dof", "--out", str(tmp_path / "x.csv"), *argv], fragment)

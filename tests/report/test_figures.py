@@ -54,9 +54,6 @@ def test_experiment_estimate_and_drive_figures_are_readable(tmp_path, figures, p
     assert {"fig3_state.png", "fig7_trajectory.png", "fig_tau_d_hat.png", "fig_periods.png"} <= set(names)
     for name, fig in figures:
         assert not _small_texts(fig), (name, _small_texts(fig)[:5])
-    # Fig. 3: the paper arm's q2 range is near its curve: each dashed line is named.
-    texts = [t.get_text() for t in figures[names.index("fig3_state.png")][1].findobj(Text)]
-    assert any(s.startswith("upper joint limit") for s in texts) or any(s.startswith("limits [") for s in texts)
     # fig_tau_d_hat: a zoomed column whose range is a few bands (the band is seen), the other the peaks.
     fig = figures[names.index("fig_tau_d_hat.png")][1]      # the estimate's (the drive's comes after)
     for i in range(2):

@@ -15,6 +15,17 @@ __all__ = ["LMI_MAX_JOINTS", "attach_negative_values", "build_parser", "drive_pr
 LMI_MAX_JOINTS = 12
 
 
+def _strategy(text: str):
+    """``--strategy``: 0, 1, 2 or a reaction's name (:data:`nsmo.detect.REACTIONS`)."""
+    from .detect import REACTIONS
+
+    if text in ("0", "1", "2"):
+        return int(text)
+    if text in REACTIONS:
+        return text
+    raise argparse.ArgumentTypeError(f"expected 0, 1, 2 or one of {', '.join(REACTIONS)}, got {text!r}")
+
+
 def _rate(high: float):
     """An argparse type: a finite rate in (0, high] Hz, else a named error (not a NaN, nor a rate nothing runs at)."""
     import math
@@ -188,8 +199,9 @@ def _drive(sub) -> None:
     what.add_argument("--hold", action="store_true", help="hold the arm's pose (while something pushes it)")
     p.add_argument("--duration", type=float, help="seconds on the robot's clock (default: the trajectory and 0.5 s)")
     p.add_argument("--thresholds", help="a TOML [protection] table (e.g. from nsmo calibrate)")
-    p.add_argument("--strategy", type=int, choices=[0, 1, 2], default=1,
-                   help="0 flags only, 1 torque bounds (default), 2 trajectory change")
+    p.add_argument("--strategy", type=_strategy, default=1, metavar="{0,1,2,stop0,stop1,stop2,retract,float,admittance}",
+                   help="0 flags only, 1 torque bounds (default), 2 trajectory change, or a reaction of "
+                        "docs/reactions.md (stop categories 0-2, retract, float, admittance)")
     p.add_argument("--arm-gravity", metavar="URDF", help="the model the arm compensates its weight with, where it is not "
                                                          "libfranka's own (franka-sim: the URDF it serves)")
     p.add_argument("--poles", default="-40,-80", help="the controller's two poles, rad/s (default -40,-80: stiff "

@@ -154,6 +154,52 @@ def bound_step(u, tau, flags, bias, R, mask_mode, s_return, out_u, out_b):
         out_u[i] = bias[i] + min(max(w, -b), b)
 
 
+# ---------------------------------------------------------------------------- safety reactions
+# S is (7, n) with rows 0 q₀ (the pose at the flag), 1 q̇₀ (the velocity there), 2 the retract direction d (unit),
+# 3 the admittance offset Δ, 4 Δ̇, 5 1/M, 6 D; P = (T, distance, top speed, acceleration, t_a, t_c) of the stop
+# (T: its duration) and the retract's trapezoid (t_a: acceleration time, t_c: cruise time).
+
+@njit(cache=True)
+def safety_reference(S, P, t, out):
+    """out rows = (q, q̇, q̈) of the reference at t after the flag: the controlled stop q₀ + q̇₀(t − t²/2T) (held at
+    q₀ + q̇₀T/2 after T), plus d s(t) with the retract's trapezoid s (distance P[1]), plus the admittance offset Δ."""
+    T, dist, vtop, acc, ta, tc = P[0], P[1], P[2], P[3], P[4], P[5]
+    if t < T:
+        f, fd, fdd = t - t * t / (2 * T), 1.0 - t / T, -1.0 / T
+    else:
+        f, fd, fdd = 0.5 * T, 0.0, 0.0
+    s, sd, sdd = 0.0, 0.0, 0.0
+    if dist > 0.0:
+        if t < ta:
+            s, sd, sdd = 0.5 * acc * t * t, acc * t, acc
+        elif t < ta + tc:
+            s, sd = 0.5 * acc * ta * ta + vtop * (t - ta), vtop
+        elif t < 2 * ta + tc:
+            r = 2 * ta + tc - t
+            s, sd, sdd = dist - 0.5 * acc * r * r, acc * r, -acc
+        else:
+            s = dist
+    for i in range(S.shape[1]):
+        out[0, i] = S[0, i] + S[1, i] * f + S[2, i] * s + S[3, i]
+        out[1, i] = S[1, i] * fd + S[2, i] * sd + S[4, i]
+        out[2, i] = S[1, i] * fdd + S[2, i] * sdd
+
+
+@njit(cache=True)
+def admittance_step(tau, S, dt, tau_s, vmax):
+    """One period of M Δ̈ + D Δ̇ = τ_e, τ_e,i = sgn τ_i max(|τ_i| − τ_s,i, 0) (what stands above the threshold),
+    by semi-implicit Euler (Δ̇ first, clipped at ±vmax_i, then Δ with the new Δ̇); returns max |Δ̇|."""
+    top = 0.0
+    for i in range(tau.shape[0]):
+        e = max(abs(tau[i]) - tau_s[i], 0.0)
+        e = e if tau[i] > 0 else -e
+        w = S[4, i] + dt * S[5, i] * (e - S[6, i] * S[4, i])
+        S[4, i] = min(max(w, -vmax[i]), vmax[i])
+        S[3, i] += dt * S[4, i]
+        top = max(top, abs(S[4, i]))
+    return top
+
+
 @_numba.once
 def warm_up() -> None:
     """Compile the control kernels (or load them from numba's cache) for the argument types of the loop.
@@ -179,3 +225,7 @@ def warm_up() -> None:
         smc_finish(z, np.zeros((9, 2 * n)), v, True, z.copy())
         smc_finish_saturate(z, np.zeros((9, 2 * n)), v, True, z.copy(), np.ones(n), z.copy())
     hermite_step(z, z, z, z, z, 0.5, 1.0, np.zeros((3, n)))
+    S = np.ones((7, n))
+    safety_reference(S, np.ones(6), 0.5, np.zeros((3, n)))
+    for v in (z, ro):
+        admittance_step(v, S, 1e-3, z, z)

@@ -108,7 +108,7 @@ class ControlCycle:
         if params.calibrated is not None:       # thresholds hold for the observer they were calibrated with
             check_record(params.calibrated, params.calibrated.get("source", "thresholds"), robot, dt=dt,
                          gains=observer_gains)
-        self.protection = Protection(params, dt, tau_max=robot.tau_max)
+        self.protection = Protection(params, dt, tau_max=robot.tau_max, v_max=robot.v_max)
         self.u = np.zeros(n)
         self.u_ctrl = np.zeros(n)
         self.saturated = False
@@ -130,6 +130,17 @@ class ControlCycle:
         self.controller.reset()
         self.protection.reset()
         self.u = np.zeros(self.n)
+
+    @property
+    def brake(self) -> bool:
+        """Whether the reaction asks for the brakes this period (stop category 0, and 1 once at rest): the arm's
+        interface engages them (the simulation's plant models them, ``[plant] brake_torque``)."""
+        return self.protection.brake
+
+    def acknowledge(self) -> bool:
+        """Let an arm held by a reaction (``resume = "acknowledge"``) return to its task; see
+        :meth:`nsmo.control.reaction.Protection.acknowledge`. Returns whether it was accepted."""
+        return self.protection.acknowledge()
 
     def step(self, y, q_d, v_d, a_d, phi_p=None, u_applied=None) -> np.ndarray:
         """One control period: the torque to apply now.
@@ -171,7 +182,12 @@ class ControlCycle:
             self.controller.reset()            # no integral wind-up carried out of the reaction
         ctl = self.controller
         self.u = np.empty(self.n)
-        if prot.bounding:                      # eqs. (35)–(36) about the gravity torque, then the effort limits
+        if prot.gravity_only:                  # stop0, stop1 at rest, float: the gravity-holding torque alone
+            u_ctrl = (pin.computeGeneralizedGravity(*self._gravity, est.q).copy() if self._gravity is not None
+                      else np.zeros(self.n))
+            self.saturated = bool(np.any(np.abs(u_ctrl) > self.torque_limit))
+            np.clip(u_ctrl, -self.torque_limit, self.torque_limit, out=self.u)
+        elif prot.bounding:                      # eqs. (35)–(36) about the gravity torque, then the effort limits
             u_ctrl = ctl.advance(ref.q_d, ref.v_d, ref.a_d, est.q, est.v, y, est.tau_d)
             bias = None if self._gravity is None else pin.computeGeneralizedGravity(*self._gravity, est.q)
             self.saturated = ctl.saturate(prot.limit(u_ctrl, est, ref.flags, bias), self.torque_limit, self.u)

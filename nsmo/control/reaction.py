@@ -17,6 +17,11 @@ trajectory after the disturbance ends: the reference is a cubic Hermite blend fr
 the state at release to the nominal trajectory over ``return_time`` (position and
 velocity continuous, so no step in the reference), with the torque bounds kept
 during the blend (so no torque spike beyond them).
+
+With ``strategy`` one of the reactions of :mod:`nsmo.control.safety` (the stop categories, retract, float,
+admittance; not in the paper), the flag starts that reaction instead, and no bound of eq. (36) acts. Once the
+flag has fallen and the reaction's motion is over, ``resume = "auto"`` returns to the task by the same blend;
+``"acknowledge"`` holds (mode ``"hold"``) until :meth:`Protection.acknowledge`.
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ import numpy as np
 from .._checks import positive_scalar
 from ..detect import ProtectionParams
 from . import _kernels
+from .safety import SafetyReaction
 
 __all__ = ["Protection", "ProtectionOutput"]
 
@@ -42,7 +48,7 @@ class ProtectionOutput(NamedTuple):
     v_d: np.ndarray
     a_d: np.ndarray
     flags: np.ndarray
-    mode: str           # "track", "react" or "return"
+    mode: str           # "track", "react", "return", or "hold" (a reaction of nsmo.control.safety, done, waiting)
     labels: list
 
 
@@ -51,10 +57,18 @@ class Protection:
 
     Per control period: :meth:`reference` (after the observer, before the controller)
     gives the reference the controller should track and the flags; :meth:`limit`
-    (after the controller) bounds the torque.
+    (after the controller) bounds the torque. With a reaction of :mod:`nsmo.control.safety`, :attr:`gravity_only`
+    and :attr:`brake` say what the command is this period.
+
+    Args:
+        params: The thresholds and the reaction.
+        dt: Control period, s.
+        tau_max: The effort limits the bounds rise to during a return (default none).
+        v_max: The velocity limits retract keeps to (default none).
     """
 
-    def __init__(self, params: ProtectionParams, dt: float, tau_max: np.ndarray | None = None):
+    def __init__(self, params: ProtectionParams, dt: float, tau_max: np.ndarray | None = None,
+                 v_max: np.ndarray | None = None):
         self.p = params
         # Where the bounds end up at the end of a return: the effort limits (or 10 δ where none).
         lim = np.full(params.n, np.inf) if tau_max is None else np.asarray(tau_max, dtype=float)
@@ -79,6 +93,7 @@ class Protection:
         # With a centred band the reaction measures the disturbance from its centre: τ̂_d − b(t).
         self._centred = params.centred
         self._tau_c = np.zeros(params.n)
+        self.safety = None if params.reaction is None else SafetyReaction(params, dt, v_max)
 
     def _contact(self, tau_d: np.ndarray) -> np.ndarray:
         """The disturbance the reaction acts on: τ̂_d, or τ̂_d − b(t) with a centred dynamic band (what the model
@@ -97,7 +112,27 @@ class Protection:
     @property
     def bounding(self) -> bool:
         """Whether :meth:`limit` bounds anything this period (else it returns u as it is)."""
-        return self.p.strategy != 0 and (self.mode != "track" or self.p.bounds != "any")
+        return self.p.strategy in (1, 2) and (self.mode != "track" or self.p.bounds != "any")
+
+    @property
+    def gravity_only(self) -> bool:
+        """Whether the command is the gravity-holding torque G(q̂) alone this period (stop0; stop1 once at rest;
+        float while the push lasts)."""
+        return self.safety is not None and self.mode in ("react", "hold") and self.safety.gravity_only
+
+    @property
+    def brake(self) -> bool:
+        """Whether the brakes are to be engaged this period (stop0; stop1 once at rest)."""
+        return self.safety is not None and self.mode in ("react", "hold") and self.safety.brake
+
+    def acknowledge(self) -> bool:
+        """Let an arm a reaction holds (mode ``"hold"``, ``resume = "acknowledge"``) return to the task: the
+        brakes release and the reference blends back to the nominal one, as after Strategies 1 and 2. Refused
+        (returns False, nothing changes) while a flag is up or when nothing is held."""
+        if self.mode != "hold" or self.flagger.any:
+            return False
+        self._ack = True
+        return True
 
     def reference(self, q_d, v_d, a_d, q_meas, estimate, phi_p=None, u=None) -> ProtectionOutput:
         """The reference to track this period, given the nominal one and the observer's estimate (the reaction
@@ -117,6 +152,8 @@ class Protection:
         self.released = False
         if not strong and self.mode == "track":        # the everyday period: nothing to do
             return ProtectionOutput(q_d, v_d, a_d, self._no_flags, "track", self._no_labels)
+        if self.safety is not None and (self.mode != "return" or strong):
+            return self._safety_reference(q_d, v_d, a_d, q_meas, estimate, strong)
         flags = self.flagger.flags.copy()
         side = p.phi_p
         if phi_p is not None and strong:
@@ -163,6 +200,29 @@ class Protection:
                 _kernels.hermite_step(q_d, v_d, a_d, *self._return_from, s, p.return_time, out)
                 return ProtectionOutput(out[0], out[1], out[2], flags, "return", labels)
         return ProtectionOutput(q_d, v_d, a_d, flags, "track", labels)
+
+    def _safety_reference(self, q_d, v_d, a_d, q_meas, estimate, strong: bool) -> ProtectionOutput:
+        """A period of a reaction of :mod:`nsmo.control.safety`: begun at the flag (from tracking or a return),
+        stepped while it lasts, then back to the task (``resume = "auto"``, or once acknowledged) or held."""
+        sr, p = self.safety, self.p
+        flags = self.flagger.flags.copy() if strong else self._no_flags
+        tau_c = self._contact(estimate.tau_d)
+        if self.mode in ("track", "return") or (strong and self.mode == "hold" and sr.kind in ("retract", "float",
+                                                                                               "admittance")):
+            sr.begin(q_meas, estimate.v, tau_c)         # a new push on a held arm: yield (or retract) again
+            self.mode, self.released, self._ack = "react", True, False
+        ref = sr.step(tau_c, strong)
+        if self.mode == "react" and not strong and sr.done:
+            if p.resume_mode == "acknowledge" and sr.kind in ("float", "admittance") and not sr.brake:
+                sr.hold(estimate.q, estimate.v)            # stop where the push left the arm, and hold there
+            self.mode = "hold"
+        if self.mode == "hold" and (p.resume_mode == "auto" or self._ack) and not strong and sr.done:
+            self.mode, self.released, self._return_t = "return", True, 0.0
+            self._return_from = (estimate.q - q_d, estimate.v - v_d)
+            out = np.empty((3, p.n))
+            _kernels.hermite_step(q_d, v_d, a_d, *self._return_from, 0.0, p.return_time, out)
+            return ProtectionOutput(out[0], out[1], out[2], flags, "return", self._no_labels)
+        return ProtectionOutput(ref[0].copy(), ref[1].copy(), ref[2].copy(), flags, self.mode, self._no_labels)
 
     def _return_s(self) -> float:
         """Progress s ∈ [0, 1] of the return blend."""

@@ -16,9 +16,9 @@ Between the observers (:mod:`nsmo.estimation`) and the reaction (:mod:`nsmo.cont
 from .calibration import Calibration, calibrate, false_alarm_seconds
 from .flag import DisturbanceFlag, FlagRecord, flag_record, lag_factor
 from .offline import LogEstimate, estimate_log, motion_acceleration
-from .params import PROTECTION_KEYS, ProtectionParams
+from .params import PROTECTION_KEYS, REACTIONS, ProtectionParams
 from .provenance import calibration_record, check_thresholds
 
-__all__ = ["Calibration", "DisturbanceFlag", "FlagRecord", "LogEstimate", "PROTECTION_KEYS", "ProtectionParams",
+__all__ = ["Calibration", "DisturbanceFlag", "FlagRecord", "LogEstimate", "PROTECTION_KEYS", "REACTIONS", "ProtectionParams",
            "calibrate", "calibration_record", "check_thresholds", "estimate_log", "false_alarm_seconds", "flag_record",
            "lag_factor", "motion_acceleration"]

@@ -22,12 +22,15 @@ from .._checks import per_joint
 from ..errors import ConfigError
 from .flag import DisturbanceFlag
 
-__all__ = ["PROTECTION_KEYS", "ProtectionParams"]
+__all__ = ["PROTECTION_KEYS", "REACTIONS", "ProtectionParams"]
 
 #: The paper's Section IV values for its 2-joint arm, and what other arms get.
 _PAPER = {"tau_s": ([0.9, 1.9], 1.0), "delta": ([2.0, 4.0], 5.0), "k": ([2.0, 1.1], 1.0)}
-_STRATEGIES = (0, 1, 2)
+#: The reactions beside the paper's Strategies 1 and 2 (:mod:`nsmo.control.safety`).
+REACTIONS = ("stop0", "stop1", "stop2", "retract", "float", "admittance")
+_STRATEGIES = (0, 1, 2) + REACTIONS
 _BOUNDS = ("any", "flagged", "always")
+_RESUME = ("auto", "acknowledge")
 
 
 def _number(x) -> bool:
@@ -55,8 +58,21 @@ class ProtectionParams:
     """Parameters of the protective reaction (defaults: the paper's Section IV for 2 joints).
 
     Attributes:
-        strategy: 0 (off: flags only), 1 (torque bounds, eqs. 35–36) or 2 (trajectory
-            change of eqs. 37–39 plus the bounds).
+        strategy: 0 (off: flags only), 1 (torque bounds, eqs. 35–36), 2 (trajectory
+            change of eqs. 37–39 plus the bounds), or one of the reactions of :mod:`nsmo.control.safety` (not in
+            the paper): ``"stop0"``, ``"stop1"``, ``"stop2"`` (IEC 60204-1 stop categories 0, 1, 2),
+            ``"retract"``, ``"float"`` or ``"admittance"``.
+        stop_decel: The controlled stops' deceleration per joint, rad/s² (stop1, stop2, and the stop of the
+            motion the arm had that retract and admittance start with); default 40 (1 rad/s stops in 25 ms).
+        retract_distance, retract_speed: How far retract moves the arm along the estimated disturbance (the
+            Euclidean norm in joint space, rad; default 0.05) and at what top speed (rad/s; default 0.5, and no
+            joint above its velocity limit).
+        admittance_mass, admittance_damping: The virtual mass (kg m²) and damping (N m s/rad) per joint of
+            admittance: M Δ̈ + D Δ̇ = τ̂_d (default 0.2 and 5: a 40 ms lag, 0.2 rad/s per N m).
+        resume: What a reaction does once the flag has fallen (and its motion is done): ``"auto"`` (return to the
+            task, as Strategies 1 and 2 always do) or ``"acknowledge"`` (stay stopped, holding, until
+            :meth:`nsmo.ControlCycle.acknowledge`). Default (``None``, :attr:`resume_mode`): ``"acknowledge"`` for
+            the stops and retract (a stopped arm never resumes by itself), ``"auto"`` for float and admittance.
         tau_s: Thresholds τ_s,i of Fig. 5 / eq. (39), N m (τ_0,i of a dynamic threshold).
         c_v, c_a, c_u: Coefficients of the dynamic threshold τ_s,i(t) = min(τ_0,i + c_v,i |q̂̇_i|
             + c_a,i |q̈_d,i| + c_u,i |u_i|, τ_cap,i) (N m s/rad, N m s²/rad, per N m); default 0 (constant).
@@ -135,6 +151,12 @@ class ProtectionParams:
     b_velocity: float = 0.01
     b_vmax: np.ndarray = None
     b_lag: np.ndarray = None
+    stop_decel: np.ndarray = None
+    retract_distance: float = 0.05
+    retract_speed: float = 0.5
+    admittance_mass: np.ndarray = None
+    admittance_damping: np.ndarray = None
+    resume: str | None = None
     calibrated: dict | None = field(default=None, compare=False)
 
     def __post_init__(self):
@@ -148,6 +170,13 @@ class ProtectionParams:
         for name in ("k_s", "c_v", "c_a", "c_u", "b_lag"):
             value = getattr(self, name)
             setattr(self, name, _vec(name, (1.0 if name == "k_s" else 0.0) if value is None else value, n))
+        for name, default in (("stop_decel", 40.0), ("admittance_mass", 0.2), ("admittance_damping", 5.0)):
+            value = getattr(self, name)
+            setattr(self, name, _vec(name, default if value is None else value, n))
+            if np.any(getattr(self, name) <= 0):
+                raise ConfigError("argument", name, getattr(self, name).tolist(), f"a positive number or {n} of them")
+        for name in ("retract_distance", "retract_speed"):
+            setattr(self, name, _scalar(name, getattr(self, name), "a positive number (rad or rad/s)", positive=True))
         for name in ("b_0", "b_c", "b_v"):
             value = getattr(self, name)
             setattr(self, name, _vec(name, 0.0 if value is None else value, n, signed=True))
@@ -170,11 +199,33 @@ class ProtectionParams:
 
     def _check_choices(self) -> None:
         s = self.strategy
-        if not _number(s) or s not in _STRATEGIES:
-            raise ConfigError("argument", "strategy", s, "0 (off), 1 (torque bounds) or 2 (trajectory change)")
-        self.strategy = int(s)
+        if isinstance(s, str) and s in ("0", "1", "2"):          # as a command line or a hand-written file gives it
+            s = int(s)
+        if not (_number(s) or isinstance(s, str)) or s not in _STRATEGIES:
+            raise ConfigError("argument", "strategy", s, "0 (off), 1 (torque bounds), 2 (trajectory change) or one of "
+                                                         + ", ".join(f"'{r}'" for r in REACTIONS))
+        self.strategy = s if isinstance(s, str) else int(s)
         if not isinstance(self.bounds, str) or self.bounds not in _BOUNDS:
             raise ConfigError("argument", "bounds", self.bounds, "'any', 'flagged' or 'always'")
+        if self.resume is not None and (not isinstance(self.resume, str) or self.resume not in _RESUME):
+            raise ConfigError("argument", "resume", self.resume, "'auto' (back to the task) or 'acknowledge' (stay "
+                                                                 "stopped until acknowledged)")
+        if self.resume_mode == "acknowledge" and self.strategy not in REACTIONS:
+            raise ConfigError("argument", "resume", self.resume, f"'auto' with strategy {self.strategy} (Strategies 1 "
+                                                                 "and 2 return to the task; a reaction that stays "
+                                                                 "stopped is one of " + ", ".join(REACTIONS) + ")")
+
+    @property
+    def resume_mode(self) -> str:
+        """``resume`` in force: as given, or the reaction's default (``"acknowledge"`` for the stops and retract)."""
+        if self.resume is not None:
+            return self.resume
+        return "acknowledge" if self.strategy in REACTIONS[:4] else "auto"
+
+    @property
+    def reaction(self) -> str | None:
+        """The reaction of :mod:`nsmo.control.safety` this table asks for, or ``None`` (strategy 0, 1 or 2)."""
+        return self.strategy if isinstance(self.strategy, str) else None
 
     def _check_phi_p(self) -> None:
         self.geometric = isinstance(self.phi_p, str)
@@ -202,14 +253,20 @@ class ProtectionParams:
 
     def table(self) -> dict:
         """Every key with the value in force (what a run folder's ``scenario.toml`` records): ``phi_p`` as
-        ``"geometry"`` where it was asked for, and the ceilings left out where there are none."""
+        ``"geometry"`` where it was asked for, and the ceilings left out where there are none (and ``resume`` where
+        the reaction's default is in force, so that :meth:`replace` with another strategy gets that one's)."""
         return {k: (getattr(self, k) if k != "phi_p" or not self.geometric else "geometry")
                 for k in sorted(PROTECTION_KEYS)
-                if k not in ("tau_cap", "b_vmax") or np.isfinite(getattr(self, k)).all()}
+                if (k not in ("tau_cap", "b_vmax") or np.isfinite(getattr(self, k)).all())
+                and (k != "resume" or self.resume is not None)}
 
     def replace(self, **changes) -> "ProtectionParams":
-        """A copy with ``changes`` (e.g. ``strategy=0``), validated as any other."""
-        return ProtectionParams(n=self.n, **{"calibrated": self.calibrated, **self.table(), **changes})
+        """A copy with ``changes`` (e.g. ``strategy=0``), validated as any other (a strategy of the paper's drops
+        a reaction's ``resume``, which only the reactions of :mod:`nsmo.control.safety` have)."""
+        table = self.table()
+        if changes.get("strategy", self.strategy) not in REACTIONS and "resume" not in changes:
+            table.pop("resume", None)
+        return ProtectionParams(n=self.n, **{"calibrated": self.calibrated, **table, **changes})
 
     @classmethod
     def from_tables(cls, tables, *, n: int, **overrides) -> "ProtectionParams":

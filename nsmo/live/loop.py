@@ -142,7 +142,9 @@ class DriveLog:
     startup_s: float = 0.0
 
 
-_MODES = {"track": 0, "react": 1, "return": 2}
+_MODES = {"track": 0, "react": 1, "return": 2, "hold": 3}
+#: Why a session ends when a reaction asks for the brakes (stop categories 0 and 1): the arm's own controller holds.
+BRAKE_REASON = "brakes requested: the session ends and the arm's own controller holds it"
 
 
 class _Stop:
@@ -298,6 +300,9 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
                 if cycle.sensor_fault.any():
                     j = int(np.argmax(cycle.sensor_fault))
                     reason = f"sensor fault on joint '{cycle.robot.joint_names[j]}' (readings rejected)"
+                    break
+                if cycle.brake:                             # stop category 0 or 1: the brakes are the arm's own
+                    reason = f"{BRAKE_REASON} ({cycle.protection.p.strategy})"
                     break
                 if stop.reason is not None:
                     reason = stop.reason

@@ -10,7 +10,13 @@ The schema of ``metrics.json`` (documented in docs/scenarios.md)::
                        "detected" (bool), "latency_s" (float|null), "label" (str|null),
                        "peak_force_N" (float; N m for torque events),
                        "peak_joint_torque_Nm" (list: the events' own joint torque, without friction
-                       or model error), "peak_ratio_to_tau_s" (float)} ],
+                       or model error), "peak_ratio_to_tau_s" (float),
+                       "reaction": {"flag_s", "react_s", "rest_s" (from the contact's onset to the flag, to the
+                                    first reacting command, to rest: every |q̇_i| below REST_SPEED for REST_HOLD;
+                                    null if never), "stop_distance_m" (path of the contact point from the flag
+                                    to rest, or to the window's end), "above_limit_s" (time the contact force
+                                    stays above FORCE_LIMIT_N), "energy_J" (work the arm does on the
+                                    obstacle over the contact, ∫ −τ_envᵀ q̇ dt)}} ],
           "false_alarm_s": float,
           "rms": {"q": [..], "v": [..], "tau_d": [..]},
           "tracking_rms_weak": [..],
@@ -28,10 +34,16 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["EVENT_MARGIN_S", "WARMUP_S", "event_windows", "run_metrics", "scenario_metrics"]
+__all__ = ["EVENT_MARGIN_S", "FORCE_LIMIT_N", "REST_HOLD_S", "REST_SPEED", "WARMUP_S", "event_windows",
+           "reaction_metrics", "run_metrics", "scenario_metrics"]
 
 WARMUP_S = 1.0        # flags in the first second (start-up, static friction) are not false alarms
 EVENT_MARGIN_S = 0.5  # an event's window is [start, end + 0.5 s]
+#: The contact force a reaction is measured against: ISO/TS 15066's permissible quasi-static force at the hand and
+#: fingers (its Table A.2, 140 N; transient contact may be twice that), N.
+FORCE_LIMIT_N = 140.0
+#: At rest: every joint slower than REST_SPEED rad/s for REST_HOLD_S s on end.
+REST_SPEED, REST_HOLD_S = 0.01, 0.02
 
 
 def _time(x) -> float:
@@ -49,8 +61,41 @@ def event_windows(log):
     return out
 
 
-def run_metrics(log, tau_s: np.ndarray, dt: float) -> dict:
-    """Metrics of one run (see the module docstring for the keys)."""
+def reaction_metrics(log, j: int, a: int, b: int, dt: float, point=None, force_limit: float = FORCE_LIMIT_N) -> dict:
+    """The reaction's figures for event j whose contact spans samples a..b (module docstring, ``reaction``).
+
+    Args:
+        point: A function of rows of q (m x n) giving the event's contact point on the arm (m x 3), or ``None``
+            (no stopping distance).
+    """
+    S = log.signals
+    t, v = S["t"], S["v"]
+    stop = min(b + int(round(EVENT_MARGIN_S / dt)), len(t) - 1)
+    flagged = np.nonzero(S["flags"][a:stop + 1].any(axis=1))[0]
+    reacting = np.nonzero(S["mode"][a:stop + 1] != 0)[0] if log.protected else []
+    flag = a + int(flagged[0]) if len(flagged) else None
+    rest = None
+    if flag is not None:
+        slow = np.abs(v[flag:]).max(axis=1) < REST_SPEED
+        hold = max(1, int(round(REST_HOLD_S / dt)))
+        run = np.convolve(slow, np.ones(hold, dtype=int), "valid") == hold if len(slow) >= hold else np.zeros(0, bool)
+        rest = flag + int(np.argmax(run)) if run.any() else None
+    distance = None
+    if point is not None and flag is not None:
+        P = point(S["q"][flag:(rest if rest is not None else stop) + 1])
+        distance = float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum()) if len(P) > 1 else 0.0
+    F = S["force"][a:b + 1, j]
+    power = -np.einsum("ij,ij->i", S["tau_env"][a:b + 1], v[a:b + 1])
+    return {"flag_s": _time((flag - a) * dt) if flag is not None else None,
+            "react_s": _time(reacting[0] * dt) if len(reacting) else None,
+            "rest_s": _time((rest - a) * dt) if rest is not None else None,
+            "stop_distance_m": distance, "above_limit_s": _time((F > force_limit).sum() * dt),
+            "energy_J": float(power.sum() * dt)}
+
+
+def run_metrics(log, tau_s: np.ndarray, dt: float, points=None) -> dict:
+    """Metrics of one run (see the module docstring for the keys); ``points``, if given, one function per event
+    for :func:`reaction_metrics` (its contact point from rows of q, or ``None``)."""
     S = log.signals
     t = S["t"]
     flagged = S["flags"].any(axis=1)
@@ -63,7 +108,7 @@ def run_metrics(log, tau_s: np.ndarray, dt: float) -> dict:
         if w is None:
             events.append(dict(name=name, kind=kind, start=None, end=None, detected=False, latency_s=None,
                                label=None, peak_force_N=0.0, peak_joint_torque_Nm=[0.0] * S["q"].shape[1],
-                               peak_ratio_to_tau_s=0.0))
+                               peak_ratio_to_tau_s=0.0, reaction=None))
             continue
         a, b = w
         stop = min(b + margin, len(t) - 1)
@@ -80,6 +125,7 @@ def run_metrics(log, tau_s: np.ndarray, dt: float) -> dict:
             peak_force_N=float(S["force"][a:b + 1, j].max()),
             peak_joint_torque_Nm=peak_tau.round(4).tolist(),
             peak_ratio_to_tau_s=float((peak_tau / tau_s).max()),
+            reaction=reaction_metrics(log, j, a, b, dt, None if points is None else points[j]),
         ))
     false = flagged & ~in_window & (t >= WARMUP_S)
     quiet = ~flagged & (S["mode"] == 0)
@@ -99,11 +145,21 @@ def run_metrics(log, tau_s: np.ndarray, dt: float) -> dict:
     }
 
 
+def contact_points(scenario) -> list:
+    """Per event of the scenario, a function from rows of q to its contact point on the (true) arm, or ``None``
+    (a joint-torque event)."""
+    from ..sim.environment import contact_point
+
+    robot = scenario.true_robot
+    return [None if e.kind == "torque" else (lambda q, e=e: contact_point(robot, e, q)) for e in scenario.events]
+
+
 def scenario_metrics(scenario, protected_log, unprotected_log, tau_s: np.ndarray) -> dict:
     """The whole ``metrics.json`` for a protected and an unprotected run of the same scenario."""
+    points = contact_points(scenario)
     runs = {
-        "protected": run_metrics(protected_log, tau_s, scenario.dt),
-        "unprotected": run_metrics(unprotected_log, tau_s, scenario.dt),
+        "protected": run_metrics(protected_log, tau_s, scenario.dt, points),
+        "unprotected": run_metrics(unprotected_log, tau_s, scenario.dt, points),
     }
     comparison = {}
     for ep, eu in zip(runs["protected"]["events"], runs["unprotected"]["events"]):

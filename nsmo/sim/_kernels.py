@@ -66,6 +66,23 @@ def rope_force(R, p, J6, offset, v, anchor, length, stiffness, damping, tau):
 
 
 @njit(cache=True)
+def wall_force(R, p, J6, offset, v, plane, normal, stiffness, damping, tau):
+    """A wall through ``plane`` with outward ``normal`` (unit): penetration δ = (plane − P)·n̂ of the point P,
+    F = max(k δ + c δ̇, 0) and tau = Jᵀ(F n̂); returns F, or −1 (tau untouched) while the point is clear of it."""
+    n = J6.shape[1]
+    P, pdot, J = np.empty(3), np.empty(3), np.empty((3, n))
+    point_jacobian(R, p, J6, offset, v, P, pdot, J)
+    pen = (plane[0] - P[0]) * normal[0] + (plane[1] - P[1]) * normal[1] + (plane[2] - P[2]) * normal[2]
+    if pen <= 0.0:
+        return -1.0
+    rate = -(pdot[0] * normal[0] + pdot[1] * normal[1] + pdot[2] * normal[2])
+    F = max(stiffness * pen + damping * rate, 0.0)
+    for j in range(n):
+        tau[j] = F * (J[0, j] * normal[0] + J[1, j] * normal[1] + J[2, j] * normal[2])
+    return F
+
+
+@njit(cache=True)
 def ball_contact(R, p, J6, seg_a, seg_b, z, v, reach, stiffness, damping, mass, tau, acc):
     """Hunt–Crossley contact of a ball z = [c, ċ] with the link capsule from seg_a to seg_b (frame points).
 
@@ -193,6 +210,24 @@ def plant_stage(B, j, a, C):
     _plant_torque(B, C, False)
 
 
+@njit(cache=True)
+def brake_step(q, v, q_start, v_start, m, lock, brake, dt):
+    """The brakes over one control period, after the free RK4 step from (q_start, v_start) to (q, v) (in place):
+    a locked joint stays where it locked (v = 0) unless holding it took more than its brake torque (it then slips:
+    unlocked); a free joint loses up to brake·dt/m_ii of its speed, and locks where that stops it."""
+    for i in range(q.shape[0]):
+        if lock[i] == lock[i]:                    # locked (NaN: free)
+            if abs(v[i] - v_start[i]) * m[i] / dt <= brake[i]:
+                q[i], v[i] = lock[i], 0.0
+                continue
+            lock[i] = math.nan
+        dv = brake[i] * dt / m[i]
+        if abs(v[i]) <= dv:
+            v[i], lock[i] = 0.0, q[i]
+        else:
+            v[i] -= dv if v[i] > 0 else -dv
+
+
 @_numba.once
 def warm_up() -> None:
     """Compile the plant's and the environment's kernels (or load them from numba's cache).
@@ -212,6 +247,8 @@ def warm_up() -> None:
         friction_state(v, np.zeros((4, n)), np.ones(3))
         point_jacobian(Rf, e3, j6, e3, v, e3.copy(), e3.copy(), np.zeros((3, n)))
     rope_force(Rf, e3, j6, e3, z, e3, 1.0, 1.0, 1.0, z.copy())
+    wall_force(Rf, e3, j6, e3, z, e3, e3, 1.0, 1.0, z.copy())
     ball_contact(Rf, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), e3.copy())
     plant_start(np.zeros((21, n)), z, z, z, z, np.ones(3))
+    brake_step(z.copy(), z.copy(), z, z, np.ones(n), z.copy(), np.ones(n), 1e-3)
     plant_stage(np.zeros((21, n)), 0, z, np.ones(3))

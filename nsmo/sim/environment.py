@@ -11,6 +11,8 @@ the arm changes the force it feels:
 * :class:`Ball` — a sphere of mass m launched at a link; contact by the Hunt–Crossley
   law :math:`F = k\delta^{3/2}(1 + \alpha\dot\delta)` along the normal, pushing only.
   The link is a capsule (segment + radius) in its frame.
+* :class:`Wall` — a stiff wall across a link point's path (clamping: the arm presses into it), spring–damper
+  contact :math:`F = \max(k\delta + c\dot\delta, 0)` along its normal, pushing only.
 * :class:`TorqueEvent` — a prescribed joint-torque profile (constant, half-sine pulse or ramp).
 * :class:`PlantFriction` — friction of the *true* plant that the observer's model does not
   contain: Coulomb friction plus static friction after the joint has rested (the
@@ -32,7 +34,7 @@ from ..errors import ConfigError, UnknownNameError
 from ..model.robot import frame_index
 from . import _kernels
 
-__all__ = ["Ball", "Environment", "PlantFriction", "Rope", "TorqueEvent"]
+__all__ = ["Ball", "Environment", "PlantFriction", "Rope", "TorqueEvent", "Wall", "contact_point"]
 
 
 def _pos(name: str, val: float, source="environment") -> float:
@@ -248,6 +250,105 @@ class Ball:
 
 
 @dataclass
+class Wall:
+    """A wall across the path of a link point, from ``start`` to ``end`` (clamping: what the arm presses into).
+
+    Attributes:
+        name: Event name.
+        frame: Link frame of the point that meets the wall; ``offset`` is the point in that frame.
+        start, end: When the wall stands, s. At ``start`` it is placed ``gap`` m ahead of the point, across the
+            point's velocity then (its outward normal against that velocity), unless ``normal`` and ``plane`` say
+            where it is (world axes).
+        stiffness, damping: k (N/m) and c (N s/m) of the contact F = max(k δ + c δ̇, 0), δ the point's
+            penetration.
+    """
+
+    name: str
+    frame: str
+    start: float
+    end: float = np.inf
+    offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    gap: float = 0.01
+    stiffness: float = 10_000.0
+    damping: float = 0.0
+    normal: np.ndarray | None = None
+    plane: np.ndarray | None = None
+    kind: str = "wall"
+
+    def bind(self, robot) -> None:
+        self.fid = _frame_id(robot, self.frame, self.name)
+        for key in ("stiffness", "damping", "start", "gap"):
+            _pos(key, getattr(self, key), self.name)
+        if not self.end > self.start:
+            raise ConfigError(self.name, "end", self.end, f"a time after start = {self.start}")
+        off = np.asarray(self.offset, dtype=float)
+        if off.shape != (3,) or not np.isfinite(off).all():
+            raise ConfigError(self.name, "offset", self.offset, "a point [x, y, z] in the frame, m")
+        self.offset = off
+        if (self.normal is None) != (self.plane is None):
+            raise ConfigError(self.name, "normal" if self.normal is None else "plane", None,
+                              "both 'normal' and 'plane' (a wall given in world axes), or neither (placed ahead)")
+        self._plane = self._normal = None
+        if self.normal is not None:
+            nrm, pl = np.asarray(self.normal, dtype=float), np.asarray(self.plane, dtype=float)
+            if nrm.shape != (3,) or not np.isfinite(nrm).all() or np.linalg.norm(nrm) == 0:
+                raise ConfigError(self.name, "normal", self.normal, "a non-zero 3-vector (world axes)")
+            if pl.shape != (3,) or not np.isfinite(pl).all():
+                raise ConfigError(self.name, "plane", self.plane, "a point [x, y, z] of the wall, m (world axes)")
+            self._normal, self._plane = nrm / np.linalg.norm(nrm), pl
+
+    @property
+    def placed(self) -> bool:
+        return self._plane is not None
+
+    @property
+    def plane_point(self) -> np.ndarray:
+        """The wall's point nearest to where it was placed (world axes)."""
+        return self._plane
+
+    def active(self, t: float) -> bool:
+        return self.start <= t <= self.end
+
+    def prepare(self, t: float, kin: _Kinematics, q, v) -> None:
+        """Place the wall ``gap`` ahead of the point at start time (where it is not given)."""
+        if self._plane is None and t >= self.start:
+            kin.at(q)
+            p, pdot, _ = kin.point(self.fid, self.offset, v)
+            speed = float(np.linalg.norm(pdot))
+            if speed < 1e-6:
+                raise ConfigError(self.name, "start", self.start, "a time the point moves (the wall is placed across "
+                                                                  "its velocity), or give 'normal' and 'plane'")
+            self._normal = -pdot / speed
+            self._plane = p - self.gap * self._normal
+
+    def force(self, t, kin, q, v):
+        """(joint torque, contact force in N)."""
+        if not self.active(t) or self._plane is None:
+            return None, 0.0
+        kin.at(q)
+        tau = np.empty(kin.n)
+        F = _kernels.wall_force(*kin.frame(self.fid), self.offset, v, self._plane, self._normal, self.stiffness,
+                                self.damping, tau)
+        return (None, 0.0) if F < 0 else (tau, F)
+
+
+def contact_point(robot, event, q: np.ndarray) -> np.ndarray | None:
+    """Where an event meets the arm, in world axes, at each pose of q (m x n): a rope's tie point, a wall's point,
+    the point a ball aims at on its link; ``None`` for a joint-torque event."""
+    if event.kind == "torque":
+        return None
+    offset = (event.segment[0] + event.at * (np.asarray(event.segment[1]) - event.segment[0]) if event.kind == "ball"
+              else event.offset)
+    model, data = robot.model, robot.model.createData()
+    fid = _frame_id(robot, event.frame, event.name)
+    out = np.empty((len(q), 3))
+    for k, qk in enumerate(np.asarray(q, dtype=float)):
+        pin.framesForwardKinematics(model, data, qk)
+        out[k] = data.oMf[fid].act(np.asarray(offset, dtype=float))
+    return out
+
+
+@dataclass
 class TorqueEvent:
     """A prescribed joint torque during [start, end]: ``constant``, half-sine ``pulse`` or ``ramp`` (0 → torque)."""
 
@@ -336,7 +437,7 @@ class Environment:
 
     Args:
         robot: The robot (for kinematics).
-        events: Ropes, balls and torque events.
+        events: Ropes, balls, walls and torque events.
         friction: Plant friction beyond the model's, or ``None``.
     """
 
@@ -404,7 +505,8 @@ class Environment:
 
     def geometry(self, q: np.ndarray, a: np.ndarray, b: np.ndarray) -> None:
         """Fill a, b (m x 3, NaN on entry) with each element's points for drawing: a rope's tie point
-        and anchor while it is held, a ball's centre (twice) once launched; left NaN otherwise."""
+        and anchor while it is held, a ball's centre (twice) once launched, a wall's link point and its plane's
+        point; left NaN otherwise."""
         if not self._live:
             return  # the arrays are NaN-initialized by the caller
         self.kin.at(q)
@@ -416,6 +518,9 @@ class Environment:
             elif isinstance(e, Ball):
                 i = 6 * self._ball_index[id(e)]
                 a[k] = b[k] = self.z[i:i + 3]
+            elif isinstance(e, Wall) and e.placed:
+                a[k] = self.kin.point(e.fid, e.offset, zero)[0]
+                b[k] = e.plane_point
 
     def discrete_update(self, t: float, dt: float, q: np.ndarray, v: np.ndarray) -> None:
         """Once per control period: launch balls, fix rope anchors, update the friction state."""
@@ -429,7 +534,7 @@ class Environment:
             if z0 is not None:
                 self.z[6 * i:6 * i + 6] = z0
         for e in self.events:
-            if isinstance(e, Rope):
+            if isinstance(e, (Rope, Wall)):
                 e.prepare(t, self.kin, q, v)
         # Only the elements that can act during [t, t + dt] are evaluated at the integration stages.
         self._live = [(k, e) for k, e in enumerate(self.events)
@@ -485,7 +590,7 @@ class Environment:
                 tq, f, acc = e.force(t, self.kin, q, v, zb)
                 zdot[bi:bi + 3] = zb[3:]
                 zdot[bi + 3:bi + 6] = acc
-            elif isinstance(e, Rope):
+            elif isinstance(e, (Rope, Wall)):
                 tq, f = e.force(t, self.kin, q, v)
             else:
                 tq = e.value(t)

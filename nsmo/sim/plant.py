@@ -33,6 +33,9 @@ def quantize(q: np.ndarray, counts_per_rev: float | None) -> np.ndarray:
 #: Most pieces a plant step is cut into while a fast ball flies (:meth:`Plant.step`).
 MAX_SPLIT = 10_000
 
+#: The brakes' holding torque where the URDF gives no effort limit, N m, and their engagement delay, s.
+BRAKE_TORQUE, BRAKE_DELAY = 20.0, 0.01
+
 
 class Plant:
     """The true robot, integrated by RK4.
@@ -47,12 +50,16 @@ class Plant:
         q0, v0: Initial state.
         torque_limit: The drives' limits (a number or n); the torque is saturated there, as a real
             drive does. Default the URDF's effort limits (none where it gives none).
+        brake_torque: The holding torque of each joint's brake, N m (a number or n; default the effort limits,
+            and :data:`BRAKE_TORQUE` where the URDF gives none); see :meth:`set_brake`.
+        brake_delay: Time from the request to the brakes holding, s (default :data:`BRAKE_DELAY`).
 
     :attr:`q` and :attr:`v` are read-only views of the state, overwritten by the next
     :meth:`step` (copy them to keep them); assign to them to set the state.
     """
 
-    def __init__(self, robot, dt: float, *, substeps: int = 10, q0=None, v0=None, torque_limit=None):
+    def __init__(self, robot, dt: float, *, substeps: int = 10, q0=None, v0=None, torque_limit=None,
+                 brake_torque=None, brake_delay: float = BRAKE_DELAY):
         self.robot = robot
         self.dt = positive_scalar(dt, "dt")
         if not isinstance(substeps, (int, np.integer)) or substeps < 1:
@@ -76,8 +83,39 @@ class Plant:
         _kernels.warm_up()
         self.q = robot.neutral() if q0 is None else as_vector(q0, n, "q0")
         self.v = np.zeros(n) if v0 is None else as_vector(v0, n, "v0")
+        self._brake_setup(brake_torque, brake_delay)
         self.t = 0.0
         self._steps = 0   # t = steps · dt exactly (no drift from adding h), so events start on time
+
+    def _brake_setup(self, brake_torque, brake_delay) -> None:
+        n = self.robot.n
+        lim = np.where(np.isfinite(self.robot.tau_max), self.robot.tau_max, BRAKE_TORQUE)
+        self.brake_torque = lim if brake_torque is None else as_vector(np.broadcast_to(brake_torque, (n,)), n,
+                                                                       "brake_torque")
+        if np.any(self.brake_torque <= 0):
+            raise InputError("brake_torque", f"expected positive holding torques (N m), got {self.brake_torque}")
+        self.brake_delay = positive_scalar(brake_delay, "brake_delay", allow_zero=True)
+        self._brake_since = None
+        self.braking = False
+        self._lock = np.full(n, np.nan)            # where each braked joint locked (NaN: not locked)
+        self._start = np.zeros((2, n))
+
+    def set_brake(self, requested: bool) -> None:
+        """Ask for the brakes (once per control period, before :meth:`step`): they hold ``brake_delay`` s after the
+        first request, and release at once when no longer requested.
+
+        A brake is a friction lock: over a period it takes up to B_i·dt/m_ii(q) off the joint's speed (m_ii the
+        diagonal of the mass matrix), locks the joint where it stops, and holds it there while holding takes no more
+        than its torque B_i (else it slips). Applied after each period's free RK4 step, it is exact at rest and
+        needs no stiff integration; the true τ_d of a run's log does not include it.
+        """
+        if not requested:
+            self._brake_since, self.braking = None, False
+            self._lock[:] = np.nan
+            return
+        if self._brake_since is None:
+            self._brake_since = self.t
+        self.braking = self.braking or self.t - self._brake_since >= self.brake_delay - 1e-12
 
     @property
     def state(self) -> np.ndarray:
@@ -119,6 +157,8 @@ class Plant:
             or ``None`` without an environment.
         """
         B, C, h, t0 = self._B, self._C, self.h, self.t
+        if self.braking:
+            self._start[:] = B[:2]
         fr = None if env is None else env.friction
         if fr is None:
             level = drag = load = self._no_friction
@@ -160,6 +200,9 @@ class Plant:
                         z = z + hp / 6 * (zd[0] + 2 * zd[1] + 2 * zd[2] + zd[3])
             finally:
                 C[0] = h
+        if self.braking:
+            m = np.diag(self.robot.mass_matrix(self._start[0]))
+            _kernels.brake_step(B[0], B[1], self._start[0], self._start[1], m, self._lock, self.brake_torque, self.dt)
         self._steps += 1
         self.t = self._steps * self.dt
         if env is None:

@@ -36,7 +36,8 @@ class RunLog:
     ``tau_env`` (the events' joint torque alone: what a rope or a ball exerts); ``flags``;
     ``u`` (torque applied), ``u_ctrl`` (before the bounds), ``u_bound``; ``q_ref``, ``v_ref``
     (nominal reference), ``q_cmd``, ``v_cmd`` (the reference after protection);
-    ``mode`` (0 track, 1 react, 2 return); ``force`` (one column per event, N or N m);
+    ``mode`` (0 track, 1 react, 2 return, 3 hold: a reaction of :mod:`nsmo.control.safety` done, waiting for
+    acknowledgement); ``brake`` (the brakes requested: stop categories 0 and 1); ``force`` (one column per event, N or N m);
     ``event_a``, ``event_b`` (steps x events x 3: a rope's tie point and anchor while held,
     a ball's centre once launched, NaN otherwise).
     """
@@ -52,7 +53,7 @@ class RunLog:
 
 #: The signals of a :class:`RunLog` (its docstring says what each is).
 SIGNALS = ("t", "q", "v", "y", "q_hat", "v_hat", "tau_d_hat", "rejected", "tau_d", "tau_env", "flags", "u", "u_ctrl",
-           "u_bound", "q_ref", "v_ref", "q_cmd", "v_cmd", "mode", "force", "event_a", "event_b")
+           "u_bound", "q_ref", "v_ref", "q_cmd", "v_cmd", "mode", "brake", "force", "event_a", "event_b")
 for _name in SIGNALS:
     setattr(RunLog, _name, property(lambda log, key=_name: log.signals[key],
                                     doc=f"The ``{_name}`` signal (see :class:`RunLog`)."))
@@ -75,7 +76,8 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     events = [copy.deepcopy(e) for e in sc.events]        # a run binds and changes its own copies
     truth = sc.true_robot            # the [plant] table's robot, or the model itself
     env = Environment(truth, events, PlantFriction(**sc.friction) if sc.friction else None)
-    plant = Plant(truth, dt, substeps=sc.substeps, q0=sc.q0)
+    brakes = {k: sc.plant[k] for k in ("brake_torque", "brake_delay") if sc.plant and k in sc.plant}
+    plant = Plant(truth, dt, substeps=sc.substeps, q0=sc.q0, **brakes)
     steps = int(round(sc.duration / dt))
     S = _allocate(steps, n, len(events), dt, sc.reference)
     labels = [None] * steps
@@ -91,7 +93,7 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     return RunLog(sc.name, protected, [e.name for e in events], [e.kind for e in events], S, labels, wall)
 
 
-_MODES = {"track": 0, "react": 1, "return": 2}
+_MODES = {"track": 0, "react": 1, "return": 2, "hold": 3}
 
 
 def _allocate(steps: int, n: int, m: int, dt: float, reference) -> dict:
@@ -104,6 +106,7 @@ def _allocate(steps: int, n: int, m: int, dt: float, reference) -> dict:
     S["flags"] = np.zeros((steps, n), dtype=bool)
     S["rejected"] = np.zeros((steps, n), dtype=bool)
     S["mode"] = np.zeros(steps, dtype=np.int8)
+    S["brake"] = np.zeros(steps, dtype=bool)
     S["force"] = np.zeros((steps, m))
     S["event_a"] = np.full((steps, m, 3), np.nan)   # drawing points: rope tie point / ball centre
     S["event_b"] = np.full((steps, m, 3), np.nan)   # rope anchor / ball centre
@@ -136,6 +139,7 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
     step_sign = 2 * np.pi / counts if counts is not None else None
     y = np.zeros(n)
     side = (lambda: env.obstacle_side(y)) if prot.p.geometric else None   # φ_p from the obstacles' known positions
+    brakes = prot.safety is not None             # only the stop categories engage the brakes
     tick = max(1, steps // 100)
     for k in range(steps):
         if progress is not None and k % tick == 0:
@@ -169,6 +173,9 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
         if prot.flagger.any and protected:
             ratio = np.where(ref.flags, np.abs(est.tau_d) / prot.p.tau_s, -1.0)
             labels[k] = ref.labels[int(np.argmax(ratio))]
+        if brakes:
+            S["brake"][k] = cycle.brake
+            plant.set_brake(S["brake"][k])
         if model_error:                      # what the model lacks at this state: τ_model(q, q̇, q̈) − (u + τ_env)
             q_now, v_now = plant.q.copy(), plant.v.copy()
         S["tau_d"][k] = plant.step(u, env)   # the environment's torque at t_k, from the step's first stage

@@ -28,7 +28,7 @@ from ..identify.excite import FourierTrajectory
 from ..model import load_robot
 from ..model.robot import frame_index
 from .plant import MAX_SPLIT
-from .environment import Ball, Rope, TorqueEvent
+from .environment import Ball, Rope, TorqueEvent, Wall
 from .reference import Reference, read_trajectory
 from .truth import PLANT_KEYS, read_plant
 
@@ -46,6 +46,7 @@ _EVENT_ORDER = {
     "rope": ("name", "start", "end", "frame", "stiffness", "damping", "length", "anchor", "pull", "rise", "offset"),
     "ball": ("name", "start", "frame", "segment", "at", "direction", "speed", "mass", "radius", "link_radius", "gap",
              "stiffness", "damping"),
+    "wall": ("name", "start", "end", "frame", "offset", "gap", "stiffness", "damping", "normal", "plane"),
 }
 _EVENT = {
     "rope": {"name", "kind", "start", "end", "frame", "offset", "anchor", "length", "stiffness", "damping", "pull",
@@ -53,6 +54,7 @@ _EVENT = {
     "ball": {"name", "kind", "start", "frame", "segment", "at", "direction", "speed", "mass", "radius",
              "link_radius", "gap", "stiffness", "damping"},
     "torque": {"name", "kind", "start", "end", "torque", "shape"},
+    "wall": {"name", "kind", "start", "end", "frame", "offset", "gap", "stiffness", "damping", "normal", "plane"},
 }
 
 
@@ -495,7 +497,10 @@ def _read_friction(fr: Reader, n: int) -> dict[str, Any]:
 
 def event_table(e) -> dict:
     """An event as its ``[[events]]`` table (every key the file reader knows, with the values in force)."""
-    return {"kind": e.kind, **{k: getattr(e, k) for k in _EVENT_ORDER[e.kind]}}
+    table = {"kind": e.kind, **{k: getattr(e, k) for k in _EVENT_ORDER[e.kind]}}
+    if e.kind == "wall":                # a wall placed ahead, standing to the end of the run: those keys left out
+        table = {k: v for k, v in table.items() if v is not None and not (k == "end" and v == np.inf)}
+    return table
 
 
 def _default(cls, name: str):
@@ -503,8 +508,25 @@ def _default(cls, name: str):
     return next(f.default for f in dataclasses.fields(cls) if f.name == name)
 
 
+def _read_wall(er: Reader, src: str, i: int, name: str, start: float, frame: str) -> Wall:
+    """One ``kind = "wall"`` event (:class:`~nsmo.sim.environment.Wall`)."""
+    end = er.number("end", np.inf, positive=True)
+    if end <= start:
+        raise ConfigError(src, f"events[{i}].end", end, f"a time after start = {start}")
+    normal, plane = er.vector("normal", None, None, length=3), er.vector("plane", None, None, length=3)
+    if (normal is None) != (plane is None):
+        raise ConfigError(src, f"events[{i}].{'normal' if normal is None else 'plane'}", None,
+                          "both 'normal' and 'plane' (a wall in world axes), or neither (placed 'gap' ahead)")
+    if normal is not None and np.linalg.norm(normal) == 0:
+        raise ConfigError(src, f"events[{i}].normal", normal.tolist(), "a non-zero 3-vector (world axes)")
+    return Wall(name=name, start=start, end=end, frame=frame, offset=er.vector("offset", None, np.zeros(3), length=3),
+                gap=er.number("gap", _default(Wall, "gap"), nonneg=True),
+                stiffness=er.number("stiffness", _default(Wall, "stiffness"), positive=True),
+                damping=er.number("damping", _default(Wall, "damping"), nonneg=True), normal=normal, plane=plane)
+
+
 def _read_events(src: str, raw: Any, rb) -> list:
-    """``[[events]]``: ropes, balls and torque events, as objects of their classes (a run binds copies of them)."""
+    """``[[events]]``: ropes, balls, walls and torque events, as objects of their classes (a run binds copies)."""
     n = rb.n
     events = []
     if not isinstance(raw, list):
@@ -515,7 +537,7 @@ def _read_events(src: str, raw: Any, rb) -> list:
             raise ConfigError(src, f"events[{i}]", ev, "a table")
         kind = ev.get("kind")
         if not isinstance(kind, str) or kind not in _EVENT:
-            raise ConfigError(src, f"events[{i}].kind", kind, "'rope', 'ball' or 'torque'")
+            raise ConfigError(src, f"events[{i}].kind", kind, "'rope', 'ball', 'wall' or 'torque'")
         er = Reader(src, ev, f"events[{i}].", _EVENT[kind])
         name = er.string("name", f"{kind}{i + 1}")
         if name in names:
@@ -532,8 +554,11 @@ def _read_events(src: str, raw: Any, rb) -> list:
             events.append(TorqueEvent(name=name, start=start, end=end, torque=torque,
                                       shape=er.string("shape", "constant", ("constant", "pulse", "ramp"))))
             continue
-        frame = _resolve_frame(rb, er.string("frame", "@end_effector" if kind == "rope" else "@link:mid"), src,
+        frame = _resolve_frame(rb, er.string("frame", "@link:mid" if kind == "ball" else "@end_effector"), src,
                                f"events[{i}].frame")
+        if kind == "wall":
+            events.append(_read_wall(er, src, i, name, start, frame))
+            continue
         cls = Rope if kind == "rope" else Ball
         stiff = er.number("stiffness", _default(cls, "stiffness"), nonneg=True)
         damp = er.number("damping", _default(cls, "damping"), nonneg=True)

@@ -10,7 +10,9 @@ The observer, the controller and identification use the nominal robot (the scena
 * the centres of mass shifted (``com_shift``: one 3-vector in m for every body, or one per body),
 * a payload attached (``payload = {frame, mass, com, inertia}``, as the sidecar key),
 * other rotor inertia and friction (``armature``, ``viscous``, ``coulomb``: a number or one per
-  joint, in the model's smooth form F_v q̇ + F_c tanh(q̇/v_c)).
+  joint, in the model's smooth form F_v q̇ + F_c tanh(q̇/v_c));
+* brakes (``brake_torque``: each joint's holding torque, N m, default the effort limits; ``brake_delay``: from the
+  request to holding, s, default 0.01), which stop category 0 and 1 engage (:meth:`nsmo.sim.plant.Plant.set_brake`).
 
 The scenario's ``[friction]`` table (static friction, stiction) acts on top of it.
 """
@@ -28,7 +30,8 @@ from ..errors import ConfigError, UnknownNameError
 
 __all__ = ["PLANT_KEYS", "read_plant"]
 
-PLANT_KEYS = {"urdf", "mass_scale", "inertia_scale", "com_shift", "payload", "armature", "viscous", "coulomb"}
+PLANT_KEYS = {"urdf", "mass_scale", "inertia_scale", "com_shift", "payload", "armature", "viscous", "coulomb",
+              "brake_torque", "brake_delay"}
 
 
 def _per_body(r: Reader, key: str, n: int, positive: bool = True):
@@ -76,6 +79,13 @@ def read_plant(r: Reader, nominal, base_dir: Path) -> tuple[Any, dict]:
         for key, val in (("mass_scale", mass), ("inertia_scale", inertia), ("com_shift", shift)):
             if val is not None:
                 desc[key] = val.tolist()
+    brake = r.vector("brake_torque", n, None, nonneg=True)
+    if brake is not None:
+        if np.any(brake <= 0):
+            raise ConfigError(src, "plant.brake_torque", r.t["brake_torque"], f"a positive torque or {n} (N m)")
+        desc["brake_torque"] = brake.tolist()
+    if r.has("brake_delay"):
+        desc["brake_delay"] = r.number("brake_delay", nonneg=True)
     joint = {k: r.vector(k, n, None, nonneg=True) for k in ("armature", "viscous", "coulomb")}
     payload = r.t.get("payload")
     if inertias is not None or payload is not None or any(v is not None for v in joint.values()):

@@ -113,3 +113,61 @@ def test_plant_clock_has_no_drift(paper_arm):
     for _ in range(1500):
         plant.step(np.zeros(2))
     assert plant.t == 1.5
+
+
+def test_a_wall_placed_ahead_pushes_back_along_its_normal_only_when_pressed():
+    from nsmo.sim.environment import Environment, Wall
+
+    robot = nsmo.load_robot("ur5")
+    q = np.array([0.0, -1.2, 1.2, -1.5, -1.5, 0.0])
+    v = np.array([0.0, 0.5, 0.0, 0.0, 0.0, 0.0])
+    wall = Wall(name="w", frame=robot.end_effector, start=0.0, gap=0.01, stiffness=10_000.0)
+    env = Environment(robot, [wall])
+    env.discrete_update(0.0, 1e-3, q, v)
+    tau, F = wall.force(0.0, env.kin, q, v)
+    assert tau is None and F == 0.0                                # 1 cm clear of it
+    p, pdot, J = env.kin.point(wall.fid, wall.offset, v)
+    dq = np.linalg.pinv(J) @ (-wall._normal * 0.015)                # 1.5 cm forward: 5 mm into it
+    tau, F = wall.force(0.0, env.kin, q + dq, np.zeros(6))
+    assert F == pytest.approx(10_000.0 * 0.005, rel=0.05)
+    env.kin.at(q + dq)
+    _, _, J2 = env.kin.point(wall.fid, wall.offset, np.zeros(6))
+    assert np.allclose(tau, J2.T @ (F * wall._normal))
+
+
+def test_wall_events_are_read_checked_and_written_back(tmp_path):
+    from nsmo.errors import ConfigError
+    from nsmo.sim.scenario import load_scenario, scenario_toml
+
+    base = 'robot = "ur5"\nduration = 1.0\n[reference]\nkind = "sinusoid"\n'
+    bad = tmp_path / "bad.toml"
+    bad.write_text(base + '[[events]]\nkind = "wall"\nstart = 0.5\nnormal = [1.0, 0.0, 0.0]\n')
+    with pytest.raises(ConfigError, match=r"events\[0\]\.plane"):
+        load_scenario(bad)
+    good = tmp_path / "good.toml"
+    good.write_text(base + '[[events]]\nkind = "wall"\nname = "w"\nstart = 0.5\nstiffness = 5000.0\n')
+    sc = load_scenario(good)
+    assert sc.events[0].kind == "wall" and sc.events[0].stiffness == 5000.0
+    again = tmp_path / "again.toml"
+    again.write_text(scenario_toml(sc))
+    assert load_scenario(again).events[0].stiffness == 5000.0
+
+
+def test_brakes_stop_a_joint_and_hold_it_against_gravity():
+    from nsmo.sim.plant import Plant
+
+    robot = nsmo.load_robot("ur5")
+    q0 = np.array([0.0, -1.2, 1.2, -1.5, -1.5, 0.0])
+    plant = Plant(robot, 1e-3, substeps=2, q0=q0, v0=np.r_[0.0, 0.5, 0.0, 0.0, 0.0, 0.0], brake_delay=0.005)
+    held = None
+    for k in range(200):
+        plant.set_brake(True)
+        plant.step(np.zeros(6))                 # no torque at all: gravity alone, against the brakes
+        if k == 20:
+            held = plant.q.copy()
+    assert plant.braking and np.all(plant.v == 0.0)
+    assert np.allclose(plant.q, held)              # locked where it stopped, 180 ms on
+    assert np.abs(plant.q - q0).max() < 0.01       # 0.5 rad/s for 5 ms, then the brake's stop
+    plant.set_brake(False)
+    plant.step(np.zeros(6))
+    assert np.abs(plant.v).max() > 0.0             # released: it falls

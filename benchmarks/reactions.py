@@ -1,0 +1,59 @@
+"""Every reaction against a ball impact and a clamping wall, at two speeds, on the paper arm, the UR5 and the Panda.
+
+    python benchmarks/reactions.py                # run the grid, write benchmarks/results/reactions.json
+    python benchmarks/reactions.py --write-docs   # and put its table into docs/reactions.md
+
+The cases are nsmo.sim.reactions' (the plant differs from the model; thresholds from a contact-free run of the same
+motion); each row is nsmo.report.reactions.reaction_row. Deterministic: tests/sim/test_reactions.py re-runs some
+rows and compares them with the committed JSON, and checks the docs' table against it.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from _results import write_json  # noqa: E402
+
+RESULTS = ROOT / "benchmarks" / "results" / "reactions.json"
+DOC = ROOT / "docs" / "reactions.md"
+ROBOTS, EVENTS, SPEEDS = ("paper_2dof", "ur5", "panda"), ("clamp", "ball"), (0.25, 0.5)
+
+
+def write_docs(table: str) -> None:
+    start, end = "<!-- reactions:table -->", "<!-- /reactions:table -->"
+    text = DOC.read_text()
+    i, j = text.index(start) + len(start), text.index(end)
+    DOC.write_text(text[:i] + "\n" + table + "\n" + text[j:])
+    print(f"wrote the table into {DOC}")
+
+
+def main() -> None:
+    from nsmo.report.folder import versions
+    from nsmo.report.reactions import REACTION_ORDER, reaction_row, reaction_table
+
+    rows, t0 = [], time.perf_counter()
+    total = len(ROBOTS) * len(EVENTS) * len(SPEEDS) * len(REACTION_ORDER)
+    for robot in ROBOTS:
+        for event in EVENTS:
+            for speed in SPEEDS:
+                for s in REACTION_ORDER:
+                    rows.append(reaction_row(robot, event, speed, s))
+                    done = len(rows)
+                    eta = (time.perf_counter() - t0) / done * (total - done)
+                    print(f"\r{done}/{total} runs, about {eta:.0f} s left ", end="", file=sys.stderr, flush=True)
+    print(file=sys.stderr)
+    write_json(RESULTS, {"rows": rows, "versions": versions(),
+                         "command": "python benchmarks/reactions.py --write-docs"})
+    table = reaction_table(rows)
+    print(table)
+    if "--write-docs" in sys.argv:
+        write_docs(table)
+
+
+if __name__ == "__main__":
+    main()

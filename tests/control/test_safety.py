@@ -1,0 +1,120 @@
+"""The reactions of nsmo.control.safety: their parameters, their references, and what they never do."""
+
+import numpy as np
+import pytest
+
+import nsmo
+from nsmo.control.safety import SafetyReaction
+from nsmo.detect import REACTIONS, ProtectionParams
+from nsmo.errors import ConfigError
+
+
+def test_strategy_names_and_resume_defaults():
+    for name in REACTIONS:
+        p = ProtectionParams(n=2, strategy=name)
+        assert p.reaction == name
+        assert p.resume_mode == ("acknowledge" if name.startswith("stop") or name == "retract" else "auto")
+    assert ProtectionParams(n=2, strategy="2").strategy == 2          # as a command line gives it
+    assert ProtectionParams(n=2, strategy=2).reaction is None
+    assert ProtectionParams(n=2, strategy="float", resume="acknowledge").resume_mode == "acknowledge"
+
+
+@pytest.mark.parametrize("kw, key", [({"strategy": "stop3"}, "strategy"), ({"strategy": "stop0", "resume": "never"}, "resume"),
+                                     ({"strategy": 2, "resume": "acknowledge"}, "resume"),
+                                     ({"stop_decel": [1.0, -1.0]}, "stop_decel"), ({"retract_distance": 0.0}, "retract_distance"),
+                                     ({"admittance_damping": 0.0}, "admittance_damping")])
+def test_bad_reaction_parameters_are_named(kw, key):
+    with pytest.raises(ConfigError) as exc:
+        ProtectionParams(n=2, **kw)
+    assert exc.value.key == key
+
+
+def test_replace_with_a_paper_strategy_drops_the_reactions_resume():
+    p = ProtectionParams(n=2, strategy="stop2", resume="acknowledge")
+    assert p.replace(strategy=0).resume is None
+    assert p.replace(strategy="retract").resume == "acknowledge"
+    assert "resume" not in ProtectionParams(n=2, strategy="stop1").table()
+
+
+def test_controlled_stop_reaches_rest_at_the_deceleration_on_every_joint_together():
+    p = ProtectionParams(n=3, strategy="stop2", stop_decel=[10.0, 20.0, 40.0])
+    dt = 1e-3
+    sr = SafetyReaction(p, dt, np.full(3, np.inf))
+    v0 = np.array([0.5, -0.5, 0.1])
+    sr.begin(np.zeros(3), v0, np.ones(3))
+    T = 0.05                                   # max(0.5/10, 0.5/20, 0.1/40)
+    refs = np.array([sr.step(np.zeros(3), True).copy() for _ in range(80)])
+    k_T = int(round(T / dt)) - 1
+    assert np.allclose(refs[k_T:, 1], 0.0, atol=1e-12)                       # at rest from T on, all joints
+    assert np.all(np.abs(refs[:, 2]) <= np.array([10.0, 20.0, 40.0]) + 1e-9)  # never beyond the deceleration
+    assert np.allclose(refs[-1, 0], v0 * T / 2)                              # stopped where the ramp ends
+    assert sr.done and not sr.brake and not sr.gravity_only
+
+
+def test_retract_moves_its_distance_along_the_disturbance_within_the_limits():
+    p = ProtectionParams(n=2, strategy="retract", retract_distance=0.1, retract_speed=0.4, stop_decel=40.0)
+    sr = SafetyReaction(p, 1e-3, np.array([0.3, np.inf]))
+    tau = np.array([3.0, -4.0])
+    sr.begin(np.zeros(2), np.zeros(2), tau)
+    refs = np.array([sr.step(tau, True).copy() for _ in range(2000)])
+    moved = refs[-1, 0]
+    assert np.linalg.norm(moved) == pytest.approx(0.1, rel=1e-9)
+    assert np.allclose(moved / np.linalg.norm(moved), tau / np.linalg.norm(tau))      # along τ̂_d: the way it pushes
+    assert np.abs(refs[:, 1, 0]).max() <= 0.3 + 1e-12                                  # joint 1's velocity limit
+    assert sr.done
+
+
+def test_admittance_yields_only_to_what_stands_above_the_threshold():
+    p = ProtectionParams(n=2, strategy="admittance", tau_s=[1.0, 1.0], admittance_mass=0.1, admittance_damping=10.0,
+                         retract_speed=5.0)
+    sr = SafetyReaction(p, 1e-3, np.full(2, np.inf))
+    sr.begin(np.zeros(2), np.zeros(2), np.zeros(2))
+    tau = np.array([3.0, 0.8])                     # 2 N m above the threshold on joint 1, below it on joint 2
+    for _ in range(500):
+        ref = sr.step(tau, True)
+    assert ref[1][0] == pytest.approx(2.0 / 10.0, rel=1e-3)      # D Δ̇ = τ − τ_s at steady state
+    assert ref[1][1] == 0.0
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    return nsmo.load_robot("ur5")
+
+
+def _cycle(robot, strategy, **kw):
+    dt = 1e-3
+    og = nsmo.design_observer(robot, dt)
+    cg = nsmo.design_controller(robot, og)
+    return nsmo.ControlCycle(robot, og, cg, ProtectionParams(n=robot.n, strategy=strategy, tau_s=5.0, **kw), dt)
+
+
+def _push(cycle, q, tau_d_like, steps):
+    """Drive the cycle at a fixed reading while a torque-like innovation makes its flag rise (the observer reads a
+    fixed pose whose commanded torque does not hold it: a disturbance)."""
+    z = np.zeros(cycle.n)
+    for _ in range(steps):
+        cycle.step(q, q, z, z, u_applied=cycle.u + tau_d_like)
+    return cycle
+
+
+def test_stop0_drops_to_the_gravity_torque_and_asks_for_the_brakes(ur5):
+    q = np.array([0.0, -1.2, 1.2, -1.5, -1.5, 0.0])
+    c = _push(_cycle(ur5, "stop0"), q, np.r_[0.0, 40.0, 0.0, 0.0, 0.0, 0.0], 200)
+    assert c.reference.mode in ("react", "hold") and c.brake
+    g = ur5.gravity(c.estimate.q)
+    assert np.allclose(c.u, g)                             # the gravity-holding torque, never zero
+    assert np.abs(g).max() > 10.0
+
+
+def test_a_stopped_arm_does_not_resume_until_acknowledged(ur5):
+    q = np.array([0.0, -1.2, 1.2, -1.5, -1.5, 0.0])
+    c = _push(_cycle(ur5, "stop2"), q, np.r_[0.0, 40.0, 0.0, 0.0, 0.0, 0.0], 100)
+    assert c.protection.flagger.any
+    assert not c.acknowledge()                             # refused while the flag is up
+    z = np.zeros(6)
+    for _ in range(3000):                                  # the push ends; the flag falls; still held
+        c.step(q, q, z, z)
+    assert not c.protection.flagger.any and c.reference.mode == "hold"
+    assert c.acknowledge()
+    c.step(q, q, z, z)
+    assert c.reference.mode in ("return", "track")

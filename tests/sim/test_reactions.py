@@ -1,0 +1,101 @@
+"""The reaction benchmark's targets (docs/reactions.md), on fresh runs, and its committed table kept true."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nsmo.errors import ConfigError
+from nsmo.report.metrics import FORCE_LIMIT_N
+from nsmo.report.reactions import REACTION_ORDER, reaction_row, reaction_table
+
+ROOT = Path(__file__).resolve().parents[2]
+COMMITTED = json.loads((ROOT / "benchmarks" / "results" / "reactions.json").read_text())["rows"]
+CASES = [("ur5", "clamp", 0.25), ("ur5", "ball", 0.5), ("panda", "clamp", 0.25)]
+
+
+@pytest.fixture(scope="module")
+def fresh():
+    return {(r, e, s, str(x)): reaction_row(r, e, s, x) for r, e, s in CASES for x in REACTION_ORDER}
+
+
+def test_fresh_rows_equal_the_committed_ones(fresh):
+    committed = {(r["robot"], r["event"], r["speed_m_s"], r["reaction"]): r for r in COMMITTED}
+    for key, row in fresh.items():
+        old = committed[key]
+        assert row.keys() == old.keys(), key
+        for k, v in row.items():
+            if isinstance(v, float):
+                assert v == pytest.approx(old[k], rel=1e-3, abs=1e-3), (key, k)
+            else:
+                assert v == old[k], (key, k)
+
+
+def test_the_docs_table_is_the_committed_results():
+    text = (ROOT / "docs" / "reactions.md").read_text()
+    start, end = "<!-- reactions:table -->", "<!-- /reactions:table -->"
+    assert text[text.index(start) + len(start):text.index(end)].strip() == reaction_table(COMMITTED)
+
+
+def test_clamping_at_025_m_s_stays_under_140_N_with_retract_float_and_admittance(fresh):
+    for robot in ("ur5", "panda"):
+        for s in ("retract", "float", "admittance"):
+            assert fresh[(robot, "clamp", 0.25, s)]["peak_force_N"] <= FORCE_LIMIT_N, (robot, s)
+    assert fresh[("ur5", "clamp", 0.25, "0")]["peak_force_N"] > 2 * FORCE_LIMIT_N     # what it protects from
+
+
+def test_no_reaction_raises_a_ball_impacts_peak_by_more_than_5_percent(fresh):
+    base = fresh[("ur5", "ball", 0.5, "0")]["peak_force_N"]
+    for s in REACTION_ORDER[1:]:
+        assert fresh[("ur5", "ball", 0.5, str(s))]["peak_force_N"] <= 1.05 * base, s
+
+
+def test_stop_categories_0_and_1_reach_rest_within_50_ms_of_the_flag_on_the_ur5(fresh):
+    for event, speed in (("clamp", 0.25), ("ball", 0.5)):
+        for s in ("stop0", "stop1"):
+            rest = fresh[("ur5", event, speed, s)]["rest_after_flag_s"]
+            assert rest is not None and rest <= 0.05, (event, s, rest)
+
+
+def test_no_reaction_commands_beyond_the_effort_limits(fresh):
+    assert all(r["peak_torque_ratio"] <= 1.0 + 1e-9 for r in fresh.values())
+
+
+def test_float_holds_the_arms_weight():
+    """While it floats, the command is the gravity torque of the true arm (the case's plant keeps the masses) to 2 %."""
+    from nsmo.sim import run_scenario
+    from nsmo.sim.reactions import reaction_case
+
+    sc = reaction_case("ur5", "clamp", 0.25, "float")
+    log = run_scenario(sc)
+    S = log.signals
+    floating = np.nonzero(S["mode"] == 1)[0]
+    assert len(floating) > 50
+    truth = sc.true_robot
+    worst = 0.0
+    for k in floating[::10]:
+        g = truth.gravity(S["q"][k])
+        big = np.abs(g) > 1.0
+        worst = max(worst, float((np.abs(S["u"][k] - g)[big] / np.abs(g[big])).max()))
+    assert worst <= 0.02
+
+
+def test_a_stopped_arm_stays_stopped_in_the_simulation():
+    from nsmo.sim import run_scenario
+    from nsmo.sim.reactions import reaction_case
+
+    log = run_scenario(reaction_case("ur5", "ball", 0.25, "stop2"))
+    mode = log.signals["mode"]
+    first = int(np.argmax(mode != 0))
+    assert set(np.unique(mode[first:])) <= {1, 3} and mode[-1] == 3        # never back to the task (0 or 2)
+    assert np.abs(log.signals["v"][-200:]).max() < 0.01
+
+
+def test_bad_case_names_the_key():
+    from nsmo.sim.reactions import reaction_case
+
+    with pytest.raises(ConfigError, match="event"):
+        reaction_case("ur5", "rope", 0.25, 0)
+    with pytest.raises(ConfigError, match="speed"):
+        reaction_case("ur5", "clamp", -1.0, 0)

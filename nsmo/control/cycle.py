@@ -7,7 +7,9 @@ Per sample k, with the encoder reading :math:`y_k` and the nominal reference
    :math:`u_{k-1}` it commanded one period before, giving :math:`\hat q, \dot{\hat q}, \hat\tau_d`;
 2. updates the strong-disturbance flags (Fig. 5) and, when one is up, replaces the
    reference (Strategy 2, eqs. 37–39) or keeps it (Strategy 1), then blends back
-   (:class:`nsmo.control.reaction.Protection`);
+   (:class:`nsmo.control.reaction.Protection`); or runs one of the reactions of :mod:`nsmo.control.safety`
+   (stop categories, retract, float, admittance; not in the paper): stops 0 and 1 command the gravity torque
+   and ask for the brakes (:attr:`ControlCycle.brake`), float commands the gravity torque alone;
 3. computes the sliding mode torque (eqs. 24–30) on that reference;
 4. bounds it (eqs. 35–36; centred on :math:`G(\hat q)` on arms that carry their weight);
 5. saturates it at the drives' effort limits (the URDF's ``<limit effort>``, or ``torque_limit``),

@@ -68,7 +68,8 @@ class ProtectionParams:
             Euclidean norm in joint space, rad; default 0.05) and at what top speed (rad/s; default 0.5, and no
             joint above its velocity limit).
         admittance_mass, admittance_damping: The virtual mass (kg m²) and damping (N m s/rad) per joint of
-            admittance: M Δ̈ + D Δ̇ = τ̂_d (default 0.2 and 5: a 40 ms lag, 0.2 rad/s per N m).
+            admittance: M Δ̈ + D Δ̇ = τ_e, τ_e what stands of τ̂_d above τ_s, |Δ̇| at most ``retract_speed``
+            (default 0.2 and 5: a 40 ms lag, 0.2 rad/s per N m above the threshold).
         resume: What a reaction does once the flag has fallen (and its motion is done): ``"auto"`` (return to the
             task, as Strategies 1 and 2 always do) or ``"acknowledge"`` (stay stopped, holding, until
             :meth:`nsmo.ControlCycle.acknowledge`). Default (``None``, :attr:`resume_mode`): ``"acknowledge"`` for

@@ -121,6 +121,8 @@ class ControlCycle:
         self.estimate: Estimate = self.observer.estimate
         self.reference: ProtectionOutput | None = None
         self._gravity = (robot.model, robot.model.createData()) if robot.gravity_loaded else None
+        self._zero = np.zeros(n)
+        self._zero.flags.writeable = False
 
     @property
     def sensor_fault(self) -> np.ndarray:
@@ -185,8 +187,8 @@ class ControlCycle:
         ctl = self.controller
         self.u = np.empty(self.n)
         if prot.gravity_only:                  # stop0, stop1 at rest, float: the gravity-holding torque alone
-            u_ctrl = (pin.computeGeneralizedGravity(*self._gravity, est.q).copy() if self._gravity is not None
-                      else np.zeros(self.n))
+            u_ctrl = (pin.computeGeneralizedGravity(*self._gravity, est.q) if self._gravity is not None
+                      else self._zero)
             self.saturated = bool(np.any(np.abs(u_ctrl) > self.torque_limit))
             np.clip(u_ctrl, -self.torque_limit, self.torque_limit, out=self.u)
         elif prot.bounding:                      # eqs. (35)–(36) about the gravity torque, then the effort limits

@@ -222,7 +222,7 @@ class Protection:
             out = np.empty((3, p.n))
             _kernels.hermite_step(q_d, v_d, a_d, *self._return_from, 0.0, p.return_time, out)
             return ProtectionOutput(out[0], out[1], out[2], flags, "return", self._no_labels)
-        return ProtectionOutput(ref[0].copy(), ref[1].copy(), ref[2].copy(), flags, self.mode, self._no_labels)
+        return ProtectionOutput(ref[0], ref[1], ref[2], flags, self.mode, self._no_labels)   # views: next step's
 
     def _return_s(self) -> float:
         """Progress s ∈ [0, 1] of the return blend."""

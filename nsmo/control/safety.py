@@ -74,20 +74,16 @@ class SafetyReaction:
     def begin(self, q: np.ndarray, v: np.ndarray, tau_c: np.ndarray) -> None:
         """Start the reaction at the flag, from the measured pose q, the estimated velocity v and the disturbance
         τ̂_c."""
-        S, P, p = self._S, self._P, self.p
-        S[0], S[1], S[3], S[4] = q, v, 0.0, 0.0
-        S[2] = 0.0
-        P[:] = 0.0
-        P[0] = max(float(np.max(np.abs(v) / p.stop_decel)), self.dt)        # T: every joint stops at the same time
-        self._t, self._holding = 0.0, False
+        self._stop_from(q, v)
+        self._holding = False
         self.gravity_only = self.kind in ("stop0", "float")
         self.brake = self.kind == "stop0"
         self.done = self.kind == "stop0"
         if self.kind == "retract":
             norm = float(np.linalg.norm(tau_c))
             if norm > 0:
-                S[2] = tau_c / norm
-                self._trapezoid(S[2])
+                self._S[2] = tau_c / norm
+                self._trapezoid(self._S[2])
 
     def _trapezoid(self, d: np.ndarray) -> None:
         """Retract's s(t): distance, top speed and acceleration with no joint beyond its deceleration and
@@ -106,12 +102,17 @@ class SafetyReaction:
     def hold(self, q: np.ndarray, v: np.ndarray) -> None:
         """Stop where the arm is now, and hold there under control (float and admittance once the push has ended,
         with ``resume = "acknowledge"``)."""
-        S, P = self._S, self._P
-        S[0], S[1], S[2], S[3], S[4] = q, v, 0.0, 0.0, 0.0
-        P[:] = 0.0
-        P[0] = max(float(np.max(np.abs(v) / self.p.stop_decel)), self.dt)
-        self._t, self._holding = 0.0, True
+        self._stop_from(q, v)
+        self._holding = True
         self.gravity_only = self.brake = False
+
+    def _stop_from(self, q: np.ndarray, v: np.ndarray) -> None:
+        """A controlled stop from (q, v) and nothing else (no retract, no admittance offset): T = max_i |v_i|/a_i."""
+        S, P = self._S, self._P
+        S[0], S[1], S[2:5] = q, v, 0.0
+        P[:] = 0.0
+        P[0] = max(float(np.max(np.abs(v) / self.p.stop_decel)), self.dt)      # every joint stops at the same time
+        self._t = 0.0
 
     def step(self, tau_c: np.ndarray, strong: bool) -> np.ndarray:
         """This period's reference (rows q, q̇, q̈), with :attr:`gravity_only`, :attr:`brake` and :attr:`done` updated.

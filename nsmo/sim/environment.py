@@ -306,6 +306,11 @@ class Wall:
         """The wall's point nearest to where it was placed (world axes)."""
         return self._plane
 
+    @property
+    def outward_normal(self) -> np.ndarray:
+        """The wall's unit normal, pointing out of it towards the arm (world axes)."""
+        return self._normal
+
     def active(self, t: float) -> bool:
         return self.start <= t <= self.end
 
@@ -466,8 +471,8 @@ class Environment:
         r"""φ_p per joint for the nearest known obstacle (``None`` if no rope is held and no ball flies).
 
         The obstacles' positions are what Strategy 2 assumes known: a held rope's anchor, a
-        flying ball's centre. The nearest one (rope: stretch beyond its rest length; ball: gap
-        to the link's capsule) gives
+        flying ball's centre, a wall's point across from the arm's. The nearest one (rope: stretch beyond its rest
+        length; ball: gap to the link's capsule; wall: the point's distance to it) gives
 
         :math:`\varphi_{p,i} = (p - p_O)\cdot J_i/\|J_i\|`: the robot's point p (tie point of the
         rope, nearest link point to the ball) relative to the obstacle p_O, along the direction p
@@ -493,6 +498,10 @@ class Environment:
                 near = a + s * ab
                 gap = float(np.linalg.norm(obs - near)) - e.radius - e.link_radius
                 p, _, J = self.kin.point(e.fid, oMf.rotation.T @ (near - oMf.translation), zero)
+            elif isinstance(e, Wall) and e.active(self._t) and e.placed:
+                p, _, J = self.kin.point(e.fid, e.offset, zero)
+                gap = float((p - e.plane_point) @ e.outward_normal)
+                obs = p - gap * e.outward_normal                # the wall's point across from the arm's
             else:
                 continue
             if gap < best_gap:

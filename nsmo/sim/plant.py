@@ -201,7 +201,7 @@ class Plant:
             finally:
                 C[0] = h
         if self.braking:
-            m = np.diag(self.robot.mass_matrix(self._start[0]))
+            m = np.diag(self.robot.mass_matrix(self._start[0], self._data))
             _kernels.brake_step(B[0], B[1], self._start[0], self._start[1], m, self._lock, self.brake_torque, self.dt)
         self._steps += 1
         self.t = self._steps * self.dt

@@ -116,10 +116,10 @@ def reaction_case(robot_name: str, event: str, speed: float, strategy, **protect
 
 def _ball(robot, q0, q1) -> dict:
     """A ball at a middle link head-on, against the velocity its aim point has at 1 s."""
-    from .scenario import _default_segment, _resolve_frame
+    from .scenario import default_segment, resolve_frame
 
-    frame = _resolve_frame(robot, "@link:mid", "reaction case", "frame")
-    a, b = _default_segment(robot, frame)
+    frame = resolve_frame(robot, "@link:mid", "reaction case", "frame")
+    a, b = default_segment(robot, frame)
     aim = a + 0.8 * (b - a)
     ref = _scenario(_doc(robot.name, q0, q1, [], {"strategy": 0})).reference
     q, v, _ = ref(_T / 2)

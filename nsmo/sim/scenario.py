@@ -120,7 +120,7 @@ class Scenario:
         return self.robot if self.plant_robot is None else self.plant_robot
 
 
-def _resolve_frame(robot, name: str, src, key: str) -> str:
+def resolve_frame(robot, name: str, src, key: str) -> str:
     if name == "@end_effector":
         return robot.end_effector
     if name.startswith("@link:"):
@@ -136,7 +136,7 @@ def _resolve_frame(robot, name: str, src, key: str) -> str:
     return name
 
 
-def _default_segment(robot, frame: str) -> tuple[np.ndarray, np.ndarray]:
+def default_segment(robot, frame: str) -> tuple[np.ndarray, np.ndarray]:
     """The link capsule's axis: from the frame's origin to its child joint's origin (or the next frame on it)."""
     model = robot.model
     fid = frame_index(model, frame)
@@ -554,7 +554,7 @@ def _read_events(src: str, raw: Any, rb) -> list:
             events.append(TorqueEvent(name=name, start=start, end=end, torque=torque,
                                       shape=er.string("shape", "constant", ("constant", "pulse", "ramp"))))
             continue
-        frame = _resolve_frame(rb, er.string("frame", "@link:mid" if kind == "ball" else "@end_effector"), src,
+        frame = resolve_frame(rb, er.string("frame", "@link:mid" if kind == "ball" else "@end_effector"), src,
                                f"events[{i}].frame")
         if kind == "wall":
             events.append(_read_wall(er, src, i, name, start, frame))
@@ -575,7 +575,7 @@ def _read_events(src: str, raw: Any, rb) -> list:
         else:
             seg = ev.get("segment")
             if seg is None:
-                seg = _default_segment(rb, frame)
+                seg = default_segment(rb, frame)
             else:
                 try:
                     seg = tuple(np.array(s_, dtype=float).reshape(3) for s_ in seg)

@@ -89,10 +89,10 @@ def _ball_direction(robot, sc, frame: str, tau_s: np.ndarray, t: float) -> list[
     import pinocchio as pin
 
     from ..model.robot import frame_index
-    from .scenario import _default_segment, _resolve_frame
+    from .scenario import default_segment, resolve_frame
 
-    name = _resolve_frame(robot, frame, "sizing", "frame")
-    a, b = _default_segment(robot, name)
+    name = resolve_frame(robot, frame, "sizing", "frame")
+    a, b = default_segment(robot, name)
     q = sc.reference(t)[0]
     fid = frame_index(robot.model, name)
     data = robot.model.createData()

@@ -205,3 +205,15 @@ def test_a_command_latency_is_told_to_the_observer(paper_arm):
     assert blind > 3 * none and told < 1.5 * none, (none, blind, told)
     np.testing.assert_array_equal(log.tau[:2], 0.0)            # nothing acted before the first write did
     np.testing.assert_allclose(log.tau[2:12], base.tau[:10], atol=1e-9)   # then each write, 2 periods on
+
+
+def test_a_brake_request_ends_the_session_at_the_push(paper_arm):
+    """Stop category 0 while holding: the ball at 5 s ends the session (the brakes are the arm's own); stop2 holds on."""
+    from nsmo.live.loop import BRAKE_REASON
+
+    sc = load_scenario("paper-2dof")
+    log = drive(SimulatedArm(sc), paper_arm, duration=6.0, protection=sc.protection.replace(strategy="stop0"))
+    assert log.stop_reason.startswith(BRAKE_REASON) and "stop0" in log.stop_reason
+    assert 5.0 <= log.t[-1] <= 5.1                                        # at the ball, not before it
+    log2 = drive(SimulatedArm(sc), paper_arm, duration=6.0, protection=sc.protection.replace(strategy="stop2"))
+    assert log2.stop_reason == "end of the target" and (log2.mode[log2.t > 5.2] == 3).any()   # held, not resumed

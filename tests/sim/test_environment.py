@@ -127,12 +127,12 @@ def test_a_wall_placed_ahead_pushes_back_along_its_normal_only_when_pressed():
     tau, F = wall.force(0.0, env.kin, q, v)
     assert tau is None and F == 0.0                                # 1 cm clear of it
     p, pdot, J = env.kin.point(wall.fid, wall.offset, v)
-    dq = np.linalg.pinv(J) @ (-wall._normal * 0.015)                # 1.5 cm forward: 5 mm into it
+    dq = np.linalg.pinv(J) @ (-wall.outward_normal * 0.015)                # 1.5 cm forward: 5 mm into it
     tau, F = wall.force(0.0, env.kin, q + dq, np.zeros(6))
     assert F == pytest.approx(10_000.0 * 0.005, rel=0.05)
     env.kin.at(q + dq)
     _, _, J2 = env.kin.point(wall.fid, wall.offset, np.zeros(6))
-    assert np.allclose(tau, J2.T @ (F * wall._normal))
+    assert np.allclose(tau, J2.T @ (F * wall.outward_normal))
 
 
 def test_wall_events_are_read_checked_and_written_back(tmp_path):
@@ -171,3 +171,15 @@ def test_brakes_stop_a_joint_and_hold_it_against_gravity():
     plant.set_brake(False)
     plant.step(np.zeros(6))
     assert np.abs(plant.v).max() > 0.0             # released: it falls
+
+
+def test_strategy_2_geometry_sees_a_wall_on_the_side_the_arm_moves_towards():
+    from nsmo.sim.environment import Environment, Wall
+
+    robot = nsmo.load_robot("ur5")
+    q = np.array([0.0, -1.2, 1.2, -1.5, -1.5, 0.0])
+    v = np.array([0.0, 0.5, 0.0, 0.0, 0.0, 0.0])
+    env = Environment(robot, [Wall(name="w", frame=robot.end_effector, start=0.0, gap=0.01)])
+    env.discrete_update(0.0, 1e-3, q, v)
+    side = env.obstacle_side(q)
+    assert side is not None and side[1] < 0          # q̇_2 > 0 drives the point into the wall: the obstacle is there

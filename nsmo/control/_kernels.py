@@ -101,6 +101,25 @@ def saturate_step(u, lim, V, out):
     return hit
 
 
+@njit(cache=True)
+def rate_step(u_pre, lim, prev, rate_dt, V, unwind, out):
+    """out (the saturated command) clipped to prev ± rate_dt (the drives' torque-rate limits over one period); where
+    that clips a joint the saturation had left alone, and ``unwind``, this period's increment of the controller's
+    integral is taken back there as :func:`saturate_step` does. Returns whether any joint was clipped."""
+    n = out.shape[0]
+    hit = False
+    for i in range(n):
+        lo, hi = prev[i] - rate_dt[i], prev[i] + rate_dt[i]
+        x = out[i]
+        if x > hi or x < lo:
+            out[i] = hi if x > hi else lo
+            if unwind and abs(u_pre[i]) <= lim[i]:
+                V[0, i] -= V[8, i]
+                V[0, n + i] -= V[8, n + i]
+            hit = True
+    return hit
+
+
 # ---------------------------------------------------------------------------- reaction
 # R is (5, n) with rows 0 τ_s, 1 |k_s|, 2 δ, 3 k, 4 the effort limits the bounds rise to during a return.
 # Label codes: 0 none, 1 ball pushing, 2 rope pulling.
@@ -221,6 +240,8 @@ def warm_up() -> None:
         bound_step(z, z, flags, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())
     vectors_ok(z, z, z, z, n)
     saturate_step(z, np.ones(n), np.zeros((9, 2 * n)), z.copy())
+    for v in (z, ro):
+        rate_step(v, np.ones(n), z, np.ones(n), np.zeros((9, 2 * n)), True, z.copy())
     for v in (z, ro):
         smc_finish(z, np.zeros((9, 2 * n)), v, True, z.copy())
         smc_finish_saturate(z, np.zeros((9, 2 * n)), v, True, z.copy(), np.ones(n), z.copy())

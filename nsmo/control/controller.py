@@ -111,6 +111,13 @@ class SlidingModeController:
         :meth:`unwind`). Returns whether any joint saturated."""
         return _kernels.saturate_step(u, limit, self._V, out)
 
+    def limit_rate(self, u: np.ndarray, limit: np.ndarray, prev: np.ndarray, rate_dt: np.ndarray, out: np.ndarray,
+                   unwind: bool = True) -> bool:
+        """``out`` (u saturated by :meth:`saturate`) clipped to ``prev`` ± ``rate_dt`` (the drives' torque-rate limits
+        times the period); with ``unwind``, a joint the rate clipped (and the effort limit did not) has the last
+        :meth:`advance`'s increment of the eq. (24) integral taken back. Returns whether any joint was clipped."""
+        return _kernels.rate_step(u, limit, prev, rate_dt, self._V, unwind, out)
+
     @property
     def s(self) -> np.ndarray:
         """The switching function ŝ of eq. (24) at the last update (a read-only view)."""

@@ -13,7 +13,7 @@ Per sample k, with the encoder reading :math:`y_k` and the nominal reference
 3. computes the sliding mode torque (eqs. 24–30) on that reference;
 4. bounds it (eqs. 35–36; centred on :math:`G(\hat q)` on arms that carry their weight);
 5. saturates it at the drives' effort limits (the URDF's ``<limit effort>``, or ``torque_limit``),
-   so the command never exceeds them; a saturated joint's period is not integrated into the
+   so the command never exceeds them, and, with ``torque_rate_limit``, limits its change per period; a saturated joint's period is not integrated into the
    controller's eq. (24) integral (anti-windup), and the saturated torque is what the observer
    is fed at the next step (not in the paper, whose drives are unlimited; docs/reproduction.md).
 
@@ -78,17 +78,21 @@ class ControlCycle:
         dt: Control period, s.
         torque_limit: Largest |torque| per joint (a number or n), default the URDF's effort limits
             (no limit where the URDF gives none).
+        torque_rate_limit: Largest |du/dt| per joint, N m/s (a number or n; e.g. libfranka's 1000), default none.
+            From the second command on (the first is the drive's starting point), every command, the reactions'
+            steps to the gravity torque included, moves towards its target at most this fast; a joint it holds
+            back is not integrated into eq. (24) (anti-windup, as for the effort limits).
 
     Raises:
         DesignError: Gains the period cannot carry (the controller's fastest pole times dt above
             0.5, or an observer bandwidth times dt above 1): gains carry what they were designed for.
-        InputError: ``protection`` for another number of joints, or a bad ``torque_limit``.
+        InputError: ``protection`` for another number of joints, or a bad ``torque_limit`` or ``torque_rate_limit``.
 
     Attributes (valid after a step; the arrays are overwritten by the next one, copy to keep):
         observer, controller, protection: The three parts, for their state and settings.
         u: The torque commanded at the last step (also the u_{k−1} of the next observer update).
         u_ctrl: The controller's torque before the bounds.
-        saturated: Whether a joint hit its torque limit at the last step.
+        saturated: Whether a joint hit its torque limit (or its rate limit) at the last step.
         sensor_fault: Per joint, whether the encoder reading has been rejected by the observer's
             innovation gate for several samples in a row (a sensor fault, not a collision: the
             flags and the torque never see it); ``observer.rejected`` counts rejected readings.
@@ -97,7 +101,7 @@ class ControlCycle:
     """
 
     def __init__(self, robot, observer_gains: ObserverGains, controller_gains: ControllerGains,
-                 protection: ProtectionParams | None, dt: float, *, torque_limit=None):
+                 protection: ProtectionParams | None, dt: float, *, torque_limit=None, torque_rate_limit=None):
         dt = positive_scalar(dt, "dt")
         n = robot.n
         self.robot, self.n, self.dt = robot, n, dt
@@ -118,6 +122,14 @@ class ControlCycle:
         if lim is None or np.isnan(lim).any() or np.any(lim <= 0):
             raise InputError("torque_limit", f"expected a positive limit or {n} of them (N m), got {torque_limit!r}")
         self.torque_limit = np.array(lim, dtype=float)
+        rate = np.full(n, np.inf) if torque_rate_limit is None else per_joint(torque_rate_limit, n)
+        if rate is None or np.isnan(rate).any() or np.any(rate <= 0):
+            raise InputError("torque_rate_limit", f"expected a positive limit or {n} of them (N m/s), got "
+                                                  f"{torque_rate_limit!r}")
+        self.torque_rate_limit = np.array(rate, dtype=float)
+        self._rate_dt = self.torque_rate_limit * dt
+        self._rated = bool(np.isfinite(rate).any())
+        self._started = False             # whether a command was sent (the rate limit starts from it)
         self.estimate: Estimate = self.observer.estimate
         self.reference: ProtectionOutput | None = None
         self._gravity = (robot.model, robot.model.createData()) if robot.gravity_loaded else None
@@ -134,6 +146,7 @@ class ControlCycle:
         self.controller.reset()
         self.protection.reset()
         self.u = np.zeros(self.n)
+        self._started = False
 
     @property
     def brake(self) -> bool:
@@ -185,19 +198,25 @@ class ControlCycle:
         if prot.released:
             self.controller.reset()            # no integral wind-up carried out of the reaction
         ctl = self.controller
-        self.u = np.empty(self.n)
+        prev, self.u = self.u, np.empty(self.n)
         if prot.gravity_only:                  # stop0, stop1 at rest, float: the gravity-holding torque alone
             u_ctrl = (pin.computeGeneralizedGravity(*self._gravity, est.q) if self._gravity is not None
                       else self._zero)
             self.saturated = bool(np.any(np.abs(u_ctrl) > self.torque_limit))
             np.clip(u_ctrl, -self.torque_limit, self.torque_limit, out=self.u)
-        elif prot.bounding:                      # eqs. (35)–(36) about the gravity torque, then the effort limits
+            u_in = u_ctrl
+        elif prot.bounding:                    # eqs. (35)–(36) about the gravity torque, then the effort limits
             u_ctrl = ctl.advance(ref.q_d, ref.v_d, ref.a_d, est.q, est.v, y, est.tau_d)
             bias = None if self._gravity is None else pin.computeGeneralizedGravity(*self._gravity, est.q)
-            self.saturated = ctl.saturate(prot.limit(u_ctrl, est, ref.flags, bias), self.torque_limit, self.u)
+            u_in = prot.limit(u_ctrl, est, ref.flags, bias)
+            self.saturated = ctl.saturate(u_in, self.torque_limit, self.u)
         else:                                  # no bound acts: the law and the effort limits in one call
             self.saturated = ctl.advance_saturate(ref.q_d, ref.v_d, ref.a_d, est.q, est.v, y, est.tau_d,
                                                   self.torque_limit, self.u)
-            u_ctrl = ctl.torque
+            u_ctrl = u_in = ctl.torque
+        if self._rated and self._started:      # the drives' torque-rate limits, from the last command
+            self.saturated |= ctl.limit_rate(u_in, self.torque_limit, prev, self._rate_dt, self.u,
+                                             unwind=not prot.gravity_only)
+        self._started = True
         self.u_ctrl, self.reference = u_ctrl, ref
         return self.u

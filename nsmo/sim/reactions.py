@@ -57,8 +57,9 @@ def _motion(robot, speed: float) -> tuple[np.ndarray, np.ndarray]:
     return q0, q0 + scale * d
 
 
-def _doc(robot_name: str, q0, q1, events: list, protection: dict) -> dict:
-    return {"name": "reaction-case", "robot": robot_name, "dt": 0.001, "duration": _DUR, "substeps": 2,
+def _doc(robot_name: str, q0, q1, events: list, protection: dict, rate=None) -> dict:
+    extra = {} if rate is None else {"torque_rate_limit": rate}
+    return {**extra, "name": "reaction-case", "robot": robot_name, "dt": 0.001, "duration": _DUR, "substeps": 2,
             "q0": q0.tolist(), "encoder_counts": 1048576,
             "reference": {"kind": "waypoints", "times": [0.0, _T], "positions": [q0.tolist(), q1.tolist()]},
             "observer": {"preset": "recommended"}, "controller": {"poles": [-40.0, -80.0]},
@@ -91,10 +92,11 @@ def case_thresholds(robot_name: str, speed: float) -> np.ndarray:
     return np.array(_thresholds(robot_name, float(speed)))
 
 
-def reaction_case(robot_name: str, event: str, speed: float, strategy, **protection):
+def reaction_case(robot_name: str, event: str, speed: float, strategy, *, torque_rate_limit=None, **protection):
     """The :class:`~nsmo.sim.scenario.Scenario` of one case: ``event`` one of :data:`EVENTS`, the tool's peak
     ``speed`` in m/s, and the reaction (``strategy`` as :class:`~nsmo.detect.ProtectionParams` takes it; other
-    ``[protection]`` keys in ``protection``, e.g. ``stop_decel=40.0``)."""
+    ``[protection]`` keys in ``protection``, e.g. ``stop_decel=40.0``); ``torque_rate_limit`` (N m/s) for drives
+    that limit it (default: none, and the thresholds are always those of the unlimited drives)."""
     from ..model import load_robot
 
     if event not in EVENTS:
@@ -111,7 +113,7 @@ def reaction_case(robot_name: str, event: str, speed: float, strategy, **protect
               "stiffness": 10_000.0}
     else:
         ev = _ball(robot, q0, q1)
-    return _scenario(_doc(robot_name, q0, q1, [ev], protection))
+    return _scenario(_doc(robot_name, q0, q1, [ev], protection, torque_rate_limit))
 
 
 def _ball(robot, q0, q1) -> dict:

@@ -72,7 +72,7 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     sc = scenario
     robot, dt, n = sc.robot, sc.dt, sc.robot.n
     pp = sc.protection if protected else sc.protection.replace(strategy=0)
-    cycle = ControlCycle(robot, sc.observer, sc.controller, pp, dt)
+    cycle = ControlCycle(robot, sc.observer, sc.controller, pp, dt, torque_rate_limit=sc.torque_rate_limit)
     events = [copy.deepcopy(e) for e in sc.events]        # a run binds and changes its own copies
     truth = sc.true_robot            # the [plant] table's robot, or the model itself
     env = Environment(truth, events, PlantFriction(**sc.friction) if sc.friction else None)

@@ -34,7 +34,7 @@ from .truth import PLANT_KEYS, read_plant
 
 __all__ = ["Scenario", "bundled_scenarios", "load_scenario", "scenario_from_dict", "scenario_toml"]
 
-_TOP = {"name", "description", "robot", "dt", "duration", "substeps", "encoder_counts", "q0", "limits",
+_TOP = {"name", "description", "robot", "dt", "duration", "substeps", "encoder_counts", "torque_rate_limit", "q0", "limits",
         "reference", "observer", "controller", "protection", "friction", "plant", "events"}
 _REFERENCE = {"kind", "amplitude", "omega", "phase", "offset", "times", "positions", "file", "period", "a", "b"}
 _OBSERVER = {"preset", "bandwidth", "phi_ratio", "f_M", "f_m", "zeta", "switching", "boundary_layer", "substeps"}
@@ -93,6 +93,7 @@ class Scenario:
     description: str = ""
     plant_robot: Any = None
     plant: dict | None = None
+    torque_rate_limit: np.ndarray | None = None
     resolved: dict | None = None
 
     def replace(self, **changes) -> "Scenario":
@@ -315,6 +316,9 @@ def scenario_from_dict(data: dict, source: str, base_dir: Path, *, name: str = "
     counts = top.number("encoder_counts", default, positive=True) if top.has("encoder_counts") else default
     if counts < 4:
         raise ConfigError(src, "encoder_counts", counts, "at least 4 counts per revolution")
+    rate = top.vector("torque_rate_limit", n, None, nonneg=True)           # the drives' |du/dt|, N m/s
+    if rate is not None and np.any(rate <= 0):
+        raise ConfigError(src, "torque_rate_limit", data["torque_rate_limit"], f"a positive rate or {n} (N m/s)")
     readers = {k: Reader(src, data.get(k, {"kind": "sinusoid"} if k == "reference" else {}), k + ".", keys)
                for k, keys in (("reference", _REFERENCE), ("observer", _OBSERVER), ("controller", _CONTROLLER))}
     ref = _read_reference(readers["reference"], rb, base_dir)
@@ -345,7 +349,8 @@ def scenario_from_dict(data: dict, source: str, base_dir: Path, *, name: str = "
     sc = Scenario(name=top.string("name", name), source=src, robot_name=robot_name, robot=rb, dt=dt,
                   duration=duration, substeps=substeps, encoder_counts=counts, reference=ref, q0=q0, observer=og,
                   controller=cg, protection=prot, friction=fric, events=tuple(events),
-                  description=top.string("description", ""), plant_robot=plant_robot, plant=plant)
+                  description=top.string("description", ""), plant_robot=plant_robot, plant=plant,
+                  torque_rate_limit=rate)
     return dataclasses.replace(sc, resolved=_resolved(sc, arm, readers, model))
 
 
@@ -360,6 +365,8 @@ def _resolved(sc: Scenario, arm, readers: dict, model) -> dict:
     """The scenario with every default made explicit (what ``scenario.toml`` of a run folder holds)."""
     doc = {"name": sc.name, "description": sc.description, "robot": _robot_key(str(model) if model is not None else sc.robot_name), "dt": sc.dt,
            "duration": sc.duration, "substeps": sc.substeps, "encoder_counts": sc.encoder_counts, "q0": sc.q0}
+    if sc.torque_rate_limit is not None:
+        doc["torque_rate_limit"] = sc.torque_rate_limit
     ref = dict(readers["reference"].used)
     if ref.get("kind") == "trajectory":
         f = Path(ref["file"])

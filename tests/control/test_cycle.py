@@ -280,3 +280,35 @@ def test_saturation_kernel_at_and_beyond_the_limit():
     assert _kernels.saturate_step(np.array([-7.0, 1.0]), np.array([5.0, 5.0]), V, out)
     assert out.tolist() == [-5.0, 1.0]
     np.testing.assert_allclose(V[0], [0.9, 2.0, 2.7, 4.0])
+
+
+def _stepped_commands(robot, rate, plant_steps=800):
+    """A cycle closed around its plant holding a pose, then asked for a 0.1 rad step on every joint at 50 ms."""
+    dt = 1e-3
+    og = nsmo.design_observer(robot, dt)
+    cycle = ControlCycle(robot, og, nsmo.design_controller(robot, og), None, dt, torque_rate_limit=rate)
+    q0 = robot.neutral()
+    plant = Plant(robot, dt, substeps=2, q0=q0)
+    z, us = np.zeros(robot.n), []
+    for k in range(plant_steps):
+        q_d = q0 + (0.1 if k >= 50 else 0.0)
+        us.append(cycle.step(quantize(plant.q, 2**16), q_d, z, z).copy())
+        plant.step(us[-1])
+    return np.array(us), plant
+
+
+def test_the_torque_rate_limit_holds_from_the_second_command_on(paper_arm):
+    rate = 200.0                                                      # N m/s: 0.2 N m per period
+    free, _ = _stepped_commands(paper_arm, None)
+    held, plant = _stepped_commands(paper_arm, rate)
+    assert np.abs(np.diff(free, axis=0)).max() > 5 * rate * 1e-3      # the step asks for more than the limit gives
+    assert np.abs(np.diff(held, axis=0)).max() <= rate * 1e-3 + 1e-12
+    assert np.abs(plant.q - (paper_arm.neutral() + 0.1)).max() < 0.005  # and it still gets there (anti-windup)
+
+
+def test_a_bad_torque_rate_limit_is_named(paper_arm):
+    og = nsmo.design_observer(paper_arm, 1e-3)
+    cg = nsmo.design_controller(paper_arm, og)
+    for bad in (0.0, -1.0, [1.0, float("nan")], [1.0, 2.0, 3.0]):
+        with pytest.raises(nsmo.InputError, match="torque_rate_limit"):
+            ControlCycle(paper_arm, og, cg, None, 1e-3, torque_rate_limit=bad)

@@ -356,3 +356,21 @@ def test_a_plant_payload_on_an_unknown_frame_names_the_file_and_key(tmp_path):
     with pytest.raises(nsmo.ConfigError, match=r"s.toml: key 'plant.payload.frame' = 'nope': expected a frame of "
                                                r"paper_2dof \(universe, base_link"):
         load_scenario(p)
+
+
+def test_torque_rate_limit_is_read_written_back_and_checked(tmp_path):
+    from nsmo.errors import ConfigError
+    from nsmo.sim.scenario import load_scenario, scenario_toml
+
+    base = 'robot = "paper_2dof"\nduration = 0.5\n'
+    good = tmp_path / "rate.toml"
+    good.write_text(base + "torque_rate_limit = [500.0, 300.0]\n")
+    sc = load_scenario(good)
+    assert sc.torque_rate_limit.tolist() == [500.0, 300.0]
+    again = tmp_path / "again.toml"
+    again.write_text(scenario_toml(sc))
+    assert load_scenario(again).torque_rate_limit.tolist() == [500.0, 300.0]
+    bad = tmp_path / "bad.toml"
+    bad.write_text(base + "torque_rate_limit = 0.0\n")
+    with pytest.raises(ConfigError, match="torque_rate_limit"):
+        load_scenario(bad)

@@ -129,7 +129,7 @@ class ControlCycle:
         self.torque_rate_limit = np.array(rate, dtype=float)
         self._rate_dt = self.torque_rate_limit * dt
         self._rated = bool(np.isfinite(rate).any())
-        self._started = False             # whether a command was sent (the rate limit starts from it)
+        self._reacting = params.reaction is not None      # a reaction of nsmo.control.safety (else none of its paths)
         self.estimate: Estimate = self.observer.estimate
         self.reference: ProtectionOutput | None = None
         self._gravity = (robot.model, robot.model.createData()) if robot.gravity_loaded else None
@@ -146,7 +146,6 @@ class ControlCycle:
         self.controller.reset()
         self.protection.reset()
         self.u = np.zeros(self.n)
-        self._started = False
 
     @property
     def brake(self) -> bool:
@@ -188,7 +187,8 @@ class ControlCycle:
         if u_applied is not None:
             u_applied = as_vector(u_applied, self.n, "u_applied")
         obs, prot = self.observer, self.protection
-        if obs.initialized:
+        started = obs.initialized              # a command was sent before (the rate limit starts from it)
+        if started:
             obs.advance(y, self.u if u_applied is None else u_applied)
             y = obs.reading                    # a glitching reading is replaced by the observer's prediction
         else:
@@ -199,7 +199,7 @@ class ControlCycle:
             self.controller.reset()            # no integral wind-up carried out of the reaction
         ctl = self.controller
         prev, self.u = self.u, np.empty(self.n)
-        if prot.gravity_only:                  # stop0, stop1 at rest, float: the gravity-holding torque alone
+        if self._reacting and prot.gravity_only:   # stop0, stop1 at rest, float: the gravity-holding torque alone
             u_ctrl = (pin.computeGeneralizedGravity(*self._gravity, est.q) if self._gravity is not None
                       else self._zero)
             self.saturated = bool(np.any(np.abs(u_ctrl) > self.torque_limit))
@@ -214,9 +214,8 @@ class ControlCycle:
             self.saturated = ctl.advance_saturate(ref.q_d, ref.v_d, ref.a_d, est.q, est.v, y, est.tau_d,
                                                   self.torque_limit, self.u)
             u_ctrl = u_in = ctl.torque
-        if self._rated and self._started:      # the drives' torque-rate limits, from the last command
+        if self._rated and started:            # the drives' torque-rate limits, from the last command
             self.saturated |= ctl.limit_rate(u_in, self.torque_limit, prev, self._rate_dt, self.u,
                                              unwind=not prot.gravity_only)
-        self._started = True
         self.u_ctrl, self.reference = u_ctrl, ref
         return self.u

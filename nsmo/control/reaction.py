@@ -153,7 +153,9 @@ class Protection:
         if not strong and self.mode == "track":        # the everyday period: nothing to do
             return ProtectionOutput(q_d, v_d, a_d, self._no_flags, "track", self._no_labels)
         if self.safety is not None and (self.mode != "return" or strong):
-            return self._safety_reference(q_d, v_d, a_d, q_meas, estimate, strong)
+            out = self._safety_reference(q_d, v_d, a_d, q_meas, estimate, strong)
+            if out is not None:                         # else the reaction handed back: the return below
+                return out
         flags = self.flagger.flags.copy()
         side = p.phi_p
         if phi_p is not None and strong:
@@ -184,12 +186,7 @@ class Protection:
                 return ProtectionOutput(out[0], out[1], out[2], flags, "react", labels)
             return ProtectionOutput(q_d, v_d, a_d, flags, "react", labels)
         if self.mode == "react":                                     # the last flag just fell
-            self.mode = "return"
-            self.released = True
-            self._return_t = 0.0
-            # Blend from where the arm is (its estimated state), not from the last reaction
-            # reference, which may point away at the yield speed.
-            self._return_from = (estimate.q - q_d, estimate.v - v_d)
+            self._start_return(estimate, q_d, v_d)
         if self.mode == "return":
             self._return_t += self.dt
             s = self._return_s()
@@ -201,9 +198,10 @@ class Protection:
                 return ProtectionOutput(out[0], out[1], out[2], flags, "return", labels)
         return ProtectionOutput(q_d, v_d, a_d, flags, "track", labels)
 
-    def _safety_reference(self, q_d, v_d, a_d, q_meas, estimate, strong: bool) -> ProtectionOutput:
+    def _safety_reference(self, q_d, v_d, a_d, q_meas, estimate, strong: bool) -> ProtectionOutput | None:
         """A period of a reaction of :mod:`nsmo.control.safety`: begun at the flag (from tracking or a return),
-        stepped while it lasts, then back to the task (``resume = "auto"``, or once acknowledged) or held."""
+        stepped while it lasts, then held, or handed back to the task (``resume = "auto"``, or once acknowledged):
+        ``None``, and :meth:`reference` goes on with the return, as after Strategies 1 and 2."""
         sr, p = self.safety, self.p
         flags = self.flagger.flags.copy() if strong else self._no_flags
         tau_c = self._contact(estimate.tau_d)
@@ -217,12 +215,15 @@ class Protection:
                 sr.hold(estimate.q, estimate.v)            # stop where the push left the arm, and hold there
             self.mode = "hold"
         if self.mode == "hold" and (p.resume_mode == "auto" or self._ack) and not strong and sr.done:
-            self.mode, self.released, self._return_t = "return", True, 0.0
-            self._return_from = (estimate.q - q_d, estimate.v - v_d)
-            out = np.empty((3, p.n))
-            _kernels.hermite_step(q_d, v_d, a_d, *self._return_from, 0.0, p.return_time, out)
-            return ProtectionOutput(out[0], out[1], out[2], flags, "return", self._no_labels)
+            self._start_return(estimate, q_d, v_d)
+            return None
         return ProtectionOutput(ref[0], ref[1], ref[2], flags, self.mode, self._no_labels)   # views: next step's
+
+    def _start_return(self, estimate, q_d, v_d) -> None:
+        """The reaction is over: blend back to the nominal reference from where the arm is (its estimated state),
+        not from the last reaction reference, which may point away at the yield speed."""
+        self.mode, self.released, self._return_t = "return", True, 0.0
+        self._return_from = (estimate.q - q_d, estimate.v - v_d)
 
     def _return_s(self) -> float:
         """Progress s ∈ [0, 1] of the return blend."""

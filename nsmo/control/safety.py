@@ -40,7 +40,6 @@ from . import _kernels
 __all__ = ["SafetyReaction"]
 
 
-
 class SafetyReaction:
     """One of the reactions of this module for n joints: :meth:`begin` at the flag, :meth:`step` every period.
 
@@ -48,7 +47,7 @@ class SafetyReaction:
         params: :class:`~nsmo.detect.ProtectionParams` with ``strategy`` one of
             :data:`nsmo.detect.REACTIONS`.
         dt: Control period, s.
-        v_max: The joints' velocity limits, rad/s (``inf`` where none).
+        v_max: The joints' velocity limits, rad/s (``inf`` where none; default none).
 
     Attributes (valid after :meth:`begin`):
         gravity_only: Whether the command is the gravity torque alone this period (stop0, stop1 at rest, float).
@@ -58,10 +57,10 @@ class SafetyReaction:
         reference: The (3, n) reference (q, q̇, q̈) of the last :meth:`step` (a buffer the next one overwrites).
     """
 
-    def __init__(self, params: ProtectionParams, dt: float, v_max: np.ndarray):
+    def __init__(self, params: ProtectionParams, dt: float, v_max: np.ndarray | None = None):
         self.kind = params.reaction
         self.p, self.dt, n = params, float(dt), params.n
-        self.v_max = np.asarray(v_max, dtype=float)
+        self.v_max = np.full(n, np.inf) if v_max is None else np.asarray(v_max, dtype=float)
         self._S = np.zeros((7, n))
         self._S[5], self._S[6] = 1.0 / params.admittance_mass, params.admittance_damping
         self._vmax = np.minimum(self.v_max, params.retract_speed)

@@ -161,3 +161,26 @@ def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
     moving = [r for m in quiet[:2] for r in m["flagged_intervals"]]
     assert sum(r["end"] - r["start"] for r in moving) <= 1.5, moving
     assert sum(m["duration_s"] for m in quiet) >= 60.0
+
+
+def test_stop_category_0_ends_the_session_at_the_push(franka_server, fr3_urdf, tmp_path):
+    """A 30 N push on the forearm at 1.5 s while the arm holds under stop0: the loop asks for the brakes within
+    30 ms of the onset, which on libfranka ends the session (motion_finished: the arm's own controller holds it);
+    nothing before the push."""
+    from nsmo.live.loop import BRAKE_REASON
+
+    scene = {"joints": {"frictionloss": [0.4] * 4 + [0.2] * 3, "armature": [0.05] * 4 + [0.02] * 3},
+             "pushes": [{"body": "link5", "start": 1.5, "duration": 0.4, "force": [0, 30, 0]}]}
+    server = franka_server(scene)
+    thr = tmp_path / "thr.toml"
+    thr.write_text("[protection]\ntau_s = [3.0, 3.0, 3.0, 3.0, 1.0, 1.0, 1.0]\n")
+    out = tmp_path / "stop0"
+    proc = run_nsmo("drive", server.address, "--robot", fr3_urdf, "--arm-gravity", fr3_urdf, "--out", out, "--hold",
+                    "--duration", 3.0, "--thresholds", thr, "--strategy", "stop0", "--quiet", "--no-html")
+    assert proc.returncode == 1, proc.stderr + proc.stdout          # the session ended before the target did
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["stop_reason"].startswith(BRAKE_REASON), m["stop_reason"]
+    onset = next(e for e in server.events() if e["kind"] == "push" and e["event"] == "onset")
+    d = np.load(out / "drive.npz")
+    end_ms = (float(d["t"][-1]) + float(d["t_start"])) * 1e3
+    assert 0.0 <= end_ms - onset["step"] <= 30.0, (end_ms, onset["step"])

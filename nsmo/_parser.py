@@ -104,6 +104,8 @@ def _run(sub) -> None:
     p.add_argument("--model", help="the model the observer and controller use (e.g. an identified URDF); "
                                    "the simulated arm stays the scenario's")
     p.add_argument("--thresholds", help="a TOML [protection] table (e.g. from nsmo calibrate) over the scenario's")
+    p.add_argument("--strategy", type=_strategy, metavar="{0,1,2,stop0,stop1,stop2,retract,float,admittance}",
+                   help="the reaction of the protected run, over the scenario's (docs/reactions.md)")
     p.add_argument("--out", help="output folder (default nsmo-run-<scenario>)")
     p.add_argument("--duration", type=float, help="override the scenario's duration, s")
     p.add_argument("--html", help="write the meshcat replay of the protected run here (default OUT/replay.html)")

@@ -72,7 +72,7 @@ def _cmd_run(args) -> int:
         sc = _sized_generic(args)          # the generic scenario's events, sized to this robot
     else:
         sc = load_scenario(source, robot=args.robot, model=args.model, protection=args.thresholds,
-                           clip=args.clip_to_limits)
+                           clip=args.clip_to_limits, strategy=args.strategy)
     if args.duration is not None:
         sc, left_out = sc.with_duration(args.duration)
         if left_out:
@@ -119,7 +119,7 @@ def _sized_generic(args):
 
     if not args.quiet:
         print(f"sizing generic-rope-ball to {args.robot} (thresholds and events from its own simulation) ...", flush=True)
-    return generic_scenario(args.robot, model=args.model, protection=args.thresholds,
+    return generic_scenario(args.robot, model=args.model, protection=args.thresholds, strategy=args.strategy,
                             progress=Progress("sizing", quiet=args.quiet), notify=notify)
 
 

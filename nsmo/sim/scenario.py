@@ -237,7 +237,7 @@ def _fit_limits(rb, ref: Reference, q0: np.ndarray, src: str) -> tuple[Reference
 
 
 def load_scenario(name_or_path: str | Path, *, robot: str | None = None, model: str | None = None,
-                  protection: str | Path | None = None, clip: bool = False) -> Scenario:
+                  protection: str | Path | None = None, clip: bool = False, strategy=None) -> Scenario:
     """Read and validate a scenario file (a bundled name or a path).
 
     Args:
@@ -249,6 +249,8 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None, model: 
             (e.g. ``nsmo calibrate``'s thresholds).
         clip: Fit a reference and q0 that leave the joint limits into them, with a warning (as the file's
             ``limits = "clip"``), instead of refusing the scenario.
+        strategy: The reaction, over the file's and the thresholds' (``nsmo run --strategy``; as
+            :class:`~nsmo.detect.ProtectionParams` takes it).
 
     Raises:
         ConfigError, UnknownNameError, UrdfError: With the file, key and value.
@@ -258,7 +260,7 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None, model: 
     if not path.is_file():
         raise UnknownNameError("scenario", str(name_or_path), list(bundled) + ["<path to a .toml file>"])
     return scenario_from_dict(load_toml(path), str(path), path.parent, name=path.stem, robot=robot, model=model,
-                              protection=protection, clip=clip)
+                              protection=protection, clip=clip, strategy=strategy)
 
 
 def _robots(top: Reader, src: str, base_dir: Path, robot, model):
@@ -276,15 +278,16 @@ def _robots(top: Reader, src: str, base_dir: Path, robot, model):
     return arm, rb, robot_name
 
 
-def _protection(data: dict, src: str, protection, n: int) -> ProtectionParams:
-    """The scenario's ``[protection]`` table, with the keys a thresholds file sets over it."""
+def _protection(data: dict, src: str, protection, n: int, strategy=None) -> ProtectionParams:
+    """The scenario's ``[protection]`` table, with the keys a thresholds file sets over it, and ``strategy`` over
+    both where given (``nsmo run --strategy``)."""
     tables = [(data.get("protection", {}), src)]
     if protection is not None:
         extra = load_toml(Path(protection))
         if "protection" not in extra:
             raise ConfigError(str(protection), "protection", None, "a [protection] table")
         tables.append((extra["protection"], str(protection)))
-    return ProtectionParams.from_tables(tables, n=n)
+    return ProtectionParams.from_tables(tables, n=n, **({} if strategy is None else {"strategy": strategy}))
 
 
 def _check_ball_speeds(events, h: float, src: str) -> None:
@@ -301,7 +304,8 @@ def _check_ball_speeds(events, h: float, src: str) -> None:
 
 
 def scenario_from_dict(data: dict, source: str, base_dir: Path, *, name: str = "scenario", robot: str | None = None,
-                       model: str | None = None, protection: str | Path | None = None, clip: bool = False) -> Scenario:
+                       model: str | None = None, protection: str | Path | None = None, clip: bool = False,
+                       strategy=None) -> Scenario:
     """A scenario from its parsed TOML document (what :func:`load_scenario` reads from a file; the generic scenario
     sized to a robot passes its document here directly). ``source`` names it in errors, relative paths are
     resolved against ``base_dir``, and ``name`` is the default of its ``name`` key; the rest as :func:`load_scenario`."""
@@ -330,7 +334,7 @@ def scenario_from_dict(data: dict, source: str, base_dir: Path, *, name: str = "
         cg = _read_controller(readers["controller"], rb, og)
     except DesignError as exc:            # e.g. a dt so small that the recommended Φ is singular
         raise ConfigError(src, "observer", f"dt = {dt:g}", f"gains the period allows ({exc})") from None
-    prot = _protection(data, src, protection, n)
+    prot = _protection(data, src, protection, n, strategy)
     if protection is not None:
         check_thresholds(protection, rb, dt=dt, gains=og, encoder_resolution=2 * np.pi / counts)
     fric = _read_friction(Reader(src, data["friction"], "friction.", _FRICTION), n) if "friction" in data else None

@@ -218,10 +218,10 @@ def starter_scenario_toml(doc: dict, report: dict, out_dir: str | Path | None = 
     return dumps(doc, head)
 
 
-def generic_scenario(robot_name: str, *, model=None, protection=None, progress=None, notify=None):
+def generic_scenario(robot_name: str, *, model=None, protection=None, progress=None, notify=None, strategy=None):
     """``generic-rope-ball`` sized to ``robot_name`` (:func:`size_scenario`: thresholds from its own contact-free
     estimate, events at about 2.5 times them), as a :class:`~nsmo.sim.scenario.Scenario` under the generic
-    scenario's name; ``model`` and ``protection`` as for :func:`~nsmo.sim.scenario.load_scenario`. ``notify``,
+    scenario's name; ``model``, ``protection`` and ``strategy`` as for :func:`~nsmo.sim.scenario.load_scenario`. ``notify``,
     if given, receives the report of the sizing (thresholds and each event's peak ratio)."""
     from pathlib import Path
 
@@ -233,4 +233,5 @@ def generic_scenario(robot_name: str, *, model=None, protection=None, progress=N
     if notify is not None:
         notify(rep)
     # the document as a TOML file would hold it (lists, not arrays), without writing one
-    return scenario_from_dict(plain(doc), "generic-rope-ball (sized)", Path.cwd(), model=model, protection=protection)
+    return scenario_from_dict(plain(doc), "generic-rope-ball (sized)", Path.cwd(), model=model, protection=protection,
+                              strategy=strategy)

@@ -86,3 +86,20 @@ def test_the_compile_notice_prints_on_the_first_run_only(tmp_path, monkeypatch, 
         assert main(["run", "paper-2dof", "--duration", "0.5", "--out", str(tmp_path / f"r{k}"), "--no-html",
                      "--no-figures"]) == 0
         assert ("also compiles nsmo's kernels" in capsys.readouterr().out) is expected
+
+
+def test_run_strategy_sets_the_reaction_over_the_scenarios(tmp_path, capsys):
+    out = tmp_path / "stop2"
+    assert main(["run", "paper-2dof", "--duration", "3", "--strategy", "stop2", "--no-html", "--no-figures",
+                 "--quiet", "--out", str(out)]) == 0
+    log = np.load(out / "log.npz")
+    mode = log["protected/mode"]
+    assert (mode == 3).any() and mode[-1] == 3          # the rope at 1.5 s stops the arm; it stays stopped
+    assert '"stop2"' in (out / "scenario.toml").read_text()
+    try:                                                 # argparse refuses it: exit status 2, the value named
+        main(["run", "paper-2dof", "--strategy", "stop9", "--out", str(tmp_path / "x")])
+    except SystemExit as exc:
+        assert exc.code == 2
+    else:
+        raise AssertionError("--strategy stop9 was accepted")
+    assert "stop9" in capsys.readouterr().err and not (tmp_path / "x").exists()

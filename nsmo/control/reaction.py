@@ -35,7 +35,11 @@ from ..detect import ProtectionParams
 from . import _kernels
 from .safety import SafetyReaction
 
-__all__ = ["Protection", "ProtectionOutput"]
+__all__ = ["MODES", "MODE_CODES", "Protection", "ProtectionOutput"]
+
+#: The modes of :attr:`ProtectionOutput.mode`, in the order of the codes a run's or a drive's log records (0-3).
+MODES = ("track", "react", "return", "hold")
+MODE_CODES = {name: code for code, name in enumerate(MODES)}
 
 PUSH, PULL = "ball pushing", "rope pulling"
 _LABELS = (None, PUSH, PULL)   # the label codes of nsmo.control._kernels.react_step
@@ -107,7 +111,7 @@ class Protection:
         """Back to tracking with every flag down (a new run)."""
         self.flagger = self.p.flag(self.dt)
         self.mode, self._return_t, self._return_from = "track", 0.0, None
-        self.bound, self.released = self._no_bound, False
+        self.bound, self.released, self._ack = self._no_bound, False, False
 
     @property
     def bounding(self) -> bool:

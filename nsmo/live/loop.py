@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..control import ControlCycle
+from ..control import MODE_CODES, ControlCycle
 from ..design import design_controller, design_observer
 from ..detect import ProtectionParams
 from ..errors import ArmError, ConfigError, NsmoError
@@ -107,7 +107,7 @@ class DriveLog:
         tau: The joint torque that acted from the state to the next: what was sent, plus, for an arm that carries its
             own weight, the gravity torque its own model added.
         q_d, v_d: The target. q_hat, v_hat, tau_d_hat: The observer's estimate. flags: Fig. 5's flags.
-        mode: The reaction's mode per state (0 tracking, 1 reacting, 2 returning).
+        mode: The reaction's mode per state (0 tracking, 1 reacting, 2 returning, 3 held: nsmo.control.MODES).
         loop_s: The loop's own time per period (wall clock from the state's arrival to the command's send).
         success_rate: The arm's command success rate (NaN where it reports none).
         stop_reason: Why the loop ended. address, joint_names, dt: The arm and its period.
@@ -142,7 +142,6 @@ class DriveLog:
     startup_s: float = 0.0
 
 
-_MODES = {"track": 0, "react": 1, "return": 2, "hold": 3}
 #: Why a session ends when a reaction asks for the brakes (stop categories 0 and 1): the arm's own controller holds.
 BRAKE_REASON = "brakes requested: the session ends and the arm's own controller holds it"
 
@@ -289,7 +288,7 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
                 R["q_hat"][k], R["v_hat"][k], R["tau_d_hat"][k] = est.q, est.v, est.tau_d
                 if k >= startup:
                     R["flags"][k] = cycle.reference.flags
-                    R["mode"][k] = _MODES[cycle.reference.mode]
+                    R["mode"][k] = MODE_CODES[cycle.reference.mode]
                 if st.dq is not None:
                     R["dq"][k] = st.dq
                 if st.success_rate is not None:

@@ -21,13 +21,13 @@ import numpy as np
 
 from .._signal import intervals
 from .._toml import plain
+from ..control import MODES
 from ..io import JointLog, write_csv
 from ._figure import LABEL, LEGEND, save, subplots
 from .folder import atomic_folder
 
 __all__ = ["drive_metrics", "drive_text", "write_drive"]
 
-_MODE_NAMES = ("track", "react", "return")
 _ROBOT_CLOCK = "t [s] (the robot's clock)"
 
 
@@ -61,7 +61,7 @@ def drive_metrics(log) -> dict:
         "tau_d_hat_max_abs": np.abs(log.tau_d_hat).max(axis=0).tolist(),
         "flagged_s": float(np.count_nonzero(log.flags.any(axis=1)) * log.dt),
         "flagged_intervals": sorted(flagged, key=lambda r: (r["start"], r["joint"])),
-        "reaction": [{"t": float(log.t[i]), "mode": _MODE_NAMES[int(log.mode[i])]} for i in changes],
+        "reaction": [{"t": float(log.t[i]), "mode": MODES[int(log.mode[i])]} for i in changes],
     }
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..control import ControlCycle
+from ..control import MODE_CODES, ControlCycle
 from ..errors import NsmoError
 from . import _kernels
 from .environment import Environment, PlantFriction
@@ -93,7 +93,6 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
     return RunLog(sc.name, protected, [e.name for e in events], [e.kind for e in events], S, labels, wall)
 
 
-_MODES = {"track": 0, "react": 1, "return": 2, "hold": 3}
 
 
 def _allocate(steps: int, n: int, m: int, dt: float, reference) -> dict:
@@ -164,7 +163,7 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
         if cycle.observer.any_rejected:
             S["rejected"][k] = cycle.observer.rejecting
         if ref.mode != "track":
-            S["mode"][k] = _MODES[ref.mode]
+            S["mode"][k] = MODE_CODES[ref.mode]
             S["q_cmd"][k], S["v_cmd"][k] = ref.q_d, ref.v_d
         if prot.bounding:
             S["u_bound"][k] = prot.bound

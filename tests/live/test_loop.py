@@ -217,3 +217,13 @@ def test_a_brake_request_ends_the_session_at_the_push(paper_arm):
     assert 5.0 <= log.t[-1] <= 5.1                                        # at the ball, not before it
     log2 = drive(SimulatedArm(sc), paper_arm, duration=6.0, protection=sc.protection.replace(strategy="stop2"))
     assert log2.stop_reason == "end of the target" and (log2.mode[log2.t > 5.2] == 3).any()   # held, not resumed
+
+
+def test_a_held_arm_is_reported_as_held(tmp_path):
+    """nsmo drive with stop2 while the ball hits: the recording's metrics name the reaction's modes, hold included."""
+    out = tmp_path / "stop2"
+    proc = run_nsmo("drive", "sim://paper-2dof", "--robot", "paper_2dof", "--out", out, "--hold", "--duration", "6",
+                    "--strategy", "stop2", "--quiet", "--no-html")
+    assert proc.returncode == 0, proc.stderr
+    modes = [r["mode"] for r in json.loads((out / "metrics.json").read_text())["reaction"]]
+    assert "react" in modes and modes[-1] == "hold", modes

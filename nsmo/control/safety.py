@@ -63,7 +63,8 @@ class SafetyReaction:
         self.v_max = np.full(n, np.inf) if v_max is None else np.asarray(v_max, dtype=float)
         self._S = np.zeros((7, n))
         self._S[5], self._S[6] = 1.0 / params.admittance_mass, params.admittance_damping
-        self._vmax = np.minimum(self.v_max, params.retract_speed)
+        self._yield_speed = np.minimum(self.v_max, params.retract_speed)      # admittance's |Δ̇| cap
+        self._no_push = np.zeros(n)
         self._P = np.zeros(6)
         self.reference = np.zeros((3, n))
         self._t = 0.0
@@ -124,8 +125,8 @@ class SafetyReaction:
         t, T = self._t, self._P[0]
         kind = self.kind
         if kind == "admittance" and not self._holding:
-            top = _kernels.admittance_step(tau_c if strong else np.zeros_like(tau_c), self._S, self.dt, self.p.tau_s,
-                                           self._vmax)
+            top = _kernels.admittance_step(tau_c if strong else self._no_push, self._S, self.dt, self.p.tau_s,
+                                           self._yield_speed)
             self.done = not strong and t >= T and top < self.p.v_zero
         elif kind == "float" and not self._holding:
             self.done = not strong

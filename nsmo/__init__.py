@@ -34,6 +34,7 @@ __all__ = [
     "ControlCycle",
     "ControllerGains",
     "DesignError",
+    "DisturbanceKalmanFilter",
     "Estimate",
     "ObserverGains",
     "ProtectionParams",
@@ -57,10 +58,11 @@ __all__ = [
 #: The pipeline's stages and the names above, imported when first used (``nsmo.io.prepare_log(...)`` after ``import
 #: nsmo`` alone; ``nsmo.ControlCycle`` loads the control stage), so that ``import nsmo`` and ``nsmo --version`` load
 #: neither Pinocchio nor numba (PEP 562).
-_STAGES = ("model", "design", "estimation", "detect", "control", "sim", "live", "report", "io", "identify")
+_STAGES = ("model", "design", "estimation", "detect", "control", "sim", "live", "report", "sweep", "io", "identify")
 _NAMES = {"ControlCycle": "control", "SlidingModeController": "control", "ControllerGains": "design",
           "ObserverGains": "design", "design_controller": "design", "design_observer": "design",
           "ProtectionParams": "detect", "Estimate": "estimation", "MomentumObserver": "estimation",
+          "DisturbanceKalmanFilter": "estimation",
           "SlidingModeObserver": "estimation", "Robot": "model", "available_robots": "model", "load_robot": "model"}
 
 

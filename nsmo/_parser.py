@@ -221,6 +221,19 @@ def _catalog(sub) -> None:
     _robot(p)
 
 
+def _sweep(sub) -> None:
+    p = sub.add_parser("sweep", help="Monte Carlo sweep: many simulated collisions, three observers on the same "
+                                     "readings, detection-rate curves (docs/sweeps.md)")
+    p.add_argument("sweep", nargs="?", help="a sweep file, or a bundled sweep's name (--list)")
+    p.add_argument("--out", help="the sweep folder: new, empty, or holding this sweep (it resumes)")
+    p.add_argument("--workers", type=int, help="local processes (default: every core)")
+    p.add_argument("--cluster", metavar="ADDRESS", help="a Dask scheduler's address (tcp://host:port): run there")
+    p.add_argument("--limit", type=int, metavar="N", help="only the first N runs")
+    p.add_argument("--list", action="store_true", help="list the bundled sweeps")
+    p.add_argument("--report", metavar="DIR", help="only write the report of the sweep folder DIR again")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+
+
 def _tools(sub) -> None:
     """bench, new-scenario, scenarios."""
     p = sub.add_parser("bench", help="speed of the control cycle and detection quality against the momentum observer")
@@ -246,7 +259,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                               "(sliding mode observer).")
     parser.add_argument("--version", action="version", version=f"nsmo {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    for add in (_catalog, _design, _run, _estimate, _excite, _identify, _calibrate, _drive, _tools):
+    for add in (_catalog, _design, _run, _estimate, _excite, _identify, _calibrate, _drive, _sweep, _tools):
         add(sub)
     return parser
 

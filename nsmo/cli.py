@@ -286,43 +286,39 @@ def _cmd_drive(args) -> int:
 
 
 def _cmd_scenarios(args) -> int:
-    from .errors import UnknownNameError
-    from .sim import bundled_scenarios, load_scenario
+    from .report.experiment import scenario_listing
 
-    bundled = bundled_scenarios()
-    if args.show:
-        if args.show not in bundled:
-            raise UnknownNameError("scenario", args.show, list(bundled))
-        sys.stdout.write(bundled[args.show].read_text())     # copy it, edit it, run it with --scenario FILE
+    sys.stdout.write(scenario_listing(args.show))
+    return 0
+
+
+def _cmd_sweep(args) -> int:
+    from .report.sweep import write_sweep_report
+    from .sweep import load_sweep, run_sweep, sweep_listing
+
+    if args.list or args.report:
+        print(sweep_listing() if args.list else write_sweep_report(args.report))
         return 0
-    for name, path in bundled.items():
-        sc = load_scenario(path)
-        print(f"{name:18s} {sc.robot.name:12s} {sc.duration:5g} s  {sc.description}")
+    if args.sweep is None or args.out is None:
+        raise NsmoError("give a sweep (a file, or a bundled name from `nsmo sweep --list`) and --out DIR")
+    run = run_sweep(load_sweep(args.sweep), args.out, workers=args.workers, cluster=args.cluster, limit=args.limit,
+                    quiet=args.quiet)
+    print(write_sweep_report(run.folder, run))
     return 0
 
 
 def _cmd_bench(args) -> int:
     from .report import bench
 
-    print("speed (median of many repetitions, microseconds) ...", flush=True)
-    sp = bench.speed(repeats=2000 if args.quick else 5000)
-    print(bench.speed_table(sp))
-    rtf = bench.realtime_factor()
-    sp.setdefault("paper_2dof", {})["realtime_factor"] = rtf
-    print(f"real-time factor of `nsmo run paper-2dof` (one protected run): {rtf:.1f}\n")
-    rows = []
-    if not args.no_quality:
-        print("detection quality on paper-2dof (same encoder readings for every observer) ...", flush=True)
-        rows = bench.quality(encoders=(2**16,) if args.quick else (2**16, 2**20))
-        print(bench.quality_tables(rows))
-    if args.json:
-        print(f"\nwrote {bench.write_bench(args.json, sp, rows)}")
+    for text in bench.bench_lines(quick=args.quick, with_quality=not args.no_quality, json_path=args.json):
+        print(text, flush=True)
     return 0
 
 
 COMMANDS = {"robots": _cmd_robots, "info": _cmd_info, "design": _cmd_design, "run": _cmd_run,
             "estimate": _cmd_estimate, "excite": _cmd_excite, "identify": _cmd_identify, "calibrate": _cmd_calibrate,
-            "drive": _cmd_drive, "bench": _cmd_bench, "new-scenario": _cmd_new_scenario, "scenarios": _cmd_scenarios}
+            "drive": _cmd_drive, "bench": _cmd_bench, "new-scenario": _cmd_new_scenario, "scenarios": _cmd_scenarios,
+            "sweep": _cmd_sweep}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,6 +1,8 @@
 """Test data, checks and helpers that several test files share (imported as ``_shared``; tests/conftest.py puts this
 folder on the path)."""
 
+import numpy as np
+
 
 #: A cart-pole: a prismatic joint and a continuous one, with a missing mesh.
 CART_POLE = """<?xml version="1.0"?>
@@ -82,3 +84,17 @@ def run_nsmo(*args, timeout=300):
 
     return subprocess.run([sys.executable, "-m", "nsmo.cli", *map(str, args)], capture_output=True, text=True,
                           timeout=timeout)
+
+
+class ConstantTorque:
+    """A plant environment (:meth:`nsmo.sim.Plant.step`'s protocol) that applies one joint torque, always."""
+
+    z = np.zeros(0)
+    friction = None
+    live = True
+
+    def __init__(self, tau):
+        self.tau = tau
+
+    def event_torque(self, t, q, v, z, record=False):
+        return self.tau, z

@@ -50,6 +50,18 @@ def _paper_2dof(out):
     assert "replay: paper-2dof-run/replay.html" in out
 
 
+def _sweep(out):
+    assert re.search(r"^48 runs on \d+ process pool workers in [\d.]+ s, 0 failed$", out, flags=re.M)
+    found = dict(((o, link), f) for o, link, f in re.findall(r"^(\w+) +(\S+) +detected within 50 ms from (.*)$", out,
+                                                          flags=re.M))
+    assert len(found) == 9                          # 3 observers x (2 links + all)
+    # every observer finds 50 N pushes on either link every time, 10 N ones on link 1, 2 N ones nowhere (the
+    # thresholds are about 0.5 N m)
+    for o in ("smo", "momentum", "kalman"):
+        assert found[(o, "@link:0")] == "50 N (8/8)" and found[(o, "@link:1")] == "10 N (8/8)", o
+    assert "report: sweep-example/report.md" in out
+
+
 def _visualize(out):
     assert re.search(r"wrote paper_2dof-replay\.html: open it in a browser", out)
 
@@ -62,6 +74,7 @@ CASES = {
     "calibrate_thresholds.py": ((), _calibrate_thresholds, ()),
     "paper_2dof.py": (("--no-show",), _paper_2dof, ("paper-2dof-run/metrics.json", "paper-2dof-run/replay.html")),
     "visualize_meshcat.py": (("paper_2dof", "--no-live"), _visualize, ("paper_2dof-replay.html",)),
+    "sweep_detection.py": ((), _sweep, ("sweep-example/report.md", "sweep-example/detection.png")),
 }
 
 

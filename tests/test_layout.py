@@ -10,9 +10,10 @@ ROOT = Path(__file__).resolve().parent.parent / "nsmo"
 
 # The pipeline, in order; a module may import from its own folder and from folders before it.
 # Top-level helpers (errors, _checks, _numba, _toml, switching) sit below everything; cli.py above.
-# io and identify sit beside the pipeline, after the model (identify reads logs through io).
+# io and identify sit beside the pipeline, after the model (identify reads logs through io). sweep runs the pipeline
+# many times and keeps each run's report figures, so it comes after report (whose sweep module reads rows only).
 ORDER = ["<shared>", "model", "io", "identify", "design", "estimation", "detect", "control", "sim", "live", "report",
-         "<cli>"]
+         "sweep", "<cli>"]
 
 
 def _folder(module: str) -> str:

@@ -191,26 +191,45 @@ def momentum_velocity(V, y, u, C):
 
 
 @njit(cache=True)
+def momentum_drift(V, Cm, i, inv_cv):
+    """Joint i's Cᵀ(q, q̇)q̇ − F(q̇) (viscous V[6], Coulomb V[7] with 1/v_c = inv_cv) at the velocity V[1]: with u − G and
+    τ_d, the rate of the generalized momentum (the momentum observer's and the Kalman filter's model)."""
+    v = V[1, i]
+    ctv = 0.0
+    for j in range(V.shape[1]):
+        ctv += Cm[j, i] * V[1, j]
+    f = V[6, i] * v
+    if V[7, i] != 0.0:
+        f += V[7, i] * math.tanh(v * inv_cv)
+    return ctv - f
+
+
+@njit(cache=True)
+def momentum(M, V, i):
+    """Joint i's generalized momentum (M q̇)_i at the velocity V[1] (M's upper triangle, as CRBA fills it)."""
+    p = 0.0
+    for j in range(V.shape[1]):
+        p += (M[i, j] if i <= j else M[j, i]) * V[1, j]
+    return p
+
+
+@njit(cache=True)
 def momentum_residual(V, u, Cm, G, M, L, C):
     """r ← K_O (M q̇ − p(0) − ∫(u + Cᵀq̇ − G − F(q̇) + r)), then f_d = M⁻¹ r (Cholesky; M upper triangle as CRBA fills it)."""
     n = V.shape[1]
-    dt, inv_cv = C[0], C[2]
+    dt = C[0]
     for i in range(n):
-        v = V[1, i]
-        ctv = 0.0
-        for j in range(n):
-            ctv += Cm[j, i] * V[1, j]
-        f = V[6, i] * v
-        if V[7, i] != 0.0:
-            f += V[7, i] * math.tanh(v * inv_cv)
-        beta = G[i] + f - ctv
-        V[4, i] = V[4, i] + (u[i] - beta + V[2, i]) * dt
+        V[4, i] = V[4, i] + (u[i] - G[i] + momentum_drift(V, Cm, i, C[2]) + V[2, i]) * dt
     for i in range(n):
-        p = 0.0
-        for j in range(n):
-            p += (M[i, j] if i <= j else M[j, i]) * V[1, j]
-        V[2, i] = V[5, i] * (p - V[3, i] - V[4, i])
-    # Cholesky M = L Lᵀ, then two triangular solves for f_d.
+        V[2, i] = V[5, i] * (momentum(M, V, i) - V[3, i] - V[4, i])
+    spd_solve(M, L, V[2], V[8])
+
+
+@njit(cache=True)
+def spd_solve(M, L, b, x):
+    """x = M⁻¹ b for a symmetric positive definite M given by its upper triangle (as CRBA fills it): Cholesky
+    M = L Lᵀ into the work matrix L, then two triangular solves."""
+    n = b.shape[0]
     for i in range(n):
         for j in range(i + 1):
             acc = M[j, i]
@@ -218,15 +237,48 @@ def momentum_residual(V, u, Cm, G, M, L, C):
                 acc -= L[i, k] * L[j, k]
             L[i, j] = math.sqrt(acc) if i == j else acc / L[j, j]
     for i in range(n):
-        acc = V[2, i]
+        acc = b[i]
         for k in range(i):
-            acc -= L[i, k] * V[8, k]
-        V[8, i] = acc / L[i, i]
+            acc -= L[i, k] * x[k]
+        x[i] = acc / L[i, i]
     for i in range(n - 1, -1, -1):
-        acc = V[8, i]
+        acc = x[i]
         for k in range(i + 1, n):
-            acc -= L[k, i] * V[8, k]
-        V[8, i] = acc / L[i, i]
+            acc -= L[k, i] * x[k]
+        x[i] = acc / L[i, i]
+
+
+# ---------------------------------------------------------------------------- disturbance Kalman filter
+# DisturbanceKalmanFilter: V is (9, n) with rows 0 the last reading, 1 the raw velocity (y − y_prev)/Δt, 2 τ̂_d,
+# 3 p̂, 4 and 5 the steady-state gains (p, τ) per joint, 6 viscous, 7 Coulomb, 8 f̂_d; L an n x n work matrix;
+# C holds (dt, 1/v_c).
+
+@njit(cache=True)
+def kalman_velocity(V, y, u, C):
+    """q̇ ← (y − y_prev)/Δt, y_prev ← y; False (nothing changed) if y or u is not finite."""
+    n = V.shape[1]
+    for i in range(n):
+        if not (math.isfinite(y[i]) and math.isfinite(u[i])):
+            return False
+    for i in range(n):
+        V[1, i] = (y[i] - V[0, i]) / C[0]
+        V[0, i] = y[i]
+    return True
+
+
+@njit(cache=True)
+def kalman_update(V, u, Cm, G, M, L, C):
+    """One predict–correct step of the momentum Kalman filter: p⁻ = p̂ + Δt (u − G − F(q̇) + Cᵀq̇ + τ̂_d),
+    e = M q̇ − p⁻, p̂ = p⁻ + K_p e, τ̂_d ← τ̂_d + K_τ e; then f̂_d = M⁻¹ τ̂_d."""
+    n = V.shape[1]
+    dt = C[0]
+    for i in range(n):
+        V[3, i] = V[3, i] + dt * (u[i] - G[i] + momentum_drift(V, Cm, i, C[1]) + V[2, i])
+    for i in range(n):
+        e = momentum(M, V, i) - V[3, i]
+        V[3, i] = V[3, i] + V[4, i] * e
+        V[2, i] = V[2, i] + V[5, i] * e
+    spd_solve(M, L, V[2], V[8])
 
 
 @_numba.once
@@ -247,3 +299,5 @@ def warm_up() -> None:
     Vm, Cm = np.ones((9, n)), np.ones(3)
     momentum_velocity(Vm, z, z, Cm)
     momentum_residual(Vm, z, zz, z, np.ones((n, n)), zz.copy(), Cm)
+    kalman_velocity(Vm, z, z, Cm)
+    kalman_update(Vm, z, zz, z, np.ones((n, n)), zz.copy(), Cm)

@@ -73,6 +73,11 @@ class MomentumObserver:
     def initialized(self) -> bool:
         return self._started
 
+    @property
+    def estimate(self) -> Estimate:
+        """The current estimate (a copy), as :attr:`nsmo.SlidingModeObserver.estimate`."""
+        return self._estimate()
+
     def reset(self, q0) -> Estimate:
         """Restart at rest at q0 (r = 0)."""
         q0 = as_vector(q0, self.n, "q0")

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["machine", "quality", "quality_grid", "quality_tables", "realtime_factor", "speed", "speed_table", "write_bench"]
+__all__ = ["bench_lines", "machine", "quality", "quality_grid", "quality_tables", "realtime_factor", "speed", "speed_table", "write_bench"]
 
 
 def _times_us(fn, repeats: int) -> np.ndarray:
@@ -196,6 +196,24 @@ def quality(*, encoders=(2**16, 2**20), noise_std: float = 1e-4, momentum_gains=
                 rows.append({**base, "metric": "tau_d_rms_Nm", "value": float(np.sqrt(((est - tau)[t >= WARMUP_S] ** 2).mean()))})
                 rows.append({**base, "metric": "quiet_std_Nm", "value": float(est[quiet].std(axis=0).max())})
     return rows
+
+
+def bench_lines(*, quick: bool = False, with_quality: bool = True, json_path=None):
+    """``nsmo bench``: its lines as each part is measured (the speed table, the simulation's real-time factor, the
+    detection-quality tables), and the JSON file written last."""
+    yield "speed (median of many repetitions, microseconds) ..."
+    sp = speed(repeats=2000 if quick else 5000)
+    yield speed_table(sp)
+    rtf = realtime_factor()
+    sp.setdefault("paper_2dof", {})["realtime_factor"] = rtf
+    yield f"real-time factor of `nsmo run paper-2dof` (one protected run): {rtf:.1f}\n"
+    rows = []
+    if with_quality:
+        yield "detection quality on paper-2dof (same encoder readings for every observer) ..."
+        rows = quality(encoders=(2**16,) if quick else (2**16, 2**20))
+        yield quality_tables(rows)
+    if json_path:
+        yield f"\nwrote {write_bench(json_path, sp, rows)}"
 
 
 def speed_table(sp: dict) -> str:

@@ -30,7 +30,7 @@ from ..sim.scenario import scenario_toml
 from .folder import atomic_folder
 from .metrics import scenario_metrics
 
-__all__ = ["ball_radii", "experiment_metrics", "run_log", "summary_table", "write_experiment"]
+__all__ = ["ball_radii", "experiment_metrics", "run_log", "scenario_listing", "summary_table", "write_experiment"]
 
 
 def _write_npz(path: Path, protected, unprotected, joint_names) -> None:
@@ -95,6 +95,24 @@ def write_experiment(scenario, runs, out_dir: str | Path, *, metrics: dict | Non
         if replay:
             write_replay_html(robot, run_replay(protected), tmp / replay, ball_radii=ball_radii(scenario))
     return metrics
+
+
+def scenario_listing(show: str | None = None) -> str:
+    """``nsmo scenarios``: one line per bundled scenario (name, robot, duration, description), or with ``show`` that
+    scenario's file (to copy, edit and run with ``--scenario FILE``)."""
+    from ..errors import UnknownNameError
+    from ..sim import bundled_scenarios, load_scenario
+
+    bundled = bundled_scenarios()
+    if show:
+        if show not in bundled:
+            raise UnknownNameError("scenario", show, list(bundled))
+        return bundled[show].read_text()
+    lines = []
+    for name, path in bundled.items():
+        sc = load_scenario(path)
+        lines.append(f"{name:18s} {sc.robot.name:12s} {sc.duration:5g} s  {sc.description}")
+    return "\n".join(lines) + "\n"
 
 
 def ball_radii(scenario) -> list:

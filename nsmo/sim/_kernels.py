@@ -228,6 +228,16 @@ def brake_step(q, v, q_start, v_start, m, lock, brake, dt):
             v[i] -= dv if v[i] > 0 else -dv
 
 
+@njit(cache=True)
+def stribeck_level(v, S, vs):
+    """The sliding friction level S[3] at speed v (Stribeck): Coulomb S[1] plus the static excess
+    max(S[0], S[1]) − S[1] times exp(−(v/vs)²)."""
+    for i in range(v.shape[0]):
+        excess = max(S[0, i], S[1, i]) - S[1, i]
+        r = v[i] / vs
+        S[3, i] = S[1, i] + excess * math.exp(-r * r)
+
+
 @_numba.once
 def warm_up() -> None:
     """Compile the plant's and the environment's kernels (or load them from numba's cache).
@@ -251,4 +261,5 @@ def warm_up() -> None:
     ball_contact(Rf, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), e3.copy())
     plant_start(np.zeros((21, n)), z, z, z, z, np.ones(3))
     brake_step(z.copy(), z.copy(), z, z, np.ones(n), z.copy(), np.ones(n), 1e-3)
+    stribeck_level(z, np.zeros((4, n)), 0.01)
     plant_stage(np.zeros((21, n)), 0, z, np.ones(3))

@@ -13,6 +13,8 @@ the arm changes the force it feels:
   The link is a capsule (segment + radius) in its frame.
 * :class:`Wall` — a stiff wall across a link point's path (clamping: the arm presses into it), spring–damper
   contact :math:`F = \max(k\delta + c\dot\delta, 0)` along its normal, pushing only.
+* :class:`Push` — a prescribed force at a point of a link (a person's push: constant, half-sine pulse or ramp), along
+  a direction fixed in the link's frame.
 * :class:`TorqueEvent` — a prescribed joint-torque profile (constant, half-sine pulse or ramp).
 * :class:`PlantFriction` — friction of the *true* plant that the observer's model does not
   contain: Coulomb friction plus static friction after the joint has rested (the
@@ -34,7 +36,7 @@ from ..errors import ConfigError, UnknownNameError
 from ..model.robot import frame_index
 from . import _kernels
 
-__all__ = ["Ball", "Environment", "PlantFriction", "Rope", "TorqueEvent", "Wall", "contact_point"]
+__all__ = ["Ball", "Environment", "PlantFriction", "Push", "Rope", "TorqueEvent", "Wall", "contact_point", "shape_scale"]
 
 
 def _pos(name: str, val: float, source="environment") -> float:
@@ -339,11 +341,11 @@ class Wall:
 
 def contact_point(robot, event, q: np.ndarray) -> np.ndarray | None:
     """Where an event meets the arm, in world axes, at each pose of q (m x n): a rope's tie point, a wall's point,
-    the point a ball aims at on its link; ``None`` for a joint-torque event."""
+    the point a ball aims at or a push acts at on its link; ``None`` for a joint-torque event."""
     if event.kind == "torque":
         return None
-    offset = (event.segment[0] + event.at * (np.asarray(event.segment[1]) - event.segment[0]) if event.kind == "ball"
-              else event.offset)
+    offset = (event.segment[0] + event.at * (np.asarray(event.segment[1]) - event.segment[0])
+              if event.kind in ("ball", "push") else event.offset)
     model, data = robot.model, robot.model.createData()
     fid = _frame_id(robot, event.frame, event.name)
     out = np.empty((len(q), 3))
@@ -351,6 +353,74 @@ def contact_point(robot, event, q: np.ndarray) -> np.ndarray | None:
         pin.framesForwardKinematics(model, data, qk)
         out[k] = data.oMf[fid].act(np.asarray(offset, dtype=float))
     return out
+
+
+def shape_scale(shape: str, t: float, start: float, end: float) -> float:
+    """A prescribed event's profile at t in [start, end): 1 (``constant``), sin(π s) (half-sine ``pulse``) or s
+    (``ramp``), s = (t − start)/(end − start)."""
+    s = (t - start) / (end - start)
+    return 1.0 if shape == "constant" else float(np.sin(np.pi * s)) if shape == "pulse" else s
+
+
+@dataclass
+class Push:
+    r"""A prescribed force on a link point during [start, end): a person's push, of known size and direction.
+
+    The force is :math:`F(t) = f\,\sigma(t)\,R(q)\,d`, with σ the ``shape`` (:func:`shape_scale`), d the unit
+    ``direction`` in the link's frame (it turns with the link) and R the frame's rotation; the joint torque is
+    :math:`J_p(q)^T F` at the point ``segment[0] + at (segment[1] − segment[0])`` of the frame (the link's axis, as a
+    ball aims). Unlike a rope, a ball or a wall it does not yield to the arm: the arm's reaction changes where it
+    acts, not how hard.
+
+    Attributes:
+        name: Event name.
+        frame: Link frame pushed; ``segment`` and ``at`` the point on it (as :class:`Ball`'s).
+        force: Peak force f, N.
+        direction: In the link's frame.
+        shape: ``constant``, ``pulse`` or ``ramp``.
+        start, end: s.
+    """
+
+    name: str
+    frame: str
+    start: float
+    end: float
+    force: float
+    direction: np.ndarray
+    segment: tuple
+    at: float = 0.8
+    shape: str = "pulse"
+    kind: str = "push"
+
+    def bind(self, robot) -> None:
+        self.fid = _frame_id(robot, self.frame, self.name)
+        for key in ("force", "start", "at"):
+            _pos(key, getattr(self, key), self.name)
+        if not self.end > self.start:
+            raise ConfigError(self.name, "end", self.end, f"a time after start = {self.start}")
+        if not 0 <= self.at <= 1:
+            raise ConfigError(self.name, "at", self.at, "a fraction in [0, 1] along the link")
+        if self.shape not in ("constant", "pulse", "ramp"):
+            raise ConfigError(self.name, "shape", self.shape, "'constant', 'pulse' or 'ramp'")
+        d = np.asarray(self.direction, dtype=float)
+        if d.shape != (3,) or not np.isfinite(d).all() or np.linalg.norm(d) == 0:
+            raise ConfigError(self.name, "direction", self.direction, "a non-zero 3-vector")
+        self._dir = d / np.linalg.norm(d)
+        a, b = (np.asarray(s_, dtype=float) for s_ in self.segment)
+        self._point = a + self.at * (b - a)
+
+    def active(self, t: float) -> bool:
+        return self.start <= t < self.end
+
+    def force_at(self, t, kin, q, v):
+        """(joint torque, force in N) at (t, q)."""
+        if not self.active(t):
+            return None, 0.0
+        f = self.force * shape_scale(self.shape, t, self.start, self.end)
+        kin.at(q)
+        R, _, _ = kin.frame(self.fid)
+        _, _, J = kin.point(self.fid, self._point, v)
+        return J.T @ (f * (R @ self._dir)), abs(f)
 
 
 @dataclass
@@ -380,20 +450,27 @@ class TorqueEvent:
     def value(self, t: float) -> np.ndarray | None:
         if not self.active(t):
             return None
-        s = (t - self.start) / (self.end - self.start)
-        scale = 1.0 if self.shape == "constant" else np.sin(np.pi * s) if self.shape == "pulse" else s
-        return scale * self._tq
+        return shape_scale(self.shape, t, self.start, self.end) * self._tq
 
 
 @dataclass
 class PlantFriction:
-    """Friction of the true plant beyond the robot model's: Coulomb F_c plus static F_s after rest.
+    r"""Friction of the true plant beyond the robot model's: Coulomb F_c plus static F_s after rest.
 
     The level is F_s while the joint has stayed below ``stick_velocity`` for at least
     ``stick_time`` (it starts at rest, so the arm starts stuck), F_c otherwise; the
     torque is −(level + load · |u|) · tanh(q̇ / v_eps) − drag · q̇|q̇|: ``load`` is friction that grows
     with the torque the joint transmits (as in harmonic drives), ``drag`` friction that grows with
     the square of the speed; nsmo's model form reproduces neither.
+
+    With ``stick`` (stick–slip, as real drives have it), a joint at rest *holds*: the tanh law alone lets it creep
+    under any torque, so after each period's free step the plant applies Karnopp's stick band to the joints together
+    (:meth:`nsmo.sim.Plant._stick`): a joint slower than friction could stop within the period sticks where it is,
+    and stays stuck while holding it takes no more than F_s + load · |u|; above that it breaks away. While it
+    slides the level follows a Stribeck curve, :math:`F_c + (F_s - F_c)\,e^{-(\dot q/v_s)^2}` with v_s =
+    ``stribeck_velocity`` (0: F_c), at the period's start. This replaces the time-at-rest level above. (A LuGre
+    model would add presliding displacement, micrometres at a joint; it needs a stiff integration at every plant
+    step for what a control-period lock gives exactly at rest.)
     """
 
     coulomb: np.ndarray
@@ -403,6 +480,8 @@ class PlantFriction:
     stick_time: float = 0.2
     drag: np.ndarray = 0.0
     load: np.ndarray = 0.0
+    stick: bool = False
+    stribeck_velocity: float = 0.0
 
     def bind(self, robot) -> None:
         n = robot.n
@@ -420,10 +499,34 @@ class PlantFriction:
                              np.maximum(self.static, self.coulomb)])
         self.level = self._S[3]
         self._C = np.array([0.0, self.stick_velocity, self.stick_time])
+        if not isinstance(self.stick, bool):
+            raise ConfigError("friction", "stick", self.stick, "true or false")
+        _pos("stribeck_velocity", self.stribeck_velocity, "friction")
+        #: With ``stick``: where each stuck joint stuck (NaN: sliding), and the torque sticking took last period.
+        self.lock = np.full(n, np.nan)
+        self.holding = np.zeros(n)
+        self._hold = np.maximum(self.static, self.coulomb)
+        self._hold_now = np.zeros(n)
+        if self.stick:
+            self._S[3] = self.coulomb if self.stribeck_velocity <= 0 else self._hold   # starts at rest
 
     def update(self, dt: float, v: np.ndarray) -> None:
         self._C[0] = dt
-        _kernels.friction_state(v, self._S, self._C)
+        if not self.stick:
+            _kernels.friction_state(v, self._S, self._C)
+            return
+        if self.stribeck_velocity > 0:
+            _kernels.stribeck_level(v, self._S, self.stribeck_velocity)
+        else:
+            self._S[3] = self.coulomb
+        self._S[3][np.isfinite(self.lock)] = 0.0      # a stuck joint's friction is the stick band's, all of it
+
+    def hold_torque(self, u: np.ndarray) -> np.ndarray:
+        """With ``stick``: the most a stuck joint holds against, F_s + load · |u| (a view, overwritten next call)."""
+        np.abs(u, out=self._hold_now)
+        self._hold_now *= self.load
+        self._hold_now += self._hold
+        return self._hold_now
 
     def torque(self, v: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
         """The friction torque at velocity v and transmitted torque u (u = 0 if not given)."""
@@ -442,7 +545,7 @@ class Environment:
 
     Args:
         robot: The robot (for kinematics).
-        events: Ropes, balls, walls and torque events.
+        events: Ropes, balls, walls, pushes and torque events.
         friction: Plant friction beyond the model's, or ``None``.
     """
 
@@ -601,6 +704,8 @@ class Environment:
                 zdot[bi + 3:bi + 6] = acc
             elif isinstance(e, (Rope, Wall)):
                 tq, f = e.force(t, self.kin, q, v)
+            elif isinstance(e, Push):
+                tq, f = e.force_at(t, self.kin, q, v)
             else:
                 tq = e.value(t)
                 if tq is not None:

@@ -117,6 +117,37 @@ class Plant:
             self._brake_since = self.t
         self.braking = self.braking or self.t - self._brake_since >= self.brake_delay - 1e-12
 
+    def _stick(self, fr, M: np.ndarray) -> None:
+        r"""Static friction over the period just integrated (Karnopp's stick band, for the joints together).
+
+        The candidates are the stuck joints and the free ones friction could stop within the period
+        (|q̇_i| ≤ H_i (M⁻¹)_ii Δt, H = F_s + load |u|). Holding the set S at rest takes the torques
+        :math:`\lambda_S = -((M^{-1})_{SS})^{-1}\dot q_S/\Delta t` (the free step's velocities; the other joints
+        move on, their velocities changed by :math:`(M^{-1})_{:S}\lambda_S\Delta t`); while some |λ_i| > H_i the
+        one furthest above breaks away and S is solved again. The torques λ go into :attr:`PlantFriction.holding`,
+        part of the true disturbance."""
+        B, dt = self._B, self.dt
+        q, v = B[0], B[1]
+        Minv = np.linalg.inv(M)
+        hold = fr.hold_torque(B[5])
+        S = np.isfinite(fr.lock) | (np.abs(v) <= hold * np.diag(Minv) * dt)
+        fr.holding[:] = 0.0
+        while S.any():
+            idx = np.flatnonzero(S)
+            lam = -np.linalg.solve(Minv[np.ix_(idx, idx)], v[idx]) / dt
+            excess = np.abs(lam) - hold[idx]
+            if excess.max() <= 0:
+                v += Minv[:, idx] @ lam * dt
+                v[idx] = 0.0
+                fr.holding[idx] = lam
+                stuck = np.isfinite(fr.lock[idx])
+                q[idx[stuck]] = fr.lock[idx[stuck]]
+                break
+            S[idx[int(np.argmax(excess))]] = False
+        fr.lock[~S] = np.nan
+        newly = S & ~np.isfinite(fr.lock)
+        fr.lock[newly] = q[newly]
+
     @property
     def state(self) -> np.ndarray:
         """[q; q̇] as one (2, n) read-only view (what a run logs each period)."""
@@ -157,9 +188,10 @@ class Plant:
             or ``None`` without an environment.
         """
         B, C, h, t0 = self._B, self._C, self.h, self.t
-        if self.braking:
-            self._start[:] = B[:2]
         fr = None if env is None else env.friction
+        stick = fr is not None and fr.stick
+        if self.braking or stick:
+            self._start[:] = B[:2]
         if fr is None:
             level = drag = load = self._no_friction
         else:
@@ -200,9 +232,13 @@ class Plant:
                         z = z + hp / 6 * (zd[0] + 2 * zd[1] + 2 * zd[2] + zd[3])
             finally:
                 C[0] = h
+        if stick or self.braking:
+            M = self.robot.mass_matrix(self._start[0], self._data)
+        if stick:
+            self._stick(fr, M)
         if self.braking:
-            m = np.diag(self.robot.mass_matrix(self._start[0], self._data))
-            _kernels.brake_step(B[0], B[1], self._start[0], self._start[1], m, self._lock, self.brake_torque, self.dt)
+            _kernels.brake_step(B[0], B[1], self._start[0], self._start[1], np.diag(M), self._lock, self.brake_torque,
+                                self.dt)
         self._steps += 1
         self.t = self._steps * self.dt
         if env is None:
@@ -210,6 +246,8 @@ class Plant:
         if live:
             env.z = z
         out = first.copy()
+        if stick:
+            out += fr.holding                  # what static friction held against is part of the true τ_d
         if first_events is not None:
             out += first_events
             self.event_torque[:] = first_events

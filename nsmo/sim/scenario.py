@@ -28,7 +28,7 @@ from ..identify.excite import FourierTrajectory
 from ..model import load_robot
 from ..model.robot import frame_index
 from .plant import MAX_SPLIT
-from .environment import Ball, Rope, TorqueEvent, Wall
+from .environment import Ball, Push, Rope, TorqueEvent, Wall
 from .reference import Reference, read_trajectory
 from .truth import PLANT_KEYS, read_plant
 
@@ -39,7 +39,7 @@ _TOP = {"name", "description", "robot", "dt", "duration", "substeps", "encoder_c
 _REFERENCE = {"kind", "amplitude", "omega", "phase", "offset", "times", "positions", "file", "period", "a", "b"}
 _OBSERVER = {"preset", "bandwidth", "phi_ratio", "f_M", "f_m", "zeta", "switching", "boundary_layer", "substeps"}
 _CONTROLLER = {"preset", "poles", "rho", "switching", "boundary_layer", "injection"}
-_FRICTION = {"coulomb", "static", "drag", "load", "v_eps", "stick_velocity", "stick_time"}
+_FRICTION = {"coulomb", "static", "drag", "load", "v_eps", "stick_velocity", "stick_time", "stick", "stribeck_velocity"}
 #: An event's keys in the order a resolved scenario writes them (as the reader builds them).
 _EVENT_ORDER = {
     "torque": ("name", "start", "end", "torque", "shape"),
@@ -47,6 +47,7 @@ _EVENT_ORDER = {
     "ball": ("name", "start", "frame", "segment", "at", "direction", "speed", "mass", "radius", "link_radius", "gap",
              "stiffness", "damping"),
     "wall": ("name", "start", "end", "frame", "offset", "gap", "stiffness", "damping", "normal", "plane"),
+    "push": ("name", "start", "end", "frame", "segment", "at", "direction", "force", "shape"),
 }
 _EVENT = {
     "rope": {"name", "kind", "start", "end", "frame", "offset", "anchor", "length", "stiffness", "damping", "pull",
@@ -55,6 +56,7 @@ _EVENT = {
              "link_radius", "gap", "stiffness", "damping"},
     "torque": {"name", "kind", "start", "end", "torque", "shape"},
     "wall": {"name", "kind", "start", "end", "frame", "offset", "gap", "stiffness", "damping", "normal", "plane"},
+    "push": {"name", "kind", "start", "end", "frame", "segment", "at", "direction", "force", "shape"},
 }
 
 
@@ -503,6 +505,12 @@ def _read_friction(fr: Reader, n: int) -> dict[str, Any]:
     for k in ("v_eps", "stick_velocity", "stick_time"):
         if fr.has(k):
             fric[k] = fr.number(k, positive=True)
+    if fr.has("stribeck_velocity"):
+        fric["stribeck_velocity"] = fr.number("stribeck_velocity", nonneg=True)
+    if fr.has("stick"):
+        if not isinstance(fr.t["stick"], bool):
+            raise ConfigError(fr.src, fr.key("stick"), fr.t["stick"], "true or false")
+        fric["stick"] = fr.t["stick"]
     return fric
 
 
@@ -536,6 +544,41 @@ def _read_wall(er: Reader, src: str, i: int, name: str, start: float, frame: str
                 damping=er.number("damping", _default(Wall, "damping"), nonneg=True), normal=normal, plane=plane)
 
 
+def _segment(rb, frame: str, raw, src: str, key: str) -> tuple:
+    """A ball's or a push's link segment: two points of the frame, or the link's default (:func:`default_segment`)."""
+    if raw is None:
+        return default_segment(rb, frame)
+    try:
+        seg = tuple(np.array(s_, dtype=float).reshape(3) for s_ in raw)
+        assert len(seg) == 2 and all(np.isfinite(s_).all() for s_ in seg)
+    except (TypeError, ValueError, AssertionError):
+        raise ConfigError(src, key, raw, "two 3-vectors [[x,y,z],[x,y,z]]") from None
+    return seg
+
+
+def _along(er: Reader, src: str, i: int, cls) -> tuple[np.ndarray, float]:
+    """A ball's or a push's ``direction`` (a non-zero 3-vector in the link's frame) and ``at`` (in [0, 1])."""
+    direction = er.vector("direction", None, None, length=3)
+    if direction is None or np.linalg.norm(direction) == 0:
+        raise ConfigError(src, f"events[{i}].direction", None if direction is None else direction.tolist(),
+                          "a non-zero 3-vector in the link's frame (missing key)")
+    at = er.number("at", _default(cls, "at"), nonneg=True)
+    if at > 1:
+        raise ConfigError(src, f"events[{i}].at", at, "a fraction in [0, 1] along the link")
+    return direction, at
+
+
+def _read_push(er: Reader, src: str, i: int, name: str, start: float, frame: str, rb, segment) -> Push:
+    """One ``kind = "push"`` event (:class:`~nsmo.sim.environment.Push`)."""
+    end = er.number("end", positive=True)
+    if end <= start:
+        raise ConfigError(src, f"events[{i}].end", end, f"a time after start = {start}")
+    direction, at = _along(er, src, i, Push)
+    return Push(name=name, start=start, end=end, frame=frame, force=er.number("force", nonneg=True),
+                direction=direction, segment=_segment(rb, frame, segment, src, f"events[{i}].segment"), at=at,
+                shape=er.string("shape", _default(Push, "shape"), ("constant", "pulse", "ramp")))
+
+
 def _read_events(src: str, raw: Any, rb) -> list:
     """``[[events]]``: ropes, balls, walls and torque events, as objects of their classes (a run binds copies)."""
     n = rb.n
@@ -548,7 +591,7 @@ def _read_events(src: str, raw: Any, rb) -> list:
             raise ConfigError(src, f"events[{i}]", ev, "a table")
         kind = ev.get("kind")
         if not isinstance(kind, str) or kind not in _EVENT:
-            raise ConfigError(src, f"events[{i}].kind", kind, "'rope', 'ball', 'wall' or 'torque'")
+            raise ConfigError(src, f"events[{i}].kind", kind, "'rope', 'ball', 'wall', 'push' or 'torque'")
         er = Reader(src, ev, f"events[{i}].", _EVENT[kind])
         name = er.string("name", f"{kind}{i + 1}")
         if name in names:
@@ -565,10 +608,13 @@ def _read_events(src: str, raw: Any, rb) -> list:
             events.append(TorqueEvent(name=name, start=start, end=end, torque=torque,
                                       shape=er.string("shape", "constant", ("constant", "pulse", "ramp"))))
             continue
-        frame = resolve_frame(rb, er.string("frame", "@link:mid" if kind == "ball" else "@end_effector"), src,
+        frame = resolve_frame(rb, er.string("frame", "@link:mid" if kind in ("ball", "push") else "@end_effector"), src,
                                f"events[{i}].frame")
         if kind == "wall":
             events.append(_read_wall(er, src, i, name, start, frame))
+            continue
+        if kind == "push":
+            events.append(_read_push(er, src, i, name, start, frame, rb, ev.get("segment")))
             continue
         cls = Rope if kind == "rope" else Ball
         stiff = er.number("stiffness", _default(cls, "stiffness"), nonneg=True)
@@ -584,21 +630,8 @@ def _read_events(src: str, raw: Any, rb) -> list:
                                rise=er.number("rise", _default(Rope, "rise"), nonneg=True),
                                offset=er.vector("offset", None, np.zeros(3), length=3)))
         else:
-            seg = ev.get("segment")
-            if seg is None:
-                seg = default_segment(rb, frame)
-            else:
-                try:
-                    seg = tuple(np.array(s_, dtype=float).reshape(3) for s_ in seg)
-                    assert len(seg) == 2
-                except (TypeError, ValueError, AssertionError):
-                    raise ConfigError(src, f"events[{i}].segment", ev.get("segment"), "two 3-vectors [[x,y,z],[x,y,z]]") from None
-            direction = er.vector("direction", None, None, length=3)
-            if direction is None or np.linalg.norm(direction) == 0:
-                raise ConfigError(src, f"events[{i}].direction", ev.get("direction"), "a non-zero 3-vector (missing key)")
-            at = er.number("at", _default(Ball, "at"), nonneg=True)
-            if at > 1:
-                raise ConfigError(src, f"events[{i}].at", at, "a fraction in [0, 1] along the link")
+            seg = _segment(rb, frame, ev.get("segment"), src, f"events[{i}].segment")
+            direction, at = _along(er, src, i, Ball)
             events.append(Ball(name=name, start=start, frame=frame, segment=seg, at=at, direction=direction,
                                speed=er.number("speed", _default(Ball, "speed"), positive=True),
                                mass=er.number("mass", _default(Ball, "mass"), positive=True),

@@ -5,6 +5,7 @@ import pytest
 
 import nsmo
 from nsmo.estimation import MomentumObserver
+from _shared import ConstantTorque
 from nsmo.sim import Plant
 
 DT = 1e-3
@@ -24,25 +25,13 @@ def test_converges_to_constant_disturbance_with_exact_velocity(name):
         r.append(est.tau_d)
         # PD + gravity on the true state keeps the arm near q0 while tau_d acts from t = 0.1 s.
         u = robot.mass_matrix(plant.q) @ (100 * (q0 - plant.q) - 20 * plant.v) + robot.nonlinear_effects(plant.q, plant.v)
-        plant.step(u, _Const(tau_d if k >= 100 else np.zeros(robot.n)))
+        plant.step(u, ConstantTorque(tau_d if k >= 100 else np.zeros(robot.n)))
     r = np.array(r)
     # First order with time constant 1/K = 20 ms: 5 time constants after onset, within 1 %.
     np.testing.assert_allclose(r[-1], tau_d, rtol=1e-2, atol=2e-3)
     # 63 % after one time constant (the ZOH of u costs about a sample).
     k63 = 100 + int(round(0.02 / DT)) + 1
     np.testing.assert_allclose(r[k63] / tau_d, 1 - np.exp(-1), atol=0.06)
-
-
-class _Const:
-    z = np.zeros(0)
-    friction = None
-    live = True
-
-    def __init__(self, tau):
-        self.tau = tau
-
-    def event_torque(self, t, q, v, z, record=False):
-        return self.tau, z
 
 
 def test_velocity_filter_time_constant(paper_arm):

@@ -183,3 +183,85 @@ def test_strategy_2_geometry_sees_a_wall_on_the_side_the_arm_moves_towards():
     env.discrete_update(0.0, 1e-3, q, v)
     side = env.obstacle_side(q)
     assert side is not None and side[1] < 0          # q̇_2 > 0 drives the point into the wall: the obstacle is there
+
+
+def test_a_push_is_its_force_through_the_point_jacobian_and_turns_with_the_link():
+    import pinocchio as pin
+
+    from nsmo.sim.environment import Environment, Push
+
+    robot = nsmo.load_robot("ur5")
+    q = np.array([0.3, -1.2, 1.2, -1.5, -1.5, 0.0])
+    seg = (np.zeros(3), np.array([0.0, 0.0, 0.4]))
+    push = Push(name="p", frame="forearm_link", start=1.0, end=1.1, force=30.0, direction=[0.0, 2.0, 0.0],
+                segment=seg, at=0.5, shape="pulse")
+    env = Environment(robot, [push])
+    assert push.force_at(0.99, env.kin, q, np.zeros(6)) == (None, 0.0)
+    tau, f = push.force_at(1.05, env.kin, q, np.zeros(6))          # the half-sine's top
+    assert f == pytest.approx(30.0)
+    # against Pinocchio directly: the point [0, 0, 0.2] of the forearm, the force along the forearm's y
+    model, data = robot.model, robot.model.createData()
+    fid = model.getFrameId("forearm_link")
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    R = data.oMf[fid].rotation
+    J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    point = R @ np.array([0.0, 0.0, 0.2])
+    Jp = J[:3] - pin.skew(point) @ J[3:]
+    np.testing.assert_allclose(tau, Jp.T @ (30.0 * R @ [0.0, 1.0, 0.0]), atol=1e-10)
+    assert push.force_at(1.025, env.kin, q, np.zeros(6))[1] == pytest.approx(30.0 * np.sin(np.pi / 4))
+    assert push.force_at(1.1, env.kin, q, np.zeros(6)) == (None, 0.0)
+
+
+def test_push_events_are_read_checked_and_written_back(tmp_path):
+    from nsmo.errors import ConfigError
+    from nsmo.sim import run_scenario
+    from nsmo.sim.scenario import load_scenario, scenario_toml
+
+    base = 'robot = "ur5"\nduration = 1.0\n[reference]\nkind = "sinusoid"\n[[events]]\nkind = "push"\nstart = 0.5\n'
+    for extra, key in (('end = 0.6\nforce = 10.0\n', "direction"), ('end = 0.4\nforce = 1.0\ndirection = [1, 0, 0]\n', "end"),
+                       ('end = 0.6\nforce = -1.0\ndirection = [1, 0, 0]\n', "force"),
+                       ('end = 0.6\nforce = 1.0\ndirection = [1, 0, 0]\nat = 2.0\n', "at")):
+        (tmp_path / "bad.toml").write_text(base + extra)
+        with pytest.raises(ConfigError, match=rf"events\[0\]\.{key}"):
+            load_scenario(tmp_path / "bad.toml")
+    (tmp_path / "good.toml").write_text(base + 'end = 0.6\nforce = 20.0\ndirection = [0, 1, 0]\nshape = "constant"\n')
+    sc = load_scenario(tmp_path / "good.toml")
+    assert sc.events[0].kind == "push" and sc.events[0].frame == "wrist_1_link"      # @link:mid of the UR5
+    (tmp_path / "again.toml").write_text(scenario_toml(sc))
+    again = load_scenario(tmp_path / "again.toml")
+    assert again.events[0].force == 20.0 and np.allclose(again.events[0].segment[1], sc.events[0].segment[1])
+    log = run_scenario(sc, protected=False)
+    on = np.flatnonzero(log.force[:, 0] > 0)
+    # a period's force is its peak over the plant's step from t_k to t_k + dt: the push starting at 0.5 s shows in the
+    # period from 0.499 s
+    assert (on[0], on[-1]) == (499, 599) and np.allclose(log.force[on, 0], 20.0)
+
+
+def test_stick_friction_holds_a_joint_below_the_static_level_and_the_truth_says_how_hard():
+    """Karnopp's stick band: held against 2.9 N m with F_s = 3 N m (not a micro-radian of creep in 0.5 s, where the
+    smooth law creeps), broken away at 3.2 N m and then sliding on Coulomb; the true τ_d is the holding torque."""
+    from nsmo.sim import Plant
+    from nsmo.sim.environment import Environment, PlantFriction
+
+    robot = nsmo.load_robot("ur5")
+    q0 = np.array([0.0, -1.2, 1.2, -1.5, -1.5, 0.0])
+
+    def hold(push, stick=True):
+        fr = PlantFriction(coulomb=np.full(6, 1.0), static=np.full(6, 3.0), stick=stick, stribeck_velocity=0.02)
+        env = Environment(robot, [], fr)
+        plant = Plant(robot, 1e-3, substeps=2, q0=q0)
+        for k in range(500):
+            env.discrete_update(k * 1e-3, 1e-3, plant.q, plant.v)
+            u = robot.nonlinear_effects(plant.q, np.zeros(6)).copy()
+            u[1] += push
+            tau = plant.step(u, env)
+        return plant.q - q0, tau
+
+    moved, tau = hold(2.9)
+    assert np.abs(moved).max() < 2e-6
+    np.testing.assert_allclose(tau, [0, -2.9, 0, 0, 0, 0], atol=1e-4)       # every joint stuck: all of it on joint 2
+    moved, tau = hold(3.2)
+    assert moved[1] > 0.05 and tau[1] == pytest.approx(-1.0, abs=0.01)       # sliding: Coulomb, Stribeck gone
+    moved, _ = hold(2.9, stick=False)                                       # the smooth law: it creeps
+    assert abs(moved[1]) > 1e-3

@@ -1,0 +1,63 @@
+"""The bundled sweep's committed results: docs/sweeps.md's tables are theirs, and their rows are what a fresh run of
+the same index gives (the runs are deterministic; benchmarks/sweep_docs.py says how they were made)."""
+
+import dataclasses
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nsmo.report.sweep import read_rows, sweep_summary
+from nsmo.sweep import evaluate_run, load_sweep
+
+ROOT = Path(__file__).resolve().parents[2]
+RESULTS = ROOT / "benchmarks" / "results"
+SWEEPS = ("ur5-detection", "ur5-detection-nominal")
+
+
+def _docs_module():
+    spec = importlib.util.spec_from_file_location("sweep_docs", ROOT / "benchmarks" / "sweep_docs.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("name", SWEEPS)
+def test_results_belong_to_the_bundled_file_and_are_complete(name):
+    folder = RESULTS / name
+    meta = json.loads((folder / "sweep.json").read_text())
+    sweep = load_sweep(name)
+    assert meta["fingerprint"] == sweep.fingerprint() and meta["runs"] == sweep.runs
+    rows = read_rows(folder)
+    assert rows["index"].tolist() == list(range(sweep.runs)) and (rows["error"] == "").all()
+    summary = json.loads((folder / "summary.json").read_text())
+    fresh = sweep_summary(rows, meta)
+    assert {k: summary[k] for k in fresh} == json.loads(json.dumps(fresh))
+
+
+def test_docs_tables_are_the_results():
+    text = (ROOT / "docs" / "sweeps.md").read_text()
+    for key, body in _docs_module().sections().items():
+        assert f"<!-- sweep:{key} -->\n{body}\n<!-- /sweep:{key} -->" in text, key
+
+
+@pytest.mark.parametrize("name, index", [("ur5-detection", 0), ("ur5-detection", 911), ("ur5-detection", 1799),
+                                         ("ur5-detection-nominal", 433)])
+def test_committed_rows_are_fresh_runs(name, index):
+    folder = RESULTS / name
+    meta = json.loads((folder / "sweep.json").read_text())
+    sweep = load_sweep(name)
+    if meta["model"] is not None:
+        sweep = dataclasses.replace(sweep, model=str(folder / meta["model"]))
+    row = evaluate_run(sweep, meta["thresholds"], index)
+    rows = read_rows(folder)
+    for k, v in row.items():
+        if k == "wall_s":
+            continue
+        old = rows[k][index]
+        if isinstance(v, str):
+            assert old == v, k
+        else:
+            np.testing.assert_allclose(v, old, rtol=1e-6, atol=1e-9, err_msg=k)

@@ -180,6 +180,9 @@ def _calibrate(sub) -> None:
     p.add_argument("--quantile", type=float, default=0.999, help="quantile of |tau_d_hat| for static thresholds")
     p.add_argument("--margin", type=float, default=1.5, help="safety margin (default 1.5)")
     p.add_argument("--static", action="store_true", help="write the static thresholds (default: the dynamic ones)")
+    p.add_argument("--change", action="store_true",
+                   help="also fit the change detector (tau_c, a baseline that follows slow offsets, 1 s): catches "
+                        "fast pushes far below the absolute band (docs/bringup.md)")
     p.add_argument("--centre", action="store_true",
                    help="centre the dynamic band on the fitted offset and friction: far more sensitive on loaded joints, "
                         "for motions no faster than the logs' (default: a band about zero)")

@@ -229,7 +229,7 @@ def _cmd_calibrate(args) -> int:
 
     data = estimates(args.logs)
     cal = calibrate(data, quantile=args.quantile, margin=args.margin, allow_outliers=args.allow_outliers,
-                    centre=args.centre)
+                    centre=args.centre, change=args.change)
     print(calibration_text(robot, cal, len(data), data[0].gains.name))
     validation = []
     for e, path in zip(estimates(args.validate) if args.validate else [], args.validate or []):

@@ -158,3 +158,15 @@ def test_bringup_rtde_sketch_paces_at_the_controllers_rate():
     text = (ROOT / "docs" / "bringup.md").read_text()
     sketch = text[text.index("robot = nsmo.load_robot(\"my-arm-id/my_arm_identified.urdf\")"):]
     assert "dt = 1 / 500" in sketch[:400] and "CB3 125 Hz" in sketch[:400] and "dt = 1e-3" not in sketch[:2000]
+
+
+def test_bringup_holding_still_table_is_the_committed_run():
+    import importlib.util
+    import json
+
+    root = Path(__file__).resolve().parent.parent
+    spec = importlib.util.spec_from_file_location("hold_push", root / "benchmarks" / "hold_push.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    table = mod.table(json.loads((root / "benchmarks" / "results" / "hold_push.json").read_text()))
+    assert f"<!-- hold_push:table -->\n{table}\n<!-- /hold_push:table -->" in (root / "docs" / "bringup.md").read_text()

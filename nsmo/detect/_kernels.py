@@ -1,11 +1,15 @@
 """Compiled (numba) inner loops of the disturbance flag (:mod:`nsmo.detect.flag`).
 
 The maths is documented in :mod:`nsmo.detect.flag`; these functions only evaluate it, in place, on
-preallocated buffers: F is (5, n) with rows 0 τ_s (this sample's, for dynamic thresholds), 1 release
-levels, 2 the band's centre b, 3–4 the states of its lag; C rows 0 τ_0, 1 c_v, 2 c_a, 3 c_u, 4 the ceiling
-(inf: none), 5 b_0, 6 b_c, 7 b_v, 8 1/v_b, 9 the speed b_v's term stops growing at (inf: none),
-10 the factor α = 1 − e^{−dt/T_b} of each of the centre's three first-order lags (1: no lag);
-I rows 0 samples above τ_s, 1 samples flagged.
+preallocated buffers: F is (7, n) with rows 0 τ_s (this sample's, for dynamic thresholds), 1 release
+levels, 2 the band's centre b, 3–4 the states of its lag, 5 the change detector's baseline β (NaN until the first
+sample), 6 its deviation |τ̂ − β|; C rows 0 τ_0, 1 c_v, 2 c_a, 3 c_u, 4 the ceiling (inf: none), 5 b_0, 6 b_c, 7 b_v, 8 1/v_b, 9 the speed
+b_v's term stops growing at (inf: none), 10 the factor α = 1 − e^{−dt/T_b} of each of the centre's three first-order
+lags (1: no lag), 11 the change threshold τ_c (inf: no change detector), 12 the baseline's factor
+α_β = 1 − e^{−dt/T_β}, 13 and 14 the speed and the reference acceleration below which a joint rests (the change detector arms on an
+arm at rest); I rows
+0 samples above a threshold, 1 samples flagged, 2 samples the baseline has stood frozen, 3 (column 0) samples the
+arm has rested.
 """
 
 from __future__ import annotations
@@ -32,40 +36,64 @@ def moving_threshold(F, C, v, a, u, keep):
 
 
 @njit(cache=True)
-def flag_step(tau_hat, F, flags, I, on_steps, hold_steps):
+def flag_step(tau_hat, v, a, F, C, flags, I, on_steps, hold_steps, keep, freeze_steps, arm_steps):
     """Fig. 5's flag with debounce, hysteresis and hold, in place, on |τ̂_i − b_i| (b = F[2], 0 but for a
-    centred dynamic threshold); returns whether any flag is up."""
+    centred dynamic threshold), or'd with the change detector: |τ̂_i − β_i| > τ_c,i. The change detector is armed
+    once the arm has rested ``arm_steps`` samples (every |q̂̇_j| below C[13, j] and every |q̈_d,j| below C[14, j]: the
+    reference holds too); until then β_i is τ̂_i itself, and
+    armed it is a first-order lag of τ̂_i (factor C[12]) that follows slow offsets while the joint is not flagged,
+    stands frozen while it is, for at most ``freeze_steps`` samples (then follows again, so that an offset a push
+    left is learned). F[5] is β, F[6] the deviation |τ̂_i − β_i| compared (0 while disarmed). Returns whether any
+    flag is up."""
+    n = tau_hat.shape[0]
+    rest = True
+    for i in range(n):
+        if not (abs(v[i]) < C[13, i] and abs(a[i]) < C[14, i]):
+            rest = False
+    I[3, 0] = I[3, 0] + 1 if rest else 0
+    armed = I[3, 0] >= arm_steps
     anyf = False
-    for i in range(tau_hat.shape[0]):
+    for i in range(n):
         mag = abs(tau_hat[i] - F[2, i])
-        I[0, i] = I[0, i] + 1 if mag > F[0, i] else 0
+        if F[5, i] != F[5, i] or not (armed or flags[i]):
+            F[5, i] = tau_hat[i]
+        dev = abs(tau_hat[i] - F[5, i])
+        F[6, i] = dev
+        I[0, i] = I[0, i] + 1 if (mag > F[0, i] or dev > C[11, i]) else 0
         if flags[i]:
             I[1, i] += 1
-            if mag < F[1, i] and I[1, i] >= hold_steps:
+            if mag < F[1, i] and dev < keep * C[11, i] and I[1, i] >= hold_steps:
                 flags[i] = False
         else:
             I[1, i] = 0
             if I[0, i] > on_steps:
                 flags[i] = True
+        if flags[i] and I[2, i] < freeze_steps:
+            I[2, i] += 1
+        else:
+            if not flags[i]:
+                I[2, i] = 0
+            F[5, i] = F[5, i] + C[12, i] * (tau_hat[i] - F[5, i])
         anyf = anyf or flags[i]
     return anyf
 
 
-
 @njit(cache=True)
-def flag_series(tau_hat, v, a, u, F, C, flags, I, on_steps, hold_steps, keep, dynamic, out_flags, out_thr, out_ctr):
+def flag_series(tau_hat, v, a, u, F, C, flags, I, on_steps, hold_steps, keep, freeze_steps, arm_steps, dynamic,
+                out_flags, out_thr, out_ctr, out_dev):
     """The flag over a whole record (m, n), as :func:`flag_step` (and :func:`moving_threshold` when ``dynamic``)
-    one sample after another; rows k of ``out_flags``, ``out_thr`` and ``out_ctr`` receive the flags, the
-    threshold and the centre of sample k. The loop both the offline estimate and calibration's false-alarm count
-    run (:func:`nsmo.detect.flag.flag_record`)."""
+    one sample after another; rows k of ``out_flags``, ``out_thr``, ``out_ctr`` and ``out_dev`` receive the flags,
+    the threshold, the centre and the change detector's deviation of sample k. The loop both the offline estimate
+    and calibration run (:func:`nsmo.detect.flag.flag_record`)."""
     for k in range(tau_hat.shape[0]):
         if dynamic:
             moving_threshold(F, C, v[k], a[k], u[k], keep)
-        flag_step(tau_hat[k], F, flags, I, on_steps, hold_steps)
+        flag_step(tau_hat[k], v[k], a[k], F, C, flags, I, on_steps, hold_steps, keep, freeze_steps, arm_steps)
         for i in range(tau_hat.shape[1]):
             out_flags[k, i] = flags[i]
             out_thr[k, i] = F[0, i]
             out_ctr[k, i] = F[2, i]
+            out_dev[k, i] = F[6, i]
 
 
 @_numba.once
@@ -79,6 +107,8 @@ def warm_up() -> None:
     ro.flags.writeable = False
     fl = np.zeros(n, dtype=np.bool_)
     for v in (z, ro):
-        flag_step(v, np.ones((5, n)), fl.copy(), np.zeros((2, n), dtype=np.int64), 0, 0)
-        moving_threshold(np.ones((5, n)), np.ones((11, n)), v, z, z, 0.8)
-        moving_threshold(np.ones((5, n)), np.ones((11, n)), v, v, v, 0.8)
+        for w in (z, ro):
+            flag_step(v, w, w, np.ones((7, n)), np.ones((15, n)), fl.copy(), np.zeros((4, n), dtype=np.int64), 0, 0,
+                      0.8, 0, 0)
+        moving_threshold(np.ones((7, n)), np.ones((15, n)), v, z, z, 0.8)
+        moving_threshold(np.ones((7, n)), np.ones((15, n)), v, v, v, 0.8)

@@ -59,7 +59,7 @@ from .flag import flag_record, lag_factor
 from .offline import motion_acceleration
 from .params import ProtectionParams
 
-__all__ = ["Calibration", "MIN_DURATION", "calibrate", "false_alarm_seconds"]
+__all__ = ["Calibration", "MIN_DURATION", "calibrate", "change_deviation", "false_alarm_seconds"]
 
 #: Seconds of contact-free data calibration needs at least.
 MIN_DURATION = 5.0
@@ -147,6 +147,8 @@ class Calibration:
         peak: max |τ̂_d| per joint over the data.
         duration: Seconds of data.
         notes: What was found.
+        tau_c, baseline_time: With ``change=True``: the change detector's thresholds (n,) and its baseline's time
+            constant T_β, s (``None`` and 1 s otherwise); the tables then carry them.
     """
 
     tau_s: np.ndarray
@@ -168,6 +170,8 @@ class Calibration:
     peak: np.ndarray
     duration: float
     notes: list = field(default_factory=list)
+    tau_c: np.ndarray | None = None
+    baseline_time: float = 1.0
 
     @property
     def tau_cap(self) -> np.ndarray:
@@ -175,14 +179,17 @@ class Calibration:
         return np.maximum(self.tau_s, self.tau_0)
 
     def table(self, dynamic: bool = True) -> dict:
-        """The ``[protection]`` table of these thresholds (what ``nsmo calibrate`` writes)."""
+        """The ``[protection]`` table of these thresholds (what ``nsmo calibrate`` writes), with the change
+        detector's where it was fitted."""
+        change = ({"tau_c": self.tau_c.tolist(), "baseline_time": self.baseline_time} if self.tau_c is not None
+                  else {})
         if dynamic:
             centre = ({"b_0": self.b_0.tolist(), "b_c": self.b_c.tolist(), "b_v": self.b_v.tolist(),
                        "b_velocity": self.b_velocity, "b_vmax": self.b_vmax.tolist(), "b_lag": self.b_lag.tolist()}
                       if self.b_0.any() or self.b_c.any() or self.b_v.any() else {})
             return {"tau_s": self.tau_0.tolist(), "c_v": self.c_v.tolist(), "c_a": self.c_a.tolist(),
-                    "c_u": self.c_u.tolist(), "tau_cap": self.tau_cap.tolist(), **centre}
-        return {"tau_s": self.tau_s.tolist()}
+                    "c_u": self.c_u.tolist(), "tau_cap": self.tau_cap.tolist(), **centre, **change}
+        return {"tau_s": self.tau_s.tolist(), **change}
 
     def params(self, n: int, dynamic: bool = True, **kw) -> ProtectionParams:
         """:class:`ProtectionParams` with these thresholds (``kw``: the other settings)."""
@@ -226,9 +233,21 @@ def _centre_features(estimates, skip: float, b_velocity: float, vmax: np.ndarray
     return np.concatenate(out, axis=1)
 
 
+def change_deviation(estimate, params: ProtectionParams, acc: np.ndarray) -> np.ndarray:
+    """|τ̂_d − β| per sample of a (contact-free) log's estimate (m, n), as the change detector of ``params`` (its
+    baseline, arming at rest, with τ_c unbounded so that no flag freezes it) compares it: the flag's own loop
+    (:func:`~nsmo.detect.flag.flag_record`); 0 while it is not armed."""
+    probe = ProtectionParams(n=params.n, strategy=0, tau_s=np.full(params.n, 1e300),
+                             tau_c=np.full(params.n, 1e300), baseline_time=params.baseline_time,
+                             baseline_hold=params.baseline_hold, rest_speed=params.rest_speed,
+                             rest_accel=params.rest_accel, rest_time=params.rest_time)
+    z = np.zeros_like(estimate.tau_d_hat)
+    return flag_record(probe.flag(estimate.dt), estimate.tau_d_hat, estimate.v_hat, acc, z).deviation
+
+
 def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_samples: int = 20000,
               allow_outliers: bool = False, skip: float = 1.0, centre: bool = False,
-              b_velocity: float = 0.01) -> Calibration:
+              b_velocity: float = 0.01, change: bool = False, baseline_time: float = 1.0) -> Calibration:
     """Fit static and dynamic thresholds to the observer's output on contact-free logs.
 
     Args:
@@ -241,6 +260,8 @@ def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_sa
             with f̂_d = 0 wherever the arm is), as the metrics' warm-up.
         centre: Fit the band's centre b(t) too (for motions no faster than the logs'); default: a band about zero.
         b_velocity: v_b of the centre's tanh term, rad/s (the robot model's Coulomb smoothing, 0.01 by default).
+        change: Fit the change detector too (:mod:`nsmo.detect.flag`): τ_c,i = m · Q_p(|τ̂_d,i − β_i|) over the
+            samples where it is armed (the arm at rest), β the baseline of time constant ``baseline_time`` (s).
 
     Raises:
         CalibrationError: Less than :data:`MIN_DURATION` s of data, a time span that looks like a contact, or a
@@ -313,9 +334,19 @@ def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_sa
         if centre:
             fitted[:, i] = x[4:]
     tau_0, c_v, c_a, c_u = coef
+    tau_c = None
+    if change:
+        probe = ProtectionParams(n=n, strategy=0, tau_s=tau_s, tau_c=1.0, baseline_time=baseline_time)
+        dev = np.concatenate([change_deviation(e, probe, motion_acceleration(e.q, e.dt))[(e.t - e.t[0]) >= skip]
+                              for e in estimates])
+        armed = dev.any(axis=1)                        # 0 on every joint: the detector was not armed (in motion)
+        if not armed.any():
+            raise CalibrationError("the change detector arms on an arm at rest (every joint slower than "
+                                   f"{probe.rest_speed:g} rad/s for {probe.rest_time:g} s); the logs never rest")
+        tau_c = margin * np.maximum(np.quantile(dev[armed], quantile, axis=0), MIN_SIGNAL)
     return Calibration(tau_s, tau_0, c_v, c_a, c_u, *fitted, b_velocity, vmax, lag, quantile, margin,
                        np.median(v, axis=0), np.median(a, axis=0), np.median(u, axis=0), tau.max(axis=0), duration,
-                       notes)
+                       notes, tau_c, float(baseline_time))
 
 
 def false_alarm_seconds(robot, estimate, params: ProtectionParams, skip: float = 1.0) -> float:
@@ -323,7 +354,7 @@ def false_alarm_seconds(robot, estimate, params: ProtectionParams, skip: float =
     (:func:`~nsmo.detect.flag.flag_record`, as :func:`~nsmo.detect.offline.estimate_log` runs it), after the
     first ``skip`` seconds (the observer's start-up)."""
     flag = params.flag(estimate.dt)
-    acc = motion_acceleration(estimate.q, estimate.dt) if flag.dynamic else np.zeros_like(estimate.q)
+    acc = motion_acceleration(estimate.q, estimate.dt) if flag.dynamic or flag.change else np.zeros_like(estimate.q)
     u_last = np.vstack([np.zeros((1, robot.n)), estimate.tau[:-1]])
     rec = flag_record(flag, estimate.tau_d_hat, estimate.v_hat, acc, u_last)
     late = estimate.t - estimate.t[0] >= skip

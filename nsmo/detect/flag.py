@@ -11,6 +11,17 @@ light touch (state-dependent thresholds as in Cao et al. 2019), and be centred: 
 the offset and friction the model still gets wrong (``nsmo calibrate`` fits all of them). With every
 coefficient 0 (the default) it is the paper's constant τ_s.
 
+A second level (not in the paper; the idea behind libfranka's separate contact and collision thresholds): a change
+detector, strong also when :math:`|\hat\tau_{d,i} - \beta_i| > \tau_{c,i}`, with the baseline β_i a first-order
+lag of τ̂_d,i (time constant T_β) that follows slow offsets while the joint is not flagged, stands frozen while it
+is (for at most ``baseline_hold`` s, then learns the offset a push left behind). It watches an arm at rest: it arms
+once every joint has been slower than ``rest_speed`` and its reference acceleration below ``rest_accel`` for
+``rest_time`` (and restarts from τ̂_d there), since static friction makes τ̂_d jump where a motion breaks away or
+comes to rest, as fast as any push (a stuck joint's τ̂_d mirrors every change of its command). It
+catches a fast rise far below the absolute band, which still flags a quasi-static clamp. It cannot see a
+disturbance that rises slower than about τ_c/T_β (N m/s): the baseline follows it, lagging a ramp of rate r by
+r·T_β (``tests/detect/test_change.py`` shows both).
+
 :meth:`DisturbanceFlag.update` advances it one sample (the control loop); :func:`flag_record` runs it over a
 whole record of estimates (the offline estimate of a log and calibration's false-alarm count), in one compiled
 loop that gives the same flags.
@@ -45,26 +56,35 @@ class DisturbanceFlag:
 
     def __init__(self, tau_s: np.ndarray, dt: float, *, debounce: float = 0.0, hysteresis: float = 0.2,
                  hold: float = 0.05, c_v=None, c_a=None, c_u=None, tau_cap=None, b_0=None, b_c=None, b_v=None,
-                 b_velocity: float = 0.01, b_vmax=None, b_lag=None):
+                 b_velocity: float = 0.01, b_vmax=None, b_lag=None, tau_c=None, baseline_time: float = 1.0,
+                 baseline_hold: float = 1.0, rest_speed: float = 0.01, rest_accel: float = 0.05,
+                 rest_time: float = 0.5):
         self.tau_s = np.asarray(tau_s, dtype=float)
         n = len(self.tau_s)
         self.release = (1.0 - hysteresis) * self.tau_s
         self.dt = dt = positive_scalar(dt, "dt")
         self._on_steps = int(round(debounce / dt))
         self._hold_steps = int(round(hold / dt))
+        self._freeze_steps = int(round(positive_scalar(baseline_hold, "baseline_hold", allow_zero=True) / dt))
+        self._arm_steps = int(round(positive_scalar(rest_time, "rest_time", allow_zero=True) / dt))
         self.flags = np.zeros(n, dtype=bool)
         self.any = False
-        self._F = np.vstack([self.tau_s, self.release, np.zeros((3, n))])  # thresholds, release levels, centres, lags
-        self._I = np.zeros((2, n), dtype=np.int64)             # samples above τ_s, samples flagged
+        # thresholds, release levels, centres, the centre's lags, the change detector's baseline (NaN: not started)
+        self._F = np.vstack([self.tau_s, self.release, np.zeros((3, n)), np.full(n, np.nan), np.zeros(n)])
+        self._I = np.zeros((4, n), dtype=np.int64)    # samples above a threshold, flagged, baseline frozen, at rest
 
         def row(c, default=0.0):
             return np.full(n, default) if c is None else np.broadcast_to(np.asarray(c, dtype=float), (n,))
 
         coef = [row(c) for c in (c_v, c_a, c_u, b_0, b_c, b_v)]
         self.dynamic = any(c.any() for c in coef)
+        self.change = tau_c is not None and bool(np.isfinite(row(tau_c, np.inf)).any())
         self._C = np.vstack([self.tau_s, *coef[:3], row(tau_cap, np.inf), *coef[3:],
                              np.full(n, 1.0 / positive_scalar(b_velocity, "b_velocity")), row(b_vmax, np.inf),
-                             [lag_factor(T, dt) for T in row(b_lag)]])
+                             [lag_factor(T, dt) for T in row(b_lag)], row(tau_c, np.inf),
+                             np.full(n, lag_factor(positive_scalar(baseline_time, "baseline_time"), dt)),
+                             np.full(n, positive_scalar(rest_speed, "rest_speed")),
+                             np.full(n, positive_scalar(rest_accel, "rest_accel"))])
         self._keep = 1.0 - hysteresis
         self._zero = np.zeros(n)
         _kernels.warm_up()
@@ -79,6 +99,11 @@ class DisturbanceFlag:
         """This sample's band centres b_i(t) (a view; zero but for a centred dynamic threshold)."""
         return self._F[2]
 
+    @property
+    def baseline(self) -> np.ndarray:
+        """The change detector's baseline β_i (a view; NaN before the first sample)."""
+        return self._F[5]
+
     def update(self, tau_hat: np.ndarray, v=None, a=None, u=None) -> np.ndarray:
         """Advance one sample; returns the boolean flags (a view: copy it to keep it).
 
@@ -91,23 +116,29 @@ class DisturbanceFlag:
                                       z if u is None else u, self._keep)
         if type(tau_hat) is not np.ndarray or tau_hat.dtype != np.float64:
             tau_hat = np.asarray(tau_hat, dtype=float)
-        self.any = _kernels.flag_step(tau_hat, self._F, self.flags, self._I, self._on_steps, self._hold_steps)
+        z = self._zero
+        self.any = _kernels.flag_step(tau_hat, z if v is None else v, z if a is None else a, self._F, self._C,
+                                      self.flags, self._I, self._on_steps, self._hold_steps, self._keep,
+                                      self._freeze_steps, self._arm_steps)
         return self.flags
 
-    def run(self, tau_hat, v, a, u, out_flags, out_threshold, out_centre) -> None:
+    def run(self, tau_hat, v, a, u, out_flags, out_threshold, out_centre, out_deviation) -> None:
         """:meth:`update` over a record (contiguous float (m, n) arrays), the results in the ``out_`` arrays;
         see :func:`flag_record`."""
         _kernels.flag_series(tau_hat, v, a, u, self._F, self._C, self.flags, self._I, self._on_steps,
-                             self._hold_steps, self._keep, self.dynamic, out_flags, out_threshold, out_centre)
+                             self._hold_steps, self._keep, self._freeze_steps, self._arm_steps, self.dynamic,
+                             out_flags, out_threshold, out_centre, out_deviation)
         self.any = bool(self.flags.any())
 
 
 class FlagRecord(NamedTuple):
-    """What :func:`flag_record` returns: per sample (m, n) the flags, the threshold τ_s(t) and the centre b(t)."""
+    """What :func:`flag_record` returns: per sample (m, n) the flags, the threshold τ_s(t), the centre b(t) and the
+    change detector's deviation |τ̂_d − β| (0 while it is not armed)."""
 
     flags: np.ndarray
     threshold: np.ndarray
     centre: np.ndarray
+    deviation: np.ndarray
 
 
 def flag_record(flag: DisturbanceFlag, tau_d_hat, v_hat, acc, u_last) -> FlagRecord:
@@ -125,6 +156,6 @@ def flag_record(flag: DisturbanceFlag, tau_d_hat, v_hat, acc, u_last) -> FlagRec
     if any(a.shape != (m, n) for a in arrays) or n != flag.flags.shape[0]:
         raise InputError("flag_record", f"expected four (m, {flag.flags.shape[0]}) arrays, got "
                                         f"{[a.shape for a in arrays]}")
-    out = FlagRecord(np.zeros((m, n), dtype=bool), np.empty((m, n)), np.empty((m, n)))
+    out = FlagRecord(np.zeros((m, n), dtype=bool), np.empty((m, n)), np.empty((m, n)), np.empty((m, n)))
     flag.run(*arrays, *out)
     return out

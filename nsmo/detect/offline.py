@@ -195,10 +195,10 @@ def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection:
             i = k0 + k
             out["q_hat"][i], out["v_hat"][i], out["tau_d_hat"][i] = est.q, est.v, est.tau_d
         flag = pp.flag(dt)
-        acc = motion_acceleration(q, dt) if flag.dynamic else np.zeros_like(q)
+        acc = motion_acceleration(q, dt) if flag.dynamic or flag.change else np.zeros_like(q)
         u_last = np.vstack([np.zeros((1, n)), tau[:-1]])
-        flags[rows], threshold[rows], centre[rows] = flag_record(flag, out["tau_d_hat"][rows], out["v_hat"][rows],
-                                                                 acc, u_last)
+        flags[rows], threshold[rows], centre[rows], _ = flag_record(flag, out["tau_d_hat"][rows], out["v_hat"][rows],
+                                                                    acc, u_last)
         piece[rows] = ip
         k0 += len(p)
 

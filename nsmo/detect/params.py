@@ -94,6 +94,16 @@ class ProtectionParams:
             observer's lag (a triple pole at −ω for the recommended design), and a centre that flips at
             once is off by the flip while τ̂_d catches up, the more so on faster reversals than the
             calibration's. ``nsmo calibrate --centre`` picks it with the band (0–4/ω).
+        tau_c: The change detector's thresholds τ_c,i, N m (default: none, off): strong also when
+            |τ̂_d,i − β_i| > τ_c,i, β_i a baseline that follows slow offsets (:mod:`nsmo.detect.flag`); not in the
+            paper. ``nsmo calibrate --change`` fits it.
+        baseline_time: The baseline's time constant T_β, s (default 1): what rises slower than this, it follows.
+        baseline_hold: The longest the baseline stands frozen while a joint is flagged, s (default 1): then it
+            learns the offset a push left (a joint held away against static friction).
+        rest_speed, rest_accel, rest_time: The change detector watches an arm at rest: it arms once every |q̂̇_i|
+            has stayed below ``rest_speed`` (rad/s, default 0.01) and every |q̈_d,i| below ``rest_accel`` (rad/s²,
+            default 0.05) for ``rest_time`` (s, default 0.5); in motion the absolute band alone flags (static
+            friction makes τ̂_d jump where a motion breaks away or stops).
         delta, k: δ_i and k_i of eq. (36).
         k_s: |k_s,i| of eq. (39) and Table I.
         delta_t: Δt of eq. (38), s: how far ahead the yielding reference is placed. The paper
@@ -158,6 +168,12 @@ class ProtectionParams:
     admittance_mass: np.ndarray = None
     admittance_damping: np.ndarray = None
     resume: str | None = None
+    tau_c: np.ndarray = None
+    baseline_time: float = 1.0
+    baseline_hold: float = 1.0
+    rest_speed: float = 0.01
+    rest_accel: float = 0.05
+    rest_time: float = 0.5
     calibrated: dict | None = field(default=None, compare=False)
 
     def __post_init__(self):
@@ -191,6 +207,14 @@ class ProtectionParams:
         if np.any(self.tau_s <= 0):
             raise ConfigError("argument", "tau_s", self.tau_s.tolist(), "positive thresholds (N m or N)")
         self.tau_cap = np.full(n, np.inf) if self.tau_cap is None else _vec("tau_cap", self.tau_cap, n)
+        self.tau_c = np.full(n, np.inf) if self.tau_c is None else _vec("tau_c", self.tau_c, n)
+        if np.any(self.tau_c <= 0):
+            raise ConfigError("argument", "tau_c", self.tau_c.tolist(), "positive change thresholds (N m)")
+        self.baseline_time = _scalar("baseline_time", self.baseline_time, "a positive time constant (s)", positive=True)
+        self.baseline_hold = _scalar("baseline_hold", self.baseline_hold, "a finite non-negative time (s)")
+        self.rest_speed = _scalar("rest_speed", self.rest_speed, "a positive speed (rad/s)", positive=True)
+        self.rest_accel = _scalar("rest_accel", self.rest_accel, "a positive acceleration (rad/s²)", positive=True)
+        self.rest_time = _scalar("rest_time", self.rest_time, "a finite non-negative time (s)")
         self.b_vmax = np.full(n, np.inf) if self.b_vmax is None else _vec("b_vmax", self.b_vmax, n)
         if np.any(self.b_vmax <= 0):
             raise ConfigError("argument", "b_vmax", self.b_vmax.tolist(), "positive speeds (rad/s)")
@@ -248,6 +272,11 @@ class ProtectionParams:
         return bool(self.c_v.any() or self.c_a.any() or self.c_u.any()) or self.centred
 
     @property
+    def change(self) -> bool:
+        """Whether the change detector is on (any finite τ_c)."""
+        return bool(np.isfinite(self.tau_c).any())
+
+    @property
     def centred(self) -> bool:
         """Whether the band has a centre (any of b_0, b_c, b_v non-zero)."""
         return bool(self.b_0.any() or self.b_c.any() or self.b_v.any())
@@ -258,7 +287,8 @@ class ProtectionParams:
         the reaction's default is in force, so that :meth:`replace` with another strategy gets that one's)."""
         return {k: (getattr(self, k) if k != "phi_p" or not self.geometric else "geometry")
                 for k in sorted(PROTECTION_KEYS)
-                if (k not in ("tau_cap", "b_vmax") or np.isfinite(getattr(self, k)).all())
+                if (k not in ("tau_cap", "b_vmax", "tau_c") or np.isfinite(getattr(self, k)).all())
+                and (k not in ("baseline_time", "baseline_hold", "rest_speed", "rest_accel", "rest_time") or self.change)
                 and (k != "resume" or self.resume is not None)}
 
     def replace(self, **changes) -> "ProtectionParams":
@@ -314,7 +344,9 @@ class ProtectionParams:
         return DisturbanceFlag(self.tau_s, dt, debounce=self.debounce, hysteresis=self.hysteresis, hold=self.hold,
                                c_v=self.c_v, c_a=self.c_a, c_u=self.c_u, tau_cap=self.tau_cap, b_0=self.b_0,
                                b_c=self.b_c, b_v=self.b_v, b_velocity=self.b_velocity, b_vmax=self.b_vmax,
-                               b_lag=self.b_lag)
+                               b_lag=self.b_lag, tau_c=self.tau_c, baseline_time=self.baseline_time,
+                               baseline_hold=self.baseline_hold, rest_speed=self.rest_speed, rest_accel=self.rest_accel,
+                               rest_time=self.rest_time)
 
 
 #: The keys of a ``[protection]`` table (scenario files, ``nsmo calibrate`` output): the fields of

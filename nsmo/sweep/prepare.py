@@ -20,21 +20,26 @@ from ..report.experiment import run_log
 from ..sim import Reference, run_scenario
 from .spec import Sweep
 
-__all__ = ["EXCITATION_S", "identified_model"]
+__all__ = ["EXCITATION_S", "identified_model", "identify_plant"]
 
 #: The excitation's length, s (as the bring-up's).
 EXCITATION_S = 30.0
 
 
-def identified_model(sweep: Sweep, folder: Path, base_scenario) -> Sweep:
-    """The sweep with ``model`` the URDF identified from its base scenario's plant, written to ``folder``."""
-    sc = base_scenario
-    robot = sc.robot
-    traj, _ = excite(robot, EXCITATION_S, harmonics=5, q0=sc.q0, iterations=40)
-    sc = sc.replace(reference=Reference("fourier", series=traj), q0=sc.q0.copy(), events=(), duration=EXCITATION_S,
-                    protection=sc.protection.replace(strategy=0))
+def identify_plant(scenario, folder: Path) -> Path:
+    """The URDF identified from ``scenario``'s simulated arm (a 30 s excitation about its q0, the consistent
+    identification), written to ``folder``; the scenario's own model is the prior."""
+    robot = scenario.robot
+    traj, _ = excite(robot, EXCITATION_S, harmonics=5, q0=scenario.q0, iterations=40)
+    sc = scenario.replace(reference=Reference("fourier", series=traj), q0=scenario.q0.copy(), events=(),
+                          duration=EXCITATION_S, protection=scenario.protection.replace(strategy=0))
     log = run_log(run_scenario(sc, protected=False), robot.joint_names)
     ident = identify(robot, [samples_from_log(log)], method="consistent")
     folder.mkdir(parents=True, exist_ok=True)
     urdf, _ = write_model(robot, ident, folder, f"{robot.name}_identified")
-    return dataclasses.replace(sweep, model=str(Path(urdf).resolve()))
+    return Path(urdf).resolve()
+
+
+def identified_model(sweep: Sweep, folder: Path, base_scenario) -> Sweep:
+    """The sweep with ``model`` the URDF identified from its base scenario's plant, written to ``folder``."""
+    return dataclasses.replace(sweep, model=str(identify_plant(base_scenario, folder)))

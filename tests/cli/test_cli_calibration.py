@@ -41,3 +41,31 @@ def test_nsmo_calibrate_writes_a_centred_band_that_the_loaders_read(tmp_path, ca
     assert saved["threshold"].shape == saved["centre"].shape == (len(saved["t"]), 2) and saved["centre"].any()
     assert main(["calibrate", str(paths[0]), "--robot", "paper_2dof", "--out", str(out)]) == 0
     assert not nsmo.ProtectionParams.from_toml(out, n=2).b_0.any()
+
+
+def test_nsmo_calibrate_change_fits_the_change_detector_on_logs_that_rest(tmp_path, capsys):
+    """`nsmo calibrate --change` on a contact-free log that holds, moves and holds again writes tau_c (below the
+    absolute band) and the baseline's time constant, which ProtectionParams reads back; on logs that never rest it
+    says so (exit 2)."""
+    from nsmo.cli import main
+    from nsmo.io import write_csv
+    from nsmo.report.experiment import run_log
+    from nsmo.sim import Reference, load_scenario, run_scenario
+
+    names = nsmo.load_robot("paper_2dof").joint_names
+    sc = load_scenario("paper-2dof")
+    p0, p1 = np.array([0.0, 0.0]), np.array([0.6, -0.4])
+    ref = Reference("waypoints", times=np.array([0.0, 3.0, 5.0, 9.0]), positions=np.array([p0, p0, p1, p1]))
+    sc = sc.replace(events=(), duration=9.0, reference=ref, q0=p0)
+    log = write_csv(run_log(run_scenario(sc, protected=False), names), tmp_path / "hold.csv")
+    out = tmp_path / "th.toml"
+    assert main(["calibrate", str(log), "--robot", "paper_2dof", "--out", str(out), "--counts", "65536",
+                 "--bandwidth", "200", "--static", "--change", "--allow-contacts"]) == 0   # the breakaway at 3 s
+    pp = nsmo.ProtectionParams.from_toml(out, n=2)
+    assert pp.change and np.all(pp.tau_c < pp.tau_s) and pp.baseline_time == 1.0
+    moving = tmp_path / "moving.csv"
+    write_csv(run_log(run_scenario(load_scenario("paper-2dof").replace(events=(), duration=7.0), protected=False),
+                      names), moving)
+    assert main(["calibrate", str(moving), "--robot", "paper_2dof", "--out", str(tmp_path / "m.toml"),
+                 "--change"]) == 2
+    assert "never rest" in capsys.readouterr().err

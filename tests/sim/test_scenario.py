@@ -374,3 +374,23 @@ def test_torque_rate_limit_is_read_written_back_and_checked(tmp_path):
     bad.write_text(base + "torque_rate_limit = 0.0\n")
     with pytest.raises(ConfigError, match="torque_rate_limit"):
         load_scenario(bad)
+
+
+def test_ur5_hold_push_holds_away_after_a_push_and_the_residual_stays():
+    """The bundled stick-slip scenario shows what the real logs show (issue 24): after a push the arm holds
+    milliradians away from where it was, its controller presses against static friction, and τ̂_d steps and then
+    stays, for seconds; the true disturbance (the holding torque included) is what the observer reads."""
+    from nsmo.sim import run_scenario
+
+    sc = load_scenario("ur5-hold-push").with_duration(7.9)[0]
+    log = run_scenario(sc, protected=False)
+    S, t = log.signals, log.signals["t"]
+    before, after = (t > 1.5) & (t < 1.99), (t > 3.3) & (t < 3.99)            # the 40 N push at 2 s
+    err = lambda w: np.abs(S["q_ref"][w] - S["q"][w]).max(axis=0)            # noqa: E731
+    assert err(after).max() > 5e-3 and err(after).max() > 3 * err(before).max()
+    # held: still to the micro-radian a second after (the integral of eq. 24 slips it a little now and then), while
+    # tau_d_hat sits far from where it was
+    assert np.abs(np.diff(S["q"][after], axis=0)).max() < 1e-6
+    step = np.abs(S["tau_d_hat"][after].mean(axis=0) - S["tau_d_hat"][before].mean(axis=0))
+    assert step.max() > 1.0 and np.ptp(S["tau_d_hat"][after], axis=0).max() < 0.05 * step.max() + 0.05
+    np.testing.assert_allclose(S["tau_d_hat"][after], S["tau_d"][after], atol=0.3)

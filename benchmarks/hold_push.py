@@ -1,0 +1,191 @@
+"""A UR5 that sticks, held still and moving, pushed: the absolute band against the two-level detector (issue 24).
+
+    python benchmarks/hold_push.py [--json benchmarks/results/hold_push.json] [--minutes 10]
+    python benchmarks/hold_push.py --write-docs        # docs/bringup.md's table from benchmarks/results/hold_push.json
+
+The bundled `ur5-hold-push` plant (ur5-model-error's, with stick-slip friction: static above Coulomb, a Stribeck
+curve, a stick band, load-dependent friction), brought up as docs/bringup.md does:
+
+1. the model identified from a 30 s excitation of the plant (`nsmo.sweep.prepare.identify_plant`);
+2. thresholds calibrated on 60 s of contact-free holding and motion (holds of 3-5 s at poses 0.2-0.4 rad apart,
+   2 s moves between them; `calibrate(..., change=True)`): the absolute band (static, `tau_s`) and the change
+   detector (`tau_c`, baseline T_b = 1 s);
+3. per joint-loading place (the upper arm and the forearm, pushed while holding, 4 s into a hold, and while
+   moving), the smallest 300 ms half-sine push (by bisection to 2 %) each detector flags within 50 ms of its onset;
+4. false-alarm seconds of both over `--minutes` of held-out contact-free holding and motion (other poses, other
+   hold times), after a 1 s warm-up.
+
+Deterministic; about 4 minutes here for 10 minutes of simulated motion.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _results import write_json  # noqa: E402
+
+from nsmo.detect import ProtectionParams, calibrate, estimate_log  # noqa: E402
+from nsmo.detect.flag import flag_record  # noqa: E402
+from nsmo.report.experiment import run_log  # noqa: E402
+from nsmo.sim import Reference, load_scenario, run_scenario  # noqa: E402
+from nsmo.sim.environment import Push  # noqa: E402
+from nsmo.sim.scenario import default_segment  # noqa: E402
+from nsmo.sweep.prepare import identify_plant  # noqa: E402
+
+SCENARIO = "ur5-hold-push"
+WITHIN_S = 0.05
+PUSH_S = 0.3
+#: Where the pushes go: (name, link frame key, direction in the link's frame, in a hold or while moving).
+PLACES = (("upper arm, holding", "@link:1", (1.0, 0.0, 0.0), "hold"),
+          ("forearm, holding", "@link:2", (1.0, 0.0, 0.0), "hold"),
+          ("forearm, sideways, holding", "@link:2", (0.0, 1.0, 0.0), "hold"),
+          ("forearm, moving", "@link:2", (1.0, 0.0, 0.0), "move"))
+
+
+def hold_and_move(q0: np.ndarray, duration: float, seed: int) -> Reference:
+    """Holds of 3-5 s at poses 0.2-0.4 rad from q0 (the first at q0), 2 s moves between them (quintic)."""
+    rng = np.random.default_rng(seed)
+    times, poses, t, pose = [0.0], [q0.copy()], 0.0, q0.copy()
+    while t < duration:
+        t += rng.uniform(3.0, 5.0)
+        times.append(t)
+        poses.append(pose.copy())                                   # the hold
+        pose = q0 + rng.choice([-1.0, 1.0], q0.shape) * rng.uniform(0.2, 0.4, q0.shape) * (rng.random(q0.shape) < 0.7)
+        t += 2.0
+        times.append(t)
+        poses.append(pose.copy())                                   # the move
+    return Reference("waypoints", times=np.array(times), positions=np.array(poses))
+
+
+def contact_free(sc, duration: float, seed: int):
+    ref = hold_and_move(sc.q0, duration, seed)
+    return sc.replace(reference=ref, events=(), duration=duration)
+
+
+def estimate(sc):
+    log = run_scenario(sc, protected=False)
+    return estimate_log(sc.robot, run_log(log, sc.robot.joint_names), gains=sc.observer)
+
+
+def flags_of(sc, est, pp: ProtectionParams) -> np.ndarray:
+    """Whether any joint is flagged, per sample, as the control cycle flags: static thresholds, and for the change
+    detector's arming q̂̇ and the reference's acceleration q̈_d."""
+    a = sc.reference.sample(est.t - est.t[0])[2]
+    return flag_record(pp.flag(est.dt), est.tau_d_hat, est.v_hat, a, np.zeros_like(a)).flags.any(axis=1)
+
+
+def flagged_s(sc, est, pp: ProtectionParams, skip: float = 1.0) -> float:
+    flags = flags_of(sc, est, pp)
+    return float((flags & (est.t - est.t[0] >= skip)).sum() * est.dt)
+
+
+def push_scenario(sc, place, force: float):
+    _, frame_key, direction, when = place
+    start = 6.0 if when == "hold" else 9.0                         # 4 s into the first hold, or mid-move
+    from nsmo.sim.scenario import resolve_frame
+
+    frame = resolve_frame(sc.robot, frame_key, "hold_push", "frame")
+    push = Push(name="push", frame=frame, start=start, end=start + PUSH_S, force=force, direction=np.array(direction),
+                segment=default_segment(sc.robot, frame), at=0.8)
+    return sc.replace(events=(push,), duration=start + 1.0), start
+
+
+def detected(sc, place, force: float, pp: ProtectionParams) -> bool:
+    scp, start = push_scenario(sc, place, force)
+    est = estimate(scp)
+    flags = flags_of(scp, est, pp)
+    window = (est.t >= start - 0.002) & (est.t <= start + WITHIN_S)
+    before = flags[(est.t >= start - 0.5) & (est.t < start - 0.002)].any()
+    return bool(flags[window].any() and not before)
+
+
+def smallest_push(sc, place, pp: ProtectionParams, hi: float = 400.0) -> float | None:
+    if not detected(sc, place, hi, pp):
+        return None
+    lo = 1.0
+    if detected(sc, place, lo, pp):
+        return lo
+    while hi / lo > 1.02:
+        mid = np.sqrt(lo * hi)
+        lo, hi = (lo, mid) if detected(sc, place, mid, pp) else (mid, hi)
+    return float(hi)
+
+
+RESULTS = Path(__file__).resolve().parent / "results" / "hold_push.json"
+DOC = Path(__file__).resolve().parent.parent / "docs" / "bringup.md"
+
+
+def table(out: dict) -> str:
+    """docs/bringup.md's table of a run's results."""
+    def n(x):
+        return "not within 400 N" if x is None else f"{x:.0f} N"
+
+    lines = ["| push (300 ms half-sine, 80 % along the link) | absolute band alone | two-level | ratio |",
+             "| --- | --- | --- | --- |"]
+    for place, r in out["places"].items():
+        lines.append(f"| {place} | {n(r['absolute_N'])} | {n(r['two_level_N'])} | "
+                     f"{'–' if r['ratio'] is None else format(r['ratio'], '.2f')} |")
+    fa = out["false_alarm_s"]
+    lines += ["", "Thresholds (N m, shoulder pan to wrist 3): absolute τ_s = "
+              + ", ".join(f"{x:.2f}" for x in out["tau_s"]) + "; change τ_c = "
+              + ", ".join(f"{x:.2f}" for x in out["tau_c"]) + f" (T_β = {out['baseline_time_s']:g} s). False alarms "
+              f"over {out['held_out_s'] / 60:.0f} min of held-out contact-free holding and motion: "
+              f"{fa['absolute']:.3f} s (absolute), {fa['two_level']:.3f} s (two-level)."]
+    return "\n".join(lines)
+
+
+def write_docs() -> None:
+    import json
+
+    text = DOC.read_text()
+    start, end = "<!-- hold_push:table -->", "<!-- /hold_push:table -->"
+    a, b = text.index(start) + len(start), text.index(end)
+    DOC.write_text(text[:a] + "\n" + table(json.loads(RESULTS.read_text())) + "\n" + text[b:])
+    print(f"wrote {DOC}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", type=Path)
+    ap.add_argument("--minutes", type=float, default=10.0)
+    ap.add_argument("--write-docs", action="store_true")
+    args = ap.parse_args(argv)
+    if args.write_docs:
+        write_docs()
+        return 0
+    base = load_scenario(SCENARIO)
+    with tempfile.TemporaryDirectory() as tmp:
+        urdf = identify_plant(base, Path(tmp))
+        sc = load_scenario(SCENARIO, model=str(urdf))
+        cal_sc = contact_free(sc, 60.0, seed=1)
+        cal = calibrate([estimate(cal_sc)], change=True)
+        common = dict(n=sc.robot.n, strategy=0, hysteresis=sc.protection.hysteresis, hold=sc.protection.hold)
+        absolute = ProtectionParams(**common, tau_s=cal.tau_s)
+        two_level = ProtectionParams(**common, tau_s=cal.tau_s, tau_c=cal.tau_c, baseline_time=cal.baseline_time)
+        out = {"scenario": SCENARIO, "tau_s": cal.tau_s.tolist(), "tau_c": cal.tau_c.tolist(),
+               "baseline_time_s": cal.baseline_time, "places": {}}
+        for place in PLACES:
+            a, b = smallest_push(sc, place, absolute), smallest_push(sc, place, two_level)
+            out["places"][place[0]] = {"absolute_N": a, "two_level_N": b,
+                                       "ratio": None if a is None or b is None else a / b}
+            print(place[0], out["places"][place[0]], flush=True)
+        held_sc = contact_free(sc, 60.0 * args.minutes, seed=2)
+        held = estimate(held_sc)
+        out["held_out_s"] = 60.0 * args.minutes
+        out["false_alarm_s"] = {"absolute": flagged_s(held_sc, held, absolute),
+                                "two_level": flagged_s(held_sc, held, two_level)}
+        print(out["false_alarm_s"], flush=True)
+    if args.json:
+        write_json(args.json, out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -5,6 +5,7 @@ checked once for every command. :mod:`nsmo.cli` wires each command to its functi
 from __future__ import annotations
 
 import argparse
+import math
 
 from .errors import NsmoError
 
@@ -169,6 +170,14 @@ def _identify(sub) -> None:
                    help="least squares, weighted, or physically consistent (SDP; default)")
     p.add_argument("--payload", metavar="FRAME", help="identify only a load attached to this frame (the arm known)")
     p.add_argument("--cutoff", type=float, help="low-pass cutoff of the data, Hz (default min(20, rate/10))")
+    p.add_argument("--drive-gains", action="store_true",
+                   help="identify the drive gains instead, from LOGS (unloaded) and --loaded logs with a known load "
+                        "(docs/bringup.md); writes a sidecar with drive_gain")
+    p.add_argument("--loaded", nargs="+", metavar="LOG", help="logs with the known load (for --drive-gains)")
+    p.add_argument("--load-mass", type=float, help="the known load's mass, kg (for --drive-gains)")
+    p.add_argument("--load-frame", help="the frame it is attached to (default the end effector)")
+    p.add_argument("--load-com", help="its centre of mass in that frame, x,y,z m (default 0,0,0)")
+    p.add_argument("--load-inertia", help="its inertia about the centre of mass, Ixx,Iyy,Izz kg m^2 (default 0)")
     _log(p)
 
 
@@ -268,6 +277,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # ---------------------------------------------------------------------------- parsed options → arguments
+
+
+def drive_load(args, robot) -> dict:
+    """``--loaded``, ``--load-mass``, ``--load-frame``, ``--load-com``, ``--load-inertia`` of ``nsmo identify
+    --drive-gains``, checked: the known load as a payload table."""
+    if not args.loaded or args.load_mass is None:
+        raise NsmoError("--drive-gains needs --loaded LOG... (logs with the known load) and --load-mass KG")
+    if not (math.isfinite(args.load_mass) and args.load_mass > 0):
+        raise NsmoError(f"--load-mass {args.load_mass}: expected a positive mass in kg")
+    load = {"frame": args.load_frame or robot.end_effector, "mass": float(args.load_mass)}
+    for key, text in (("com", args.load_com), ("inertia", args.load_inertia)):
+        if text is not None:
+            vals = per_joint_option(text, f"--load-{key}")
+            if not isinstance(vals, list) or len(vals) != 3:
+                raise NsmoError(f"--load-{key} {text!r}: expected three comma-separated numbers")
+            load[key] = vals
+    return load
 
 
 def per_joint_option(text: str | None, option: str):

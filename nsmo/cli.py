@@ -7,8 +7,8 @@ from __future__ import annotations
 import sys
 from typing import Sequence
 
-from ._parser import (LMI_MAX_JOINTS, attach_negative_values, build_parser, drive_protection, flag_thresholds,
-                      input_paths, log_options, observer_options, per_joint_option)
+from ._parser import (LMI_MAX_JOINTS, attach_negative_values, build_parser, drive_load, drive_protection,
+                      flag_thresholds, input_paths, log_options, observer_options, per_joint_option)
 from .errors import NsmoError
 
 
@@ -193,7 +193,7 @@ def _cmd_identify(args) -> int:
     from .io import prepare_log
     from .model import load_robot
     from .report.folder import check_out_dir
-    from .report.identification import report_table, write_identification
+    from .report.identification import drive_gains_text, report_table, write_identification
 
     robot = load_robot(args.robot)
     check_out_dir(args.out, inputs=input_paths(args))
@@ -203,6 +203,9 @@ def _cmd_identify(args) -> int:
         return [samples_from_log(p, cutoff=args.cutoff) for path in paths for p in prepare_log(path, robot, **opts)]
 
     ident_s = samples(args.logs)
+    if args.drive_gains:                          # the gains from a known load (nsmo.identify.drive)
+        print(drive_gains_text(robot, ident_s, samples(args.loaded or []), drive_load(args, robot), args.out))
+        return 0
     valid_s = samples(args.validate) if args.validate else None
     print(f"identifying {robot.name} ({args.method}{', payload on ' + args.payload if args.payload else ''}) from "
           f"{sum(len(s) for s in ident_s)} samples (cutoff {ident_s[0].cutoff_hz:g} Hz, every {ident_s[0].step}) ...",

@@ -4,10 +4,12 @@
   rotor inertia, friction and offsets; base parameters by pivoted QR;
 * :mod:`~nsmo.identify.data` — filtering, differentiation and decimation of a log;
 * :mod:`~nsmo.identify.fit` — OLS, WLS and physically consistent (SDP) estimates, payload mode;
-* :mod:`~nsmo.identify.excite` — optimized excitation trajectories (Swevers et al. 1997).
+* :mod:`~nsmo.identify.excite` — optimized excitation trajectories (Swevers et al. 1997);
+* :mod:`~nsmo.identify.drive` — drive gains from a known load.
 """
 
 from .data import Samples, samples_from_log
+from .drive import DriveGains, identify_drive_gains
 from .fit import METHODS, Identification, identify, identify_arm, identify_payload, stack_samples
 from .regressor import (
            BaseParameters,
@@ -18,6 +20,7 @@ from .regressor import (
            standard_parameters,
 )
 
-__all__ = ["METHODS", "BaseParameters", "Identification", "Samples", "base_parameters", "identify", "identify_arm",
+__all__ = ["METHODS", "BaseParameters", "DriveGains", "Identification", "Samples", "base_parameters", "identify",
+           "identify_arm", "identify_drive_gains",
            "identify_payload", "parameter_names",
            "pseudo_inertia", "regressor", "samples_from_log", "stack_samples", "standard_parameters"]

@@ -21,21 +21,29 @@ from ..errors import IdentificationError, NsmoError
 from ..model.urdf import resolve_mesh_path
 from .regressor import INERTIAL
 
-__all__ = ["write_model"]
+__all__ = ["sidecar_doc", "write_model"]
 
 
-def _sidecar(robot, ident) -> dict:
-    n = robot.n
+def sidecar_doc(robot, drive_gain=None) -> dict:
+    """The robot's sidecar keys but its friction and rotor inertia (name, gravity, end effector, joints kept,
+    Coulomb smoothing, drive gains — ``drive_gain`` in place of its own where given —, torque signs, encoder)."""
     doc = {"name": robot.name, "gravity": robot.gravity_vector.tolist(), "end_effector": robot.end_effector}
     if robot.locked is not None:
         doc["joints"] = list(robot.joint_names)
     doc["coulomb_velocity"] = robot.coulomb_velocity
-    if np.isfinite(robot.drive_gain).all():
-        doc["drive_gain"] = robot.drive_gain.tolist()
+    gain = robot.drive_gain if drive_gain is None else np.asarray(drive_gain, dtype=float)
+    if np.isfinite(gain).all():
+        doc["drive_gain"] = gain.tolist()
     if np.any(robot.torque_sign != 1):
         doc["torque_sign"] = robot.torque_sign.astype(int).tolist()
     if robot.encoder_counts is not None:
         doc["encoder_counts"] = robot.encoder_counts
+    return doc
+
+
+def _sidecar(robot, ident) -> dict:
+    n = robot.n
+    doc = sidecar_doc(robot)
     if ident.payload is None:
         o = 10 * n
         doc["armature"] = ident.pi[o:o + n].tolist()

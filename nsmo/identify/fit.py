@@ -94,7 +94,7 @@ def stack_samples(robot, samples) -> tuple[np.ndarray, np.ndarray]:
 MIN_PAYLOAD = 1e-3
 
 
-def _payload_map(robot, frame: str) -> tuple[int, np.ndarray]:
+def payload_map(robot, frame: str) -> tuple[int, np.ndarray]:
     """The frame's joint j and T (10 × 10): joint-frame parameters = T · frame parameters (exactly linear)."""
     fid = robot.frame_id(frame)
     f = robot.model.frames[fid]
@@ -192,7 +192,7 @@ def identify_payload(robot, samples, frame: str, *, method: str = "consistent") 
     pi0 = standard_parameters(robot)
     nominal_res = (tau - Y @ pi0).reshape(-1, n)
     notes = []
-    j, T = _payload_map(robot, frame)
+    j, T = payload_map(robot, frame)
     A = Y[:, slice(10 * (j - 1), 10 * j)] @ T                     # frame parameters → torque
     b = tau - Y @ pi0
     names = tuple(f"{frame}.{p}" for p in INERTIAL)

@@ -133,6 +133,30 @@ def write_identification(robot, ident, samples, out_dir, *, validation=None, nam
     return report
 
 
+def drive_gains_text(robot, unloaded, loaded, load: dict, out_dir) -> str:
+    """``nsmo identify --drive-gains``: the gains from a known load (:func:`nsmo.identify.drive.identify_drive_gains`)
+    written to ``out_dir`` as a sidecar (``<urdf stem>.toml``, the robot's keys with the new ``drive_gain``) and
+    ``drive_gains.json``; returns the table printed."""
+    from .._toml import dumps
+    from ..identify.drive import identify_drive_gains
+    from ..identify.export import sidecar_doc
+
+    res = identify_drive_gains(robot, unloaded, loaded, load)
+    side = f"{Path(robot.source).stem}.toml"
+    doc = {**sidecar_doc(robot, res.gain), "armature": robot.armature.tolist(), "viscous": robot.viscous.tolist(),
+           "coulomb": robot.coulomb.tolist()}
+    with atomic_folder(out_dir) as tmp:
+        (tmp / side).write_text(dumps(doc, header="Drive gains identified by nsmo identify --drive-gains from logs "
+                                                  f"without and with a known {load['mass']:g} kg load."))
+        (tmp / "drive_gains.json").write_text(json.dumps({**res.to_dict(), "load": load}, indent=2))
+    lines = [f"{'joint':22s} {'nominal':>9s} {'identified':>11s} {'std':>8s} {'ratio':>7s}"]
+    for i, name in enumerate(robot.joint_names):
+        lines.append(f"{name:22s} {res.nominal[i]:9.4g} {res.gain[i]:11.4g} {res.gain_std[i]:8.2g} {res.scale[i]:7.3f}")
+    lines += [f"note: {n}" for n in res.notes]
+    lines.append(f"wrote {Path(out_dir) / side} (drive_gain; the rest as the robot's) and drive_gains.json")
+    return "\n".join(lines)
+
+
 def excitation_file(path: Path) -> bool:
     """Whether ``path`` is a trajectory ``nsmo excite`` wrote (a header of t and q., v., a. columns only, in that
     order): a file it may replace without ``--force``; a recorded log (torques, currents) is not."""

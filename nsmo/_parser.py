@@ -169,6 +169,9 @@ def _identify(sub) -> None:
     p.add_argument("--method", choices=["ols", "wls", "consistent"], default="consistent",
                    help="least squares, weighted, or physically consistent (SDP; default)")
     p.add_argument("--payload", metavar="FRAME", help="identify only a load attached to this frame (the arm known)")
+    p.add_argument("--load-friction", action="store_true",
+                   help="with --payload: fit the friction the load changes too (a term in the carried torque and a "
+                        "Coulomb change per joint)")
     p.add_argument("--cutoff", type=float, help="low-pass cutoff of the data, Hz (default min(20, rate/10))")
     p.add_argument("--drive-gains", action="store_true",
                    help="identify the drive gains instead, from LOGS (unloaded) and --loaded logs with a known load "

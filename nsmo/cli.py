@@ -210,7 +210,7 @@ def _cmd_identify(args) -> int:
     print(f"identifying {robot.name} ({args.method}{', payload on ' + args.payload if args.payload else ''}) from "
           f"{sum(len(s) for s in ident_s)} samples (cutoff {ident_s[0].cutoff_hz:g} Hz, every {ident_s[0].step}) ...",
           flush=True)
-    ident = identify(robot, ident_s, method=args.method, payload=args.payload)
+    ident = identify(robot, ident_s, method=args.method, payload=args.payload, load_friction=args.load_friction)
     report = write_identification(robot, ident, ident_s, args.out, validation=valid_s)
     print(report_table(report, ident, args.out))
     return 0

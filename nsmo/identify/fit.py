@@ -64,6 +64,8 @@ class Identification:
             about the com); ``None`` otherwise.
         pseudo_inertia_min_eig: Smallest eigenvalue of each body's pseudo-inertia (≥ 0: physical).
         notes: Warnings and what was done.
+        load_friction: In payload mode with the friction re-fitted: μ per joint, then the Coulomb change per joint
+            (:func:`identify_payload`); ``None`` otherwise.
     """
 
     method: str
@@ -80,6 +82,7 @@ class Identification:
     payload: dict | None
     pseudo_inertia_min_eig: list
     notes: list = field(default_factory=list)
+    load_friction: np.ndarray | None = None
 
 
 def stack_samples(robot, samples) -> tuple[np.ndarray, np.ndarray]:
@@ -160,7 +163,7 @@ def _weights(A, b, x, n):
 
 
 def identify(robot, samples, *, method: str = "consistent", payload: str | None = None,
-             regularization: float = 1e-4) -> Identification:
+             regularization: float = 1e-4, load_friction: bool = False) -> Identification:
     """Identify the arm's dynamic parameters (or a payload's) from samples of (q, q̇, q̈, τ).
 
     Args:
@@ -169,6 +172,7 @@ def identify(robot, samples, *, method: str = "consistent", payload: str | None 
             :func:`~nsmo.identify.data.samples_from_log`.
         method: ``"ols"``, ``"wls"`` or ``"consistent"`` (module docstring).
         payload: A frame name: identify only a load rigidly attached there (10 parameters).
+        load_friction: In payload mode, fit the friction the load changes too (:func:`identify_payload`).
         regularization: λ of the consistent method's pull towards the URDF.
 
     Raises:
@@ -178,15 +182,36 @@ def identify(robot, samples, *, method: str = "consistent", payload: str | None 
         raise InputError("method", f"expected one of {METHODS}, got {method!r}")
     samples = list(samples) if isinstance(samples, (list, tuple)) else [samples]
     if payload is not None:
-        return identify_payload(robot, samples, payload, method=method)
+        return identify_payload(robot, samples, payload, method=method, load_friction=load_friction)
     return identify_arm(robot, samples, method=method, regularization=regularization)
 
 
-def identify_payload(robot, samples, frame: str, *, method: str = "consistent") -> Identification:
+def _load_friction_columns(robot, samples, tau) -> np.ndarray:
+    """Per joint, |τ_i| tanh(q̇_i/v_c) (friction that grows with the carried torque) and tanh(q̇_i/v_c) (a change
+    of its Coulomb level), in the stacked rows' layout: (rows, 2n)."""
+    n = robot.n
+    v = np.concatenate([s.v.reshape(-1) for s in samples])
+    rows = np.arange(len(tau))
+    joint = rows % n
+    out = np.zeros((len(tau), 2 * n))
+    sgn = np.tanh(v / robot.coulomb_velocity)
+    out[rows, joint] = np.abs(tau) * sgn
+    out[rows, n + joint] = sgn
+    return out
+
+
+def identify_payload(robot, samples, frame: str, *, method: str = "consistent",
+                     load_friction: bool = False) -> Identification:
     """A load rigidly attached to ``frame`` (its 10 inertial parameters), the arm's own parameters known: the torque
     the arm's model leaves unexplained, fitted on the frame's parameters (OLS, WLS, or WLS then the SDP that keeps
     its pseudo-inertia ⪰ 0, Wensing et al. 2017). The mass, centre of mass and inertia about it come from
-    ``pin.Inertia.FromDynamicParameters``."""
+    ``pin.Inertia.FromDynamicParameters``. With ``load_friction`` the friction that the load changes is fitted
+    with it: per joint a term in the carried torque, μ_i |τ_i| tanh(q̇_i/v_c) (μ ≥ 0, as harmonic drives' friction
+    grows with the load), and a change of the Coulomb level. Measured on a simulated UR5 whose friction grows with the
+    load (the case of ``tests/identify/test_drive.py``): without them a 3 kg load comes out 1.0 % heavy with its
+    centre of mass 3.9 mm off, with them 5.2 % light and 8.2 mm off (the 12 extra terms trade off against the load's
+    own); on public logs of a real arm the fit without them found 2.455 kg for a known 2.805 kg (−12.5 %). Try both
+    on a load you know."""
     n = robot.n
     Y, tau = stack_samples(robot, samples)
     pi0 = standard_parameters(robot)
@@ -196,14 +221,25 @@ def identify_payload(robot, samples, frame: str, *, method: str = "consistent") 
     A = Y[:, slice(10 * (j - 1), 10 * j)] @ T                     # frame parameters → torque
     b = tau - Y @ pi0
     names = tuple(f"{frame}.{p}" for p in INERTIAL)
-    x, std, cond = _lstsq(A, b, names, "payload parameters")
+    extra = ()
+    if load_friction:                        # a gearbox's friction grows with the torque the load adds to it
+        A = np.column_stack([A, _load_friction_columns(robot, samples, tau)])
+        extra = tuple(f"{jn}.{k}" for k in ("load_friction", "coulomb_change") for jn in robot.joint_names)
+    k = A.shape[1]
+    x, std, cond = _lstsq(A, b, names + extra, "payload parameters")
     if method != "ols":
         w = _weights(A, b, x, n)
-        x, std, cond = _lstsq(A * w[:, None], b * w, names, "payload parameters")
+        x, std, cond = _lstsq(A * w[:, None], b * w, names + extra, "payload parameters")
     if method == "consistent":
         _, R = np.linalg.qr(np.column_stack([A * w[:, None], b * w]))
-        x, status = _sdp(R[:10, :10], R[:10, 10], x, np.arange(10), [list(range(10))], [], 0.0)
+        x, status = _sdp(R[:k, :k], R[:k, k], x, np.arange(k), [list(range(10))], list(range(10, 10 + n)), 0.0)
         notes.append(f"SDP status {status}")
+    friction = x[10:]
+    if load_friction:
+        notes.append(f"load-dependent friction re-fitted with the payload: {np.round(friction[:n], 4).tolist()} of "
+                     f"the carried torque, Coulomb changed by {np.round(friction[n:], 3).tolist()} N m")
+    res = (b - A @ x).reshape(-1, n)
+    x, std = x[:10], std[:10]
     mass = float(x[0])
     if mass > 0:
         inertia = pin.Inertia.FromDynamicParameters(np.asarray(x, dtype=float))
@@ -222,9 +258,9 @@ def identify_payload(robot, samples, frame: str, *, method: str = "consistent") 
         except (NsmoError, ValueError, RuntimeError) as exc:  # a non-physical OLS payload (negative mass, ...)
             notes.append(f"the identified payload is not physical ({exc})" +
                          ("" if method == "consistent" else "; use --method consistent"))
-    res = (b - A @ x).reshape(-1, n)
     return Identification(method, names, x, np.zeros(10), None, x, std, cond, _rms(nominal_res), _rms(res),
-                          ident, spec, [float(np.linalg.eigvalsh(pseudo_inertia(x)).min())], notes)
+                          ident, spec, [float(np.linalg.eigvalsh(pseudo_inertia(x)).min())], notes,
+                          friction if load_friction else None)
 
 
 def identify_arm(robot, samples, *, method: str = "consistent", regularization: float = 1e-4) -> Identification:

@@ -76,3 +76,21 @@ def test_command_line_writes_the_sidecar(ur5, logs, tmp_path):
     shutil.copy(tmp_path / "gains" / "arm.toml", tmp_path / "arm.toml")          # the sidecar, as a user installs it
     np.testing.assert_allclose(nsmo.Robot.from_urdf(urdf).drive_gain, G_TRUE, rtol=0.03)
     assert main(["identify", str(unl), "--drive-gains", "--robot", str(urdf), "--out", str(tmp_path / "g2")]) == 2
+
+
+def test_payload_from_one_loaded_log_within_2_percent_and_5_mm(ur5, logs):
+    """The arm identified from the unloaded excitation (the gains known, as after --drive-gains), then the 3 kg load
+    from the loaded one alone: mass within 2 %, centre of mass within 5 mm, though the plant's friction grows with
+    the load; the friction re-fit (``load_friction``) runs and reports its terms."""
+    from nsmo.identify import identify
+    from nsmo.identify.fit import identify_payload
+
+    scale = G_TRUE / G_SIDECAR                               # the logs back in true torques
+    unloaded, loaded = (samples_from_log(dataclasses.replace(g, tau=g.tau * scale)) for g in logs)
+    arm = identify(ur5, [unloaded], method="consistent").robot
+    res = identify_payload(arm, [loaded], "tool0")
+    assert abs(res.payload["mass"] / LOAD["mass"] - 1) < 0.02
+    assert np.linalg.norm(np.subtract(res.payload["com"], LOAD["com"])) < 5e-3
+    refit = identify_payload(arm, [loaded], "tool0", load_friction=True)
+    assert refit.load_friction.shape == (12,) and np.all(refit.load_friction[:6] >= -1e-9)
+    assert any("load-dependent friction re-fitted" in n for n in refit.notes)

@@ -7,9 +7,9 @@ The bundled `ur5-hold-push` plant (ur5-model-error's, with stick-slip friction: 
 curve, a stick band, load-dependent friction), brought up as docs/bringup.md does:
 
 1. the model identified from a 30 s excitation of the plant (`nsmo.sweep.prepare.identify_plant`);
-2. thresholds calibrated on 60 s of contact-free holding and motion (holds of 3-5 s at poses 0.2-0.4 rad apart,
-   2 s moves between them; `calibrate(..., change=True)`): the absolute band (static, `tau_s`) and the change
-   detector (`tau_c`, baseline T_b = 1 s);
+2. thresholds calibrated on `--calibration-s` (default 180) of contact-free holding and motion (holds of 3-5 s at
+   poses 0.2-0.4 rad apart, 2 s moves between them; `calibrate(..., change=True)`, armed by the reference's
+   acceleration): the absolute band (static, `tau_s`) and the change detector (`tau_c`, baseline T_b = 1 s);
 3. per joint-loading place (the upper arm and the forearm, pushed while holding, 4 s into a hold, and while
    moving), the smallest 300 ms half-sine push (by bisection to 2 %) each detector flags within 50 ms of its onset;
 4. false-alarm seconds of both over `--minutes` of held-out contact-free holding and motion (other poses, other
@@ -133,7 +133,7 @@ def table(out: dict) -> str:
         lines.append(f"| {place} | {n(r['absolute_N'])} | {n(r['two_level_N'])} | "
                      f"{'–' if r['ratio'] is None else format(r['ratio'], '.2f')} |")
     fa = out["false_alarm_s"]
-    lines += ["", "Thresholds (N m, shoulder pan to wrist 3): absolute τ_s = "
+    lines += ["", f"Calibrated on {out['calibration_s']:g} s. Thresholds (N m, shoulder pan to wrist 3): absolute τ_s = "
               + ", ".join(f"{x:.2f}" for x in out["tau_s"]) + "; change τ_c = "
               + ", ".join(f"{x:.2f}" for x in out["tau_c"]) + f" (T_β = {out['baseline_time_s']:g} s). False alarms "
               f"over {out['held_out_s'] / 60:.0f} min of held-out contact-free holding and motion: "
@@ -155,6 +155,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", type=Path)
     ap.add_argument("--minutes", type=float, default=10.0)
+    ap.add_argument("--calibration-s", type=float, default=180.0, help="contact-free holding and motion calibrated on")
     ap.add_argument("--write-docs", action="store_true")
     args = ap.parse_args(argv)
     if args.write_docs:
@@ -164,12 +165,13 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         urdf = identify_plant(base, Path(tmp))
         sc = load_scenario(SCENARIO, model=str(urdf))
-        cal_sc = contact_free(sc, 60.0, seed=1)
-        cal = calibrate([estimate(cal_sc)], change=True)
+        cal_sc = contact_free(sc, args.calibration_s, seed=1)
+        cal_est = estimate(cal_sc)
+        cal = calibrate([cal_est], change=True, accelerations=[cal_sc.reference.sample(cal_est.t)[2]])
         common = dict(n=sc.robot.n, strategy=0, hysteresis=sc.protection.hysteresis, hold=sc.protection.hold)
         absolute = ProtectionParams(**common, tau_s=cal.tau_s)
         two_level = ProtectionParams(**common, tau_s=cal.tau_s, tau_c=cal.tau_c, baseline_time=cal.baseline_time)
-        out = {"scenario": SCENARIO, "tau_s": cal.tau_s.tolist(), "tau_c": cal.tau_c.tolist(),
+        out = {"scenario": SCENARIO, "calibration_s": args.calibration_s, "tau_s": cal.tau_s.tolist(), "tau_c": cal.tau_c.tolist(),
                "baseline_time_s": cal.baseline_time, "places": {}}
         for place in PLACES:
             a, b = smallest_push(sc, place, absolute), smallest_push(sc, place, two_level)

@@ -3,7 +3,7 @@
 The maths is documented in :mod:`nsmo.detect.flag`; these functions only evaluate it, in place, on
 preallocated buffers: F is (7, n) with rows 0 τ_s (this sample's, for dynamic thresholds), 1 release
 levels, 2 the band's centre b, 3–4 the states of its lag, 5 the change detector's baseline β (NaN until the first
-sample), 6 its deviation |τ̂ − β|; C rows 0 τ_0, 1 c_v, 2 c_a, 3 c_u, 4 the ceiling (inf: none), 5 b_0, 6 b_c, 7 b_v, 8 1/v_b, 9 the speed
+sample: a lag of |τ̂ − b|), 6 the gain it compares, |τ̂ − b| − β (≥ 0; −1 while disarmed); C rows 0 τ_0, 1 c_v, 2 c_a, 3 c_u, 4 the ceiling (inf: none), 5 b_0, 6 b_c, 7 b_v, 8 1/v_b, 9 the speed
 b_v's term stops growing at (inf: none), 10 the factor α = 1 − e^{−dt/T_b} of each of the centre's three first-order
 lags (1: no lag), 11 the change threshold τ_c (inf: no change detector), 12 the baseline's factor
 α_β = 1 − e^{−dt/T_β}, 13 and 14 the speed and the reference acceleration below which a joint rests (the change detector arms on an
@@ -38,13 +38,14 @@ def moving_threshold(F, C, v, a, u, keep):
 @njit(cache=True)
 def flag_step(tau_hat, v, a, F, C, flags, I, on_steps, hold_steps, keep, freeze_steps, arm_steps):
     """Fig. 5's flag with debounce, hysteresis and hold, in place, on |τ̂_i − b_i| (b = F[2], 0 but for a
-    centred dynamic threshold), or'd with the change detector: |τ̂_i − β_i| > τ_c,i. The change detector is armed
-    once the arm has rested ``arm_steps`` samples (every |q̂̇_j| below C[13, j] and every |q̈_d,j| below C[14, j]: the
-    reference holds too); until then β_i is τ̂_i itself, and
-    armed it is a first-order lag of τ̂_i (factor C[12]) that follows slow offsets while the joint is not flagged,
-    stands frozen while it is, for at most ``freeze_steps`` samples (then follows again, so that an offset a push
-    left is learned). F[5] is β, F[6] the deviation |τ̂_i − β_i| compared (0 while disarmed). Returns whether any
-    flag is up."""
+    centred dynamic threshold), or'd with the change detector: |τ̂_i − b_i| − β_i > τ_c,i, what the disturbance's
+    magnitude gained on its baseline β_i (a push adds to the torque a held arm bears; a slip its own controller
+    causes lets that go, and the magnitude falls). The change detector is armed once the arm has rested
+    ``arm_steps`` samples (every |q̂̇_j| below C[13, j] and every |q̈_d,j| below C[14, j]: the reference holds too);
+    until then β_i is |τ̂_i − b_i| itself, and armed it is a first-order lag of it (factor C[12]) that follows slow
+    changes while the joint is not flagged, stands frozen while it is, for at most ``freeze_steps`` samples (then
+    follows again, so that an offset a push left is learned). F[5] is β, F[6] the gain compared (floored at 0; −1
+    while disarmed). Returns whether any flag is up."""
     n = tau_hat.shape[0]
     rest = True
     for i in range(n):
@@ -55,14 +56,15 @@ def flag_step(tau_hat, v, a, F, C, flags, I, on_steps, hold_steps, keep, freeze_
     anyf = False
     for i in range(n):
         mag = abs(tau_hat[i] - F[2, i])
-        if F[5, i] != F[5, i] or not (armed or flags[i]):
-            F[5, i] = tau_hat[i]
-        dev = abs(tau_hat[i] - F[5, i])
-        F[6, i] = dev
-        I[0, i] = I[0, i] + 1 if (mag > F[0, i] or dev > C[11, i]) else 0
+        watching = armed or flags[i]
+        if F[5, i] != F[5, i] or not watching:
+            F[5, i] = mag
+        dev = mag - F[5, i]                 # what |τ̂ − b| gained on its baseline
+        F[6, i] = (dev if dev > 0.0 else 0.0) if watching else -1.0
+        I[0, i] = I[0, i] + 1 if (mag > F[0, i] or F[6, i] > C[11, i]) else 0
         if flags[i]:
             I[1, i] += 1
-            if mag < F[1, i] and dev < keep * C[11, i] and I[1, i] >= hold_steps:
+            if mag < F[1, i] and F[6, i] < keep * C[11, i] and I[1, i] >= hold_steps:
                 flags[i] = False
         else:
             I[1, i] = 0
@@ -73,7 +75,7 @@ def flag_step(tau_hat, v, a, F, C, flags, I, on_steps, hold_steps, keep, freeze_
         else:
             if not flags[i]:
                 I[2, i] = 0
-            F[5, i] = F[5, i] + C[12, i] * (tau_hat[i] - F[5, i])
+            F[5, i] = F[5, i] + C[12, i] * (mag - F[5, i])
         anyf = anyf or flags[i]
     return anyf
 

@@ -234,9 +234,11 @@ def _centre_features(estimates, skip: float, b_velocity: float, vmax: np.ndarray
 
 
 def change_deviation(estimate, params: ProtectionParams, acc: np.ndarray) -> np.ndarray:
-    """|τ̂_d − β| per sample of a (contact-free) log's estimate (m, n), as the change detector of ``params`` (its
-    baseline, arming at rest, with τ_c unbounded so that no flag freezes it) compares it: the flag's own loop
-    (:func:`~nsmo.detect.flag.flag_record`); 0 while it is not armed."""
+    """What the change detector of ``params`` compares with τ_c at each sample of a (contact-free) log's estimate,
+    |τ̂_d − b| − β floored at 0, and −1 where it is not armed (m, n): the flag's own loop
+    (:func:`~nsmo.detect.flag.flag_record`) with both thresholds out of reach, so that no flag freezes its baseline;
+    ``acc`` the reference acceleration per sample, for the arming (offline, the logged motion's,
+    :func:`~nsmo.detect.offline.motion_acceleration`)."""
     probe = ProtectionParams(n=params.n, strategy=0, tau_s=np.full(params.n, 1e300),
                              tau_c=np.full(params.n, 1e300), baseline_time=params.baseline_time,
                              baseline_hold=params.baseline_hold, rest_speed=params.rest_speed,
@@ -247,7 +249,8 @@ def change_deviation(estimate, params: ProtectionParams, acc: np.ndarray) -> np.
 
 def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_samples: int = 20000,
               allow_outliers: bool = False, skip: float = 1.0, centre: bool = False,
-              b_velocity: float = 0.01, change: bool = False, baseline_time: float = 1.0) -> Calibration:
+              b_velocity: float = 0.01, change: bool = False, baseline_time: float = 1.0,
+              accelerations=None) -> Calibration:
     """Fit static and dynamic thresholds to the observer's output on contact-free logs.
 
     Args:
@@ -260,8 +263,10 @@ def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_sa
             with f̂_d = 0 wherever the arm is), as the metrics' warm-up.
         centre: Fit the band's centre b(t) too (for motions no faster than the logs'); default: a band about zero.
         b_velocity: v_b of the centre's tanh term, rad/s (the robot model's Coulomb smoothing, 0.01 by default).
-        change: Fit the change detector too (:mod:`nsmo.detect.flag`): τ_c,i = m · Q_p(|τ̂_d,i − β_i|) over the
+        change: Fit the change detector too (:mod:`nsmo.detect.flag`): τ_c,i = m · Q_p(|τ̂_d,i| − β_i) over the
             samples where it is armed (the arm at rest), β the baseline of time constant ``baseline_time`` (s).
+        accelerations: The reference acceleration q̈_d per sample of each log, for the change detector's arming
+            (default the logged motion's: a stuck joint whose reference has begun to move shows none).
 
     Raises:
         CalibrationError: Less than :data:`MIN_DURATION` s of data, a time span that looks like a contact, or a
@@ -337,9 +342,9 @@ def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_sa
     tau_c = None
     if change:
         probe = ProtectionParams(n=n, strategy=0, tau_s=tau_s, tau_c=1.0, baseline_time=baseline_time)
-        dev = np.concatenate([change_deviation(e, probe, motion_acceleration(e.q, e.dt))[(e.t - e.t[0]) >= skip]
-                              for e in estimates])
-        armed = dev.any(axis=1)                        # 0 on every joint: the detector was not armed (in motion)
+        accs = accelerations or [motion_acceleration(e.q, e.dt) for e in estimates]
+        dev = np.concatenate([change_deviation(e, probe, acc)[(e.t - e.t[0]) >= skip] for e, acc in zip(estimates, accs)])
+        armed = (dev >= 0).all(axis=1)                 # −1: the detector was not armed (in motion)
         if not armed.any():
             raise CalibrationError("the change detector arms on an arm at rest (every joint slower than "
                                    f"{probe.rest_speed:g} rad/s for {probe.rest_time:g} s); the logs never rest")

@@ -12,14 +12,16 @@ the offset and friction the model still gets wrong (``nsmo calibrate`` fits all 
 coefficient 0 (the default) it is the paper's constant τ_s.
 
 A second level (not in the paper; the idea behind libfranka's separate contact and collision thresholds): a change
-detector, strong also when :math:`|\hat\tau_{d,i} - \beta_i| > \tau_{c,i}`, with the baseline β_i a first-order
-lag of τ̂_d,i (time constant T_β) that follows slow offsets while the joint is not flagged, stands frozen while it
-is (for at most ``baseline_hold`` s, then learns the offset a push left behind). It watches an arm at rest: it arms
-once every joint has been slower than ``rest_speed`` and its reference acceleration below ``rest_accel`` for
-``rest_time`` (and restarts from τ̂_d there), since static friction makes τ̂_d jump where a motion breaks away or
-comes to rest, as fast as any push (a stuck joint's τ̂_d mirrors every change of its command). It
-catches a fast rise far below the absolute band, which still flags a quasi-static clamp. It cannot see a
-disturbance that rises slower than about τ_c/T_β (N m/s): the baseline follows it, lagging a ramp of rate r by
+detector, strong also when :math:`|\hat\tau_{d,i} - b_i| - \beta_i > \tau_{c,i}`: what the disturbance's magnitude
+gained on a baseline β_i, a first-order lag of :math:`|\hat\tau_{d,i} - b_i|` (time constant T_β). A push adds to
+the torque a held arm bears; a slip its own controller causes (an integral action hunting against static friction)
+lets that torque go, and the magnitude falls, even where τ̂_d flips sign. The baseline follows slow changes while the
+joint is not flagged, stands frozen while it is (for at most ``baseline_hold`` s, then learns the offset a push left
+behind). It watches an arm at rest: it arms once every joint has been slower than ``rest_speed`` and its reference
+acceleration below ``rest_accel`` for ``rest_time`` (and restarts from τ̂_d there), since static friction makes
+τ̂_d jump where a motion breaks away or comes to rest, as fast as any push (a stuck joint's τ̂_d mirrors every change
+of its command). It catches a fast rise far below the absolute band, which still flags a quasi-static clamp. It
+cannot see a disturbance that rises slower than about τ_c/T_β (N m/s): the baseline follows it, lagging a ramp of rate r by
 r·T_β (``tests/detect/test_change.py`` shows both).
 
 :meth:`DisturbanceFlag.update` advances it one sample (the control loop); :func:`flag_record` runs it over a
@@ -101,7 +103,7 @@ class DisturbanceFlag:
 
     @property
     def baseline(self) -> np.ndarray:
-        """The change detector's baseline β_i (a view; NaN before the first sample)."""
+        """The change detector's baseline β_i, a lag of |τ̂_d,i − b_i| (a view; NaN before the first sample)."""
         return self._F[5]
 
     def update(self, tau_hat: np.ndarray, v=None, a=None, u=None) -> np.ndarray:
@@ -132,8 +134,8 @@ class DisturbanceFlag:
 
 
 class FlagRecord(NamedTuple):
-    """What :func:`flag_record` returns: per sample (m, n) the flags, the threshold τ_s(t), the centre b(t) and the
-    change detector's deviation |τ̂_d − β| (0 while it is not armed)."""
+    """What :func:`flag_record` returns: per sample (m, n) the flags, the threshold τ_s(t), the centre b(t) and what
+    the change detector compares with τ_c, |τ̂_d − b| − β floored at 0 (−1 while it is not armed)."""
 
     flags: np.ndarray
     threshold: np.ndarray

@@ -94,9 +94,9 @@ class ProtectionParams:
             observer's lag (a triple pole at −ω for the recommended design), and a centre that flips at
             once is off by the flip while τ̂_d catches up, the more so on faster reversals than the
             calibration's. ``nsmo calibrate --centre`` picks it with the band (0–4/ω).
-        tau_c: The change detector's thresholds τ_c,i, N m (default: none, off): strong also when
-            |τ̂_d,i − β_i| > τ_c,i, β_i a baseline that follows slow offsets (:mod:`nsmo.detect.flag`); not in the
-            paper. ``nsmo calibrate --change`` fits it.
+        tau_c: The change detector's thresholds τ_c,i, N m (default: none, off): strong also when |τ̂_d,i − b_i|
+            gains more than τ_c,i on its baseline β_i, a lag of it that follows slow changes (:mod:`nsmo.detect.flag`);
+            not in the paper. ``nsmo calibrate --change`` fits it.
         baseline_time: The baseline's time constant T_β, s (default 1): what rises slower than this, it follows.
         baseline_hold: The longest the baseline stands frozen while a joint is flagged, s (default 1): then it
             learns the offset a push left (a joint held away against static friction).

@@ -63,20 +63,36 @@ def test_the_loop_and_the_record_agree_and_calibration_sizes_it():
     flag = both.flag(DT)
     loop = np.array([flag.update(x).copy() for x in tau])[:, 0]
     np.testing.assert_array_equal(loop, _flags(both, tau))
-    # the deviation calibration sizes tau_c from is the one the flag compares (no flag up: the baseline runs free)
+    # what calibration sizes tau_c from is what the flag compares (no flag up: the baseline runs free): the gain of
+    # |tau_d_hat| on the baseline's
     from types import SimpleNamespace
 
     probe = ProtectionParams(n=1, strategy=0, tau_s=6.0, tau_c=100.0, baseline_time=0.2)
     flag = probe.flag(DT)
-    dev = []
+    gain = []
     for x in tau:
         before = flag.baseline.copy()
         flag.update(x)
-        dev.append(abs(x[0] - (x[0] if np.isnan(before[0]) else before[0])))
+        gain.append(max(abs(x[0]) - (abs(x[0]) if np.isnan(before[0]) else before[0]), 0.0))
     est = SimpleNamespace(tau_d_hat=tau, v_hat=np.zeros_like(tau), dt=DT)
     got = change_deviation(est, probe, np.zeros_like(tau))[:, 0]
-    np.testing.assert_allclose(got[500:], np.array(dev)[500:], atol=1e-12)     # armed after 0.5 s at rest
-    assert not got[:499].any()
+    np.testing.assert_allclose(got[500:], np.array(gain)[500:], atol=1e-12)    # armed after 0.5 s at rest
+    assert np.all(got[:499] == -1.0)
+
+
+def test_a_slip_that_lets_a_held_torque_go_is_not_a_push():
+    """A held arm's integral action hunts against static friction: the torque it bears ramps up, then the joint
+    slips and lets it go (τ̂_d falls back, or flips sign without growing); a push adds to it."""
+    t = np.arange(0.0, 6.0, DT)
+    tau = -np.clip((t - 0.8) / 2.0, 0, 1)[:, None] * 2.0                  # borne: a ramp to -2 N m by 2.8 s
+    slip = t >= 3.0
+    tau[slip, 0] = -2.0 + 3.8 * np.clip((t[slip] - 3.0) / 0.02, 0, 1)              # then it slips to +1.8 N m
+    _, both = _two()
+    assert not _flags(both, tau).any()
+    pushed = tau.copy()
+    pushed[slip, 0] = -2.0 - 1.0 * np.clip((t[slip] - 3.0) / 0.02, 0, 1)            # a push adds 1 N m to it
+    f = _flags(both, pushed)
+    assert not f[t < 3.0].any() and f[(t > 3.02) & (t < 3.5)].all()
 
 
 def test_the_change_detector_watches_an_arm_at_rest():

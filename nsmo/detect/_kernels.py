@@ -36,6 +36,26 @@ def moving_threshold(F, C, v, a, u, keep):
 
 
 @njit(cache=True)
+def band_step(tau_hat, F, flags, I, on_steps, hold_steps):
+    """Fig. 5's flag with debounce, hysteresis and hold alone, in place, on |τ̂_i − b_i| (b = F[2]); returns whether
+    any flag is up (the loop's path while no change detector is asked for)."""
+    anyf = False
+    for i in range(tau_hat.shape[0]):
+        mag = abs(tau_hat[i] - F[2, i])
+        I[0, i] = I[0, i] + 1 if mag > F[0, i] else 0
+        if flags[i]:
+            I[1, i] += 1
+            if mag < F[1, i] and I[1, i] >= hold_steps:
+                flags[i] = False
+        else:
+            I[1, i] = 0
+            if I[0, i] > on_steps:
+                flags[i] = True
+        anyf = anyf or flags[i]
+    return anyf
+
+
+@njit(cache=True)
 def flag_step(tau_hat, v, a, F, C, flags, I, on_steps, hold_steps, keep, freeze_steps, arm_steps):
     """Fig. 5's flag with debounce, hysteresis and hold, in place, on |τ̂_i − b_i| (b = F[2], 0 but for a
     centred dynamic threshold), or'd with the change detector: |τ̂_i − b_i| − β_i > τ_c,i, what the disturbance's
@@ -45,7 +65,10 @@ def flag_step(tau_hat, v, a, F, C, flags, I, on_steps, hold_steps, keep, freeze_
     until then β_i is |τ̂_i − b_i| itself, and armed it is a first-order lag of it (factor C[12]) that follows slow
     changes while the joint is not flagged, stands frozen while it is, for at most ``freeze_steps`` samples (then
     follows again, so that an offset a push left is learned). F[5] is β, F[6] the gain compared (floored at 0; −1
-    while disarmed). Returns whether any flag is up."""
+    while disarmed). ``arm_steps`` < 0: no change detector (Fig. 5's flag alone, :func:`band_step`). Returns whether
+    any flag is up."""
+    if arm_steps < 0:
+        return band_step(tau_hat, F, flags, I, on_steps, hold_steps)
     n = tau_hat.shape[0]
     rest = True
     for i in range(n):
@@ -109,8 +132,10 @@ def warm_up() -> None:
     ro.flags.writeable = False
     fl = np.zeros(n, dtype=np.bool_)
     for v in (z, ro):
+        band_step(v, np.ones((7, n)), fl.copy(), np.zeros((4, n), dtype=np.int64), 0, 0)
         for w in (z, ro):
-            flag_step(v, w, w, np.ones((7, n)), np.ones((15, n)), fl.copy(), np.zeros((4, n), dtype=np.int64), 0, 0,
-                      0.8, 0, 0)
+            for arm in (0, -1):
+                flag_step(v, w, w, np.ones((7, n)), np.ones((15, n)), fl.copy(), np.zeros((4, n), dtype=np.int64), 0,
+                          0, 0.8, 0, arm)
         moving_threshold(np.ones((7, n)), np.ones((15, n)), v, z, z, 0.8)
         moving_threshold(np.ones((7, n)), np.ones((15, n)), v, v, v, 0.8)

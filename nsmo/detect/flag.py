@@ -81,6 +81,8 @@ class DisturbanceFlag:
         coef = [row(c) for c in (c_v, c_a, c_u, b_0, b_c, b_v)]
         self.dynamic = any(c.any() for c in coef)
         self.change = tau_c is not None and bool(np.isfinite(row(tau_c, np.inf)).any())
+        if not self.change:
+            self._arm_steps = -1                      # no change detector: the kernel's plain band
         self._C = np.vstack([self.tau_s, *coef[:3], row(tau_cap, np.inf), *coef[3:],
                              np.full(n, 1.0 / positive_scalar(b_velocity, "b_velocity")), row(b_vmax, np.inf),
                              [lag_factor(T, dt) for T in row(b_lag)], row(tau_c, np.inf),
@@ -118,6 +120,9 @@ class DisturbanceFlag:
                                       z if u is None else u, self._keep)
         if type(tau_hat) is not np.ndarray or tau_hat.dtype != np.float64:
             tau_hat = np.asarray(tau_hat, dtype=float)
+        if self._arm_steps < 0:                     # the band alone: the loop's path without a change detector
+            self.any = _kernels.band_step(tau_hat, self._F, self.flags, self._I, self._on_steps, self._hold_steps)
+            return self.flags
         z = self._zero
         self.any = _kernels.flag_step(tau_hat, z if v is None else v, z if a is None else a, self._F, self._C,
                                       self.flags, self._I, self._on_steps, self._hold_steps, self._keep,

@@ -1,7 +1,6 @@
 """Sweep reports: Wilson intervals, detection curves, the smallest force detected, false alarms per hour — on rows
 whose answers are known."""
 
-import json
 
 import numpy as np
 import pytest

@@ -28,12 +28,12 @@ so the rule fixes the filter; R gives it its scale.
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import scipy.linalg as sla
 
 from .._checks import as_vector, fast_vector, positive_scalar
 from ..errors import DesignError
 from . import _kernels
+from .momentum import MomentumBase
 from .observer import Estimate
 
 __all__ = ["DisturbanceKalmanFilter", "kalman_gain", "mean_delay"]
@@ -75,7 +75,7 @@ def kalman_gain(dt: float, delay: float) -> tuple[np.ndarray, float]:
     return _gain(10.0**hi, dt), 10.0**hi
 
 
-class DisturbanceKalmanFilter:
+class DisturbanceKalmanFilter(MomentumBase):
     """Disturbance Kalman filter on the momentum (module docstring), with the interface of
     :class:`nsmo.SlidingModeObserver` (``reset``, ``update``, ``advance``, ``estimate``, ``clear``).
 
@@ -90,8 +90,7 @@ class DisturbanceKalmanFilter:
     def __init__(self, robot, dt: float, bandwidth: float, *, encoder_resolution: float = 2 * np.pi / 2**16,
                  q0=None):
         n = robot.n
-        self.robot, self.n = robot, n
-        self.dt = positive_scalar(dt, "dt")
+        self._setup(robot, dt)
         self.bandwidth = positive_scalar(bandwidth, "bandwidth")
         res = positive_scalar(encoder_resolution, "encoder_resolution")
         gain, ratio = kalman_gain(self.dt, 3.0 / self.bandwidth)
@@ -101,33 +100,13 @@ class DisturbanceKalmanFilter:
         self.R = (Mii * res / (np.sqrt(6.0) * self.dt)) ** 2
         self.Q = ratio * self.R
         self.gain = gain
-        self._V = np.zeros((9, n))
         self._V[4], self._V[5] = gain[0], gain[1]
-        self._V[6], self._V[7] = robot.viscous, robot.coulomb
-        self._L = np.zeros((n, n))
         self._C = np.array([self.dt, 1.0 / robot.coulomb_velocity])
-        self._model, self._data = robot.model, robot.model.createData()
         self.name = f"kalman(omega={self.bandwidth:g})"
-        self._started = False
-        _kernels.warm_up()
-
-    @property
-    def initialized(self) -> bool:
-        return self._started
-
-    @property
-    def estimate(self) -> Estimate:
-        """The current estimate (a copy)."""
-        V = self._V
-        return Estimate(q=V[0].copy(), v=V[1].copy(), tau_d=V[2].copy(), f_d=V[8].copy(), s=np.zeros(self.n))
 
     def reset(self, q0) -> Estimate:
         """Restart at rest at q0 (p̂ = 0, τ̂_d = 0)."""
-        q0 = as_vector(q0, self.n, "q0")
-        self._V[[1, 2, 3, 8]] = 0.0
-        self._V[0] = q0
-        self._started = True
-        return self.estimate
+        return self._restart(q0, [1, 2, 3, 8])
 
     def update(self, q, u_prev) -> Estimate:
         """One sample: the measured q and the torque that acted over the period that just ended (checked; the state
@@ -139,19 +118,12 @@ class DisturbanceKalmanFilter:
         self.advance(y, u)
         return self.estimate
 
-    def clear(self) -> None:
-        """Forget the estimate: the next :meth:`update` starts again at its reading."""
-        self._started = False
-
     def advance(self, y: np.ndarray, u: np.ndarray) -> None:
         """One sample, as :meth:`update` but unchecked and without a copy (float64 vectors of the robot's size;
         a non-finite entry still raises InputError); the observer must be started."""
         V = self._V
         if not _kernels.kalman_velocity(V, y, u, self._C):
             as_vector(y, self.n, "q"), as_vector(u, self.n, "u_prev")          # raises with the index
-        m, d, q, v = self._model, self._data, V[0], V[1]
-        Cm = pin.computeCoriolisMatrix(m, d, q, v)
-        G = pin.computeGeneralizedGravity(m, d, q)
-        M = pin.crba(m, d, q)
+        Cm, G, M = self._rate_terms()
         _kernels.kalman_update(V, u, Cm, G, M, self._L, self._C)
 

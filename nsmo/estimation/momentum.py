@@ -34,10 +34,55 @@ from ..errors import InputError
 from . import _kernels
 from .observer import Estimate
 
-__all__ = ["MomentumObserver"]
+__all__ = ["MomentumBase", "MomentumObserver"]
 
 
-class MomentumObserver:
+class MomentumBase:
+    """What the observers on the generalized momentum share (this one and
+    :class:`~nsmo.estimation.kalman.DisturbanceKalmanFilter`): every vector of a sample in one (9, n) buffer ``_V``
+    (rows 0 the last reading, 1 the velocity, 2 τ̂_d, 6 the model's viscous and 7 its Coulomb friction, 8 f̂_d =
+    M⁻¹τ̂_d; the others each observer's own, as ``_kernels`` documents), a work matrix for M's Cholesky factor, the
+    estimate, and the model terms of the momentum's rate, C(q, q̇), G(q) and M(q), at the buffer's state."""
+
+    def _setup(self, robot, dt: float) -> None:
+        self.robot, self.n = robot, robot.n
+        self.dt = positive_scalar(dt, "dt")
+        self._V = np.zeros((9, robot.n))
+        self._V[6], self._V[7] = robot.viscous, robot.coulomb
+        self._L = np.zeros((robot.n, robot.n))
+        self._model, self._data = robot.model, robot.model.createData()
+        self._started = False
+        _kernels.warm_up()
+
+    @property
+    def initialized(self) -> bool:
+        return self._started
+
+    @property
+    def estimate(self) -> Estimate:
+        """The current estimate (a copy), as :attr:`nsmo.SlidingModeObserver.estimate`."""
+        V = self._V
+        return Estimate(q=V[0].copy(), v=V[1].copy(), tau_d=V[2].copy(), f_d=V[8].copy(), s=np.zeros(self.n))
+
+    def clear(self) -> None:
+        """Forget the estimate: the next ``update`` starts again at its reading."""
+        self._started = False
+
+    def _restart(self, q0, rows) -> Estimate:
+        """Start again at rest at q0, the buffer's ``rows`` zeroed."""
+        q0 = as_vector(q0, self.n, "q0")
+        self._V[rows] = 0.0
+        self._V[0] = q0
+        self._started = True
+        return self.estimate
+
+    def _rate_terms(self):
+        """C(q, q̇), G(q) and M(q) (upper triangle) at the buffer's reading and velocity: three Pinocchio calls."""
+        m, d, q, v = self._model, self._data, self._V[0], self._V[1]
+        return pin.computeCoriolisMatrix(m, d, q, v), pin.computeGeneralizedGravity(m, d, q), pin.crba(m, d, q)
+
+
+class MomentumObserver(MomentumBase):
     """Generalized momentum observer with the same interface as :class:`nsmo.SlidingModeObserver`.
 
     Args:
@@ -50,8 +95,7 @@ class MomentumObserver:
 
     def __init__(self, robot, gain, dt: float, *, filter_time_constant: float | None = None):
         n = robot.n
-        self.robot, self.n = robot, n
-        self.dt = positive_scalar(dt, "dt")
+        self._setup(robot, dt)
         K = per_joint(gain, n)
         if K is None or not np.isfinite(K).all() or np.any(K <= 0):
             raise InputError("gain", f"expected a positive gain or {n} of them (1/s), got {gain!r}")
@@ -59,32 +103,13 @@ class MomentumObserver:
         Tf = 1.0 / (4.0 * K.max()) if filter_time_constant is None else positive_scalar(
             filter_time_constant, "filter_time_constant")
         self.filter_time_constant = Tf
-        # Every vector of the step in one buffer (rows as documented in nsmo.estimation._kernels).
-        self._V = np.zeros((9, n))
-        self._V[5], self._V[6], self._V[7] = K, robot.viscous, robot.coulomb
-        self._L = np.zeros((n, n))
+        self._V[5] = K                   # rows of the buffer as documented in nsmo.estimation._kernels
         self._C = np.array([self.dt, 1.0 - np.exp(-self.dt / Tf), 1.0 / robot.coulomb_velocity])
-        self._model, self._data = robot.model, robot.model.createData()
         self.name = f"momentum(K={K.max():g})"
-        self._started = False
-        _kernels.warm_up()
-
-    @property
-    def initialized(self) -> bool:
-        return self._started
-
-    @property
-    def estimate(self) -> Estimate:
-        """The current estimate (a copy), as :attr:`nsmo.SlidingModeObserver.estimate`."""
-        return self._estimate()
 
     def reset(self, q0) -> Estimate:
         """Restart at rest at q0 (r = 0)."""
-        q0 = as_vector(q0, self.n, "q0")
-        self._V[[1, 2, 3, 4, 8]] = 0.0
-        self._V[0] = q0
-        self._started = True
-        return self._estimate()
+        return self._restart(q0, [1, 2, 3, 4, 8])
 
     def update(self, q, u_prev, v=None) -> Estimate:
         """One sample: measured q, the torque of the last sample, and optionally the exact velocity.
@@ -108,11 +133,7 @@ class MomentumObserver:
                 V[3] = self.robot.mass_matrix(V[0], self._data) @ vm       # p(0)
             return est
         self.advance(y, u, vm)
-        return self._estimate()
-
-    def clear(self) -> None:
-        """Forget the estimate: the next :meth:`update` starts again at its reading."""
-        self._started = False
+        return self.estimate
 
     def advance(self, y: np.ndarray, u: np.ndarray, vm: np.ndarray | None = None) -> None:
         """One sample, as :meth:`update` but unchecked and without a copy (float64 vectors of the robot's size;
@@ -126,12 +147,5 @@ class MomentumObserver:
             if not all_finite(y, u):
                 as_vector(y, n, "q"), as_vector(u, n, "u_prev")
             V[0], V[1] = y, vm
-        m, d, y, vm = self._model, self._data, V[0], V[1]
-        Cm = pin.computeCoriolisMatrix(m, d, y, vm)
-        G = pin.computeGeneralizedGravity(m, d, y)
-        M = pin.crba(m, d, y)
+        Cm, G, M = self._rate_terms()
         _kernels.momentum_residual(V, u, Cm, G, M, self._L, self._C)
-
-    def _estimate(self) -> Estimate:
-        V = self._V
-        return Estimate(q=V[0].copy(), v=V[1].copy(), tau_d=V[2].copy(), f_d=V[8].copy(), s=np.zeros(self.n))

@@ -60,12 +60,10 @@ def doc_tables(doc: dict) -> dict:
 
 
 def write_docs(doc: dict) -> None:
-    text = DOC.read_text()
-    for name, tab in doc_tables(doc).items():
-        start, end = f"<!-- bench:{name} -->", f"<!-- /bench:{name} -->"
-        a, b = text.index(start) + len(start), text.index(end)
-        text = text[:a] + "\n" + tab + "\n" + text[b:]
-    DOC.write_text(text)
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from _results import write_sections
+
+    write_sections(DOC, {f"bench:{name}": tab for name, tab in doc_tables(doc).items()})
 
 
 if __name__ == "__main__":

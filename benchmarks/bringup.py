@@ -41,7 +41,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _results import write_json  # noqa: E402
+from _results import write_json, write_sections  # noqa: E402
 
 import nsmo  # noqa: E402
 from nsmo.detect import estimate_log  # noqa: E402
@@ -303,12 +303,7 @@ def doc_tables() -> dict:
 
 def write_docs() -> None:
     """Put :func:`doc_tables` between the ``<!-- bringup:NAME -->`` and ``<!-- /bringup:NAME -->`` markers."""
-    text = DOC.read_text()
-    for name, tab in doc_tables().items():
-        start, end = f"<!-- bringup:{name} -->", f"<!-- /bringup:{name} -->"
-        a, b = text.index(start) + len(start), text.index(end)
-        text = text[:a] + "\n" + tab + "\n" + text[b:]
-    DOC.write_text(text)
+    write_sections(DOC, {f"bringup:{name}": tab for name, tab in doc_tables().items()})
 
 
 if __name__ == "__main__":

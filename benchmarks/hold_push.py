@@ -29,7 +29,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _results import write_json  # noqa: E402
+from _results import write_json, write_sections  # noqa: E402
 
 from nsmo.detect import ProtectionParams, calibrate, estimate_log  # noqa: E402
 from nsmo.detect.flag import flag_record  # noqa: E402
@@ -144,11 +144,7 @@ def table(out: dict) -> str:
 def write_docs() -> None:
     import json
 
-    text = DOC.read_text()
-    start, end = "<!-- hold_push:table -->", "<!-- /hold_push:table -->"
-    a, b = text.index(start) + len(start), text.index(end)
-    DOC.write_text(text[:a] + "\n" + table(json.loads(RESULTS.read_text())) + "\n" + text[b:])
-    print(f"wrote {DOC}")
+    write_sections(DOC, {"hold_push:table": table(json.loads(RESULTS.read_text()))})
 
 
 def main(argv=None) -> int:

@@ -18,7 +18,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from _results import write_json  # noqa: E402
+from _results import write_json, write_sections  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results" / "reactions.json"
 DOC = ROOT / "docs" / "reactions.md"
@@ -26,11 +26,7 @@ ROBOTS, EVENTS, SPEEDS = ("paper_2dof", "ur5", "panda"), ("clamp", "ball"), (0.2
 
 
 def write_docs(table: str) -> None:
-    start, end = "<!-- reactions:table -->", "<!-- /reactions:table -->"
-    text = DOC.read_text()
-    i, j = text.index(start) + len(start), text.index(end)
-    DOC.write_text(text[:i] + "\n" + table + "\n" + text[j:])
-    print(f"wrote the table into {DOC}")
+    write_sections(DOC, {"reactions:table": table})
 
 
 def main() -> None:

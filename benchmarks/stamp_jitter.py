@@ -85,10 +85,10 @@ def table(out: dict) -> str:
 
 
 def write_docs(out: dict) -> None:
-    text = DOC.read_text()
-    start, end = "<!-- stamp_jitter -->", "<!-- /stamp_jitter -->"
-    a, b = text.index(start) + len(start), text.index(end)
-    DOC.write_text(text[:a] + "\n" + table(out) + "\n" + text[b:])
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from _results import write_sections
+
+    write_sections(DOC, {"stamp_jitter": table(out)})
 
 
 def main(argv=None) -> int:

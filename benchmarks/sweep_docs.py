@@ -55,7 +55,7 @@ def engines() -> str:
     lines += ["", f"Throughput from 1 to 2 local workers: ×{sw['scaling_1_to_2']:.2f}. The start-up is paid once per "
               "sweep: the workers are spawned, import nsmo and evaluate one run to load the robot and the compiled "
               "kernels; each runs its BLAS and OpenMP on one thread (the sweep's parallelism is its runs: with "
-              "BLAS threads of their own, two workers ran about 3 times slower each here).",
+              "BLAS threads of their own, the workers' small matrix products contend for the same cores).",
               "", "| engine | start-up of 2 workers (s) | empty task round trip (ms) | 8 × 1 s on 2 workers (s) | "
               "installed (MB) |", "|---|---|---|---|---|"]
     for e in [dask] + ([ray] if ray else []):
@@ -97,13 +97,10 @@ def sections() -> dict:
 
 
 def write_docs() -> None:
-    text = DOC.read_text()
-    for key, body in sections().items():
-        start, end = f"<!-- sweep:{key} -->", f"<!-- /sweep:{key} -->"
-        a, b = text.index(start) + len(start), text.index(end)
-        text = text[:a] + "\n" + body + "\n" + text[b:]
-    DOC.write_text(text)
-    print(f"wrote {DOC}")
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from _results import write_sections
+
+    write_sections(DOC, {f"sweep:{key}": body for key, body in sections().items()})
 
 
 if __name__ == "__main__":

@@ -465,7 +465,7 @@ class PlantFriction:
 
     With ``stick`` (stick–slip, as real drives have it), a joint at rest *holds*: the tanh law alone lets it creep
     under any torque, so after each period's free step the plant applies Karnopp's stick band to the joints together
-    (:meth:`nsmo.sim.Plant._stick`): a joint slower than friction could stop within the period sticks where it is,
+    (in :meth:`nsmo.sim.Plant.step`): a joint slower than friction could stop within the period sticks where it is,
     and stays stuck while holding it takes no more than F_s + load · |u|; above that it breaks away. While it
     slides the level follows a Stribeck curve, :math:`F_c + (F_s - F_c)\,e^{-(\dot q/v_s)^2}` with v_s =
     ``stribeck_velocity`` (0: F_c), at the period's start. This replaces the time-at-rest level above. (A LuGre

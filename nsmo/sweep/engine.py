@@ -184,9 +184,9 @@ def _warm_dask_worker(sweep: Sweep, thresholds: dict) -> bool:
     return True
 
 
-#: A worker's BLAS and OpenMP libraries run one thread each: a sweep's parallelism is its runs, and a worker whose
-#: small matrix products spread over every core runs about 3 times slower beside the others (measured here; Dask's
-#: workers set the same by default).
+#: A worker's BLAS and OpenMP libraries run one thread each: a sweep's parallelism is its runs, and workers whose
+#: small matrix products spread over every core contend for the cores the other workers run on (Dask's workers set
+#: the same by default).
 ONE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")}
 
 

@@ -75,3 +75,22 @@ def test_bad_input_leaves_the_state(paper_arm):
     obs.clear()
     assert not obs.initialized
     assert np.all(obs.R > 0) and np.all(obs.Q > 0)
+
+
+def test_on_a_plant_unlike_its_model_it_reads_the_model_error_as_the_smo_does():
+    """ur5-model-error's arm (10 % heavier, a 1 kg tool, rotor inertia, Coulomb and load-dependent friction the URDF
+    lacks) tracking its task: the true disturbance is that model error, several N m; the filter, replayed on the
+    loop's readings, follows it about as closely as the loop's own sliding mode observer."""
+    from nsmo.sim import load_scenario, run_scenario
+    from nsmo.sweep.evaluate import make_observer, replay
+
+    sc = load_scenario("ur5-model-error").replace(events=(), duration=3.0)
+    S = run_scenario(sc, protected=False).signals
+    late = S["t"] >= 1.0
+    truth = S["tau_d"][late]
+    kal = replay(make_observer("kalman", sc), S["y"], S["u"])[late]
+    rms = lambda x: np.sqrt((x ** 2).mean(axis=0))                          # noqa: E731
+    assert rms(truth).max() > 2.0                                            # the model error is large
+    err_k, err_s = rms(kal - truth), rms(S["tau_d_hat"][late] - truth)
+    assert np.all(err_k < 0.15 * rms(truth) + 0.05)
+    assert np.all(err_k < 2.0 * err_s + 0.02)

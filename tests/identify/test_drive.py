@@ -47,7 +47,7 @@ def logs(ur5):
 def test_gains_within_3_percent_from_a_known_load(ur5, logs):
     robot = nsmo.Robot.from_urdf(ur5.source, drive_gain=G_SIDECAR, end_effector=ur5.end_effector)
     res = identify_drive_gains(robot, samples_from_log(logs[0]), samples_from_log(logs[1]), LOAD)
-    np.testing.assert_allclose(res.gain, G_TRUE, rtol=0.03)
+    np.testing.assert_allclose(res.gain, G_TRUE, rtol=0.006)          # the target is 3 %; docs say 0.5 %
     assert np.all(np.abs(res.gain - G_TRUE) < 3 * res.gain_std + 0.01 * G_TRUE)     # the errors it states hold
     assert np.all((res.load_friction > 0.04) & (res.load_friction < 0.12))           # the plant's 0.08, found
     assert res.notes == ["known load 3 kg on tool0"]
@@ -89,8 +89,11 @@ def test_payload_from_one_loaded_log_within_2_percent_and_5_mm(ur5, logs):
     unloaded, loaded = (samples_from_log(dataclasses.replace(g, tau=g.tau * scale)) for g in logs)
     arm = identify(ur5, [unloaded], method="consistent").robot
     res = identify_payload(arm, [loaded], "tool0")
-    assert abs(res.payload["mass"] / LOAD["mass"] - 1) < 0.02
-    assert np.linalg.norm(np.subtract(res.payload["com"], LOAD["com"])) < 5e-3
+    # the targets are 2 % and 5 mm; docs/bringup.md gives these figures
+    assert res.payload["mass"] / LOAD["mass"] - 1 == pytest.approx(0.010, abs=0.001)
+    assert np.linalg.norm(np.subtract(res.payload["com"], LOAD["com"])) == pytest.approx(3.9e-3, abs=0.1e-3)
     refit = identify_payload(arm, [loaded], "tool0", load_friction=True)
+    assert refit.payload["mass"] / LOAD["mass"] - 1 == pytest.approx(-0.052, abs=0.001)      # worse, as docs say
+    assert np.linalg.norm(np.subtract(refit.payload["com"], LOAD["com"])) == pytest.approx(8.2e-3, abs=0.1e-3)
     assert refit.load_friction.shape == (12,) and np.all(refit.load_friction[:6] >= -1e-9)
     assert any("load-dependent friction re-fitted" in n for n in refit.notes)

@@ -387,10 +387,10 @@ def test_ur5_hold_push_holds_away_after_a_push_and_the_residual_stays():
     S, t = log.signals, log.signals["t"]
     before, after = (t > 1.5) & (t < 1.99), (t > 3.3) & (t < 3.99)            # the 40 N push at 2 s
     err = lambda w: np.abs(S["q_ref"][w] - S["q"][w]).max(axis=0)            # noqa: E731
-    assert err(after).max() > 5e-3 and err(after).max() > 3 * err(before).max()
+    assert err(after)[2] == pytest.approx(17.6e-3, abs=0.3e-3) and err(after).max() > 3 * err(before).max()
     # held: still to the micro-radian a second after (the integral of eq. 24 slips it a little now and then), while
     # tau_d_hat sits far from where it was
     assert np.abs(np.diff(S["q"][after], axis=0)).max() < 1e-6
     step = np.abs(S["tau_d_hat"][after].mean(axis=0) - S["tau_d_hat"][before].mean(axis=0))
-    assert step.max() > 1.0 and np.ptp(S["tau_d_hat"][after], axis=0).max() < 0.05 * step.max() + 0.05
+    assert step[1] == pytest.approx(3.5, abs=0.1) and np.ptp(S["tau_d_hat"][after], axis=0).max() < 0.05 * step.max() + 0.05
     np.testing.assert_allclose(S["tau_d_hat"][after], S["tau_d"][after], atol=0.3)

@@ -36,7 +36,7 @@ from nsmo.detect.flag import flag_record  # noqa: E402
 from nsmo.report.experiment import run_log  # noqa: E402
 from nsmo.sim import Reference, load_scenario, run_scenario  # noqa: E402
 from nsmo.sim.environment import Push  # noqa: E402
-from nsmo.sim.scenario import default_segment  # noqa: E402
+from nsmo.model.surface import link_segment  # noqa: E402
 from nsmo.sweep.prepare import identify_plant  # noqa: E402
 
 SCENARIO = "ur5-hold-push"
@@ -93,7 +93,7 @@ def push_scenario(sc, place, force: float):
 
     frame = resolve_frame(sc.robot, frame_key, "hold_push", "frame")
     push = Push(name="push", frame=frame, start=start, end=start + PUSH_S, force=force, direction=np.array(direction),
-                segment=default_segment(sc.robot, frame), at=0.8)
+                segment=link_segment(sc.robot, frame), at=0.8)
     return sc.replace(events=(push,), duration=start + 1.0), start
 
 

@@ -132,6 +132,12 @@ def _estimate(sub) -> None:
     p.add_argument("--tau-s", help="flag thresholds, N m (one number, or comma-separated per joint; default 1)")
     p.add_argument("--thresholds", help="a TOML file with a [protection] table (e.g. from nsmo calibrate)")
     _observer(p)
+    p.add_argument("--contact", choices=("push", "pull", "none"), default="push",
+                   help="isolate each flagged interval's contact (link, point, force) as a push (default) or a pull "
+                        "(a rope: encoders cannot tell which); none: not")
+    p.add_argument("--capsules", type=float, metavar="RADIUS",
+                   help="isolate contacts on capsules of this radius (m) between the joints, not on the URDF's "
+                        "collision geometry")
     p.add_argument("--html", action=argparse.BooleanOptionalAction, default=True,
                    help="write the meshcat replay.html of the recorded motion (default: yes)")
 
@@ -333,6 +339,14 @@ def observer_options(args, robot, calibrated: dict | None = None) -> dict:
 
         opts["gains"] = ObserverGains.from_json(args.gains, key="observer")
     return opts
+
+
+def contact_options(args, robot) -> dict:
+    """``estimate_log``'s contact and surface from ``--contact`` and ``--capsules``."""
+    from .model.surface import ContactSurface
+
+    surface = None if args.capsules is None else ContactSurface.capsules(robot, args.capsules)
+    return {"contact": None if args.contact == "none" else args.contact, "surface": surface}
 
 
 def log_options(args) -> dict:

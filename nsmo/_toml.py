@@ -128,6 +128,13 @@ class Reader:
         self.used[k] = int(v) if integer else float(v)
         return self.used[k]
 
+    def boolean(self, k, default: bool) -> bool:
+        v = self.t.get(k, default)
+        if not isinstance(v, bool):
+            raise ConfigError(self.src, self.key(k), v, "true or false")
+        self.used[k] = v
+        return v
+
     def string(self, k, default=None, choices=None):
         if k not in self.t:
             if default is None:

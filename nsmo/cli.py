@@ -7,7 +7,7 @@ from __future__ import annotations
 import sys
 from typing import Sequence
 
-from ._parser import (LMI_MAX_JOINTS, attach_negative_values, build_parser, drive_load, drive_protection,
+from ._parser import (LMI_MAX_JOINTS, attach_negative_values, build_parser, contact_options, drive_load, drive_protection,
                       flag_thresholds, input_paths, log_options, observer_options, per_joint_option)
 from .errors import NsmoError
 
@@ -97,13 +97,13 @@ def _cmd_run(args) -> int:
     metrics = write_experiment(sc, runs, out, csv=args.csv, replay=html.name if inside else None, quiet=args.quiet,
                                figures=not args.no_figures)
     if html is not None and not inside:
-        write_replay_html(sc.robot, run_replay(runs.protected), html, ball_radii=ball_radii(sc))
+        write_replay_html(sc.robot, run_replay(runs.protected, metrics), html, ball_radii=ball_radii(sc))
     print(summary_table(metrics))
     print(f"\nwrote {out}/: metrics.json, log.npz, gains.json{', log.csv' if args.csv else ''}"
           + ("" if args.no_figures else ", fig3_state.png ... fig7_trajectory.png")
           + (f"; replay {html}" if html is not None else ""))
     if args.meshcat:
-        live_replay(sc.robot, run_replay(runs.protected), speed=args.speed, ball_radii=ball_radii(sc), vis=vis)
+        live_replay(sc.robot, run_replay(runs.protected, metrics), speed=args.speed, ball_radii=ball_radii(sc), vis=vis)
     return 0
 
 
@@ -154,7 +154,8 @@ def _cmd_estimate(args) -> int:
     out = check_out_dir(args.out, inputs=input_paths(args))
     pp = flag_thresholds(args, robot.n)
     opts = observer_options(args, robot, pp.calibrated)           # the observer the thresholds were fitted with
-    est = estimate_log(robot, prepare_log(args.log, robot, **log_options(args)), protection=pp, **opts)
+    est = estimate_log(robot, prepare_log(args.log, robot, **log_options(args)), protection=pp,
+                       **contact_options(args, robot), **opts)
     if args.thresholds:
         check_thresholds(args.thresholds, robot, dt=est.dt, gains=est.gains, encoder_resolution=opts["encoder_resolution"])
     print(estimate_text(robot, est.summary(), args.log))

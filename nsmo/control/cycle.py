@@ -36,6 +36,7 @@ from ..estimation import Estimate, SlidingModeObserver
 from . import _kernels
 from .controller import SlidingModeController
 from ..detect import ProtectionParams
+from ..detect.isolation import ContactIsolator
 from ..detect.provenance import check_record
 from .reaction import Protection, ProtectionOutput
 
@@ -98,6 +99,8 @@ class ControlCycle:
             flags and the torque never see it); ``observer.rejected`` counts rejected readings.
         estimate: The observer's :class:`~nsmo.Estimate` (read-only views).
         reference: The :class:`~nsmo.control.reaction.ProtectionOutput` tracked at the last step.
+        isolator: With ``phi_p = "isolated"``, the :class:`~nsmo.detect.isolation.ContactIsolator` that gives
+            Strategy 2 the obstacle's side while a flag is up (else ``None``).
     """
 
     def __init__(self, robot, observer_gains: ObserverGains, controller_gains: ControllerGains,
@@ -115,6 +118,10 @@ class ControlCycle:
             check_record(params.calibrated, params.calibrated.get("source", "thresholds"), robot, dt=dt,
                          gains=observer_gains)
         self.protection = Protection(params, dt, tau_max=robot.tau_max, v_max=robot.v_max)
+        # phi_p = "isolated": the obstacle's side from the contact isolated from τ̂_d, fitted only while a flag is up
+        self.isolator = ContactIsolator(robot, params.tau_s, contact=params.contact) if params.isolated else None
+        self._side = None if self.isolator is None else (lambda: self.isolator.side(self.estimate.q,
+                                                                                     self.estimate.tau_d))
         self.u = np.zeros(n)
         self.u_ctrl = np.zeros(n)
         self.saturated = False
@@ -165,7 +172,8 @@ class ControlCycle:
             y: Measured joint positions (encoders), rad.
             q_d, v_d, a_d: The nominal reference and its first two derivatives at this sample.
             phi_p: Obstacle side per joint if known, or a callable returning it (evaluated only
-                while a flag is up); see :meth:`nsmo.control.reaction.Protection.reference`.
+                while a flag is up); see :meth:`nsmo.control.reaction.Protection.reference`. Default: with
+                ``phi_p = "isolated"`` in the protection, the side of the contact :attr:`isolator` fits to τ̂_d.
             u_applied: The torque the drives actually applied over the last period, if it
                 differs from what this cycle commanded (a drive that saturates at its effort
                 limit, a torque measured at the joint). The observer's model needs the torque
@@ -194,7 +202,7 @@ class ControlCycle:
         else:
             obs.reset(y)
         est = self.estimate
-        ref = prot.reference(q_d, v_d, a_d, y, est, phi_p, self.u)
+        ref = prot.reference(q_d, v_d, a_d, y, est, self._side if phi_p is None else phi_p, self.u)
         if prot.released:
             self.controller.reset()            # no integral wind-up carried out of the reaction
         ctl = self.controller

@@ -139,3 +139,38 @@ def warm_up() -> None:
                           0, 0.8, 0, arm)
         moving_threshold(np.ones((7, n)), np.ones((15, n)), v, z, z, 0.8)
         moving_threshold(np.ones((7, n)), np.ones((15, n)), v, v, v, 0.8)
+
+
+@njit(cache=True)
+def contact_costs(R, J, pj, r, nrm, sgn, w, z, cost, mag):
+    r"""One sample of the single-contact fit (:mod:`nsmo.detect.isolation`), in place, for every candidate point i.
+
+    Point i sits on the link of joint pj[i], at r[i] with outward normal nrm[i] in that joint's frame; R (n, 3, 3) and
+    J (n, 6, n) are the joints' rotations and Jacobians (at their origins, world-aligned axes). A unit force
+    g = sgn R n_i there (sgn −1: a push into the surface, +1: a pull) gives the weighted joint torque
+    ã = w ∘ (J_vᵀ g + J_ωᵀ (ρ × g)), ρ = R r_i (that is, w ∘ J_pᵀ g); the magnitude f = max(ã·z, 0)/‖ã‖² fits
+    z = w ∘ τ̂_d best, mag[i] = f, and cost[i] += ‖z − f ã‖².
+    """
+    n = z.shape[0]
+    zz = 0.0
+    for c in range(n):
+        zz += z[c] * z[c]
+    for i in range(pj.shape[0]):
+        j = pj[i]
+        g0 = sgn * (R[j, 0, 0] * nrm[i, 0] + R[j, 0, 1] * nrm[i, 1] + R[j, 0, 2] * nrm[i, 2])
+        g1 = sgn * (R[j, 1, 0] * nrm[i, 0] + R[j, 1, 1] * nrm[i, 1] + R[j, 1, 2] * nrm[i, 2])
+        g2 = sgn * (R[j, 2, 0] * nrm[i, 0] + R[j, 2, 1] * nrm[i, 1] + R[j, 2, 2] * nrm[i, 2])
+        p0 = R[j, 0, 0] * r[i, 0] + R[j, 0, 1] * r[i, 1] + R[j, 0, 2] * r[i, 2]
+        p1 = R[j, 1, 0] * r[i, 0] + R[j, 1, 1] * r[i, 1] + R[j, 1, 2] * r[i, 2]
+        p2 = R[j, 2, 0] * r[i, 0] + R[j, 2, 1] * r[i, 1] + R[j, 2, 2] * r[i, 2]
+        m0, m1, m2 = p1 * g2 - p2 * g1, p2 * g0 - p0 * g2, p0 * g1 - p1 * g0
+        dot = 0.0
+        aa = 0.0
+        for c in range(n):
+            a = w[c] * (J[j, 0, c] * g0 + J[j, 1, c] * g1 + J[j, 2, c] * g2
+                        + J[j, 3, c] * m0 + J[j, 4, c] * m1 + J[j, 5, c] * m2)
+            dot += a * z[c]
+            aa += a * a
+        f = dot / aa if dot > 0.0 and aa > 1e-300 else 0.0
+        cost[i] += zz - f * dot
+        mag[i] = f

@@ -23,6 +23,7 @@ from ..design import RATE_LIMIT, ObserverGains, design_observer
 from ..errors import DesignError, InputError
 from ..estimation import SlidingModeObserver
 from .flag import flag_record
+from .isolation import ContactIsolator, isolate_intervals
 from .params import ProtectionParams
 
 __all__ = ["LogEstimate", "estimate_log", "motion_acceleration"]
@@ -45,6 +46,8 @@ class LogEstimate:
         notes: What was done to the log (resampling, gaps, conversions).
         threshold, centre: The flag's threshold τ_s(t) and band centre b(t) at every sample (m, n): constant
             τ_s and 0 but for dynamic thresholds; ``None`` if not recorded.
+        contacts: Per flagged interval (any joint), the contact isolated from τ̂_d (start, end, start_rel, end_rel
+            and :meth:`nsmo.detect.isolation.ContactEstimate.as_dict`), or ``None`` if not asked for.
     """
 
     t: np.ndarray
@@ -63,6 +66,7 @@ class LogEstimate:
     notes: list = field(default_factory=list)
     threshold: np.ndarray | None = None
     centre: np.ndarray | None = None
+    contacts: list | None = None
 
     def flagged_intervals(self) -> list[dict]:
         """Every interval during which a joint was flagged: joint, start, end (s, the log's stamps), the same from
@@ -93,6 +97,7 @@ class LogEstimate:
             "flagged_s": float(self.flags.any(axis=1).sum() * self.dt),
             "flagged_s_per_joint": (self.flags.sum(axis=0) * self.dt).tolist(),
             "flagged_intervals": self.flagged_intervals(),
+            **({"contacts": self.contacts} if self.contacts is not None else {}),
             "observer": {"name": self.gains.name, "bandwidth_rad_s": self.gains.bandwidth, "bandwidth_note": self.gains.note,
                          "gains": self.gains.to_dict()},
             "notes": list(self.notes),
@@ -145,7 +150,8 @@ def _startup_notes(robot, flags, piece, gains, dt: float) -> list[str]:
 
 
 def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection: ProtectionParams | None = None,
-                 bandwidth: float | None = None, encoder_resolution: float | None = None) -> LogEstimate:
+                 bandwidth: float | None = None, encoder_resolution: float | None = None,
+                 contact: str | None = "push", surface=None) -> LogEstimate:
     """Run the sliding mode observer and the flags over a recorded log.
 
     Args:
@@ -155,6 +161,11 @@ def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection:
         gains: Observer gains (e.g. a run's ``gains.json``); default
             ``design_observer(robot, dt, bandwidth=..., encoder_resolution=...)`` at the log's rate.
         protection: Thresholds and flag settings; default ``ProtectionParams(n=robot.n, strategy=0)``.
+        contact: Isolate each flagged interval's contact (:mod:`nsmo.detect.isolation`, on the URDF's collision
+            geometry or capsules: :func:`~nsmo.detect.isolation.default_surface`) as a ``"push"`` (default) or a
+            ``"pull"``; ``None``: not.
+        surface: The :class:`nsmo.model.surface.ContactSurface` to isolate on, default
+            :func:`~nsmo.detect.isolation.default_surface`.
 
     Raises:
         InputError: A log whose joints are not the robot's, logs of different rates, or not uniform.
@@ -207,6 +218,22 @@ def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection:
 
     notes = [note for p in pieces for note in p.notes] + _model_notes(robot, out["tau_d_hat"], flags, pp)
     notes += _startup_notes(robot, flags, piece, gains, dt)
-    return LogEstimate(t=cat("t"), q=cat("q"), v=cat("v"), tau=cat("tau"), flags=flags, piece=piece,
+    t, q = cat("t"), cat("q")
+    contacts = (None if contact is None else
+                _contacts(ContactIsolator(robot, pp.tau_s, surface, contact=contact), t, q, out["tau_d_hat"], flags,
+                          piece))
+    return LogEstimate(t=t, q=q, v=cat("v"), tau=cat("tau"), flags=flags, piece=piece,
                        joint_names=tuple(robot.joint_names), gains=gains, protection=pp, dt=dt,
-                       notes=list(dict.fromkeys(notes)), threshold=threshold, centre=centre, **out)
+                       notes=list(dict.fromkeys(notes)), threshold=threshold, centre=centre, contacts=contacts, **out)
+
+
+def _contacts(iso: ContactIsolator, t, q, tau_d_hat, flags, piece) -> list[dict]:
+    """Every flagged interval's isolated contact (any joint flagged; within one piece), with its times."""
+    out = []
+    for ip in range(int(piece.max()) + 1):
+        rows = np.flatnonzero(piece == ip)
+        for a, b, e in isolate_intervals(iso, q[rows], tau_d_hat[rows], flags[rows]):
+            a, b = rows[a], rows[b - 1]
+            out.append({"start": float(t[a]), "end": float(t[b]), "start_rel": float(t[a] - t[0]),
+                        "end_rel": float(t[b] - t[0]), **e.as_dict()})
+    return out

@@ -129,6 +129,10 @@ class ProtectionParams:
             the label: the reaction (l_s, k_s) depends on the signs of τ̂ and q̂̇ alone.
             ``"geometry"``: the simulation computes φ_p from the known obstacle positions
             (:meth:`nsmo.sim.environment.Environment.obstacle_side`); +1 where none is known.
+            ``"isolated"``: from the contact isolated from τ̂_d alone (:mod:`nsmo.detect.isolation`; not in the
+            paper), as on a real arm: sgn of the fitted contact's joint torque for a push, its opposite for a pull.
+        contact: What the isolated contact is, which encoders cannot tell (:mod:`nsmo.detect.isolation`):
+            ``"push"`` (a body presses on the arm; default) or ``"pull"`` (a rope, a tether).
         calibrated: The ``[calibrated]`` record of the thresholds file these came from (robot, joints, rate,
             bandwidth, encoder counts, model hash; :mod:`nsmo.detect.provenance`), kept by :meth:`from_toml` and
             :meth:`replace`, checked by :class:`nsmo.ControlCycle`; not a ``[protection]`` key.
@@ -152,6 +156,7 @@ class ProtectionParams:
     return_time: float = 1.0
     v_zero: float = 0.01
     phi_p: np.ndarray | None = field(default=None)
+    contact: str = "push"
     c_v: np.ndarray = None
     c_a: np.ndarray = None
     c_u: np.ndarray = None
@@ -253,17 +258,22 @@ class ProtectionParams:
         return self.strategy if isinstance(self.strategy, str) else None
 
     def _check_phi_p(self) -> None:
-        self.geometric = isinstance(self.phi_p, str)
-        if self.geometric and self.phi_p != "geometry":
-            raise ConfigError("argument", "phi_p", self.phi_p, "'geometry' or the obstacle side per joint")
-        if self.phi_p is None or self.geometric:
+        if self.contact not in ("push", "pull"):
+            raise ConfigError("argument", "contact", self.contact, "'push' (a body presses on the arm) or 'pull' "
+                                                                   "(a rope, a tether)")
+        named = isinstance(self.phi_p, str)
+        if named and self.phi_p not in ("geometry", "isolated"):
+            raise ConfigError("argument", "phi_p", self.phi_p, "'geometry', 'isolated' or the obstacle side per joint")
+        self.geometric, self.isolated = named and self.phi_p == "geometry", named and self.phi_p == "isolated"
+        if self.phi_p is None or named:
             self.phi_p = np.ones(self.n)
             return
         try:
             side = _vec("phi_p", self.phi_p, self.n, signed=True)
         except ConfigError:
             raise ConfigError("argument", "phi_p", self.phi_p,
-                              f"'geometry' or the obstacle side per joint (a number or {self.n} numbers)") from None
+                              f"'geometry', 'isolated' or the obstacle side per joint (a number or "
+                              f"{self.n} numbers)") from None
         self.phi_p = np.sign(side)
 
     @property
@@ -283,9 +293,10 @@ class ProtectionParams:
 
     def table(self) -> dict:
         """Every key with the value in force (what a run folder's ``scenario.toml`` records): ``phi_p`` as
-        ``"geometry"`` where it was asked for, and the ceilings left out where there are none (and ``resume`` where
+        ``"geometry"`` or ``"isolated"`` where it was asked for, and the ceilings left out where there are none (and ``resume`` where
         the reaction's default is in force, so that :meth:`replace` with another strategy gets that one's)."""
-        return {k: (getattr(self, k) if k != "phi_p" or not self.geometric else "geometry")
+        side = "geometry" if self.geometric else "isolated" if self.isolated else None
+        return {k: (getattr(self, k) if k != "phi_p" or side is None else side)
                 for k in sorted(PROTECTION_KEYS)
                 if (k not in ("tau_cap", "b_vmax", "tau_c") or np.isfinite(getattr(self, k)).all())
                 and (k not in ("baseline_time", "baseline_hold", "rest_speed", "rest_accel", "rest_time") or self.change)

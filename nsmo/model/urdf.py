@@ -59,8 +59,9 @@ class LockedJoints(NamedTuple):
 
 
 def visual_geometry(parsed: ParsedUrdf, urdf_dir: Path | None, package_dirs: Sequence[Path],
-                    locked: LockedJoints | None, name: str):
-    """The Pinocchio model and visual ``GeometryModel`` of a parsed URDF, reduced as the dynamics were (``locked``).
+                    locked: LockedJoints | None, name: str, tag: str = "visual"):
+    """The Pinocchio model and visual (or, with ``tag = "collision"``, collision) ``GeometryModel`` of a parsed URDF,
+    reduced as the dynamics were (``locked``).
 
     Mesh references that resolve are made absolute; those that do not are left out, with one warning saying how
     many (the dynamics never needed them).
@@ -70,7 +71,7 @@ def visual_geometry(parsed: ParsedUrdf, urdf_dir: Path | None, package_dirs: Seq
     root = ET.fromstring(parsed.xml)
     dropped = 0
     for link in root.iter("link"):
-        for vis in list(link.findall("visual")):
+        for vis in list(link.findall(tag)):
             mesh = vis.find("geometry/mesh")
             if mesh is None:
                 continue
@@ -81,11 +82,12 @@ def visual_geometry(parsed: ParsedUrdf, urdf_dir: Path | None, package_dirs: Seq
             else:
                 mesh.set("filename", str(path))
     if dropped:
-        warnings.warn(f"{name}: {dropped} visual mesh(es) not found, drawn without them", stacklevel=3)
+        warnings.warn(f"{name}: {dropped} {tag} mesh(es) not found, left out", stacklevel=3)
     xml = ET.tostring(root, encoding="unicode")
     full = pin.buildModelFromXML(xml)
     pkg = [str(p) for p in package_dirs] + ([str(urdf_dir)] if urdf_dir else [])
-    geom = pin.buildGeomFromUrdfString(full, xml, pin.GeometryType.VISUAL, package_dirs=pkg)
+    kind = pin.GeometryType.VISUAL if tag == "visual" else pin.GeometryType.COLLISION
+    geom = pin.buildGeomFromUrdfString(full, xml, kind, package_dirs=pkg)
     if locked is None:
         return full, geom
     return pin.buildReducedModel(full, geom, list(locked.ids), locked.q_ref)

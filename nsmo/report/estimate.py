@@ -78,10 +78,12 @@ def _figures(est, out: Path, units) -> None:
 
 
 def _replay(robot, est, path: Path) -> None:
-    from .viz import Replay, write_replay_html
+    from .viz import Replay, isolated_contacts, write_replay_html
 
-    write_replay_html(robot, Replay(est.t - est.t[0], est.q, flags=est.flags, tau_d_hat=est.tau_d_hat,
-                                    title=f"{robot.name}: recorded motion, flags from nsmo estimate"), path)
+    t = est.t - est.t[0]
+    write_replay_html(robot, Replay(t, est.q, flags=est.flags, tau_d_hat=est.tau_d_hat,
+                                    title=f"{robot.name}: recorded motion, flags from nsmo estimate",
+                                    isolated=isolated_contacts(t, est.contacts or ())), path)
 
 
 def write_estimate(robot, est, out_dir: str | Path, *, html: bool = True) -> list[str]:
@@ -102,6 +104,16 @@ def write_estimate(robot, est, out_dir: str | Path, *, html: bool = True) -> lis
             _replay(robot, est, tmp / "replay.html")
         names = sorted(p.name for p in tmp.iterdir())
     return names
+
+
+def contact_line(c: dict) -> str:
+    """One isolated contact (:meth:`nsmo.detect.isolation.ContactEstimate.as_dict`) as text: link, point, force."""
+    if c["point"] is None or not c["force_n"]:
+        return f"no contact: {c['reason']}"
+    direction = np.round(np.array(c["force"]) / c["force_n"], 2).tolist()
+    text = (f"{c['link']} at {np.round(c['point'], 3).tolist()} m, {c['force_n']:.1f} N along {direction}, "
+            f"residual {c['residual']:.2f} sigma")
+    return text if c["resolved"] else f"{text}; unresolved: {c['reason']}"
 
 
 def estimate_text(robot, summary: dict, source) -> str:
@@ -127,4 +139,10 @@ def estimate_text(robot, summary: dict, source) -> str:
                      f"{r['peak_tau_d_hat']:.3f}{stamps}")
     if len(intervals_) > 20:
         lines.append(f"  ... ({len(intervals_) - 20} more in summary.json)")
+    if s.get("contacts"):
+        lines.append("contact isolated per flagged interval (any joint; nsmo.detect.isolation):")
+        for c in s["contacts"][:20]:
+            lines.append(f"  {c['start_rel']:10.3f} .. {c['end_rel']:10.3f} s   {contact_line(c)}")
+        if len(s["contacts"]) > 20:
+            lines.append(f"  ... ({len(s['contacts']) - 20} more in summary.json)")
     return "\n".join(lines)

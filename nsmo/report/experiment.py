@@ -93,7 +93,7 @@ def write_experiment(scenario, runs, out_dir: str | Path, *, metrics: dict | Non
             plot_all(protected, unprotected, metrics, tmp, robot.joint_names, robot.units,
                      limits=(robot.q_min, robot.q_max))
         if replay:
-            write_replay_html(robot, run_replay(protected), tmp / replay, ball_radii=ball_radii(scenario))
+            write_replay_html(robot, run_replay(protected, metrics), tmp / replay, ball_radii=ball_radii(scenario))
     return metrics
 
 

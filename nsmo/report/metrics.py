@@ -16,7 +16,12 @@ The schema of ``metrics.json`` (documented in docs/scenarios.md)::
                                     null if never), "stop_distance_m" (path of the contact point from the flag
                                     to rest, or to the window's end), "above_limit_s" (time the contact force
                                     stays above FORCE_LIMIT_N), "energy_J" (work the arm does on the
-                                    obstacle over the contact, ∫ −τ_envᵀ q̇ dt)}} ],
+                                    obstacle over the contact, ∫ −τ_envᵀ q̇ dt)},
+                       "contact": {the contact isolated from τ̂_d over the first flagged interval of the event's
+                                   window (nsmo.detect.isolation.ContactEstimate.as_dict: resolved, reason, link,
+                                   point, normal, local, force, torque, force_n, residual, spread_m, samples),
+                                   "onset_s", "end_s" (the interval), "truth": {"link", "link_ok", "point_m",
+                                   "force", "angle_deg"} (against the simulator's contact)} or null} ],
           "false_alarm_s": float,
           "rms": {"q": [..], "v": [..], "tau_d": [..]},
           "tracking_rms_weak": [..],
@@ -34,7 +39,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["EVENT_MARGIN_S", "FORCE_LIMIT_N", "REST_HOLD_S", "REST_SPEED", "WARMUP_S", "event_windows",
+__all__ = ["EVENT_MARGIN_S", "FORCE_LIMIT_N", "REST_HOLD_S", "REST_SPEED", "WARMUP_S", "contact_errors", "event_windows",
            "reaction_metrics", "run_metrics", "scenario_metrics"]
 
 WARMUP_S = 1.0        # flags in the first second (start-up, static friction) are not false alarms
@@ -93,9 +98,43 @@ def reaction_metrics(log, j: int, a: int, b: int, dt: float, point=None, force_l
             "energy_J": float(power.sum() * dt)}
 
 
-def run_metrics(log, tau_s: np.ndarray, dt: float, points=None) -> dict:
+def contact_errors(estimate, S: dict, j: int, start: int, link: int) -> dict:
+    """An isolated contact (a :class:`nsmo.detect.isolation.ContactEstimate` fitted from sample ``start`` on) against
+    event j's truth in a run's signals (``contact_point``, ``contact_force``): ``link_ok`` (the link of joint
+    ``link``), ``point_m`` (the distance at the estimate's peak sample, or at the true force's peak where the event no
+    longer touches then), ``force`` (the peak force's relative error: estimated over true, minus 1) and ``angle_deg``
+    (between the two forces); NaN where the estimate names no contact."""
+    size = np.linalg.norm(S["contact_force"][:, j], axis=1)
+    size = np.where(np.isfinite(size), size, -1.0)
+    out = {"link_ok": bool(estimate.joint == link), "point_m": float("nan"), "force": float("nan"),
+           "angle_deg": float("nan")}
+    if estimate.joint < 0 or size.max() <= 0:
+        return out
+    at = start + estimate.peak
+    if size[at] <= 0:
+        at = int(np.argmax(size))
+    truth, est = S["contact_force"][at, j], float(np.linalg.norm(estimate.force))
+    cos = float(estimate.force @ truth) / max(est * float(np.linalg.norm(truth)), 1e-12)
+    out.update(point_m=float(np.linalg.norm(estimate.point - S["contact_point"][at, j])),
+               force=est / float(size.max()) - 1.0, angle_deg=float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))))
+    return out
+
+
+def _contact(isolator, S, j: int, h: int, link: int, flagged) -> dict:
+    """The ``contact`` entry of an event detected at sample h (module docstring)."""
+    end = h + int(np.argmin(flagged[h:])) if not flagged[h:].all() else len(flagged)
+    e = isolator.fit(S["y"][h:end], S["tau_d_hat"][h:end])
+    truth = contact_errors(e, S, j, h, link)
+    truth = {"link": isolator.surface.link_names[link] if link >= 0 else None,
+             **{k: (v if isinstance(v, bool) or np.isfinite(v) else None) for k, v in truth.items()}}
+    return {**e.as_dict(), "onset_s": _time(S["t"][h]), "end_s": _time(S["t"][end - 1]), "truth": truth}
+
+
+def run_metrics(log, tau_s: np.ndarray, dt: float, points=None, contacts=None) -> dict:
     """Metrics of one run (see the module docstring for the keys); ``points``, if given, one function per event
-    for :func:`reaction_metrics` (its contact point from rows of q, or ``None``)."""
+    for :func:`reaction_metrics` (its contact point from rows of q, or ``None``); ``contacts``, if given, a
+    :class:`nsmo.detect.isolation.ContactIsolator` and each event's link (:func:`nsmo.sim.environment.contact_link`),
+    to isolate each detected event's contact."""
     S = log.signals
     t = S["t"]
     flagged = S["flags"].any(axis=1)
@@ -108,7 +147,7 @@ def run_metrics(log, tau_s: np.ndarray, dt: float, points=None) -> dict:
         if w is None:
             events.append(dict(name=name, kind=kind, start=None, end=None, detected=False, latency_s=None,
                                label=None, peak_force_N=0.0, peak_joint_torque_Nm=[0.0] * S["q"].shape[1],
-                               peak_ratio_to_tau_s=0.0, reaction=None))
+                               peak_ratio_to_tau_s=0.0, reaction=None, contact=None))
             continue
         a, b = w
         stop = min(b + margin, len(t) - 1)
@@ -126,6 +165,8 @@ def run_metrics(log, tau_s: np.ndarray, dt: float, points=None) -> dict:
             peak_joint_torque_Nm=peak_tau.round(4).tolist(),
             peak_ratio_to_tau_s=float((peak_tau / tau_s).max()),
             reaction=reaction_metrics(log, j, a, b, dt, None if points is None else points[j]),
+            contact=(_contact(contacts[0], S, j, a + int(hits[0]), contacts[1][j], flagged)
+                     if contacts is not None and detected and kind != "torque" else None),
         ))
     false = flagged & ~in_window & (t >= WARMUP_S)
     quiet = ~flagged & (S["mode"] == 0)
@@ -154,12 +195,26 @@ def contact_points(scenario) -> list:
     return [None if e.kind == "torque" else (lambda q, e=e: contact_point(robot, e, q)) for e in scenario.events]
 
 
+def scenario_contacts(scenario, tau_s: np.ndarray):
+    """The isolator of a scenario's runs (the simulated arm's capsules, :func:`nsmo.sim.environment.contact_radius`,
+    the scenario's ``contact``) and each event's link: :func:`run_metrics`'s ``contacts``."""
+    from ..detect.isolation import ContactIsolator
+    from ..model.surface import ContactSurface
+    from ..sim.environment import contact_link, contact_radius
+
+    robot = scenario.robot
+    surface = ContactSurface.capsules(robot, contact_radius(scenario.events))
+    return (ContactIsolator(robot, tau_s, surface, contact=scenario.protection.contact),
+            [contact_link(robot, e) for e in scenario.events])
+
+
 def scenario_metrics(scenario, protected_log, unprotected_log, tau_s: np.ndarray) -> dict:
     """The whole ``metrics.json`` for a protected and an unprotected run of the same scenario."""
     points = contact_points(scenario)
+    contacts = scenario_contacts(scenario, tau_s) if any(e.kind != "torque" for e in scenario.events) else None
     runs = {
-        "protected": run_metrics(protected_log, tau_s, scenario.dt, points),
-        "unprotected": run_metrics(unprotected_log, tau_s, scenario.dt, points),
+        "protected": run_metrics(protected_log, tau_s, scenario.dt, points, contacts),
+        "unprotected": run_metrics(unprotected_log, tau_s, scenario.dt, points, contacts),
     }
     comparison = {}
     for ep, eu in zip(runs["protected"]["events"], runs["unprotected"]["events"]):

@@ -8,6 +8,9 @@ Functions on the rows (columns of NumPy arrays, :func:`read_rows`) that compute,
 * :func:`latency_table`, :func:`false_alarms_per_hour`, :func:`accuracy` — the latency distribution of the detected
   contacts, the false-alarm seconds per hour of contact-free motion, and the estimate's error RMS and half-pulse
   latency against the true disturbance, per observer on identical draws;
+* :func:`isolation_table` — with an ``[isolation]`` table: per observer and link, over the contacts detected at
+  ``min_ratio`` times the thresholds or more, how often the link is right and the estimate resolved, the point's and
+  the force's errors (medians), and the same over the links from ``distal`` on;
 * :func:`plot_detection` draws the curves; :func:`write_sweep_report` writes ``report.md``, ``detection.png`` and
   ``summary.json`` into the sweep folder.
 """
@@ -23,7 +26,9 @@ import numpy as np
 from .._files import atomic_write, atomic_write_text
 from ..errors import ConfigError, NsmoError
 
-__all__ = ["accuracy", "arrow", "detection_curves", "false_alarms_per_hour", "latency_table", "observer_winners",
+__all__ = ["accuracy", "arrow", "detection_curves", "false_alarms_per_hour", "isolation_table", "isolation_text",
+           "latency_table",
+           "observer_winners",
            "observers_of", "plot_detection",
            "read_rows", "smallest_detected", "sweep_summary", "wilson", "write_sweep_report"]
 
@@ -183,6 +188,41 @@ def observer_winners(rows: dict) -> dict:
     return out
 
 
+def _isolation_stats(rows: dict, obs: str, sel: np.ndarray) -> dict:
+    def med(x):
+        x = x[np.isfinite(x)]
+        return float(np.median(x)) if len(x) else math.nan
+
+    c = {m: rows[f"{obs}.iso_{m}"][sel] for m in ("resolved", "link_ok", "point_err_m", "force_err", "angle_deg")}
+    res = c["resolved"] > 0.5
+    n = int(sel.sum())
+    return {"contacts": n, "link_ok": float(c["link_ok"].mean()) if n else math.nan,
+            "resolved": float(res.mean()) if n else math.nan,
+            "point_err_m": med(c["point_err_m"]), "force_err": med(np.abs(c["force_err"])),
+            "angle_deg": med(c["angle_deg"]),
+            "resolved_link_ok": float(c["link_ok"][res].mean()) if res.any() else math.nan,
+            "resolved_point_err_m": med(c["point_err_m"][res]), "resolved_force_err": med(np.abs(c["force_err"][res])),
+            "resolved_angle_deg": med(c["angle_deg"][res])}
+
+
+def isolation_table(rows: dict, *, min_ratio: float = 3.0, distal: int = 2) -> dict:
+    """Contact isolation against the truth, per observer: ``{"by_link": {link index: figures}, "distal": figures}``
+    over the runs whose contact the observer detected at ``min_ratio`` times its thresholds or more (links from index
+    ``distal`` on, 0-based, in ``"distal"``). Figures: ``contacts``, the share with the link right (``link_ok``) and
+    resolved, the medians of the point error (m), of the peak force's relative error and of the force's angle (°);
+    and the same over the resolved estimates alone (``resolved_*``)."""
+    ok = _valid(rows)
+    out = {}
+    for obs in observers_of(rows):
+        if f"{obs}.iso_link_ok" not in rows:
+            continue
+        base = ok & (rows[f"{obs}.detected"] > 0.5) & (rows[f"{obs}.peak_ratio"] >= min_ratio) & (rows["link"] >= 0)
+        links = sorted({int(x) for x in rows["link"][base]})
+        out[obs] = {"by_link": {k: _isolation_stats(rows, obs, base & (rows["link"] == k)) for k in links},
+                    "distal": _isolation_stats(rows, obs, base & (rows["link"] >= distal))}
+    return out
+
+
 def sweep_summary(rows: dict, meta: dict | None = None, run=None) -> dict:
     """The figures of ``summary.json``: runs done and failed, the smallest force detected, latency, false alarms,
     accuracy; with the sweep's record (``sweep.json``) and the call that ran it where given."""
@@ -198,6 +238,9 @@ def sweep_summary(rows: dict, meta: dict | None = None, run=None) -> dict:
                                               for g, r in groups.items()} for obs, groups in smallest.items()}
         out.update(latency_s=latency_table(rows), false_alarm_s_per_hour=false_alarms_per_hour(rows),
                    accuracy=accuracy(rows), run_s_median=float(np.median(rows["wall_s"])))
+        if "link" in rows:
+            out["isolation"] = {o: {"by_link": {str(k): v for k, v in t["by_link"].items()}, "distal": t["distal"]}
+                                for o, t in isolation_table(rows).items()}
     return out
 
 
@@ -231,7 +274,30 @@ def report_text(rows: dict, meta: dict | None = None, run=None) -> str:
         lat = " / ".join(_fmt(la.get(k, math.nan) * 1e3, ".0f") for k in ("median", "p90", "max"))
         lines.append(f"| {o} | {_fmt(s['false_alarm_s_per_hour'][o], '.1f')} | {lat} | "
                      f"{_fmt(acc['rms_Nm_median'])} | {_fmt(acc['half_s_median'] * 1e3, '.0f')} |")
+    if "isolation" in s:
+        lines += ["", isolation_text(s["isolation"])]
     return "\n".join(lines) + "\n"
+
+
+def _iso_cells(f: dict) -> str:
+    pct = lambda x: "–" if not np.isfinite(x) else f"{100 * x:.0f} %"        # noqa: E731
+    return (f"{f['contacts']} | {pct(f['link_ok'])} | {pct(f['resolved'])} | {_fmt(f['point_err_m'] * 100, '.1f')} | "
+            f"{pct(f['force_err'])} | {_fmt(f['angle_deg'], '.1f')} | {pct(f['resolved_link_ok'])} | "
+            f"{_fmt(f['resolved_point_err_m'] * 100, '.1f')} | {pct(f['resolved_force_err'])} | "
+            f"{_fmt(f['resolved_angle_deg'], '.1f')} |")
+
+
+def isolation_text(table: dict) -> str:
+    """:func:`isolation_table`'s figures (as ``summary.json`` keeps them) as a Markdown table."""
+    lines = ["Contact isolation (contacts detected at ≥ 3× the thresholds; links numbered from 1; medians; "
+             "\"resolved\": the estimates that passed the checks):", "",
+             "| observer | link | contacts | link right | resolved | point error (cm) | force error | angle (°) | "
+             "resolved: link right | point (cm) | force | angle (°) |", "|---" * 12 + "|"]
+    for obs, t in table.items():
+        for k, f in t["by_link"].items():
+            lines.append(f"| {obs} | {int(k) + 1} | " + _iso_cells(f))
+        lines.append(f"| {obs} | **3 and beyond** | " + _iso_cells(t["distal"]))
+    return "\n".join(lines)
 
 
 def plot_detection(curves: list, path, title: str = "detection rate") -> Path:

@@ -39,6 +39,9 @@ GHOST_RGBA = [0.35, 0.65, 1.0, 0.25]
 BALL_RGB = 0xE0199E          # magenta: no link of the bundled or example robots has it (link 2 of the paper arm is orange)
 ARROW_M_PER_NM = 0.05
 ARROW_POS_RGB, ARROW_NEG_RGB = (0.88, 0.09, 0.09), (0.45, 0.1, 0.9)   # τ̂_d > 0 red, < 0 violet
+#: Contact arrows: metres per newton; the isolated contact orange, the simulator's green.
+FORCE_M_PER_N = 0.004
+CONTACT_RGB = {"estimate": 0xF08C00, "truth": 0x1FA03C}
 
 
 class SceneRecorder:
@@ -173,6 +176,10 @@ class _Scene:
             vis[f"ball{k}"].set_object(g.Sphere(r), g.MeshLambertMaterial(color=BALL_RGB))
         for i in range(robot.n):
             vis[f"disturbance/joint{i}/shaft"].set_object(g.Cylinder(1.0, 0.008), g.MeshLambertMaterial(color=0xE01818))
+        for who, rgb in CONTACT_RGB.items():            # a contact's point and force: isolated (a sleeve) and true
+            size = 1.0 if who == "truth" else 2.2          # (thin, inside it), so that both show where they agree
+            vis[f"contact/{who}/point"].set_object(g.Sphere(0.008 * size), g.MeshLambertMaterial(color=rgb))
+            vis[f"contact/{who}/arrow"].set_object(g.Cylinder(1.0, 0.004 * size), g.MeshLambertMaterial(color=rgb))
         s = _scene_scale(model)
         self._arrow_gap, self._arrow_min = 0.12 * s, 0.06 * s   # arrows start clear of the joint's body, and show
         if camera:
@@ -204,7 +211,31 @@ class _Scene:
             pos.append(data.oMi[j].translation.copy())
         return pos, axes
 
-    def draw(self, target, q, q_ghost=None, ropes=(), balls=(), arrows=None):
+    def link_point(self, q, link: str, local) -> np.ndarray:
+        """World position at q of a point fixed in the frame of the joint that moves ``link``."""
+        pin.forwardKinematics(self.model, self.data, q)
+        jid = self.model.frames[self.model.getFrameId(link)].parentJoint
+        return self.data.oMi[jid].act(np.asarray(local, dtype=float))
+
+    def draw_contacts(self, target, contacts: dict) -> None:
+        """The isolated and the true contact: {"estimate" | "truth": (point, force drawn from where it comes) or
+        None}; a point and an arrow of FORCE_M_PER_N each."""
+        for who in CONTACT_RGB:
+            c = contacts.get(who)
+            node = target[f"contact/{who}"]
+            if c is None:
+                _set_visible(node["point"], False)
+                _set_visible(node["arrow"], False)
+                continue
+            p, f = c
+            length = max(FORCE_M_PER_N * float(np.linalg.norm(f)), 1e-4)
+            node["point"].set_transform(_translation(p))
+            node["arrow"].set_transform(_cylinder_pose(p, p + FORCE_M_PER_N * f))
+            _set_scale(node["arrow"], [1.0, length, 1.0])
+            _set_visible(node["point"], True)
+            _set_visible(node["arrow"], True)
+
+    def draw(self, target, q, q_ghost=None, ropes=(), balls=(), arrows=None, contacts=None):
         """Send one frame to ``target`` (the visualizer, or an animation frame of it).
 
         Args:
@@ -213,7 +244,10 @@ class _Scene:
             ropes: (tie point, anchor, colour rgb, visible) per rope.
             balls: (centre, visible) per ball.
             arrows: τ̂_d per joint where flagged (0 where not).
+            contacts: The isolated and true contact (:meth:`draw_contacts`), or ``None``.
         """
+        if contacts is not None:
+            self.draw_contacts(target, contacts)
         self.viz.viewer = target
         self.viz.display(q)
         if self.ghost is not None and q_ghost is not None:
@@ -309,6 +343,11 @@ class Replay(NamedTuple):
         event_kinds: ``"rope"``, ``"ball"`` or ``"torque"`` per event; event_a, event_b: (m, events, 3) drawing
             points (a rope's tie point and anchor, a ball's centre twice; NaN while hidden); force: (m, events).
         title: The page's title.
+        contact_point, contact_force: The simulator's contacts (m, events, 3; NaN while an event does not touch), or
+            ``None``.
+        isolated: The isolated contacts: (first sample, last sample, link, point in its joint's frame, the force in
+            world axes as drawn: from the point outwards, to where it comes from) each, drawn over their flagged
+            interval at their peak force.
     """
 
     t: np.ndarray
@@ -321,13 +360,36 @@ class Replay(NamedTuple):
     event_b: np.ndarray | None = None
     force: np.ndarray | None = None
     title: str = "nsmo replay"
+    contact_point: np.ndarray | None = None
+    contact_force: np.ndarray | None = None
+    isolated: tuple = ()
 
 
-def run_replay(log) -> Replay:
-    """The :class:`Replay` of a simulated run (a :class:`nsmo.sim.RunLog`): its reference as the ghost, its events."""
+def isolated_contacts(t: np.ndarray, contacts) -> tuple:
+    """:attr:`Replay.isolated` from isolated contacts as a run's metrics or ``nsmo estimate``'s summary give them
+    (dicts with the interval's ``onset_s``/``end_s`` or ``start_rel``/``end_rel``, ``link``, ``local``, ``force``,
+    ``normal``); those that name no point are left out."""
+    out = []
+    for c in contacts:
+        if c is None or c.get("local") is None or c.get("force") is None:
+            continue
+        a, b = (c["onset_s"], c["end_s"]) if "onset_s" in c else (c["start_rel"], c["end_rel"])
+        k0, k1 = int(np.searchsorted(t, a - 1e-9)), int(np.searchsorted(t, b + 1e-9))
+        f = np.array(c["force"])
+        out.append((k0, k1, c["link"], np.array(c["local"]), f if f @ np.array(c["normal"]) > 0 else -f))
+    return tuple(out)
+
+
+def run_replay(log, metrics: dict | None = None) -> Replay:
+    """The :class:`Replay` of a simulated run (a :class:`nsmo.sim.RunLog`): its reference as the ghost, its events,
+    and with its ``metrics`` (:func:`nsmo.report.metrics.scenario_metrics`) the contacts isolated beside the true ones."""
     S = log.signals
+    tag = "protected" if log.protected else "unprotected"
+    isolated = () if metrics is None else isolated_contacts(S["t"], [e.get("contact") for e in
+                                                                     metrics["runs"][tag]["events"]])
     return Replay(S["t"], S["q"], S["q_ref"], S["flags"], S["tau_d_hat"], tuple(log.event_kinds), S["event_a"],
-                  S["event_b"], S["force"], f"{log.scenario} ({'protected' if log.protected else 'unprotected'})")
+                  S["event_b"], S["force"], f"{log.scenario} ({tag})", S["contact_point"], S["contact_force"],
+                  isolated)
 
 
 def _frames(rep: Replay, fps: float):
@@ -346,7 +408,7 @@ def _peak(rep: Replay) -> np.ndarray:
     return rep.force.max(axis=0) if rep.force is not None and rep.force.size else np.zeros(len(rep.event_kinds))
 
 
-def _frame_args(rep: Replay, k, peak_tension):
+def _frame_args(rep: Replay, k, peak_tension, scene):
     ropes, balls = [], []
     for j, kind in enumerate(rep.event_kinds):
         a, b = rep.event_a[k, j], rep.event_b[k, j]
@@ -359,7 +421,26 @@ def _frame_args(rep: Replay, k, peak_tension):
             balls.append((np.nan_to_num(a), visible))
     arrows = None if rep.flags is None else np.where(rep.flags[k], rep.tau_d_hat[k], 0.0)
     return dict(q=rep.q[k], q_ghost=None if rep.ghost is None else rep.ghost[k], ropes=ropes, balls=balls,
-                arrows=arrows)
+                arrows=arrows, contacts=_contacts_at(rep, k, scene))
+
+
+def _contacts_at(rep: Replay, k: int, scene) -> dict | None:
+    """The isolated and the true contact at sample k, each a point and the force drawn towards where it comes from
+    (outside the link: against a push, along a pull)."""
+    if rep.contact_point is None and not rep.isolated:
+        return None
+    out = {"estimate": None, "truth": None}
+    for k0, k1, link, local, force in rep.isolated:
+        if k0 <= k < k1:
+            p = scene.link_point(rep.q[k], link, local)
+            out["estimate"] = (p, force)
+    if rep.contact_point is not None:
+        for j, kind in enumerate(rep.event_kinds):
+            p, f = rep.contact_point[k, j], rep.contact_force[k, j]
+            if np.isfinite(p).all() and np.isfinite(f).all():
+                out["truth"] = (p, f if kind == "rope" else -f)
+                break
+    return out
 
 
 def _animate(scene, vis, rep: Replay, fps: float, peak) -> None:
@@ -369,7 +450,7 @@ def _animate(scene, vis, rep: Replay, fps: float, peak) -> None:
     anim = Animation(default_framerate=fps)
     for i, k in enumerate(_frames(rep, fps)):
         with anim.at_frame(vis, i) as fv:
-            scene.draw(fv, **_frame_args(rep, k, peak))
+            scene.draw(fv, **_frame_args(rep, k, peak, scene))
     scene.viz.viewer = vis
     if scene.ghost is not None:
         scene.ghost.viewer = vis
@@ -384,11 +465,12 @@ def replay_html(robot, rep: Replay, *, fps: float = 40.0, ball_radii=()) -> str:
     vis = meshcat.Visualizer(window=rec)
     scene = _run_scene(robot, rep, vis, ball_radius=list(ball_radii))
     peak = _peak(rep)
-    scene.draw(vis, **_frame_args(rep, 0, peak))
+    scene.draw(vis, **_frame_args(rep, 0, peak, scene))
     _animate(scene, vis, rep, fps, peak)
     overlay = (f"{rep.title} — {rep.t[-1]:.1f} s at {fps:g} frames/s\n"
                "ghost: reference; bars on a flagged joint's axis: its disturbance (red > 0, violet < 0)\n"
-               "rope colour: tension; magenta: balls; play/seek: Open Controls → Animations")
+               "rope colour: tension; magenta: balls; orange: the contact isolated from the estimate, green: the "
+               "true one (point and force)\nplay/seek: Open Controls → Animations")
     return rec.html(title=rep.title, overlay=overlay)
 
 
@@ -418,7 +500,7 @@ def live_replay(robot, rep: Replay, *, speed: float = 1.0, fps: float = 40.0, vi
         delay = rep.t[k] / speed - (time.perf_counter() - start)
         if delay > 0:
             time.sleep(delay)
-        scene.draw(vis, **_frame_args(rep, k, peak))
+        scene.draw(vis, **_frame_args(rep, k, peak, scene))
     _animate(scene, vis, rep, fps, peak)
     if hold and sys.stdin is not None and sys.stdin.isatty():
         input("run streamed; press Enter to close the viewer ")

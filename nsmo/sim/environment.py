@@ -36,7 +36,8 @@ from ..errors import ConfigError, UnknownNameError
 from ..model.robot import frame_index
 from . import _kernels
 
-__all__ = ["Ball", "Environment", "PlantFriction", "Push", "Rope", "TorqueEvent", "Wall", "contact_point", "shape_scale"]
+__all__ = ["Ball", "Environment", "PlantFriction", "Push", "Rope", "TorqueEvent", "Wall", "contact_link", "contact_point",
+           "contact_radius", "shape_scale"]
 
 
 def _pos(name: str, val: float, source="environment") -> float:
@@ -355,6 +356,22 @@ def contact_point(robot, event, q: np.ndarray) -> np.ndarray | None:
     return out
 
 
+def contact_link(robot, event) -> int:
+    """The index of the joint whose link an event touches (−1 for a joint-torque event)."""
+    if event.kind == "torque":
+        return -1
+    model = robot.model
+    return int(model.joints[model.frames[_frame_id(robot, event.frame, event.name)].parentJoint].idx_v)
+
+
+def contact_radius(events, default: float = 0.05) -> float:
+    """The link capsules' radius the events touch (the balls' ``link_radius``, the pushes' ``radius``): the
+    simulated arm's surface, which contact isolation searches; ``default`` where no event says."""
+    radii = [e.link_radius for e in events if e.kind == "ball"] + [e.radius for e in events
+                                                                    if e.kind == "push" and e.radius > 0]
+    return float(max(radii)) if radii else default
+
+
 def shape_scale(shape: str, t: float, start: float, end: float) -> float:
     """A prescribed event's profile at t in [start, end): 1 (``constant``), sin(π s) (half-sine ``pulse``) or s
     (``ramp``), s = (t − start)/(end − start)."""
@@ -369,7 +386,9 @@ class Push:
     The force is :math:`F(t) = f\,\sigma(t)\,R(q)\,d`, with σ the ``shape`` (:func:`shape_scale`), d the unit
     ``direction`` in the link's frame (it turns with the link) and R the frame's rotation; the joint torque is
     :math:`J_p(q)^T F` at the point ``segment[0] + at (segment[1] − segment[0])`` of the frame (the link's axis, as a
-    ball aims). Unlike a rope, a ball or a wall it does not yield to the arm: the arm's reaction changes where it
+    ball aims), or, with a ``radius``, at the point of the capsule of that radius where the push enters it: ``radius``
+    back from the axis against d's part across the axis (a push across the link is then along the surface's normal,
+    as a hand's is; one with a part along the axis has a tangential part, as a hand's friction gives). Unlike a rope, a ball or a wall it does not yield to the arm: the arm's reaction changes where it
     acts, not how hard.
 
     Attributes:
@@ -378,6 +397,8 @@ class Push:
         force: Peak force f, N.
         direction: In the link's frame.
         shape: ``constant``, ``pulse`` or ``ramp``.
+        radius: The link capsule's radius the push acts on, m (0: on the axis).
+        across: Keep only d's part across the link's axis (with a radius: a push along the surface's normal).
         start, end: s.
     """
 
@@ -390,11 +411,13 @@ class Push:
     segment: tuple
     at: float = 0.8
     shape: str = "pulse"
+    radius: float = 0.0
+    across: bool = False
     kind: str = "push"
 
     def bind(self, robot) -> None:
         self.fid = _frame_id(robot, self.frame, self.name)
-        for key in ("force", "start", "at"):
+        for key in ("force", "start", "at", "radius"):
             _pos(key, getattr(self, key), self.name)
         if not self.end > self.start:
             raise ConfigError(self.name, "end", self.end, f"a time after start = {self.start}")
@@ -408,6 +431,27 @@ class Push:
         self._dir = d / np.linalg.norm(d)
         a, b = (np.asarray(s_, dtype=float) for s_ in self.segment)
         self._point = a + self.at * (b - a)
+        if self.radius > 0 or self.across:
+            e = (b - a) / max(float(np.linalg.norm(b - a)), 1e-12)
+            across = self._dir - (self._dir @ e) * e
+            if np.linalg.norm(across) < 1e-6:
+                raise ConfigError(self.name, "direction", self.direction, "a direction with a part across the link's "
+                                                                          "axis (with a radius or across, the push "
+                                                                          "enters its side)")
+            across /= np.linalg.norm(across)
+            self._point = self._point - self.radius * across
+            if self.across:
+                self._dir = across
+
+    @property
+    def point(self) -> np.ndarray:
+        """Where the push acts, in the frame's coordinates."""
+        return self._point
+
+    @property
+    def unit_direction(self) -> np.ndarray:
+        """d, the push's unit direction in the frame's coordinates."""
+        return self._dir
 
     def active(self, t: float) -> bool:
         return self.start <= t < self.end
@@ -633,6 +677,38 @@ class Environment:
             elif isinstance(e, Wall) and e.placed:
                 a[k] = self.kin.point(e.fid, e.offset, zero)[0]
                 b[k] = e.plane_point
+
+    def contacts(self, q: np.ndarray, point: np.ndarray, force: np.ndarray) -> None:
+        """Fill point and force (m x 3, NaN on entry) with where each element touches the arm and the force it
+        exerts there (world axes, N; this period's peak size :attr:`forces` along the direction at q), while it
+        does: a rope's tie point and tension, a ball's point on the link's capsule and its push along the normal, a
+        wall's point and push, a push's point and force. What contact isolation is judged against."""
+        if not self._live:
+            return
+        self.kin.at(q)
+        zero = np.zeros(self.robot.n)
+        for k, e in self._live:
+            f = self.forces[k]
+            if f <= 0 or isinstance(e, TorqueEvent):
+                continue
+            if isinstance(e, Rope):
+                p = self.kin.point(e.fid, e.offset, zero)[0]
+                d = e.anchor_at(self._t) - p
+            elif isinstance(e, Ball):
+                oMf = self.kin.data.oMf[e.fid]
+                a, b = (oMf.act(x) for x in e.axis)
+                c = self.z[6 * self._ball_index[id(e)]:][:3]
+                ab = b - a
+                near = a + float(np.clip((c - a) @ ab / max(ab @ ab, 1e-12), 0.0, 1.0)) * ab
+                d = near - c
+                p = near - e.link_radius * d / max(float(np.linalg.norm(d)), 1e-12)
+            elif isinstance(e, Wall):
+                p, d = self.kin.point(e.fid, e.offset, zero)[0], e.outward_normal
+            else:
+                p = self.kin.point(e.fid, e.point, zero)[0]
+                d = self.kin.data.oMf[e.fid].rotation @ e.unit_direction
+            point[k] = p
+            force[k] = f * d / max(float(np.linalg.norm(d)), 1e-12)
 
     def discrete_update(self, t: float, dt: float, q: np.ndarray, v: np.ndarray) -> None:
         """Once per control period: launch balls, fix rope anchors, update the friction state."""

@@ -118,10 +118,11 @@ def reaction_case(robot_name: str, event: str, speed: float, strategy, *, torque
 
 def _ball(robot, q0, q1) -> dict:
     """A ball at a middle link head-on, against the velocity its aim point has at 1 s."""
-    from .scenario import default_segment, resolve_frame
+    from ..model.surface import link_segment
+    from .scenario import resolve_frame
 
     frame = resolve_frame(robot, "@link:mid", "reaction case", "frame")
-    a, b = default_segment(robot, frame)
+    a, b = link_segment(robot, frame)
     aim = a + 0.8 * (b - a)
     ref = _scenario(_doc(robot.name, q0, q1, [], {"strategy": 0})).reference
     q, v, _ = ref(_T / 2)

@@ -39,7 +39,9 @@ class RunLog:
     ``mode`` (0 track, 1 react, 2 return, 3 hold: a reaction of :mod:`nsmo.control.safety` done, waiting for
     acknowledgement); ``brake`` (the brakes requested: stop categories 0 and 1); ``force`` (one column per event, N or N m);
     ``event_a``, ``event_b`` (steps x events x 3: a rope's tie point and anchor while held,
-    a ball's centre once launched, NaN otherwise).
+    a ball's centre once launched, NaN otherwise); ``contact_point``, ``contact_force`` (steps x events x 3: where each
+    event touches the arm and the force there, world axes, m and N, NaN while it does not: the truth contact isolation
+    is judged against).
     """
 
     scenario: str
@@ -53,7 +55,8 @@ class RunLog:
 
 #: The signals of a :class:`RunLog` (its docstring says what each is).
 SIGNALS = ("t", "q", "v", "y", "q_hat", "v_hat", "tau_d_hat", "rejected", "tau_d", "tau_env", "flags", "u", "u_ctrl",
-           "u_bound", "q_ref", "v_ref", "q_cmd", "v_cmd", "mode", "brake", "force", "event_a", "event_b")
+           "u_bound", "q_ref", "v_ref", "q_cmd", "v_cmd", "mode", "brake", "force", "event_a", "event_b", "contact_point",
+           "contact_force")
 for _name in SIGNALS:
     setattr(RunLog, _name, property(lambda log, key=_name: log.signals[key],
                                     doc=f"The ``{_name}`` signal (see :class:`RunLog`)."))
@@ -109,6 +112,8 @@ def _allocate(steps: int, n: int, m: int, dt: float, reference) -> dict:
     S["force"] = np.zeros((steps, m))
     S["event_a"] = np.full((steps, m, 3), np.nan)   # drawing points: rope tie point / ball centre
     S["event_b"] = np.full((steps, m, 3), np.nan)   # rope anchor / ball centre
+    S["contact_point"] = np.full((steps, m, 3), np.nan)
+    S["contact_force"] = np.full((steps, m, 3), np.nan)
     return S
 
 
@@ -186,6 +191,7 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
                                              + robot.friction_torque(v_now) - applied)
         if env.live:
             S["force"][k] = env.forces
+            env.contacts(plant_log[k, 0], S["contact_point"][k], S["contact_force"][k])
         j = _kernels.implausible(plant.q, plant.v, bounds)
         if j >= 0:
             raise NsmoError(f"scenario '{sc.name}': the simulated plant left the physically plausible at t = {t:.3f} s "

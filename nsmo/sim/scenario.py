@@ -26,7 +26,7 @@ from ..detect import ProtectionParams, check_thresholds
 from ..errors import ConfigError, DesignError, UnknownNameError
 from ..identify.excite import FourierTrajectory
 from ..model import load_robot
-from ..model.robot import frame_index
+from ..model.surface import link_segment
 from .plant import MAX_SPLIT
 from .environment import Ball, Push, Rope, TorqueEvent, Wall
 from .reference import Reference, read_trajectory
@@ -47,7 +47,7 @@ _EVENT_ORDER = {
     "ball": ("name", "start", "frame", "segment", "at", "direction", "speed", "mass", "radius", "link_radius", "gap",
              "stiffness", "damping"),
     "wall": ("name", "start", "end", "frame", "offset", "gap", "stiffness", "damping", "normal", "plane"),
-    "push": ("name", "start", "end", "frame", "segment", "at", "direction", "force", "shape"),
+    "push": ("name", "start", "end", "frame", "segment", "at", "direction", "force", "shape", "radius", "across"),
 }
 _EVENT = {
     "rope": {"name", "kind", "start", "end", "frame", "offset", "anchor", "length", "stiffness", "damping", "pull",
@@ -56,7 +56,8 @@ _EVENT = {
              "link_radius", "gap", "stiffness", "damping"},
     "torque": {"name", "kind", "start", "end", "torque", "shape"},
     "wall": {"name", "kind", "start", "end", "frame", "offset", "gap", "stiffness", "damping", "normal", "plane"},
-    "push": {"name", "kind", "start", "end", "frame", "segment", "at", "direction", "force", "shape"},
+    "push": {"name", "kind", "start", "end", "frame", "segment", "at", "direction", "force", "shape", "radius",
+             "across"},
 }
 
 
@@ -137,21 +138,6 @@ def resolve_frame(robot, name: str, src, key: str) -> str:
     if not robot.model.existFrame(name):
         raise UnknownNameError("frame", f"{name}' in {src}: '{key}", [f.name for f in robot.model.frames])
     return name
-
-
-def default_segment(robot, frame: str) -> tuple[np.ndarray, np.ndarray]:
-    """The link capsule's axis: from the frame's origin to its child joint's origin (or the next frame on it)."""
-    model = robot.model
-    fid = frame_index(model, frame)
-    jid = model.frames[fid].parentJoint
-    fMj = model.frames[fid].placement.inverse()
-    children = [j for j in range(1, model.njoints) if model.parents[j] == jid]
-    if children:
-        end = fMj.act(model.jointPlacements[children[0]].translation)
-    else:
-        on_joint = [f for f in model.frames if f.parentJoint == jid and np.linalg.norm(f.placement.translation) > 1e-6]
-        end = fMj.act(on_joint[-1].placement.translation) if on_joint else np.array([0.1, 0.0, 0.0])
-    return fMj.act(np.zeros(3)), end
 
 
 #: The longest run (in control periods) a scenario may ask for: 10⁷ periods (2.8 h at 1 kHz) keep the logs of
@@ -545,9 +531,10 @@ def _read_wall(er: Reader, src: str, i: int, name: str, start: float, frame: str
 
 
 def _segment(rb, frame: str, raw, src: str, key: str) -> tuple:
-    """A ball's or a push's link segment: two points of the frame, or the link's default (:func:`default_segment`)."""
+    """A ball's or a push's link segment: two points of the frame, or the link's default
+    (:func:`nsmo.model.surface.link_segment`)."""
     if raw is None:
-        return default_segment(rb, frame)
+        return link_segment(rb, frame)
     try:
         seg = tuple(np.array(s_, dtype=float).reshape(3) for s_ in raw)
         assert len(seg) == 2 and all(np.isfinite(s_).all() for s_ in seg)
@@ -576,7 +563,8 @@ def _read_push(er: Reader, src: str, i: int, name: str, start: float, frame: str
     direction, at = _along(er, src, i, Push)
     return Push(name=name, start=start, end=end, frame=frame, force=er.number("force", nonneg=True),
                 direction=direction, segment=_segment(rb, frame, segment, src, f"events[{i}].segment"), at=at,
-                shape=er.string("shape", _default(Push, "shape"), ("constant", "pulse", "ramp")))
+                shape=er.string("shape", _default(Push, "shape"), ("constant", "pulse", "ramp")),
+                radius=er.number("radius", 0.0, nonneg=True), across=er.boolean("across", False))
 
 
 def _read_events(src: str, raw: Any, rb) -> list:

@@ -89,10 +89,11 @@ def _ball_direction(robot, sc, frame: str, tau_s: np.ndarray, t: float) -> list[
     import pinocchio as pin
 
     from ..model.robot import frame_index
-    from .scenario import default_segment, resolve_frame
+    from ..model.surface import link_segment
+    from .scenario import resolve_frame
 
     name = resolve_frame(robot, frame, "sizing", "frame")
-    a, b = default_segment(robot, name)
+    a, b = link_segment(robot, name)
     q = sc.reference(t)[0]
     fid = frame_index(robot.model, name)
     data = robot.model.createData()

@@ -30,13 +30,16 @@ import numpy as np
 
 from ..detect import ProtectionParams
 from ..detect.flag import flag_record
+from ..detect.isolation import ContactIsolator
 from ..errors import ConfigError
 from ..estimation import DisturbanceKalmanFilter, MomentumObserver
-from ..report.metrics import EVENT_MARGIN_S, event_windows
+from ..model.surface import ContactSurface
+from ..report.metrics import EVENT_MARGIN_S, contact_errors, event_windows
 from ..report.sweep import arrow
 from ..sim import run_scenario
+from ..sim.environment import contact_link
 from ..sim.scenario import scenario_from_dict
-from .spec import METRICS, RUN_METRICS, Sweep
+from .spec import ISOLATION_METRICS, METRICS, RUN_METRICS, Sweep
 
 __all__ = ["build_scenario", "calibrate_observers", "column_types", "evaluate_run", "replay",
            "row_columns"]
@@ -165,6 +168,9 @@ def row_columns(sweep: Sweep) -> list[str]:
     params = [f"p.{k}" for k in (*sweep.grid, *sweep.random)]
     keep = METRICS if sweep.metrics is None else tuple(m for m in METRICS if m in sweep.metrics)
     run = RUN_METRICS if sweep.metrics is None else tuple(m for m in RUN_METRICS if m in sweep.metrics)
+    if sweep.isolation is not None:
+        keep = (*keep, *ISOLATION_METRICS)
+        run = (*run, "link")
     return ["index", *params, "error", *run, *(f"{o}.{m}" for o in sweep.observers for m in keep)]
 
 
@@ -180,6 +186,26 @@ def _observer_figures(est, flags, tau_true, win, after, tau_s, j, peak, dt) -> d
             "peak_ratio": float((np.abs(est[a:stop + 1]) / tau_s).max()),
             "half_s": float(half[0] * dt) if len(half) else math.nan,
             "rms_Nm": float(np.sqrt((err ** 2).mean())) if err.size else math.nan}
+
+
+def _isolation_figures(isolator, S, est, flags, window, link: int) -> dict:
+    """The contact isolated over the first flagged interval that rises in the contact's window, against the truth
+    (:func:`nsmo.report.metrics.contact_errors`): resolved, link right, point error (m), peak force's relative error,
+    angle (°), residual (σ), spread (m); NaN when no flag rose."""
+    nan = dict.fromkeys(ISOLATION_METRICS, math.nan)
+    a, stop = window
+    if link < 0:
+        return nan
+    rising = np.flatnonzero(flags[a:stop + 1] & ~np.concatenate([[flags[a - 1] if a > 0 else False], flags[a:stop]]))
+    if len(rising) == 0:
+        return nan
+    h = a + int(rising[0])
+    end = h + int(np.argmin(flags[h:])) if not flags[h:].all() else len(flags)
+    e = isolator.fit(S["y"][h:end], est[h:end])
+    err = contact_errors(e, S, 0, h, link)
+    return {"iso_resolved": float(e.resolved), "iso_link_ok": float(err["link_ok"]), "iso_residual": e.residual,
+            "iso_spread_m": e.spread if np.isfinite(e.spread) else math.nan,
+            "iso_point_err_m": err["point_m"], "iso_force_err": err["force"], "iso_angle_deg": err["angle_deg"]}
 
 
 def evaluate_run(sweep: Sweep, thresholds: dict, index: int) -> dict:
@@ -222,6 +248,10 @@ def _figures(sweep: Sweep, thresholds: dict, values: dict) -> dict:
                    peak_joint_torque_Nm=abs(peak), joint=float(j))
     row["quiet_s"] = float((~in_window & after).sum() * dt)
     pp = sc.protection
+    iso = sweep.isolation
+    if iso is not None:
+        surface = ContactSurface.capsules(sc.robot, iso["radius"], iso["spacing"])
+        row["link"] = float(contact_link(sc.robot, sc.events[0])) if window is not None else -1.0
     for kind, est in _estimates(sweep, sc, log).items():
         tau_s = np.asarray(thresholds[kind]) * factor
         flag = ProtectionParams(n=sc.robot.n, strategy=0, tau_s=tau_s, debounce=pp.debounce,
@@ -231,5 +261,8 @@ def _figures(sweep: Sweep, thresholds: dict, values: dict) -> dict:
         figures = _observer_figures(est, flags, S["tau_d"], (a, stop, in_window), after, tau_s, j, peak, dt)
         if window is None:
             figures.update(detected=0.0, latency_s=math.nan, half_s=math.nan, peak_ratio=math.nan)
+        if iso is not None:
+            isolator = ContactIsolator(sc.robot, tau_s, surface, contact=iso["contact"], resolution=iso["resolution"])
+            figures.update(_isolation_figures(isolator, S, est, flags, (a, stop), int(row["link"])))
         row.update({f"{kind}.{m}": v for m, v in figures.items()})
     return row

@@ -17,6 +17,11 @@ r"""A sweep file: a base scenario, one collision per run, the parameters that va
     duration = 8.0
     margin = 1.5
 
+    [isolation]                           # optional: each observer's flagged contact isolated (nsmo.detect.isolation)
+    contact = "push"                      # or "pull"
+    radius = 0.06                         # the candidate surface: a capsule of this radius per link (the simulator's)
+    spacing = 0.01                        # m between candidate points
+
     [event]                               # the collision of every run: an [[events]] table of a scenario
     kind = "push"
     start = 1.5
@@ -59,7 +64,7 @@ from .._toml import Reader, load_toml, plain
 from ..errors import ConfigError, UnknownNameError
 from ..sim.scenario import bundled_scenarios
 
-__all__ = ["KEPT", "METRICS", "OBSERVERS", "RUN_METRICS", "Sweep", "bundled_sweeps", "load_sweep", "sweep_listing"]
+__all__ = ["ISOLATION_METRICS", "KEPT", "METRICS", "OBSERVERS", "RUN_METRICS", "Sweep", "bundled_sweeps", "load_sweep", "sweep_listing"]
 
 #: The observers a sweep compares on identical readings (docs/sweeps.md gives each one's tuning rule).
 OBSERVERS = ("smo", "momentum", "kalman")
@@ -67,12 +72,15 @@ OBSERVERS = ("smo", "momentum", "kalman")
 METRICS = ("detected", "latency_s", "false_alarm_s", "peak_ratio", "half_s", "rms_Nm")
 #: Per-run figures of a row.
 RUN_METRICS = ("contact_s", "peak_force_N", "peak_joint_torque_Nm", "joint", "quiet_s", "wall_s")
+#: Per-observer figures of contact isolation, with an ``[isolation]`` table (``<observer>.iso_<metric>``).
+ISOLATION_METRICS = ("iso_resolved", "iso_link_ok", "iso_point_err_m", "iso_force_err", "iso_angle_deg",
+                     "iso_residual", "iso_spread_m")
 #: The figures every row keeps whatever ``metrics`` says (the reports need them).
 KEPT = ("detected", "latency_s", "false_alarm_s", "contact_s", "quiet_s", "wall_s")
 _TOP = {"name", "description", "scenario", "plant", "model", "duration", "draws", "seed", "observers", "metrics",
-        "protected",
-        "calibration", "event", "grid", "random"}
+        "protected", "calibration", "isolation", "event", "grid", "random"}
 _CALIBRATION = {"duration", "margin", "warmup"}
+_ISOLATION = {"contact", "radius", "spacing", "resolution"}
 #: The scenario document's tables and top-level keys a parameter may name (as a scenario file has them).
 _TABLES = {"reference", "observer", "controller", "protection", "friction", "plant"}
 _SCALARS = {"dt", "substeps", "encoder_counts", "q0", "torque_rate_limit"}
@@ -181,6 +189,7 @@ class Sweep:
     metrics: tuple | None
     protected: bool = False      # run the scenario's reaction (else flags only: the detector is measured)
     calibration: dict = field(default_factory=dict)
+    isolation: dict | None = None  # the [isolation] table: each flagged contact isolated
 
     @property
     def grid_points(self) -> list[dict]:
@@ -231,6 +240,8 @@ class Sweep:
         the metrics kept)."""
         key = {k: getattr(self, k) for k in ("base", "event", "grid", "random", "draws", "seed", "duration", "model",
                                              "observers", "calibration", "protected")}
+        if self.isolation is not None:       # (a sweep without one keeps the fingerprint it had before the key)
+            key["isolation"] = self.isolation
         return hashlib.sha256(json.dumps(plain(key), sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
@@ -294,10 +305,17 @@ def load_sweep(name_or_path: str | Path) -> Sweep:
     calibration = {"duration": cal.number("duration", 8.0, positive=True),
                    "margin": cal.number("margin", 1.5, positive=True),
                    "warmup": cal.number("warmup", 1.0, nonneg=True)}
+    isolation = None
+    if "isolation" in data:
+        iso = Reader(src, data["isolation"], "isolation.", _ISOLATION)
+        isolation = {"contact": iso.string("contact", "push", ("push", "pull")),
+                     "radius": iso.number("radius", 0.05, positive=True),
+                     "spacing": iso.number("spacing", 0.01, positive=True),
+                     "resolution": iso.number("resolution", 0.03, positive=True)}
     return Sweep(name=top.string("name", path.stem), source=src, description=top.string("description", ""),
                  scenario_path=str(scen_path), base=base, event=dict(event), grid=grid, random=random,
                  draws=int(top.number("draws", 1, positive=True, integer=True)),
                  seed=int(top.number("seed", 0, nonneg=True, integer=True)), duration=duration, model=model,
                  observers=tuple(observers), metrics=None if metrics is None else tuple(metrics),
                  protected=_boolean(src, data, "protected", False),
-                 calibration=calibration)
+                 calibration=calibration, isolation=isolation)

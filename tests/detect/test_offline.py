@@ -92,3 +92,32 @@ def test_flags_during_the_observers_start_up_are_said_to_be_its(paper_arm):
     assert any("observer's start-up" in n and "piece 1" in n for n in est.notes)
     calm = estimate_log(paper_arm, log, gains=sc.observer, protection=low)     # from rest: no such note
     assert not any("start-up" in n for n in calm.notes)
+
+
+def test_estimate_isolates_each_flagged_contact(tmp_path):
+    """A simulated UR5 log (encoders and torques only) with a 60 N push on its last link: ``nsmo estimate`` flags it
+    and names the link, the point and the force, in its text and in summary.json."""
+    import json
+
+    from nsmo.io import write_csv
+    from nsmo.model.surface import link_segment
+    from nsmo.sim import load_scenario, run_scenario
+    from nsmo.sim.environment import Push
+
+    ur5 = nsmo.load_robot("ur5")
+    push = Push(name="push", frame="wrist_3_link", start=1.0, end=1.2, force=60.0, direction=[1.0, 0.0, 0.0],
+                segment=link_segment(ur5, "wrist_3_link"), at=0.5, radius=0.05, across=True)
+    sc = load_scenario("ur5-model-error").replace(duration=2.0, plant_robot=None, friction=None, events=(push,))
+    log = run_scenario(sc, protected=False)
+    csv = tmp_path / "log.csv"
+    write_csv(JointLog(log.t, log.y, sc.robot.joint_names, tau=log.u), csv)
+    out = tmp_path / "est"
+    assert main(["estimate", str(csv), "--robot", "ur5", "--out", str(out), "--tau-s", "0.5", "--capsules", "0.05",
+                 "--no-html"]) == 0     # the simulated arm's surface: capsules between the joints
+    contacts = json.loads((out / "summary.json").read_text())["contacts"]
+    touch = [c for c in contacts if c["start_rel"] < 1.2 and c["end_rel"] > 1.0]
+    assert len(touch) == 1 and touch[0]["link"] == "wrist_3_link", contacts
+    truth = log.signals["contact_point"][:, 0]
+    truth = truth[np.isfinite(truth).all(axis=1)]
+    assert np.linalg.norm(truth - np.array(touch[0]["point"]), axis=1).min() < 0.03
+    assert abs(touch[0]["force_n"] / 60.0 - 1) < 0.2

@@ -183,3 +183,40 @@ def test_scene_of_robot_with_missing_meshes(tmp_path):
     with pytest.warns(UserWarning, match="1 visual mesh"):
         show_configuration(robot, [0.2, 0.4], vis=meshcat.Visualizer(window=rec))
     assert any(b"capsule" in c.lower() or b"Cylinder" in c for c in rec.commands)
+
+
+def green_mask(img):
+    """The true contact's point and arrow (0.12, 0.63, 0.24), shaded."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (g > 0.4) & (g - r > 0.25) & (g - b > 0.2)
+
+
+@needs_chromium
+def test_the_isolated_contact_is_drawn_beside_the_true_one(tmp_path):
+    """A 60 N push on the UR5's wrist: during it the replay draws the contact isolated from τ̂_d (orange) and the
+    simulator's (green), each a point and an arrow; before it neither."""
+    assert CHROMIUM, "Chromium is required in CI"
+    from nsmo.model.surface import link_segment
+    from nsmo.report.metrics import scenario_metrics
+    from nsmo.sim import run_experiment
+    from nsmo.sim.environment import Push
+
+    ur5 = nsmo.load_robot("ur5")
+    push = Push(name="push", frame="wrist_3_link", start=1.0, end=1.2, force=60.0, direction=[1.0, 0.0, 0.0],
+                segment=link_segment(ur5, "wrist_3_link"), at=0.5, radius=0.05, across=True)
+    sc = load_scenario("ur5-model-error").replace(duration=1.4, plant_robot=None, friction=None, events=(push,))
+    sc = sc.replace(protection=sc.protection.replace(tau_s=0.5, strategy=1))
+    runs = run_experiment(sc)
+    metrics = scenario_metrics(sc, runs.protected, runs.unprotected, sc.protection.tau_s)
+    contact = metrics["runs"]["protected"]["events"][0]["contact"]
+    assert contact["link"] == "wrist_3_link" and contact["truth"]["point_m"] < 0.02
+    rep = run_replay(runs.protected, metrics)
+    assert len(rep.isolated) == 1
+    html = write_replay_html(sc.robot, rep, tmp_path / "replay.html")
+    during = screenshot(html.as_uri() + "#t=1.1", str(tmp_path / "during.png"))
+    before = screenshot(html.as_uri() + "#t=0.5", str(tmp_path / "before.png"))
+    assert orange_mask(during).sum() > 40                # (where they agree, the orange sleeve covers the green)
+    assert orange_mask(before).sum() < 5 and green_mask(before).sum() < 5
+    truth = write_replay_html(sc.robot, rep._replace(isolated=()), tmp_path / "truth.html")
+    only = screenshot(truth.as_uri() + "#t=1.1", str(tmp_path / "truth.png"))
+    assert green_mask(only).sum() > 40 and orange_mask(only).sum() < 5

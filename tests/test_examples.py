@@ -62,6 +62,18 @@ def _sweep(out):
     assert "report: sweep-example/report.md" in out
 
 
+def _isolate(out):
+    """One flagged interval, the push (1.5–1.7 s), on the right link, resolved, within 3 cm, 20 % and 10°."""
+    found = re.findall(r"^flagged ([\d.]+) \.\. ([\d.]+) s: (\w+), .* force ([\d.]+) N, .*, (resolved|unresolved)",
+                       out, flags=re.M)
+    assert len(found) == 1, out
+    start, end, link, force, resolved = found[0]
+    assert 1.5 < float(start) < 1.55 and link == "wrist_3_link" and resolved == "resolved"
+    assert abs(float(force) / 60.0 - 1) < 0.2
+    err, deg = re.search(r"error ([\d.]+) cm, ([\d.]+) deg", out).groups()
+    assert float(err) < 3 and float(deg) < 10
+
+
 def _visualize(out):
     assert re.search(r"wrote paper_2dof-replay\.html: open it in a browser", out)
 
@@ -75,6 +87,7 @@ CASES = {
     "paper_2dof.py": (("--no-show",), _paper_2dof, ("paper-2dof-run/metrics.json", "paper-2dof-run/replay.html")),
     "visualize_meshcat.py": (("paper_2dof", "--no-live"), _visualize, ("paper_2dof-replay.html",)),
     "sweep_detection.py": ((), _sweep, ("sweep-example/report.md", "sweep-example/detection.png")),
+    "isolate_contact.py": ((), _isolate, ()),
 }
 
 

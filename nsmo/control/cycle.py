@@ -100,7 +100,8 @@ class ControlCycle:
         estimate: The observer's :class:`~nsmo.Estimate` (read-only views).
         reference: The :class:`~nsmo.control.reaction.ProtectionOutput` tracked at the last step.
         isolator: With ``phi_p = "isolated"``, the :class:`~nsmo.detect.isolation.ContactIsolator` that gives
-            Strategy 2 the obstacle's side while a flag is up (else ``None``).
+            Strategy 2 the obstacle's side, and retract and admittance the contact's direction, while a flag is up
+            (else ``None``).
     """
 
     def __init__(self, robot, observer_gains: ObserverGains, controller_gains: ControllerGains,
@@ -120,8 +121,11 @@ class ControlCycle:
         self.protection = Protection(params, dt, tau_max=robot.tau_max, v_max=robot.v_max)
         # phi_p = "isolated": the obstacle's side from the contact isolated from τ̂_d, fitted only while a flag is up
         self.isolator = ContactIsolator(robot, params.tau_s, contact=params.contact) if params.isolated else None
-        self._side = None if self.isolator is None else (lambda: self.isolator.side(self.estimate.q,
-                                                                                     self.estimate.tau_d))
+        self._side = None
+        if self.isolator is not None:
+            est = self.observer.estimate
+            self._side = lambda: self.isolator.side(est.q, est.tau_d)
+            self.protection.contact_torque = lambda: self.isolator.explained(est.q, est.tau_d)
         self.u = np.zeros(n)
         self.u_ctrl = np.zeros(n)
         self.saturated = False

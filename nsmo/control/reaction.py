@@ -98,6 +98,9 @@ class Protection:
         self._centred = params.centred
         self._tau_c = np.zeros(params.n)
         self.safety = None if params.reaction is None else SafetyReaction(params, dt, v_max)
+        #: A callable giving the isolated contact's joint torque (or ``None``), which retract and admittance then
+        #: follow instead of τ̂_d (set by :class:`nsmo.ControlCycle` with ``phi_p = "isolated"``).
+        self.contact_torque = None
 
     def _contact(self, tau_d: np.ndarray) -> np.ndarray:
         """The disturbance the reaction acts on: τ̂_d, or τ̂_d − b(t) with a centred dynamic band (what the model
@@ -209,6 +212,10 @@ class Protection:
         sr, p = self.safety, self.p
         flags = self.flagger.flags.copy() if strong else self._no_flags
         tau_c = self._contact(estimate.tau_d)
+        if strong and self.contact_torque is not None and sr.kind in ("retract", "admittance"):
+            fitted = self.contact_torque()           # the identified contact's direction, not the estimate's noise
+            if fitted is not None:
+                tau_c = fitted
         if self.mode in ("track", "return") or (strong and self.mode == "hold" and sr.kind in ("retract", "float",
                                                                                                "admittance")):
             sr.begin(q_meas, estimate.v, tau_c)         # a new push on a held arm: yield (or retract) again

@@ -248,6 +248,13 @@ class ContactIsolator:
         nan = np.full(3, np.nan)
         return ContactEstimate(False, reason, None, -1, nan, nan, nan, nan, np.zeros(self.n), 0.0, np.inf, T, 0)
 
+    def explained(self, q, tau_hat) -> np.ndarray | None:
+        """The joint torque J_pᵀF of the contact fitted to one sample (the part of τ̂_d a single contact explains:
+        the identified direction the retract and admittance reactions follow with ``phi_p = "isolated"``), or
+        ``None`` if no joint stands out or one contact does not explain the estimate."""
+        est = self.fit(q, tau_hat)
+        return est.torque if est.joint >= 0 and est.residual <= self.fit_tolerance else None
+
     def side(self, q, tau_hat) -> np.ndarray | None:
         """The obstacle's side φ_p for Strategy 2 from the contact fitted to one sample: sgn of the fitted torque
         J_pᵀF for a push, its opposite for a pull; 0 on joints it does not load; ``None`` if no joint stands out."""

@@ -118,3 +118,27 @@ def test_a_stopped_arm_does_not_resume_until_acknowledged(ur5):
     assert c.acknowledge()
     c.step(q, q, z, z)
     assert c.reference.mode in ("return", "track")
+
+
+def test_retract_follows_the_isolated_contact_with_phi_p_isolated():
+    """With phi_p = "isolated", retract moves along the torque of the contact fitted to τ̂_d (what one contact
+    explains), not along τ̂_d's own direction, which also carries the estimate's error."""
+    from nsmo.control.reaction import Protection
+    from nsmo.estimation import Estimate
+
+    p = ProtectionParams(n=2, strategy="retract", tau_s=1.0, retract_distance=0.1, phi_p="isolated")
+    fitted = np.array([4.0, 1.0])
+    for contact_torque, direction in ((None, np.array([3.0, 3.0])), (lambda: fitted, fitted)):
+        prot = Protection(p, 1e-3)
+        prot.contact_torque = contact_torque
+        est = Estimate(q=np.zeros(2), v=np.zeros(2), tau_d=np.array([3.0, 3.0]), f_d=np.zeros(2), s=np.zeros(2))
+        for _ in range(2000):
+            out = prot.reference(np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), est)
+        moved = out.q_d / np.linalg.norm(out.q_d)
+        np.testing.assert_allclose(moved, direction / np.linalg.norm(direction), atol=1e-9)
+
+
+def test_the_cycle_gives_retract_the_isolated_direction(ur5):
+    c = _cycle(ur5, "retract", phi_p="isolated")
+    assert c.isolator is not None and c.protection.contact_torque is not None
+    assert _cycle(ur5, "retract").protection.contact_torque is None

@@ -1,5 +1,6 @@
-"""The bundled sweep's committed results: docs/sweeps.md's tables are theirs, and their rows are what a fresh run of
-the same index gives (the runs are deterministic; benchmarks/sweep_docs.py says how they were made)."""
+"""The bundled sweeps' committed results: docs/sweeps.md's and docs/isolation.md's tables are theirs, and their rows are
+what a fresh run of the same index gives (the runs are deterministic; benchmarks/sweep_docs.py and
+benchmarks/isolation.py say how they were made)."""
 
 import dataclasses
 import importlib.util
@@ -14,11 +15,11 @@ from nsmo.sweep import evaluate_run, load_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULTS = ROOT / "benchmarks" / "results"
-SWEEPS = ("ur5-detection", "ur5-detection-nominal")
+SWEEPS = ("ur5-detection", "ur5-detection-nominal", "ur5-isolation", "panda-isolation")
 
 
-def _docs_module():
-    spec = importlib.util.spec_from_file_location("sweep_docs", ROOT / "benchmarks" / "sweep_docs.py")
+def _docs_module(name: str = "sweep_docs"):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
@@ -41,10 +42,14 @@ def test_docs_tables_are_the_results():
     text = (ROOT / "docs" / "sweeps.md").read_text()
     for key, body in _docs_module().sections().items():
         assert f"<!-- sweep:{key} -->\n{body}\n<!-- /sweep:{key} -->" in text, key
+    text = (ROOT / "docs" / "isolation.md").read_text()
+    for key, body in _docs_module("isolation").sections().items():
+        assert f"<!-- {key} -->\n{body}\n<!-- /{key} -->" in text, key
 
 
 @pytest.mark.parametrize("name, index", [("ur5-detection", 0), ("ur5-detection", 911), ("ur5-detection", 1799),
-                                         ("ur5-detection-nominal", 433)])
+                                         ("ur5-detection-nominal", 433), ("ur5-isolation", 11),
+                                         ("ur5-isolation", 208), ("panda-isolation", 9)])
 def test_committed_rows_are_fresh_runs(name, index):
     folder = RESULTS / name
     meta = json.loads((folder / "sweep.json").read_text())

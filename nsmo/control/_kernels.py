@@ -130,7 +130,8 @@ def react_step(tau, v, side, flags, q_meas, R, v_zero, delta_t, yielding, out, c
 
     out rows receive q̃_d = q + Δt q̃̇_d, q̃̇_d and q̃̈_d = 0, with
     q̃̇_d,i = l_s,i q̂̇_i e^{min(k_s,i(|τ̂_i| − τ_s,i), 5)} on flagged joints that move
-    (|q̂̇_i| > v_zero, Remark 1) and 0 elsewhere; l_s,i = sgn τ̂_i sgn q̂̇_i, k_s,i = l_s,i |k_s,i|.
+    (|q̂̇_i| > v_zero, Remark 1) and 0 elsewhere, at most the joint's velocity limit R[5, i] in size (not in the
+    paper); l_s,i = sgn τ̂_i sgn q̂̇_i, k_s,i = l_s,i |k_s,i|.
     """
     for i in range(tau.shape[0]):
         st, sv, sp = _sign(tau[i]), _sign(v[i]), _sign(side[i])
@@ -140,6 +141,7 @@ def react_step(tau, v, side, flags, q_meas, R, v_zero, delta_t, yielding, out, c
             if flags[i] and abs(v[i]) > v_zero:
                 l_s = st * sv
                 vr = l_s * v[i] * math.exp(min(l_s * R[1, i] * (abs(tau[i]) - R[0, i]), 5.0))
+                vr = min(max(vr, -R[5, i]), R[5, i])
             out[0, i] = q_meas[i] + delta_t * vr
             out[1, i] = vr
             out[2, i] = 0.0
@@ -234,10 +236,10 @@ def warm_up() -> None:
     fl_ro.flags.writeable = False
     for v in (z, ro):
         smc_step(z, z, z, v, v, z, np.zeros((6 * n, 2 * n)), np.zeros((9, 2 * n)), 1, np.ones(2))
-        react_step(v, v, z, fl, z, np.ones((5, n)), 0.0, 0.0, True, np.zeros((3, n)), np.zeros(n, dtype=np.int8))
+        react_step(v, v, z, fl, z, np.ones((6, n)), 0.0, 0.0, True, np.zeros((3, n)), np.zeros(n, dtype=np.int8))
     for flags in (fl, fl_ro):
-        bound_step(z, ro, flags, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())
-        bound_step(z, z, flags, z, np.ones((5, n)), 0, -1.0, z.copy(), z.copy())
+        bound_step(z, ro, flags, z, np.ones((6, n)), 0, -1.0, z.copy(), z.copy())
+        bound_step(z, z, flags, z, np.ones((6, n)), 0, -1.0, z.copy(), z.copy())
     vectors_ok(z, z, z, z, n)
     saturate_step(z, np.ones(n), np.zeros((9, 2 * n)), z.copy())
     for v in (z, ro):

@@ -68,7 +68,7 @@ class Protection:
         params: The thresholds and the reaction.
         dt: Control period, s.
         tau_max: The effort limits the bounds rise to during a return (default none).
-        v_max: The velocity limits retract keeps to (default none).
+        v_max: The velocity limits Strategy 2's yield and retract keep to (default none).
     """
 
     def __init__(self, params: ProtectionParams, dt: float, tau_max: np.ndarray | None = None,
@@ -89,7 +89,10 @@ class Protection:
         self._no_labels = [None] * params.n
         self._no_flags = np.zeros(params.n, dtype=bool)
         self._no_flags.flags.writeable = False
-        self._R = np.vstack([params.tau_s, np.abs(params.k_s), params.delta, params.k, self.tau_max])
+        # Row 5: the joints' velocity limits, which eq. (39)'s yield never exceeds (inf where the URDF gives none).
+        vlim = np.full(params.n, np.inf) if v_max is None else np.asarray(v_max, dtype=float)
+        self._R = np.vstack([params.tau_s, np.abs(params.k_s), params.delta, params.k, self.tau_max,
+                             np.where(np.isfinite(vlim) & (vlim > 0), vlim, np.inf)])
         self._mask_mode = {"any": 0, "flagged": 1, "always": 2}[params.bounds]
         self._codes = np.zeros(params.n, dtype=np.int8)
         self._unused = np.zeros((3, params.n))

@@ -31,7 +31,7 @@ def test_cycle_equals_the_public_objects_in_turn(name, strategy, bounds):
     cycle = ControlCycle(robot, og, cg, ProtectionParams(**pp), DT)
     obs = nsmo.SlidingModeObserver(robot, og, DT)
     ctl = nsmo.SlidingModeController(robot, cg, DT)
-    prot = Protection(ProtectionParams(**pp), DT, tau_max=robot.tau_max)
+    prot = Protection(ProtectionParams(**pp), DT, tau_max=robot.tau_max, v_max=robot.v_max)
     gdata = robot.model.createData()
     push = np.zeros(n)
     push[1] = 6.0

@@ -176,8 +176,11 @@ def _identify(sub) -> None:
                    help="least squares, weighted, or physically consistent (SDP; default)")
     p.add_argument("--payload", metavar="FRAME", help="identify only a load attached to this frame (the arm known)")
     p.add_argument("--load-friction", action="store_true",
-                   help="with --payload: fit the friction the load changes too (a term in the carried torque and a "
-                        "Coulomb change per joint)")
+                   help="fit friction that grows with the torque each joint carries (mu |tau| tanh(v/v_c)); with "
+                        "--payload also the Coulomb change the load brings")
+    p.add_argument("--stribeck", type=float, metavar="V_S",
+                   help="fit static friction above Coulomb's too, a Stribeck term exp(-(v/V_S)^2) tanh(v/v_c) "
+                        "(rad/s; the whole arm only)")
     p.add_argument("--cutoff", type=float, help="low-pass cutoff of the data, Hz (default min(20, rate/10))")
     p.add_argument("--drive-gains", action="store_true",
                    help="identify the drive gains instead, from LOGS (unloaded) and --loaded logs with a known load "
@@ -339,6 +342,12 @@ def observer_options(args, robot, calibrated: dict | None = None) -> dict:
 
         opts["gains"] = ObserverGains.from_json(args.gains, key="observer")
     return opts
+
+
+def identify_options(args) -> dict:
+    """``identify``'s method, payload and friction terms from the options of ``nsmo identify``."""
+    return dict(method=args.method, payload=args.payload, load_friction=args.load_friction,
+                stribeck_velocity=args.stribeck)
 
 
 def contact_options(args, robot) -> dict:

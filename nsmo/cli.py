@@ -8,7 +8,7 @@ import sys
 from typing import Sequence
 
 from ._parser import (LMI_MAX_JOINTS, attach_negative_values, build_parser, contact_options, drive_load, drive_protection,
-                      flag_thresholds, input_paths, log_options, observer_options, per_joint_option)
+                      flag_thresholds, identify_options, input_paths, log_options, observer_options, per_joint_option)
 from .errors import NsmoError
 
 
@@ -154,8 +154,8 @@ def _cmd_estimate(args) -> int:
     out = check_out_dir(args.out, inputs=input_paths(args))
     pp = flag_thresholds(args, robot.n)
     opts = observer_options(args, robot, pp.calibrated)           # the observer the thresholds were fitted with
-    est = estimate_log(robot, prepare_log(args.log, robot, **log_options(args)), protection=pp,
-                       **contact_options(args, robot), **opts)
+    est = estimate_log(robot, prepare_log(args.log, robot, **log_options(args)), protection=pp, **opts,
+                       **contact_options(args, robot))
     if args.thresholds:
         check_thresholds(args.thresholds, robot, dt=est.dt, gains=est.gains, encoder_resolution=opts["encoder_resolution"])
     print(estimate_text(robot, est.summary(), args.log))
@@ -211,7 +211,7 @@ def _cmd_identify(args) -> int:
     print(f"identifying {robot.name} ({args.method}{', payload on ' + args.payload if args.payload else ''}) from "
           f"{sum(len(s) for s in ident_s)} samples (cutoff {ident_s[0].cutoff_hz:g} Hz, every {ident_s[0].step}) ...",
           flush=True)
-    ident = identify(robot, ident_s, method=args.method, payload=args.payload, load_friction=args.load_friction)
+    ident = identify(robot, ident_s, **identify_options(args))
     report = write_identification(robot, ident, ident_s, args.out, validation=valid_s)
     print(report_table(report, ident, args.out))
     return 0

@@ -4,6 +4,8 @@ import json
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -160,13 +162,15 @@ def test_bringup_rtde_sketch_paces_at_the_controllers_rate():
     assert "dt = 1 / 500" in sketch[:400] and "CB3 125 Hz" in sketch[:400] and "dt = 1e-3" not in sketch[:2000]
 
 
-def test_bringup_holding_still_table_is_the_committed_run():
+@pytest.mark.parametrize("script, marker", [("hold_push", "hold_push:table"), ("friction_terms", "friction-terms")])
+def test_bringup_tables_are_the_committed_runs(script, marker):
+    """docs/bringup.md's "Holding still" and friction-term tables are `python benchmarks/SCRIPT.py`'s results."""
     import importlib.util
     import json
 
     root = Path(__file__).resolve().parent.parent
-    spec = importlib.util.spec_from_file_location("hold_push", root / "benchmarks" / "hold_push.py")
+    spec = importlib.util.spec_from_file_location(script, root / "benchmarks" / f"{script}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    table = mod.table(json.loads((root / "benchmarks" / "results" / "hold_push.json").read_text()))
-    assert f"<!-- hold_push:table -->\n{table}\n<!-- /hold_push:table -->" in (root / "docs" / "bringup.md").read_text()
+    table = mod.table(json.loads((root / "benchmarks" / "results" / f"{script}.json").read_text()))
+    assert f"<!-- {marker} -->\n{table}\n<!-- /{marker} -->" in (root / "docs" / "bringup.md").read_text()

@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg as sla
 
+from .._checks import positive_scalar
 from ..errors import IdentificationError, InputError, NsmoError
 from .regressor import (
     INERTIAL,
@@ -64,8 +65,11 @@ class Identification:
             about the com); ``None`` otherwise.
         pseudo_inertia_min_eig: Smallest eigenvalue of each body's pseudo-inertia (≥ 0: physical).
         notes: Warnings and what was done.
-        load_friction: In payload mode with the friction re-fitted: μ per joint, then the Coulomb change per joint
-            (:func:`identify_payload`); ``None`` otherwise.
+        load_friction: With ``load_friction``: μ per joint (:func:`identify_arm`), or in payload mode μ per joint,
+            then the Coulomb change per joint (:func:`identify_payload`); ``None`` otherwise.
+        stribeck, stribeck_velocity: With a Stribeck velocity v_s: the static friction above Coulomb's, ΔF_s per
+            joint (N m), and v_s; ``None`` otherwise.
+        beta_names: The names of ``beta`` (the base parameters fitted, then the load-dependent and Stribeck terms).
     """
 
     method: str
@@ -83,6 +87,9 @@ class Identification:
     pseudo_inertia_min_eig: list
     notes: list = field(default_factory=list)
     load_friction: np.ndarray | None = None
+    stribeck: np.ndarray | None = None
+    stribeck_velocity: float | None = None
+    beta_names: tuple | None = None
 
 
 def stack_samples(robot, samples) -> tuple[np.ndarray, np.ndarray]:
@@ -163,7 +170,8 @@ def _weights(A, b, x, n):
 
 
 def identify(robot, samples, *, method: str = "consistent", payload: str | None = None,
-             regularization: float = 1e-4, load_friction: bool = False) -> Identification:
+             regularization: float = 1e-4, load_friction: bool = False,
+             stribeck_velocity: float | None = None) -> Identification:
     """Identify the arm's dynamic parameters (or a payload's) from samples of (q, q̇, q̈, τ).
 
     Args:
@@ -172,7 +180,11 @@ def identify(robot, samples, *, method: str = "consistent", payload: str | None 
             :func:`~nsmo.identify.data.samples_from_log`.
         method: ``"ols"``, ``"wls"`` or ``"consistent"`` (module docstring).
         payload: A frame name: identify only a load rigidly attached there (10 parameters).
-        load_friction: In payload mode, fit the friction the load changes too (:func:`identify_payload`).
+        load_friction: Fit friction that grows with the torque each joint carries, μ_i |τ_i| tanh(q̇_i/v_c) with
+            μ ≥ 0 (harmonic drives'): on the whole arm beside the other terms (:func:`identify_arm`), in payload mode
+            with the Coulomb change the load brings (:func:`identify_payload`).
+        stribeck_velocity: Fit static friction above Coulomb's with this Stribeck velocity, rad/s (the whole arm;
+            :func:`identify_arm`).
         regularization: λ of the consistent method's pull towards the URDF.
 
     Raises:
@@ -182,11 +194,25 @@ def identify(robot, samples, *, method: str = "consistent", payload: str | None 
         raise InputError("method", f"expected one of {METHODS}, got {method!r}")
     samples = list(samples) if isinstance(samples, (list, tuple)) else [samples]
     if payload is not None:
+        if stribeck_velocity is not None:
+            raise InputError("stribeck_velocity", "the Stribeck term is fitted on the whole arm, not with a payload")
         return identify_payload(robot, samples, payload, method=method, load_friction=load_friction)
-    return identify_arm(robot, samples, method=method, regularization=regularization)
+    return identify_arm(robot, samples, method=method, regularization=regularization, load_friction=load_friction,
+                        stribeck_velocity=stribeck_velocity)
 
 
-def _load_friction_columns(robot, samples, tau) -> np.ndarray:
+def stribeck_columns(robot, samples, v_s: float) -> np.ndarray:
+    """Per joint, exp(−(q̇_i/v_s)²) tanh(q̇_i/v_c): the Stribeck term's column (static friction above Coulomb's at low
+    speed), in the stacked rows' layout: (rows, n)."""
+    n = robot.n
+    v = np.concatenate([s.v.reshape(-1) for s in samples])
+    out = np.zeros((len(v), n))
+    rows = np.arange(len(v))
+    out[rows, rows % n] = np.exp(-(v / v_s) ** 2) * np.tanh(v / robot.coulomb_velocity)
+    return out
+
+
+def load_friction_columns(robot, samples, tau) -> np.ndarray:
     """Per joint, |τ_i| tanh(q̇_i/v_c) (friction that grows with the carried torque) and tanh(q̇_i/v_c) (a change
     of its Coulomb level), in the stacked rows' layout: (rows, 2n)."""
     n = robot.n
@@ -223,7 +249,7 @@ def identify_payload(robot, samples, frame: str, *, method: str = "consistent",
     names = tuple(f"{frame}.{p}" for p in INERTIAL)
     extra = ()
     if load_friction:                        # a gearbox's friction grows with the torque the load adds to it
-        A = np.column_stack([A, _load_friction_columns(robot, samples, tau)])
+        A = np.column_stack([A, load_friction_columns(robot, samples, tau)])
         extra = tuple(f"{jn}.{k}" for k in ("load_friction", "coulomb_change") for jn in robot.joint_names)
     k = A.shape[1]
     x, std, cond = _lstsq(A, b, names + extra, "payload parameters")
@@ -263,39 +289,65 @@ def identify_payload(robot, samples, frame: str, *, method: str = "consistent",
                           friction if load_friction else None)
 
 
-def identify_arm(robot, samples, *, method: str = "consistent", regularization: float = 1e-4) -> Identification:
+def identify_arm(robot, samples, *, method: str = "consistent", regularization: float = 1e-4,
+                 load_friction: bool = False, offsets: bool = True,
+                 stribeck_velocity: float | None = None) -> Identification:
     """The arm's rigid-body parameters, rotor inertia, friction and torque offsets on the base parameters (OLS, WLS,
     or the physically consistent SDP of Wensing et al. 2017 with a pull of weight ``regularization`` towards the
-    URDF)."""
+    URDF).
+
+    With ``load_friction``, per joint a friction that grows with the torque the joint carries,
+    μ_i |τ_i| tanh(q̇_i/v_c), μ ≥ 0, is fitted beside them (:attr:`Identification.load_friction`; in the prediction,
+    not in the robot model, which has no such term). The offsets τ_0 make the Coulomb friction direction-dependent
+    (F_c + τ_0 forwards, F_c − τ_0 backwards); ``offsets=False`` leaves them out (symmetric friction). With a
+    ``stribeck_velocity`` v_s (rad/s), static friction above Coulomb's is fitted too, the Stribeck term
+    ΔF_s,i exp(−(q̇_i/v_s)²) tanh(q̇_i/v_c), ΔF_s ≥ 0 (its levels: :attr:`Identification.stribeck`)."""
     n = robot.n
     Y, tau = stack_samples(robot, samples)
     pi0 = standard_parameters(robot)
     nominal_res = (tau - Y @ pi0).reshape(-1, n)
     notes = []
     base = base_parameters(robot)
-    unident = set(base.unidentifiable)
-    Yb = Y[:, base.independent]
+    fixed = set(base.unidentifiable) | (set() if offsets else set(range(13 * n, 14 * n)))
+    independent = [i for i in base.independent if i not in fixed]
+    L = load_friction_columns(robot, samples, tau)[:, :n] if load_friction else np.zeros((len(tau), 0))
+    if stribeck_velocity is not None:
+        L = np.column_stack([L, stribeck_columns(robot, samples, positive_scalar(stribeck_velocity,
+                                                                                 "stribeck_velocity"))])
     names = tuple(parameter_names(robot))
-    base_names = [names[i] for i in base.independent]
-    beta, std, cond = _lstsq(Yb, tau, base_names, "base parameters", base.scale)
+    load_names = ([f"{j}.load_friction" for j in robot.joint_names] if load_friction else []) + \
+        ([f"{j}.stribeck" for j in robot.joint_names] if stribeck_velocity is not None else [])
+    Yb = np.column_stack([Y[:, independent], L])
+    base_names = [names[i] for i in independent] + load_names
+    rows = [list(base.independent).index(i) for i in independent]     # the base parameters kept, in P's rows
+    # a load column's typical size: its RMS per sample over the data (the left-out parameters' columns are zero or
+    # multiply a zero prior, so the target stays τ)
+    typical = np.concatenate([base.scale[rows], np.linalg.norm(L, axis=0) / np.sqrt(max(len(tau) // n, 1))])
+    beta, std, cond = _lstsq(Yb, tau, base_names, "base parameters", typical)
+    w = np.ones(len(tau))
     if method != "ols":
         w = _weights(Yb, tau, beta, n)
         beta, std, cond = _lstsq(Yb * w[:, None], tau * w, base_names, "base parameters")
-    P = base.P
+    mu = beta[len(independent):]
     if method == "consistent":
-        # unidentifiable parameters stay at the URDF's values (constants in the SDP)
-        keep = np.array([i for i in range(Y.shape[1]) if i not in unident])
-        _, R = np.linalg.qr(np.column_stack([(Y * w[:, None])[:, keep], tau * w]))
-        k = len(keep)
+        # unidentifiable (and left-out) parameters stay at the URDF's values (constants in the SDP)
+        keep = np.array([i for i in range(Y.shape[1]) if i not in fixed])
+        YL = np.column_stack([Y[:, keep], L])
+        _, R = np.linalg.qr(np.column_stack([YL * w[:, None], tau * w]))
+        k = YL.shape[1]
         bodies = [[10 * jb + i for i in range(10)] for jb in range(n)]
-        nonneg = list(range(10 * n, 13 * n))                               # armature, viscous, Coulomb
+        pi_x = np.concatenate([pi0, np.zeros(L.shape[1])])
+        cols = np.concatenate([keep, Y.shape[1] + np.arange(L.shape[1])])
+        nonneg = list(range(10 * n, 13 * n)) + list(Y.shape[1] + np.arange(L.shape[1]))   # armature, viscous, Coulomb, μ
+        sol, status = _sdp(R[:k, :k], R[:k, k], pi_x, cols, bodies, nonneg, regularization)
         pi = pi0.copy()
-        pi[keep], status = _sdp(R[:k, :k], R[:k, k], pi0, keep, bodies, nonneg, regularization)
+        pi[keep], mu = sol[:len(keep)], sol[len(keep):]
         notes.append(f"SDP status {status}")
     else:
         # the URDF's values changed as little as possible (least norm) to give the identified base parameters
-        pi = pi0 + np.linalg.pinv(P) @ (beta - P @ pi0)
-    res = (tau - Y @ pi).reshape(-1, n)
+        P = base.P[rows]
+        pi = pi0 + np.linalg.pinv(P) @ (beta[:len(independent)] - P @ pi0)
+    res = (tau - Y @ pi - L @ mu).reshape(-1, n)
     eig = [float(np.linalg.eigvalsh(pseudo_inertia(pi[10 * jb:10 * jb + 10])).min()) for jb in range(n)]
     ident = None
     try:
@@ -308,11 +360,18 @@ def identify_arm(robot, samples, *, method: str = "consistent", regularization: 
     if min(eig) < -1e-9:
         notes.append(f"bodies with a pseudo-inertia that is not positive semidefinite: "
                      f"{[robot.link_names[jb] for jb in range(n) if eig[jb] < -1e-9]} (not physical)")
-    offsets = pi[13 * n:]
-    if np.any(np.abs(offsets) > 0):
-        notes.append(f"torque offsets {np.round(offsets, 4).tolist()} N m (in the prediction; not part of the robot model)")
+    offs = pi[13 * n:]
+    if np.any(np.abs(offs) > 0):
+        notes.append(f"torque offsets {np.round(offs, 4).tolist()} N m (in the prediction; not part of the robot model)")
+    extra = {"load_friction": mu[:n] if load_friction else None,
+             "stribeck": mu[n * load_friction:] if stribeck_velocity is not None else None}
+    for key, what in (("load_friction", "load-dependent friction {} of the carried torque"),
+                      ("stribeck", "static friction {} N m above Coulomb's (Stribeck)")):
+        if extra[key] is not None:
+            notes.append(what.format(np.round(extra[key], 4).tolist()) + " (in the prediction; not part of the "
+                                                                         "robot model)")
     return Identification(method, names, pi, pi0, base, beta, std, cond, _rms(nominal_res), _rms(res), ident, None,
-                          eig, notes)
+                          eig, notes, extra["load_friction"], extra["stribeck"], stribeck_velocity, tuple(base_names))
 
 
 def _sdp(Rk, z, pi0, keep, body_cols, nonneg, reg):

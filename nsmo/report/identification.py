@@ -18,20 +18,24 @@ from pathlib import Path
 import numpy as np
 
 from ..identify.export import write_model
-from ..identify.fit import stack_samples
+from ..identify.fit import load_friction_columns, stack_samples, stribeck_columns
 from ._figure import LABEL, LEGEND, save, subplots
 from .folder import atomic_folder
 
-__all__ = ["excitation_file", "excitation_text", "identification_report", "prediction_rms", "report_table",
+__all__ = ["excitation_file", "excitation_text", "identification_report", "prediction_rms", "report_table", "torque_predictions",
            "write_identification"]
 
 
-def _predictions(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def torque_predictions(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The measured torque, the nominal model's and the identified model's on ``samples``, each (T, n)."""
     Y, tau = stack_samples(robot, samples)
     n = robot.n
     if ident.payload is None:
         nominal, pred = Y @ ident.pi_nominal, Y @ ident.pi
+        if ident.load_friction is not None:          # μ |τ| tanh(q̇/v_c), from the measured torque
+            pred = pred + load_friction_columns(robot, samples, tau)[:, :n] @ ident.load_friction
+        if ident.stribeck is not None:               # ΔF_s exp(−(q̇/v_s)²) tanh(q̇/v_c)
+            pred = pred + stribeck_columns(robot, samples, ident.stribeck_velocity) @ ident.stribeck
     else:
         from ..identify.regressor import standard_parameters
 
@@ -42,7 +46,7 @@ def _predictions(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, np.ndar
 
 def prediction_rms(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(nominal RMS, identified RMS) per joint on ``samples``, and the measured and identified torques."""
-    meas, nominal, pred = _predictions(robot, ident, samples)
+    meas, nominal, pred = torque_predictions(robot, ident, samples)
 
     def rms(x):
         return np.sqrt(((meas - x) ** 2).mean(axis=0))
@@ -64,10 +68,10 @@ def identification_report(robot, ident, samples, validation=None) -> dict:
                              "rms_identified": id_v.tolist(), "ratio": (id_v / np.maximum(nom_v, 1e-300)).tolist()}
     if ident.base is not None:
         base = ident.base
-        combos = base.combinations()
-        out["base_parameters"] = [{"name": ident.names[base.independent[i]], "combines": combos[i],
-                                   "value": float(ident.beta[i]), "std_error": float(ident.beta_std[i])}
-                                  for i in range(base.rank)]
+        combos = dict(zip((ident.names[i] for i in base.independent), base.combinations()))
+        fitted = ident.beta_names or [ident.names[i] for i in base.independent]
+        out["base_parameters"] = [{"name": nm, "combines": combos.get(nm, nm), "value": float(v), "std_error": float(e)}
+                                  for nm, v, e in zip(fitted, ident.beta, ident.beta_std)]
         out["unidentifiable"] = [ident.names[i] for i in base.unidentifiable]
         out["standard_parameters"] = {nm: [float(v), float(v0)] for nm, v, v0 in zip(ident.names, ident.pi, ident.pi_nominal)}
     else:
@@ -106,7 +110,7 @@ def report_table(report: dict, ident=None, out=None) -> str:
 
 
 def _figure(robot, ident, samples, path: Path, title: str) -> None:
-    meas, nominal, pred = _predictions(robot, ident, samples)
+    meas, nominal, pred = torque_predictions(robot, ident, samples)
     t = np.concatenate([s.t for s in samples])
     fig, axes = subplots(robot.n, 1, height=1.8)
     for i, j in enumerate(robot.joint_names):

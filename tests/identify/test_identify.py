@@ -163,3 +163,37 @@ def test_unphysical_estimates_and_absent_payloads_write_nothing(ur5, tmp_path):
     assert none.robot is None and any("show no payload on tool0" in n for n in none.notes)
     with pytest.raises(nsmo.IdentificationError, match=r"show no payload on tool0.*nothing was written$"):
         write_model(full, none, tmp_path, "p")
+
+
+def _friction_samples(robot, rng, mu, dFs, v_s, m=3000):
+    """Random states of the model with friction that grows with the carried torque (μ, on the rigid-body torque)
+    and static friction ΔF_s above Coulomb's (a Stribeck term at v_s) added to its torque."""
+    from nsmo.identify.data import Samples
+    from nsmo.identify.fit import stack_samples
+
+    n = robot.n
+    q = rng.uniform(-1, 1, (m, n))
+    v = rng.normal(0, 0.3, (m, n)) * rng.choice([0.05, 1.0], (m, n))        # many slow samples, as reversals give
+    a = rng.normal(0, 1, (m, n))
+    base = Samples(q, v, a, np.zeros((m, n)), np.arange(m) * 1e-3, "model", 20.0, 1)
+    Y, _ = stack_samples(robot, [base])
+    tau = (Y @ standard_parameters(robot)).reshape(m, n)
+    s = np.tanh(v / robot.coulomb_velocity)
+    tau = tau + mu * np.abs(tau) * s + dFs * np.exp(-(v / v_s) ** 2) * s
+    return Samples(q, v, a, tau, base.t, "model with load friction", 20.0, 1)
+
+
+def test_load_dependent_and_stribeck_friction_are_found(ur5, rng):
+    mu, dFs = np.array([0.05, 0.08, 0.05, 0.02, 0.0, 0.03]), np.array([2.0, 3.0, 1.0, 0.5, 0.5, 0.0])
+    S = _friction_samples(ur5, rng, mu, dFs, 0.02)
+    r = identify(ur5, [S], method="wls", load_friction=True, stribeck_velocity=0.02)
+    np.testing.assert_allclose(r.load_friction, mu, atol=0.01)           # the regressor reads |τ| measured
+    np.testing.assert_allclose(r.stribeck, dFs, atol=0.1)
+    assert r.beta_names[-1] == "wrist_3_joint.stribeck" and len(r.beta_names) == len(r.beta)
+    plain = identify(ur5, [S], method="wls")
+    assert (r.rms_identified < 0.2 * plain.rms_identified).all()         # what the two terms buy here
+    c = identify(ur5, [S], method="consistent", load_friction=True, stribeck_velocity=0.02)
+    assert (c.load_friction >= 0).all() and (c.stribeck >= 0).all()
+    np.testing.assert_allclose(c.load_friction, mu, atol=0.02)
+    with pytest.raises(nsmo.InputError, match="stribeck"):
+        identify(ur5, [S], payload="tool0", stribeck_velocity=0.02)

@@ -50,6 +50,7 @@ def _best(fn, blocks: int = 7, reps: int = 50) -> float:
 
 def speed(name: str) -> dict:
     import nsmo
+    from nsmo.control.cycle import ONLINE_SPACING
     from nsmo.detect.isolation import ContactIsolator, default_surface
     from nsmo.model.surface import ContactSurface
 
@@ -61,7 +62,9 @@ def speed(name: str) -> dict:
     v, u = np.zeros(robot.n), np.zeros(robot.n)
     calls = _best(lambda: (pin.aba(m, d, q, v, u), pin.crba(m, d, q), pin.rnea(m, d, q, v, u)), reps=2000)
     out = {"robot": name, "joints": robot.n, "pinocchio_us": calls * 1e6}
-    for label, surface in (("capsules", ContactSurface.capsules(robot, 0.05)), ("collision", default_surface(robot))):
+    surfaces = (("capsules", ContactSurface.capsules(robot, 0.05)), ("collision", default_surface(robot)),
+                ("collision, 2 cm (the cycle's)", default_surface(robot, spacing=ONLINE_SPACING)))
+    for label, surface in surfaces:
         iso = ContactIsolator(robot, np.ones(robot.n), surface)
         one = _best(lambda: iso.fit(q, tau))
         qs = np.tile(q, (200, 1)) + 0.001 * np.arange(200)[:, None]
@@ -149,7 +152,7 @@ def results_tables(doc: dict) -> dict:
              "| robot | surface | candidate points | one sample (µs) | × the cycle's Pinocchio calls | "
              "200 ms interval offline (ms) | × real time |", "|---|---|---|---|---|---|---|"]
     for r in doc["speed"]:
-        for label in ("capsules", "collision"):
+        for label in ("capsules", "collision", "collision, 2 cm (the cycle's)"):
             c = r[label]
             lines.append(f"| {r['robot']} ({r['joints']} joints) | {label} | {c['points']} | {c['sample_us']:.0f} | "
                          f"{c['ratio_to_pinocchio']:.0f} | {c['interval_200ms_s'] * 1e3:.1f} | "

@@ -36,7 +36,7 @@ from ..estimation import Estimate, SlidingModeObserver
 from . import _kernels
 from .controller import SlidingModeController
 from ..detect import ProtectionParams
-from ..detect.isolation import ContactIsolator
+from ..detect.isolation import ContactIsolator, default_surface
 from ..detect.provenance import check_record
 from .reaction import Protection, ProtectionOutput
 
@@ -44,6 +44,9 @@ __all__ = ["ControlCycle"]
 
 _ND = np.ndarray
 
+
+#: The spacing of the surface the cycle isolates contacts on with ``phi_p = "isolated"``, m.
+ONLINE_SPACING = 0.02
 
 #: Largest |pole|·dt of the controller's A + K the cycle accepts (the rectangle rule of eq. 24's
 #: integral and the zero-order hold of the torque need the poles well inside the sample rate).
@@ -119,8 +122,10 @@ class ControlCycle:
             check_record(params.calibrated, params.calibrated.get("source", "thresholds"), robot, dt=dt,
                          gains=observer_gains)
         self.protection = Protection(params, dt, tau_max=robot.tau_max, v_max=robot.v_max)
-        # phi_p = "isolated": the obstacle's side from the contact isolated from τ̂_d, fitted only while a flag is up
-        self.isolator = ContactIsolator(robot, params.tau_s, contact=params.contact) if params.isolated else None
+        # phi_p = "isolated": the obstacle's side from the contact isolated from τ̂_d, fitted only while a flag is up,
+        # on a surface sampled 2 cm apart (a quarter of the points of 1 cm: the side is a sign, the direction a fit)
+        self.isolator = (ContactIsolator(robot, params.tau_s, default_surface(robot, spacing=ONLINE_SPACING),
+                                         contact=params.contact) if params.isolated else None)
         self._side = None
         if self.isolator is not None:
             est = self.observer.estimate

@@ -48,7 +48,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_vector
-from ..errors import ConfigError, InputError
+from ..errors import ConfigError, InputError, NsmoError
 from ..model.surface import ContactSurface
 from . import _kernels
 
@@ -118,7 +118,7 @@ def default_surface(robot, radius: float = 0.05, spacing: float = 0.01) -> Conta
     if robot.urdf is not None:
         try:
             return ContactSurface.collision(robot, spacing)
-        except Exception:     # no collision geometry, or meshes that do not load: the capsules, which always do
+        except (NsmoError, RuntimeError, ValueError, OSError):   # none on a moving link, or meshes that do not load
             pass
     return ContactSurface.capsules(robot, radius, spacing)
 
@@ -128,7 +128,8 @@ class ContactIsolator:
 
     Args:
         robot: The :class:`nsmo.Robot` (the model's kinematics).
-        threshold: τ_s per joint, N m (the calibrated band: the weights W and the test of the residual).
+        threshold: τ_s per joint, N m (the calibrated band: the floor of the uncertainty σ that weights the fit and
+            judges its residual; which joints stand out).
         surface: The candidate points (default :func:`default_surface`).
         contact: ``"push"`` (default) or ``"pull"``.
         relative: κ of the estimate's uncertainty σ_i = τ_s,i + κ |τ̂_d,i| (default 0.1: a contact excites the model
@@ -163,7 +164,9 @@ class ContactIsolator:
         self._model = robot.model
         self._data = robot.model.createData()
         self._jid = [next(j for j in range(1, self._model.njoints) if self._model.joints[j].idx_v == c) for c in range(n)]
-        self._R, self._o, self._J = np.zeros((n, 3, 3)), np.zeros((n, 3)), np.zeros((n, 6, n))
+        # The joints' rotations, origins and Jacobians at each fitted sample (slot), computed once per sample
+        m = max_samples
+        self._R, self._o, self._J = np.zeros((m, n, 3, 3)), np.zeros((m, n, 3)), np.zeros((m, n, 6, n))
         s = self.surface
         # The candidates when joint k is the most distal that stands out: the points of links k, k+1, ...
         self._cand = []
@@ -173,23 +176,24 @@ class ContactIsolator:
                                np.ascontiguousarray(s.normals[idx])))
         N = len(s.joint)
         self._cost, self._mag, self._peak_mag = np.zeros(N), np.zeros(N), np.zeros(N)
-        _kernels.contact_costs(self._R, self._J, np.zeros(1, dtype=s.joint.dtype), s.points[:1], s.normals[:1], -1.0,
-                               np.ones(n), np.zeros(n), self._cost[:1], self._mag[:1])      # compile once, here
+        _kernels.contact_costs(self._R[0], self._J[0], np.zeros(1, dtype=s.joint.dtype), s.points[:1], s.normals[:1],
+                               -1.0, np.ones(n), np.zeros(n), self._cost[:1], self._mag[:1])   # compile once, here
 
-    def _kinematics(self, q: np.ndarray) -> None:
+    def _kinematics(self, q: np.ndarray, slot: int) -> None:
         pin.computeJointJacobians(self._model, self._data, q)
+        R, o, J = self._R[slot], self._o[slot], self._J[slot]
         for c, jid in enumerate(self._jid):
             M = self._data.oMi[jid]
-            self._R[c], self._o[c] = M.rotation, M.translation
-            self._J[c] = pin.getJointJacobian(self._model, self._data, jid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            R[c], o[c] = M.rotation, M.translation
+            J[c] = pin.getJointJacobian(self._model, self._data, jid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
 
-    def _unit_torque(self, joint: int, local_p, local_n, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(J_pᵀ s n, world point, world normal) of one surface point at q."""
-        self._kinematics(q)
-        R, o, J = self._R[joint], self._o[joint], self._J[joint]
+    def _unit_torque(self, joint: int, local_p, local_n, slot: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(J_pᵀ s n, world point, world normal) of one surface point at the sample of ``slot``."""
+        R, o, J = self._R[slot, joint], self._o[slot, joint], self._J[slot, joint]
         g = self.sign * (R @ local_n)
         rho = R @ local_p
-        return J[:3].T @ g + J[3:].T @ np.cross(rho, g), o + rho, R @ local_n
+        m = np.array([rho[1] * g[2] - rho[2] * g[1], rho[2] * g[0] - rho[0] * g[2], rho[0] * g[1] - rho[1] * g[0]])
+        return J[:3].T @ g + J[3:].T @ m, o + rho, R @ local_n
 
     def fit(self, q, tau_hat) -> ContactEstimate:
         """The single contact of eq. (I2) that best explains τ̂_d over these samples (q, tau_hat: (T, n) or (n,)).
@@ -212,24 +216,26 @@ class ContactIsolator:
         idx, pj, pts, nrm = self._cand[k]
         cost, mag = self._cost[:len(idx)], self._mag[:len(idx)]
         cost[:] = 0.0
-        for w, t in zip(W, use):
-            self._kinematics(q2[t])
-            _kernels.contact_costs(self._R, self._J, pj, pts, nrm, self.sign, w, w * t2[t], cost, mag)
+        slot_of_peak = int(np.flatnonzero(use == peak)[0])
+        for slot, (w, t) in enumerate(zip(W, use)):
+            self._kinematics(q2[t], slot)
+            _kernels.contact_costs(self._R[slot], self._J[slot], pj, pts, nrm, self.sign, w, w * t2[t], cost, mag)
             if t == peak:
                 self._peak_mag[:len(idx)] = mag
         best = int(np.argmin(cost))
         j = int(pj[best])
         residual, worst = 0.0, 0
-        for w, t in zip(W, use):
-            a = self._unit_torque(j, pts[best], nrm[best], q2[t])[0]
+        for slot, (w, t) in enumerate(zip(W, use)):
+            a = self._unit_torque(j, pts[best], nrm[best], slot)[0]
             f = max(float((w * a) @ (w * t2[t])), 0.0) / max(float((w * a) @ (w * a)), 1e-300)
             r = np.abs(w * (t2[t] - f * a))
             if r.max() > residual:
                 residual, worst = float(r.max()), int(np.argmax(r))
         # Where the candidates lie that fit as well (within one σ per sample), at the peak sample.
-        a, p_best, n_best = self._unit_torque(j, pts[best], nrm[best], q2[peak])
+        a, p_best, n_best = self._unit_torque(j, pts[best], nrm[best], slot_of_peak)
         good = np.flatnonzero(cost <= cost[best] + len(use) * self.tolerance**2)
-        world = np.einsum("kij,kj->ki", self._R[pj[good]], pts[good]) + self._o[pj[good]]
+        R, o = self._R[slot_of_peak], self._o[slot_of_peak]
+        world = np.einsum("kij,kj->ki", R[pj[good]], pts[good]) + o[pj[good]]
         spread = float(np.linalg.norm(world - p_best, axis=1).max())
         f_peak = float(self._peak_mag[best])
         reason = ""

@@ -388,8 +388,8 @@ class Push:
     :math:`J_p(q)^T F` at the point ``segment[0] + at (segment[1] − segment[0])`` of the frame (the link's axis, as a
     ball aims), or, with a ``radius``, at the point of the capsule of that radius where the push enters it: ``radius``
     back from the axis against d's part across the axis (a push across the link is then along the surface's normal,
-    as a hand's is; one with a part along the axis has a tangential part, as a hand's friction gives). Unlike a rope, a ball or a wall it does not yield to the arm: the arm's reaction changes where it
-    acts, not how hard.
+    as a hand's is; one with a part along the axis has a tangential part, as a hand's friction gives). Unlike a
+    rope, a ball or a wall it does not yield to the arm: the arm's reaction changes where it acts, not how hard.
 
     Attributes:
         name: Event name.

@@ -13,7 +13,9 @@ tables.
   starting while the first is on (half-sines of 25 samples, 15 apart), the arm at 20 random poses: the share the
   isolator reports (not explained, or ambiguous) rather than resolving as one contact;
 * **paper-2dof**: Strategy 2 with ``phi_p = "isolated"`` (the rope's side from the fitted contact, ``contact =
-  "pull"``) against the simulator's geometry: detections, labels and the rope tension.
+  "pull"``) against the simulator's geometry: detections, labels and the rope tension;
+* **tolerance**: the point check's ε (0.5, 0.7, 1 σ per sample) on 70 contacts of each committed sweep: how many
+  resolve, and how often a resolved one names the right link.
 
 `tests/detect/test_isolation_results.py` keeps the docs equal to the results and the committed sweep rows equal to
 fresh runs. Speed figures are this machine's (named in the JSON); the ratios are what carry to other machines.
@@ -123,11 +125,60 @@ def paper_2dof() -> dict:
     return out
 
 
+def tolerance(name: str, runs: int = 70, tolerances=(0.5, 0.7, 1.0)) -> dict:
+    """The point check's ε against what it buys: ``runs`` contacts of a committed sweep on links 3 and beyond
+    (detected by the sliding mode observer, at 3 times its thresholds or more) isolated again with each ε."""
+    import dataclasses
+
+    from nsmo.detect import ProtectionParams
+    from nsmo.detect.flag import flag_record
+    from nsmo.detect.isolation import ContactIsolator
+    from nsmo.model.surface import ContactSurface
+    from nsmo.report.metrics import contact_errors
+    from nsmo.sim import run_scenario
+    from nsmo.sim.environment import contact_link
+    from nsmo.sweep import load_sweep
+    from nsmo.sweep.evaluate import build_scenario
+
+    folder = RESULTS / name
+    meta = json.loads((folder / "sweep.json").read_text())
+    sw = dataclasses.replace(load_sweep(name), model=str(folder / meta["model"]))
+    tau_s = np.array(meta["thresholds"]["smo"])
+    found = {t: [] for t in tolerances}
+    rng = np.random.default_rng(0)
+    pool = [i for i in range(sw.runs) if sw.parameters(i)["event.frame"] not in ("@link:0", "@link:1")]
+    for i in rng.choice(pool, runs, replace=False):
+        sc, _ = build_scenario(sw, sw.parameters(int(i)))
+        S = run_scenario(sc, protected=False).signals
+        est, zero = S["tau_d_hat"], np.zeros_like(S["tau_d_hat"])
+        flags = flag_record(ProtectionParams(n=sc.robot.n, strategy=0, tau_s=tau_s).flag(sc.dt), est, zero, zero,
+                            zero).flags.any(axis=1)
+        start = int(round(sc.events[0].start / sc.dt))
+        h = start + int(np.argmax(flags[start:]))
+        if not flags[h] or (np.abs(S["tau_env"]).max(axis=0) / tau_s).max() < 3:
+            continue
+        end = h + int(np.argmin(flags[h:]))
+        surface = ContactSurface.capsules(sc.robot, sw.isolation["radius"])
+        for t in tolerances:
+            e = ContactIsolator(sc.robot, tau_s, surface, tolerance=t).fit(S["y"][h:end], est[h:end])
+            err = contact_errors(e, S, 0, h, contact_link(sc.robot, sc.events[0]))
+            found[t].append((e.resolved, err["link_ok"], err["point_m"]))
+    out = {"sweep": name, "contacts": len(found[tolerances[0]]), "tolerance": {}}
+    for t, rows in found.items():
+        r = np.array(rows, dtype=float)
+        ok = r[r[:, 0] > 0.5]
+        out["tolerance"][str(t)] = {"resolved": float(r[:, 0].mean()), "resolved_link_ok": float(ok[:, 1].mean()),
+                                    "resolved_point_median_m": float(np.median(ok[:, 2])),
+                                    "resolved_point_p90_m": float(np.quantile(ok[:, 2], 0.9))}
+    return out
+
+
 def measure() -> dict:
     from nsmo.report.bench import machine
 
     return {"machine": machine(), "speed": [speed(r) for r in ("ur5", "panda")],
-            "two_contacts": [two_contacts(r) for r in ("ur5", "panda")], "paper_2dof": paper_2dof()}
+            "two_contacts": [two_contacts(r) for r in ("ur5", "panda")], "paper_2dof": paper_2dof(),
+            "tolerance": [tolerance(s) for s in ("ur5-isolation", "panda-isolation")]}
 
 
 # ---------------------------------------------------------------------------- the docs' tables
@@ -168,8 +219,16 @@ def results_tables(doc: dict) -> dict:
         cell = lambda e: (f"{e['detected']}, {e['latency_s'] * 1e3:.0f} ms, {e['label']}, "  # noqa: E731
                           f"{e['ratio']:.3f}")
         paper.append(f"| {g['event']} | {cell(g)} | {cell(i)} |")
+    tol = ["| sweep | contacts | ε (σ per sample) | resolved | resolved: link right | point error median / p90 (cm) |",
+           "|---|---|---|---|---|---|"]
+    for r in doc["tolerance"]:
+        for t, f in r["tolerance"].items():
+            tol.append(f"| {r['sweep']} | {r['contacts']} | {t} | {100 * f['resolved']:.0f} % | "
+                       f"{100 * f['resolved_link_ok']:.0f} % | {100 * f['resolved_point_median_m']:.1f} / "
+                       f"{100 * f['resolved_point_p90_m']:.1f} |")
     return {"isolation:speed": "\n".join(lines), "isolation:two": "\n".join(two),
-            "isolation:paper": "\n".join(paper), "isolation:sweeps": sweep_tables()}
+            "isolation:paper": "\n".join(paper), "isolation:sweeps": sweep_tables(),
+            "isolation:tolerance": "\n".join(tol)}
 
 
 def sections() -> dict:

@@ -3,6 +3,7 @@ tables.
 
     nsmo sweep ur5-isolation --out benchmarks/results/ur5-isolation          # 360 runs, about 1.5 min here
     nsmo sweep panda-isolation --out benchmarks/results/panda-isolation      # 420 runs, about 2 min
+    nsmo sweep ur5-isolation-ball --out benchmarks/results/ur5-isolation-ball   # 240 runs, about 1.5 min
     python benchmarks/isolation.py --json benchmarks/results/isolation.json  # speed, two contacts, paper-2dof
     python benchmarks/isolation.py --write-docs
 
@@ -34,7 +35,8 @@ import pinocchio as pin
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results"
-SWEEPS = {"ur5": RESULTS / "ur5-isolation", "panda": RESULTS / "panda-isolation"}
+SWEEPS = {"ur5": RESULTS / "ur5-isolation", "panda": RESULTS / "panda-isolation",
+          "ur5, balls": RESULTS / "ur5-isolation-ball"}
 DOC = ROOT / "docs" / "isolation.md"
 sys.path.insert(0, str(ROOT / "benchmarks"))
 

@@ -15,7 +15,7 @@ from nsmo.sweep import evaluate_run, load_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULTS = ROOT / "benchmarks" / "results"
-SWEEPS = ("ur5-detection", "ur5-detection-nominal", "ur5-isolation", "panda-isolation")
+SWEEPS = ("ur5-detection", "ur5-detection-nominal", "ur5-isolation", "panda-isolation", "ur5-isolation-ball")
 
 
 def _docs_module(name: str = "sweep_docs"):
@@ -49,7 +49,7 @@ def test_docs_tables_are_the_results():
 
 @pytest.mark.parametrize("name, index", [("ur5-detection", 0), ("ur5-detection", 911), ("ur5-detection", 1799),
                                          ("ur5-detection-nominal", 433), ("ur5-isolation", 11),
-                                         ("ur5-isolation", 208), ("panda-isolation", 9)])
+                                         ("ur5-isolation", 208), ("panda-isolation", 9), ("ur5-isolation-ball", 7)])
 def test_committed_rows_are_fresh_runs(name, index):
     folder = RESULTS / name
     meta = json.loads((folder / "sweep.json").read_text())

@@ -94,7 +94,8 @@ class ControlCycle:
 
     Attributes (valid after a step; the arrays are overwritten by the next one, copy to keep):
         observer, controller, protection: The three parts, for their state and settings.
-        u: The torque commanded at the last step (also the u_{k−1} of the next observer update).
+        u: The torque commanded at the last step (also the u_{k−1} of the next observer update; the array
+            :meth:`step` returns, overwritten two steps later).
         u_ctrl: The controller's torque before the bounds.
         saturated: Whether a joint hit its torque limit (or its rate limit) at the last step.
         sensor_fault: Per joint, whether the encoder reading has been rejected by the observer's
@@ -131,7 +132,10 @@ class ControlCycle:
             est = self.observer.estimate
             self._side = lambda: self.isolator.side(est.q, est.tau_d)
             self.protection.contact_torque = lambda: self.isolator.explained(est.q, est.tau_d)
-        self.u = np.zeros(n)
+        # the command of this period and of the last one, two buffers in turn (no allocation per period)
+        self._u_pair = np.zeros((2, n))
+        self._ua, self._ub = self._u_pair[0], self._u_pair[1]
+        self.u = self._ua
         self.u_ctrl = np.zeros(n)
         self.saturated = False
         lim = robot.tau_max if torque_limit is None else per_joint(torque_limit, n)
@@ -161,7 +165,8 @@ class ControlCycle:
         self.observer.clear()
         self.controller.reset()
         self.protection.reset()
-        self.u = np.zeros(self.n)
+        self._u_pair[:] = 0.0
+        self.u = self._ua
 
     @property
     def brake(self) -> bool:
@@ -215,7 +220,8 @@ class ControlCycle:
         if prot.released:
             self.controller.reset()            # no integral wind-up carried out of the reaction
         ctl = self.controller
-        prev, self.u = self.u, np.empty(self.n)
+        prev = self.u
+        self.u = self._ub if prev is self._ua else self._ua
         if self._reacting and prot.gravity_only:   # stop0, stop1 at rest, float: the gravity-holding torque alone
             u_ctrl = (pin.computeGeneralizedGravity(*self._gravity, est.q) if self._gravity is not None
                       else self._zero)

@@ -42,6 +42,7 @@ MODES = ("track", "react", "return", "hold")
 MODE_CODES = {name: code for code, name in enumerate(MODES)}
 
 PUSH, PULL = "ball pushing", "rope pulling"
+_output = tuple.__new__
 _LABELS = (None, PUSH, PULL)   # the label codes of nsmo.control._kernels.react_step
 
 
@@ -101,6 +102,10 @@ class Protection:
         self._centred = params.centred
         self._tau_c = np.zeros(params.n)
         self.safety = None if params.reaction is None else SafetyReaction(params, dt, v_max)
+        # Strategies 1 and 2 bound the torque while a flag is up or a return lasts, or always (bounds = "flagged",
+        # "always": :attr:`bounding`)
+        self._bounds = params.strategy in (1, 2)
+        self._bounds_always = self._bounds and params.bounds != "any"
         #: A callable giving the isolated contact's joint torque (or ``None``), which retract and admittance then
         #: follow instead of τ̂_d (set by :class:`nsmo.ControlCycle` with ``phi_p = "isolated"``).
         self.contact_torque = None
@@ -122,7 +127,7 @@ class Protection:
     @property
     def bounding(self) -> bool:
         """Whether :meth:`limit` bounds anything this period (else it returns u as it is)."""
-        return self.p.strategy in (1, 2) and (self.mode != "track" or self.p.bounds != "any")
+        return self._bounds_always or (self._bounds and self.mode != "track")
 
     @property
     def gravity_only(self) -> bool:
@@ -160,8 +165,8 @@ class Protection:
         self.flagger.update(estimate.tau_d, estimate.v, a_d, u)
         strong = self.flagger.any
         self.released = False
-        if not strong and self.mode == "track":        # the everyday period: nothing to do
-            return ProtectionOutput(q_d, v_d, a_d, self._no_flags, "track", self._no_labels)
+        if not strong and self.mode == "track":        # the everyday period: nothing to do (tuple.__new__: the
+            return _output(ProtectionOutput, (q_d, v_d, a_d, self._no_flags, "track", self._no_labels))  # fast way)
         if self.safety is not None and (self.mode != "return" or strong):
             out = self._safety_reference(q_d, v_d, a_d, q_meas, estimate, strong)
             if out is not None:                         # else the reaction handed back: the return below

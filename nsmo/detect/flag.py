@@ -41,6 +41,8 @@ from . import _kernels
 
 __all__ = ["DisturbanceFlag", "FlagRecord", "flag_record", "lag_factor"]
 
+_F64 = np.dtype(np.float64)
+
 
 def lag_factor(lag: float, dt: float) -> float:
     """α = 1 − e^{−dt/T} of a first-order lag of time constant T ≥ 0 sampled every dt (1: no lag, T = 0)."""
@@ -118,7 +120,7 @@ class DisturbanceFlag:
             z = self._zero
             _kernels.moving_threshold(self._F, self._C, z if v is None else v, z if a is None else a,
                                       z if u is None else u, self._keep)
-        if type(tau_hat) is not np.ndarray or tau_hat.dtype != np.float64:
+        if type(tau_hat) is not np.ndarray or tau_hat.dtype is not _F64:
             tau_hat = np.asarray(tau_hat, dtype=float)
         if self._arm_steps < 0:                     # the band alone: the loop's path without a change detector
             self.any = _kernels.band_step(tau_hat, self._F, self.flags, self._I, self._on_steps, self._hold_steps)

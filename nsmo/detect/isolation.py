@@ -114,13 +114,20 @@ def _samples(q, tau_hat, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 def default_surface(robot, radius: float = 0.05, spacing: float = 0.01) -> ContactSurface:
     """The robot's URDF ``<collision>`` geometry if it has some on its moving links, else a capsule of ``radius``
-    per link (:meth:`ContactSurface.capsules`)."""
-    if robot.urdf is not None:
-        try:
-            return ContactSurface.collision(robot, spacing)
-        except (NsmoError, RuntimeError, ValueError, OSError):   # none on a moving link, or meshes that do not load
-            pass
-    return ContactSurface.capsules(robot, radius, spacing)
+    per link (:meth:`ContactSurface.capsules`); a moving link without collision geometry gets its capsule."""
+    capsules = ContactSurface.capsules(robot, radius, spacing)
+    if robot.urdf is None:
+        return capsules
+    try:
+        mesh = ContactSurface.collision(robot, spacing)
+    except (NsmoError, RuntimeError, ValueError, OSError):   # none on a moving link, or meshes that do not load
+        return capsules
+    bare = np.isin(capsules.joint, np.setdiff1d(np.arange(robot.n), mesh.joint))
+    if not bare.any():
+        return mesh
+    return ContactSurface(np.concatenate([mesh.joint, capsules.joint[bare]]),
+                          np.vstack([mesh.points, capsules.points[bare]]),
+                          np.vstack([mesh.normals, capsules.normals[bare]]), mesh.link_names, spacing)
 
 
 class ContactIsolator:
@@ -214,6 +221,8 @@ class ContactIsolator:
         peak = int(use[np.argmax(level[use])])
         W = 1.0 / (self.threshold + self.relative * np.abs(t2[use]))       # 1/σ per sample and joint
         idx, pj, pts, nrm = self._cand[k]
+        if len(idx) == 0:
+            return self._none(f"the surface has no point on the links from {self.surface.link_names[k]} on", len(q2))
         cost, mag = self._cost[:len(idx)], self._mag[:len(idx)]
         cost[:] = 0.0
         slot_of_peak = int(np.flatnonzero(use == peak)[0])

@@ -198,3 +198,21 @@ def test_strategy_2_with_the_isolated_side_on_the_paper_arm():
     assert labelled and all(i.labels[k] == g.labels[k] == "rope pulling" for k in labelled)
     unprotected = run_scenario(sc, protected=False).force[:, 0].max()
     assert i.force[:, 0].max() < 0.6 * unprotected                      # the yield still halves the tension
+
+
+def test_a_link_without_collision_geometry_gets_its_capsule():
+    """The Unitree Z1's URDF has no <collision> on one moving link: the default surface gives it a capsule, so no
+    link is left without candidates; a surface with none on the last links says so instead of failing."""
+    from nsmo.detect.isolation import default_surface
+
+    z1 = nsmo.load_robot("z1")
+    mesh = ContactSurface.collision(z1)
+    assert len(np.unique(mesh.joint)) < z1.n                                # the URDF's own geometry lacks one
+    assert set(np.unique(default_surface(z1).joint)) == set(range(z1.n))
+    ur5 = nsmo.load_robot("ur5")
+    c = ContactSurface.capsules(ur5, 0.05)
+    keep = c.joint < 5
+    iso = ContactIsolator(ur5, np.ones(6), ContactSurface(c.joint[keep], c.points[keep], c.normals[keep],
+                                                          c.link_names, 0.01))
+    e = iso.fit(Q, np.full(6, 3.0))
+    assert not e.resolved and "no point on the links from wrist_3_link" in e.reason

@@ -281,13 +281,15 @@ class ContactIsolator:
         return side if self.contact == "push" else -side
 
 
-def isolate_intervals(isolator: ContactIsolator, q, tau_hat, flags) -> list[tuple[int, int, ContactEstimate]]:
+def isolate_intervals(isolator: ContactIsolator, q, tau_hat, flags,
+                      limit: int | None = None) -> list[tuple[int, int, ContactEstimate]]:
     """One :class:`ContactEstimate` per flagged interval of a record: (first, last + 1 sample, estimate), with q and
-    tau_hat (steps x n) and flags (steps x n, or steps: any joint up)."""
+    tau_hat (steps x n) and flags (steps x n, or steps: any joint up); the first ``limit`` intervals only, if given."""
     q2, t2 = _samples(q, tau_hat, isolator.n)
     up = np.asarray(flags, dtype=bool)
     up = up.any(axis=1) if up.ndim == 2 else up
     if up.shape != (len(q2),):
         raise InputError("flags", f"contact isolation needs {len(q2)} rows, got shape {np.shape(flags)}")
     edges = np.flatnonzero(np.diff(np.concatenate([[0], up.astype(np.int8), [0]])))
-    return [(int(a), int(b), isolator.fit(q2[a:b], t2[a:b])) for a, b in zip(edges[::2], edges[1::2])]
+    spans = list(zip(edges[::2], edges[1::2]))[:limit]
+    return [(int(a), int(b), isolator.fit(q2[a:b], t2[a:b])) for a, b in spans]

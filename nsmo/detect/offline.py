@@ -151,7 +151,7 @@ def _startup_notes(robot, flags, piece, gains, dt: float) -> list[str]:
 
 def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection: ProtectionParams | None = None,
                  bandwidth: float | None = None, encoder_resolution: float | None = None,
-                 contact: str | None = "push", surface=None) -> LogEstimate:
+                 contact: str | None = None, surface=None) -> LogEstimate:
     """Run the sliding mode observer and the flags over a recorded log.
 
     Args:
@@ -162,8 +162,8 @@ def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection:
             ``design_observer(robot, dt, bandwidth=..., encoder_resolution=...)`` at the log's rate.
         protection: Thresholds and flag settings; default ``ProtectionParams(n=robot.n, strategy=0)``.
         contact: Isolate each flagged interval's contact (:mod:`nsmo.detect.isolation`, on the URDF's collision
-            geometry or capsules: :func:`~nsmo.detect.isolation.default_surface`) as a ``"push"`` (default) or a
-            ``"pull"``; ``None``: not.
+            geometry or capsules: :func:`~nsmo.detect.isolation.default_surface`) as a ``"push"`` or a ``"pull"``
+            (the first :data:`MAX_CONTACTS` intervals); ``None`` (default): not (``nsmo estimate`` does, as a push).
         surface: The :class:`nsmo.model.surface.ContactSurface` to isolate on, default
             :func:`~nsmo.detect.isolation.default_surface`.
 
@@ -219,12 +219,20 @@ def estimate_log(robot, logs, *, gains: ObserverGains | None = None, protection:
     notes = [note for p in pieces for note in p.notes] + _model_notes(robot, out["tau_d_hat"], flags, pp)
     notes += _startup_notes(robot, flags, piece, gains, dt)
     t, q = cat("t"), cat("q")
-    contacts = (None if contact is None else
-                _contacts(ContactIsolator(robot, pp.tau_s, surface, contact=contact), t, q, out["tau_d_hat"], flags,
-                          piece))
+    contacts = None
+    if contact is not None:
+        contacts = _contacts(ContactIsolator(robot, pp.tau_s, surface, contact=contact), t, q, out["tau_d_hat"], flags,
+                             piece)
+        if len(contacts) == MAX_CONTACTS:
+            notes.append(f"contacts isolated for the first {MAX_CONTACTS} flagged intervals only")
     return LogEstimate(t=t, q=q, v=cat("v"), tau=cat("tau"), flags=flags, piece=piece,
                        joint_names=tuple(robot.joint_names), gains=gains, protection=pp, dt=dt,
                        notes=list(dict.fromkeys(notes)), threshold=threshold, centre=centre, contacts=contacts, **out)
+
+
+#: ``estimate_log`` isolates the contacts of at most this many flagged intervals (a log its thresholds flag all the
+#: time has thousands, which say nothing of contacts).
+MAX_CONTACTS = 500
 
 
 def _contacts(iso: ContactIsolator, t, q, tau_d_hat, flags, piece) -> list[dict]:
@@ -232,7 +240,7 @@ def _contacts(iso: ContactIsolator, t, q, tau_d_hat, flags, piece) -> list[dict]
     out = []
     for ip in range(int(piece.max()) + 1):
         rows = np.flatnonzero(piece == ip)
-        for a, b, e in isolate_intervals(iso, q[rows], tau_d_hat[rows], flags[rows]):
+        for a, b, e in isolate_intervals(iso, q[rows], tau_d_hat[rows], flags[rows], limit=MAX_CONTACTS - len(out)):
             a, b = rows[a], rows[b - 1]
             out.append({"start": float(t[a]), "end": float(t[b]), "start_rel": float(t[a] - t[0]),
                         "end_rel": float(t[b] - t[0]), **e.as_dict()})

@@ -15,7 +15,11 @@ worked); ``contact_s``, ``peak_force_N``, ``peak_joint_torque_Nm``, ``joint`` (t
 from its onset to EVENT_MARGIN_S after its end: a flag already up at the onset is a false alarm, not a detection),
 ``<obs>.latency_s`` (onset to that rise), ``<obs>.false_alarm_s``, ``<obs>.peak_ratio`` (largest |τ̂_d,i|/τ_s,i in the contact's
 window), ``<obs>.half_s`` (onset to the estimate's first half of the true peak on the most loaded joint),
-``<obs>.rms_Nm`` (error RMS against the true τ_d over every joint, after the warm-up). Every figure is a float
+``<obs>.rms_Nm`` (error RMS against the true τ_d over every joint, after the warm-up); with an ``[isolation]`` table
+also ``link`` (the touched link's joint) and per observer the contact isolated over its first flagged interval
+(:mod:`nsmo.detect.isolation`) against the simulator's: ``<obs>.iso_resolved``, ``iso_link_ok``,
+``iso_point_err_m``, ``iso_force_err`` (estimated over true peak, minus 1), ``iso_angle_deg``, ``iso_residual`` (σ)
+and ``iso_spread_m``. Every figure is a float
 (``detected`` 1 or 0, ``joint`` the index, −1 without contact; NaN where there is none, e.g. no flag, no latency).
 """
 

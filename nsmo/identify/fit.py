@@ -315,14 +315,15 @@ def identify_arm(robot, samples, *, method: str = "consistent", regularization: 
         L = np.column_stack([L, stribeck_columns(robot, samples, positive_scalar(stribeck_velocity,
                                                                                  "stribeck_velocity"))])
     names = tuple(parameter_names(robot))
-    load_names = ([f"{j}.load_friction" for j in robot.joint_names] if load_friction else []) + \
+    extra_names = ([f"{j}.load_friction" for j in robot.joint_names] if load_friction else []) + \
         ([f"{j}.stribeck" for j in robot.joint_names] if stribeck_velocity is not None else [])
     Yb = np.column_stack([Y[:, independent], L])
-    base_names = [names[i] for i in independent] + load_names
+    base_names = [names[i] for i in independent] + extra_names
     rows = [list(base.independent).index(i) for i in independent]     # the base parameters kept, in P's rows
     # a load column's typical size: its RMS per sample over the data (the left-out parameters' columns are zero or
     # multiply a zero prior, so the target stays τ)
-    typical = np.concatenate([base.scale[rows], np.linalg.norm(L, axis=0) / np.sqrt(max(len(tau) // n, 1))])
+    size = np.linalg.norm(L, axis=0) / np.sqrt(max(len(tau) // n, 1))
+    typical = np.concatenate([base.scale[rows], np.where(size > 0, size, 1.0)])   # a zero column: "not excited"
     beta, std, cond = _lstsq(Yb, tau, base_names, "base parameters", typical)
     w = np.ones(len(tau))
     if method != "ols":
@@ -338,7 +339,8 @@ def identify_arm(robot, samples, *, method: str = "consistent", regularization: 
         bodies = [[10 * jb + i for i in range(10)] for jb in range(n)]
         pi_x = np.concatenate([pi0, np.zeros(L.shape[1])])
         cols = np.concatenate([keep, Y.shape[1] + np.arange(L.shape[1])])
-        nonneg = list(range(10 * n, 13 * n)) + list(Y.shape[1] + np.arange(L.shape[1]))   # armature, viscous, Coulomb, μ
+        # armature, viscous and Coulomb friction, μ and ΔF_s are not negative
+        nonneg = list(range(10 * n, 13 * n)) + list(Y.shape[1] + np.arange(L.shape[1]))
         sol, status = _sdp(R[:k, :k], R[:k, k], pi_x, cols, bodies, nonneg, regularization)
         pi = pi0.copy()
         pi[keep], mu = sol[:len(keep)], sol[len(keep):]

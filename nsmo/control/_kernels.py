@@ -183,14 +183,23 @@ def bound_step(u, tau, flags, bias, R, mask_mode, s_return, out_u, out_b):
 @njit(cache=True)
 def safety_reference(S, P, t, out):
     """out rows = (q, q̇, q̈) of the reference at t after the flag: the controlled stop q₀ + q̇₀(t − t²/2T) (held at
-    q₀ + q̇₀T/2 after T), plus d s(t) with the retract's trapezoid s (distance P[1]), plus the admittance offset Δ."""
+    q₀ + q̇₀T/2 after T), plus d s(t) with the retract's trapezoid s (distance P[1]), plus the admittance offset Δ;
+    with P[6] > 0 (drives that limit the torque rate) the stop and the retract are smooth (no step in q̈)."""
     T, dist, vtop, acc, ta, tc = P[0], P[1], P[2], P[3], P[4], P[5]
-    if t < T:
+    if t < T and P[6] > 0.0:       # the smooth stop: q̇ = q̇₀(1 − 3x² + 2x³), x = t/T (no step in q̈)
+        x = t / T
+        f, fd, fdd = T * (x - x ** 3 + 0.5 * x ** 4), 1.0 - 3 * x * x + 2 * x ** 3, (6 * x * x - 6 * x) / T
+    elif t < T:
         f, fd, fdd = t - t * t / (2 * T), 1.0 - t / T, -1.0 / T
     else:
         f, fd, fdd = 0.5 * T, 0.0, 0.0
     s, sd, sdd = 0.0, 0.0, 0.0
-    if dist > 0.0:
+    if dist > 0.0 and P[6] > 0.0:  # the smooth retract over T_r = 2 ta: dist (10x³ − 15x⁴ + 6x⁵)
+        x, Tr = min(t / (2 * ta), 1.0), 2 * ta
+        s = dist * (10 * x ** 3 - 15 * x ** 4 + 6 * x ** 5)
+        sd = dist * (30 * x * x - 60 * x ** 3 + 30 * x ** 4) / Tr
+        sdd = dist * (60 * x - 180 * x * x + 120 * x ** 3) / (Tr * Tr)
+    elif dist > 0.0:
         if t < ta:
             s, sd, sdd = 0.5 * acc * t * t, acc * t, acc
         elif t < ta + tc:
@@ -249,6 +258,6 @@ def warm_up() -> None:
         smc_finish_saturate(z, np.zeros((9, 2 * n)), v, True, z.copy(), np.ones(n), z.copy())
     hermite_step(z, z, z, z, z, 0.5, 1.0, np.zeros((3, n)))
     S = np.ones((7, n))
-    safety_reference(S, np.ones(6), 0.5, np.zeros((3, n)))
+    safety_reference(S, np.ones(7), 0.5, np.zeros((3, n)))
     for v in (z, ro):
         admittance_step(v, S, 1e-3, z, z)

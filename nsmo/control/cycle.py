@@ -149,6 +149,9 @@ class ControlCycle:
         self.torque_rate_limit = np.array(rate, dtype=float)
         self._rate_dt = self.torque_rate_limit * dt
         self._rated = bool(np.isfinite(rate).any())
+        if self._rated and self.protection.safety is not None:       # stops the rate-limited drives can follow
+            model, data = robot.model, robot.model.createData()
+            self.protection.safety.stop_jerk = lambda q: self.torque_rate_limit / np.diag(pin.crba(model, data, q))
         self._reacting = params.reaction is not None      # a reaction of nsmo.control.safety (else none of its paths)
         self.estimate: Estimate = self.observer.estimate
         self.reference: ProtectionOutput | None = None

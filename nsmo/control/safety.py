@@ -65,7 +65,10 @@ class SafetyReaction:
         self._S[5], self._S[6] = 1.0 / params.admittance_mass, params.admittance_damping
         self._yield_speed = np.minimum(self.v_max, params.retract_speed)      # admittance's |Δ̇| cap
         self._no_push = np.zeros(n)
-        self._P = np.zeros(6)
+        self._P = np.zeros(7)
+        #: With drives that limit the torque rate: a callable q -> the largest jerk per joint (rad/s³) the drives
+        #: can follow there (their rate limits over M(q)'s diagonal); the controlled stop is then smooth.
+        self.stop_jerk = None
         self.reference = np.zeros((3, n))
         self._t = 0.0
         self.gravity_only = self.brake = self.done = False
@@ -94,6 +97,12 @@ class SafetyReaction:
         acc = float(np.min(p.stop_decel[moving] / a[moving]))
         vtop = float(min(p.retract_speed, np.min(self.v_max[moving] / a[moving])))
         dist = p.retract_distance
+        if P[6] > 0.0:                 # drives that limit the torque rate: s = dist (10x³ − 15x⁴ + 6x⁵), x = t/T_r,
+            # with its peak speed 1.875 dist/T_r, acceleration 5.77 dist/T_r² and starting jerk 60 dist/T_r³ within them
+            jerk = float(np.min(self._jerk[moving] / a[moving]))
+            T_r = max(1.875 * dist / vtop, np.sqrt(5.774 * dist / acc), (60.0 * dist / jerk) ** (1.0 / 3.0))
+            P[1:6] = dist, vtop, acc, 0.5 * T_r, 0.0
+            return
         if dist < vtop ** 2 / acc:                      # a triangle: never at the top speed
             vtop = float(np.sqrt(dist * acc))
         ta = vtop / acc
@@ -112,6 +121,10 @@ class SafetyReaction:
         S[0], S[1], S[2:5] = q, v, 0.0
         P[:] = 0.0
         P[0] = max(float(np.max(np.abs(v) / self.p.stop_decel)), self.dt)      # every joint stops at the same time
+        if self.stop_jerk is not None and self.kind != "stop1":   # a stop held under control after it: smooth,
+            P[6] = 1.0                     # peak q̈ 1.5 |q̇₀|/T, starting jerk 6 |q̇₀|/T², within the drives' rates
+            self._jerk = self.stop_jerk(q)
+            P[0] = max(1.5 * P[0], float(np.max(np.sqrt(6.0 * np.abs(v) / self._jerk))), self.dt)
         self._t = 0.0
 
     def step(self, tau_c: np.ndarray, strong: bool) -> np.ndarray:

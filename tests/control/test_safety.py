@@ -142,3 +142,37 @@ def test_the_cycle_gives_retract_the_isolated_direction(ur5):
     c = _cycle(ur5, "retract", phi_p="isolated")
     assert c.isolator is not None and c.protection.contact_torque is not None
     assert _cycle(ur5, "retract").protection.contact_torque is None
+
+
+def test_with_a_torque_rate_limit_the_held_stop_is_smooth_and_within_the_drives_jerk():
+    """On drives that limit the torque rate, stop2's controlled stop has no step in q̈ (it starts at 0), keeps its peak
+    deceleration within stop_decel and its jerk within what the drives can follow (R/M_ii); stop1 keeps its constant
+    deceleration (the brakes end it)."""
+    p = ProtectionParams(n=2, strategy="stop2", stop_decel=40.0)
+    jerk = np.array([3000.0, 800.0])
+    sr = SafetyReaction(p, 1e-3)
+    sr.stop_jerk = lambda q: jerk
+    v0 = np.array([1.0, -0.5])
+    sr.begin(np.zeros(2), v0, np.zeros(2))
+    refs = np.array([sr.step(np.zeros(2), True).copy() for _ in range(400)])
+    acc = refs[:, 2]
+    assert np.abs(acc[0]).max() < 0.05 * 40.0 and np.abs(acc).max() <= 40.0 + 1e-9
+    assert (np.abs(np.diff(acc, axis=0)) / 1e-3 <= 1.01 * jerk).all()
+    assert np.allclose(refs[-1, 1], 0.0) and sr.done
+    stop1 = SafetyReaction(ProtectionParams(n=2, strategy="stop1", stop_decel=40.0), 1e-3)
+    stop1.stop_jerk = lambda q: jerk
+    stop1.begin(np.zeros(2), v0, np.zeros(2))
+    assert stop1.step(np.zeros(2), True)[2][0] == pytest.approx(-40.0)
+
+
+def test_stop2_holds_a_ur5_behind_a_1000_Nm_per_s_drive():
+    """libfranka's torque-rate limit: with the steps of a constant deceleration the held stop diverged after a ball;
+    smooth, it comes to rest."""
+    from nsmo.report.metrics import scenario_metrics
+    from nsmo.sim import run_experiment
+    from nsmo.sim.reactions import reaction_case
+
+    sc = reaction_case("ur5", "ball", 0.25, "stop2", torque_rate_limit=1000.0)
+    runs = run_experiment(sc)
+    event = scenario_metrics(sc, runs.protected, runs.unprotected, sc.protection.tau_s)["runs"]["protected"]["events"][0]
+    assert event["detected"] and event["reaction"]["rest_s"] is not None and event["reaction"]["rest_s"] < 0.3

@@ -220,12 +220,15 @@ class Protection:
         sr, p = self.safety, self.p
         flags = self.flagger.flags.copy() if strong else self._no_flags
         tau_c = self._contact(estimate.tau_d)
-        if strong and self.contact_torque is not None and sr.kind in ("retract", "admittance"):
-            fitted = self.contact_torque()           # the identified contact's direction, not the estimate's noise
+        begin = self.mode in ("track", "return") or (strong and self.mode == "hold" and sr.kind in ("retract", "float",
+                                                                                                  "admittance"))
+        # with phi_p = "isolated": the identified contact's direction, not the estimate's noise (retract reads it when
+        # it begins, admittance every period while the flag is up)
+        if strong and self.contact_torque is not None and (sr.kind == "admittance" or begin and sr.kind == "retract"):
+            fitted = self.contact_torque()
             if fitted is not None:
                 tau_c = fitted
-        if self.mode in ("track", "return") or (strong and self.mode == "hold" and sr.kind in ("retract", "float",
-                                                                                               "admittance")):
+        if begin:
             sr.begin(q_meas, estimate.v, tau_c)         # a new push on a held arm: yield (or retract) again
             self.mode, self.released, self._ack = "react", True, False
         ref = sr.step(tau_c, strong)

@@ -69,6 +69,7 @@ class SafetyReaction:
         #: With drives that limit the torque rate: a callable q -> the largest jerk per joint (rad/s³) the drives
         #: can follow there (their rate limits over M(q)'s diagonal); the controlled stop is then smooth.
         self.stop_jerk = None
+        self._jerk = None              # stop_jerk at the pose the stop began from
         self.reference = np.zeros((3, n))
         self._t = 0.0
         self.gravity_only = self.brake = self.done = False

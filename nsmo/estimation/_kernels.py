@@ -172,6 +172,15 @@ def smo_update(V, X, W, H, g, M, k, sub, kind, C):
 
 
 # ---------------------------------------------------------------------------- momentum observer
+@njit(cache=True)
+def _finite_pair(y, u, n):
+    """Whether the first n entries of y and u are all finite (the momentum observers' and the filter's input check)."""
+    for i in range(n):
+        if not (math.isfinite(y[i]) and math.isfinite(u[i])):
+            return False
+    return True
+
+
 # MomentumObserver: V is (9, n) with rows 0 the last reading, 1 the (filtered) velocity, 2 r,
 # 3 p(0), 4 the integral, 5 K_O, 6 viscous, 7 Coulomb, 8 f_d; L is an n x n work matrix;
 # C holds (dt, α, 1/v_c).
@@ -180,9 +189,8 @@ def smo_update(V, X, W, H, g, M, k, sub, kind, C):
 def momentum_velocity(V, y, u, C):
     """Filtered finite difference: q̇ ← q̇ + α ((y − y_prev)/Δt − q̇), y_prev ← y; False (nothing changed) if y or u is not finite."""
     n = V.shape[1]
-    for i in range(n):
-        if not (math.isfinite(y[i]) and math.isfinite(u[i])):
-            return False
+    if not _finite_pair(y, u, n):
+        return False
     for i in range(n):
         raw = (y[i] - V[0, i]) / C[0]
         V[1, i] = V[1, i] + C[1] * (raw - V[1, i])
@@ -257,9 +265,8 @@ def spd_solve(M, L, b, x):
 def kalman_velocity(V, y, u, C):
     """q̇ ← (y − y_prev)/Δt, y_prev ← y; False (nothing changed) if y or u is not finite."""
     n = V.shape[1]
-    for i in range(n):
-        if not (math.isfinite(y[i]) and math.isfinite(u[i])):
-            return False
+    if not _finite_pair(y, u, n):
+        return False
     for i in range(n):
         V[1, i] = (y[i] - V[0, i]) / C[0]
         V[0, i] = y[i]

@@ -88,7 +88,7 @@ def test_yield_velocity_eq39():
     out = prot.reference(np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), _est([1e6, 3.0], [0.5, -0.2]))
     np.testing.assert_allclose(out.v_d, [0.5 * np.exp(5.0), 0.2 * np.exp(-1.1)], rtol=1e-12)
     # ... and never beyond the joint's velocity limit (not in the paper: against a push that does not yield, eq. (39)
-    # sped a UR5's wrist up to 32 rad/s and out of the physically plausible)
+    # sped a light wrist out of the physically plausible)
     capped = Protection(p, 1e-3, v_max=np.array([3.0, np.inf]))
     out = capped.reference(np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), _est([1e6, 3.0], [0.5, -0.2]))
     np.testing.assert_allclose(out.v_d, [3.0, 0.2 * np.exp(-1.1)], rtol=1e-12)

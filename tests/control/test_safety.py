@@ -128,7 +128,13 @@ def test_retract_follows_the_isolated_contact_with_phi_p_isolated():
 
     p = ProtectionParams(n=2, strategy="retract", tau_s=1.0, retract_distance=0.1, phi_p="isolated")
     fitted = np.array([4.0, 1.0])
-    for contact_torque, direction in ((None, np.array([3.0, 3.0])), (lambda: fitted, fitted)):
+    calls = []
+
+    def isolated():
+        calls.append(1)
+        return fitted
+
+    for contact_torque, direction in ((None, np.array([3.0, 3.0])), (isolated, fitted)):
         prot = Protection(p, 1e-3)
         prot.contact_torque = contact_torque
         est = Estimate(q=np.zeros(2), v=np.zeros(2), tau_d=np.array([3.0, 3.0]), f_d=np.zeros(2), s=np.zeros(2))
@@ -136,6 +142,7 @@ def test_retract_follows_the_isolated_contact_with_phi_p_isolated():
             out = prot.reference(np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), est)
         moved = out.q_d / np.linalg.norm(out.q_d)
         np.testing.assert_allclose(moved, direction / np.linalg.norm(direction), atol=1e-9)
+    assert len(calls) == 1                          # retract reads the direction once, when it begins
 
 
 def test_the_cycle_gives_retract_the_isolated_direction(ur5):

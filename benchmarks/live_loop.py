@@ -2,18 +2,26 @@
 
     python benchmarks/live_loop.py                       # nsmo's simulated arms (no extra dependency)
     python benchmarks/live_loop.py --franka VENV_PYTHON  # also 60 s on a franka-sim FR3 (franka-sim's interpreter)
+    python benchmarks/live_loop.py --franka VENV_PYTHON --write-docs   # and the table into docs/live.md
 
-Wall-clock, so machine-dependent: the loop's time per period (from the state's arrival to the command's send:
-the cycle, the torque limits, the recording) is given as a ratio to the Pinocchio calls of one period (ABA + CRBA
-of the observer, RNEA of the controller; and G(q) for an arm that carries its weight), timed in the same process.
-On sim:// the arm's own integration is outside that window. Target (issue 21): the ratio ≤ 5. On the franka-sim
-run the window also holds pylibfranka's ``writeOnce`` (packing and sending the command datagram). Results in
-benchmarks/results/live_loop.json, with the machine.
+Wall-clock, so machine-dependent: the loop's own time per period (from the state's arrival to the command handed to
+the arm: the cycle, the arm's gravity torque, the rate and effort limits) is given as a ratio to the Pinocchio calls
+of one period (ABA + CRBA of the observer, RNEA of the controller; and G(q) for an arm that carries its weight),
+timed in the same process, over the periods with no flag up (the cycle's quiet path; the median over all periods is
+beside it). Target (issue 21): the ratio ≤ 5. The arm's own calls are outside that window and reported beside it:
+its ``write`` (on the franka-sim run pylibfranka's ``writeOnce``, packing and sending the command datagram) and,
+on sim://, the plant's integration. The sim:// arms hold a pose for 10 s with their scenario's model as the plant
+(a model error would keep a flag up, and the reacting path is another figure: ``nsmo bench``'s *cycle,
+reacting*); the Panda again with its states paced to the wall clock (``realtime=1``: the loop waits for each state,
+as on a real arm, and starts each period with cold caches). The FR3 runs twice: the server and the loop sharing
+the cores, then each on its own (``sched_setaffinity``), as a real-time set-up isolates the loop's core. Results
+in benchmarks/results/live_loop.json, with the machine.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import subprocess
 import sys
@@ -22,11 +30,15 @@ import time
 import warnings
 from pathlib import Path
 
-import numpy as np
-import pinocchio as pin
+# one BLAS thread: the FR3 run moves this process onto one core mid-run, and a BLAS worker sized for two cores then
+# spins against its peer on that core (minutes per matrix call); the loop's matrices are too small for threads anyway
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+import pinocchio as pin  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _results import write_json  # noqa: E402
+from _results import write_json, write_sections  # noqa: E402
 
 import nsmo  # noqa: E402
 from nsmo.live import SimulatedArm, drive  # noqa: E402
@@ -36,8 +48,9 @@ from nsmo.sim import load_scenario  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def pinocchio_us(robot, repeats: int = 3000) -> float:
-    """The median time of one period's Pinocchio calls (ABA + CRBA + RNEA) on ``robot``, microseconds."""
+def pinocchio_us(robot, gravity: bool, repeats: int = 3000) -> float:
+    """The median time of one period's Pinocchio calls (ABA + CRBA + RNEA, and G(q) if ``gravity``) on ``robot``,
+    microseconds."""
     m, d = robot.model, robot.model.createData()
     rng = np.random.default_rng(0)
     q, v, a = robot.neutral(), rng.normal(size=robot.n) * 0.1, rng.normal(size=robot.n)
@@ -47,32 +60,65 @@ def pinocchio_us(robot, repeats: int = 3000) -> float:
         pin.aba(m, d, q, v, a)
         pin.crba(m, d, q)
         pin.rnea(m, d, q, v, a)
+        if gravity:
+            pin.computeGeneralizedGravity(m, d, q)
         ts[i] = time.perf_counter() - t0
     return float(np.median(ts) * 1e6)
 
 
-def simulated(scenario: str, robot_name: str, duration: float) -> dict:
-    sc = load_scenario(scenario)
-    robot = nsmo.load_robot(robot_name)
-    arm = SimulatedArm(sc, compensates_gravity=robot.gravity_loaded)
-    log = drive(arm, robot, duration=duration, protection=sc.protection.replace(strategy=1))
+def row(arm: str, robot, log) -> dict:
+    """The figures of one drive: the loop's time over the quiet periods (and all), the arm's write, the ratio."""
     m = drive_metrics(log)
-    pin_us = pinocchio_us(robot)
-    return {"arm": arm.address, "robot": robot.name, "n": robot.n, "duration_s": duration,
-            "loop_us_median": m["loop_us"]["median"], "loop_us_p99": m["loop_us"]["p99"], "pinocchio_us": pin_us,
-            "ratio": m["loop_us"]["median"] / pin_us}
+    quiet = ~log.flags.any(axis=1)
+    loop_us = log.loop_s * 1e6
+    pin_us = pinocchio_us(robot, log.compensates_gravity)
+    r = {"arm": arm, "robot": robot.name, "n": robot.n, "duration_s": m["duration_s"],
+         "quiet_share": float(quiet.mean()),
+         "loop_us_median": float(np.median(loop_us[quiet])), "loop_us_p99": float(np.percentile(loop_us[quiet], 99)),
+         "loop_us_median_all": m["loop_us"]["median"], "write_us_median": m["write_us"]["median"],
+         "pinocchio_us": pin_us, "ratio": float(np.median(loop_us[quiet])) / pin_us, "stop_reason": m["stop_reason"]}
+    if not log.address.startswith("sim://"):
+        r.update(periods=m["periods"], command_success_rate=m["command_success_rate"])
+    return r
 
 
-def franka(python: str, seconds: float) -> dict:
-    """60 s holding on a franka-sim FR3 (nsmo's launcher in franka-sim's environment)."""
+def simulated(scenario: str, duration: float, realtime: bool = False) -> dict:
+    sc = load_scenario(scenario)
+    robot = sc.robot
+    address = f"sim://{scenario}" + ("?realtime=1" if realtime else "")
+    arm = SimulatedArm(sc.replace(plant_robot=None, friction=None, events=()),
+                       compensates_gravity=robot.gravity_loaded, address=address, realtime=realtime)
+    log = drive(arm, robot, duration=duration, protection=sc.protection.replace(strategy=1))
+    return row(arm.address, robot, log)
+
+
+def _pin(cores: set) -> None:
+    """Every thread of this process onto ``cores`` (the BLAS library's workers too: one left on the server's core
+    would stall every matrix call of the loop's set-up, which waits for it)."""
+    for tid in os.listdir("/proc/self/task"):
+        os.sched_setaffinity(int(tid), cores)
+
+
+def _cores() -> tuple[set, set] | None:
+    """Two disjoint sets of this process's cores (the server's, the loop's), or None with fewer than two."""
+    cores = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+    return ({cores[0]}, set(cores[1:])) if len(cores) >= 2 else None
+
+
+def franka(python: str, seconds: float, pinned: bool) -> dict:
+    """60 s holding on a franka-sim FR3 (nsmo's launcher in franka-sim's environment); ``pinned``: the server on one
+    core and the loop on the others, as a real-time set-up isolates the loop's core."""
     host = "127.0.0.77"
     launcher = ROOT / "nsmo" / "live" / "franka_sim_server.py"
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         log = open(tmp / "sim.log", "w")
+        cores = _cores() if pinned else None
         proc = subprocess.Popen([python, str(launcher), "--host", host, "--truth", str(tmp / "truth.jsonl"),
                                  "--mjcf", str(tmp / "fr3.xml")], stdout=log, stderr=subprocess.STDOUT,
-                                start_new_session=True)
+                                start_new_session=True,
+                                preexec_fn=None if cores is None else (lambda: os.sched_setaffinity(0, cores[0])))
+        mine = os.sched_getaffinity(0) if cores else None
         try:
             deadline = time.monotonic() + 90
             while "Server running in background thread" not in (tmp / "sim.log").read_text():
@@ -85,16 +131,40 @@ def franka(python: str, seconds: float) -> dict:
                 warnings.simplefilter("ignore")
                 robot = nsmo.load_robot(urdf)
             arm = nsmo.live.open_arm(f"franka://{host}", gravity_model=robot)
+            if cores:
+                _pin(cores[1])
             out = drive(arm, robot, duration=seconds, protection=nsmo.ProtectionParams(n=7, strategy=0, tau_s=3.0))
         finally:
+            if mine:
+                _pin(mine)
             proc.terminate()
             proc.wait(timeout=30)
-    m = drive_metrics(out)
-    pin_us = pinocchio_us(robot)
-    return {"arm": "franka-sim FR3 (pylibfranka)", "duration_s": m["duration_s"], "periods": m["periods"],
-            "command_success_rate": m["command_success_rate"], "loop_us_median": m["loop_us"]["median"],
-            "loop_us_p99": m["loop_us"]["p99"], "pinocchio_us": pin_us, "ratio": m["loop_us"]["median"] / pin_us,
-            "stop_reason": m["stop_reason"]}
+    return row("franka-sim FR3 (pylibfranka)" + (", server and loop on their own cores" if cores else ""), robot,
+               out)
+
+
+def table(doc: dict) -> str:
+    """docs/live.md's table of a results JSON: per arm, the loop's own time, the Pinocchio calls, their ratio, the
+    arm's write, and (on franka-sim) the late states."""
+    m = doc["machine"]
+    lines = [f"Measured on {m.get('cpu') or m['processor']}, Python {m['python']} (`{doc['command']}`); medians over "
+             "the periods with no flag up.", "",
+             "| arm | joints | loop µs (99th pct) | Pinocchio µs | ratio | the arm's write µs | late states |",
+             "|---|---|---|---|---|---|---|"]
+    for r in doc["rows"]:
+        late = (f"{r['periods']['late_states']} in {r['duration_s']:.0f} s ({r['periods']['missed_periods']} periods "
+                "missed)" if "periods" in r else "-")
+        lines.append(f"| {r['arm']} | {r['n']} | {r['loop_us_median']:.1f} ({r['loop_us_p99']:.0f}) | "
+                     f"{r['pinocchio_us']:.2f} | {r['ratio']:.1f} | {r['write_us_median']:.1f} | {late} |")
+    return "\n".join(lines)
+
+
+def _cpu() -> str:
+    try:
+        return next(line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                    if line.startswith("model name"))
+    except (OSError, StopIteration):
+        return ""
 
 
 def main() -> int:
@@ -102,22 +172,28 @@ def main() -> int:
     ap.add_argument("--franka", metavar="PYTHON", help="franka-sim's interpreter: also run 60 s on its FR3")
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "live_loop.json"))
+    ap.add_argument("--write-docs", action="store_true", help="put the table into docs/live.md")
     args = ap.parse_args()
-    rows = [simulated("paper-2dof", "paper_2dof", 25.0), simulated("ur5-model-error", "ur5", 18.0)]
+    rows = [simulated(name, 10.0) for name in ("paper-2dof", "generic-rope-ball", "panda-rope-ball")]
+    rows.append(simulated("panda-rope-ball", 10.0, realtime=True))
     if args.franka:
-        rows.append(franka(args.franka, args.seconds))
+        rows += [franka(args.franka, args.seconds, pinned) for pinned in (False, True)]
     for r in rows:
-        print(f"{r['arm']:34s} loop {r['loop_us_median']:6.1f} us (p99 {r['loop_us_p99']:6.1f}), Pinocchio calls "
-              f"{r['pinocchio_us']:5.2f} us: ratio {r['ratio']:5.2f}")
+        print(f"{r['arm']:30s} loop {r['loop_us_median']:6.1f} us (p99 {r['loop_us_p99']:6.1f}; all periods "
+              f"{r['loop_us_median_all']:6.1f}), Pinocchio calls {r['pinocchio_us']:5.2f} us: ratio {r['ratio']:5.2f}; "
+              f"the arm's write {r['write_us_median']:5.1f} us; {r['quiet_share']:.3f} of the periods quiet")
         if "periods" in r:
             p = r["periods"]
             print(f"  {r['duration_s']:.1f} s: periods median {p['median_s'] * 1e3:.3f} ms, p99 {p['p99_s'] * 1e3:.3f} ms, "
                   f"{p['late_states']} late states, {p['missed_periods']} missed periods; success rate "
                   f"{r['command_success_rate']}")
-    write_json(Path(args.out), {"machine": {"processor": platform.processor() or platform.machine(),
-                                            "python": platform.python_version(), "system": platform.platform()},
-                                "command": "python benchmarks/live_loop.py" + (" --franka PYTHON" if args.franka else ""),
-                                "rows": rows})
+    doc = {"machine": {"cpu": _cpu(), "cores": os.cpu_count(), "processor": platform.processor() or platform.machine(),
+                       "python": platform.python_version(), "system": platform.platform()},
+           "command": "python benchmarks/live_loop.py" + (" --franka PYTHON" if args.franka else ""), "rows": rows}
+    write_json(Path(args.out), doc)
+    print(table(doc))
+    if args.write_docs:
+        write_sections(ROOT / "docs" / "live.md", {"live:loop": table(doc)})
     return 0
 
 

@@ -20,6 +20,35 @@ def test_bringup_table_is_the_committed_run():
         assert f"<!-- bringup:{name} -->\n{tab}\n<!-- /bringup:{name} -->" in text, name
 
 
+def test_the_fr3_reactions_table_is_the_committed_run():
+    """docs/reactions.md's franka-sim FR3 table is `python benchmarks/live_reactions.py PYTHON --write-docs`'s, from
+    the committed JSON (the run itself is wall-clock paced and takes minutes; tests/live/test_franka.py re-runs three
+    of its reactions)."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import live_reactions
+    finally:
+        sys.path.pop(0)
+    rows = json.loads((ROOT / "benchmarks" / "results" / "live_reactions.json").read_text())["rows"]
+    assert {r["reaction"] for r in rows} == set(live_reactions.REACTIONS)
+    text = (ROOT / "docs" / "reactions.md").read_text()
+    assert f"<!-- reactions:fr3 -->\n{live_reactions.table(rows)}\n<!-- /reactions:fr3 -->" in text
+
+
+def test_the_live_loop_table_is_the_committed_run():
+    """docs/live.md's loop-cost table is `python benchmarks/live_loop.py --franka PYTHON --write-docs`'s (wall-clock
+    figures: a benchmark, not re-run here), and the committed run has its FR3 rows."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import live_loop
+    finally:
+        sys.path.pop(0)
+    doc = json.loads((ROOT / "benchmarks" / "results" / "live_loop.json").read_text())
+    assert sum("periods" in r for r in doc["rows"]) == 2
+    text = (ROOT / "docs" / "live.md").read_text()
+    assert f"<!-- live:loop -->\n{live_loop.table(doc)}\n<!-- /live:loop -->" in text
+
+
 def test_paper_results_tables_hold_a_fresh_run():
     """README's and docs/scenarios.md's paper-2dof tables equal `python docs/make_tables.py` output, within
     3 ms / 3 % (CPUs round floating point a little differently)."""

@@ -158,18 +158,25 @@ class ControlCycle:
         self._gravity = (robot.model, robot.model.createData()) if robot.gravity_loaded else None
         self._zero = np.zeros(n)
         self._zero.flags.writeable = False
+        self._from_prev = False                # the first command's change is limited from u (reset(u_prev))
 
     @property
     def sensor_fault(self) -> np.ndarray:
         return self.observer.sensor_fault
 
-    def reset(self) -> None:
-        """Forget the past: the next step restarts the observer at its reading, with u_{k−1} = 0."""
+    def reset(self, u_prev=None) -> None:
+        """Forget the past: the next step restarts the observer at its reading, with u_{k−1} = 0, or ``u_prev``: the
+        torque acting when the cycle takes over (an arm's interface that ramps from it), from which the first command's
+        change is then rate-limited too (with a torque rate limit; else the first command is not)."""
+        u0 = None if u_prev is None else as_vector(u_prev, self.n, "u_prev")
         self.observer.clear()
         self.controller.reset()
         self.protection.reset()
         self._u_pair[:] = 0.0
         self.u = self._ua
+        if u0 is not None:
+            self.u[:] = u0
+        self._from_prev = u0 is not None
 
     @property
     def brake(self) -> bool:
@@ -210,7 +217,12 @@ class ControlCycle:
             y, q_d, v_d, a_d = (as_vector(val, self.n, name)
                                 for val, name in ((y, "y"), (q_d, "q_d"), (v_d, "v_d"), (a_d, "a_d")))
         if u_applied is not None:
-            u_applied = as_vector(u_applied, self.n, "u_applied")
+            try:
+                ok = type(u_applied) is _ND and _kernels.vectors_ok(u_applied, y, y, y, self.n)
+            except TypeError:
+                ok = False
+            if not ok:
+                u_applied = as_vector(u_applied, self.n, "u_applied")
         obs, prot = self.observer, self.protection
         started = obs.initialized              # a command was sent before (the rate limit starts from it)
         if started:
@@ -240,8 +252,9 @@ class ControlCycle:
             self.saturated = ctl.advance_saturate(ref.q_d, ref.v_d, ref.a_d, est.q, est.v, y, est.tau_d,
                                                   self.torque_limit, self.u)
             u_ctrl = u_in = ctl.torque
-        if self._rated and started:            # the drives' torque-rate limits, from the last command
+        if self._rated and (started or self._from_prev):   # the drives' torque-rate limits, from the last command
             self.saturated |= ctl.limit_rate(u_in, self.torque_limit, prev, self._rate_dt, self.u,
                                              unwind=not prot.gravity_only)
         self.u_ctrl, self.reference = u_ctrl, ref
+        self._from_prev = False
         return self.u

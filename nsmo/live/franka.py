@@ -22,6 +22,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 from ..errors import ArmError, NsmoError
 from .interface import ArmState
@@ -68,6 +69,7 @@ class FrankaArm:
         self.realtime = realtime
         self.gravity_model = gravity_model
         self._robot = self._control = self._model = self._raw = self._q = None
+        self._gravity = None if gravity_model is None else (gravity_model.model, gravity_model.model.createData())
         self._pf = None
 
     def _fail(self, what: str, exc: Exception) -> ArmError:
@@ -112,8 +114,8 @@ class FrankaArm:
     def gravity(self) -> np.ndarray:
         """The gravity torque the arm adds to every command, at the last state: libfranka's ``Model.gravity``, or
         ``gravity_model``'s G(q) where one was given."""
-        if self.gravity_model is not None:
-            return self.gravity_model.gravity(self._q)
+        if self._gravity is not None:
+            return pin.computeGeneralizedGravity(*self._gravity, self._q)
         return np.array(self._model.gravity(self._raw))
 
     def write(self, tau) -> None:

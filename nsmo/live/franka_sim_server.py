@@ -15,7 +15,8 @@ The config (JSON), every key optional::
     {"joints": {"frictionloss": [7], "damping": [7], "armature": [7] (default 0.1 each)},
      "payload": {"mass": kg, "com": [x, y, z] in the flange frame, "compensated": false},
      "pushes": [{"body": "link5", "start": s, "duration": s, "force": [fx, fy, fz] N in world axes}],
-     "obstacles": [{"name": "wall", "pos": [x, y, z], "size": [hx, hy, hz]}]}
+     "obstacles": [{"name": "wall", "pos": [x, y, z], "size": [hx, hy, hz]}],
+     "force_limit": N (default 140: each contact episode's time above it)}
 
 **The robot's clock is the physics' clock.** franka-sim numbers its states by the count it has sent, and runs its
 physics and its state stream on two threads, each paced to the wall clock: when one falls behind the other (two
@@ -37,7 +38,8 @@ its own links' (the URDF's masses), as a real FR3 compensates its model and the 
 
 The truth file gets one JSON object per line, flushed as it happens: ``{"kind": "start", ...}`` when torque control starts, each
 push's onset and end (the physics ``step`` then — the robot's clock, in ms, as the states are numbered —, the time since the start, the joint torque J^T F it
-makes), and each obstacle contact's onset, peak normal force and end.
+makes), and each obstacle contact's onset, and at its end its peak normal force, the time above ``force_limit`` and
+the impulse (``"open"``, with the figures so far, for one still going when the server stops).
 """
 
 from __future__ import annotations
@@ -62,6 +64,7 @@ from franka_sim.mujoco_franka_sim import MujocoFrankaSim
 
 FLANGE = 0.107          # link7 → flange (the URDF's joint8)
 CONTACT_ON = 0.5        # N: a contact episode starts above this normal force
+FORCE_LIMIT = 140.0     # N: ISO/TS 15066's quasi-static limit for the hand; each episode's time above it is kept
 DEFAULT_ARMATURE = 0.1  # kg m^2, MuJoCo Menagerie's Franka joints (module docstring)
 
 
@@ -214,18 +217,28 @@ class ScriptedSim(MujocoFrankaSim):
             if hit is not None:
                 mujoco.mj_contactForce(self.model, self.data, k, f6)
                 total[hit] += abs(f6[0])
+        h, limit = float(self.model.opt.timestep), float(self.config.get("force_limit", FORCE_LIMIT))
         for name, f in total.items():
             ep = self._contact.get(name)
             if ep is None and f > CONTACT_ON:
-                self._contact[name] = {"onset": t, "peak": f, "t_peak": t}
+                ep = self._contact[name] = {"onset": t, "peak": f, "t_peak": t, "above_limit_s": 0.0, "impulse_Ns": 0.0}
                 self._log(kind="contact", event="onset", obstacle=name, t=t, force=f)
             elif ep is not None:
                 if f > ep["peak"]:
                     ep["peak"], ep["t_peak"] = f, t
                 if f <= CONTACT_ON:
-                    self._log(kind="contact", event="end", obstacle=name, t=t, onset=ep["onset"], peak=ep["peak"],
-                              t_peak=ep["t_peak"])
+                    self._log(kind="contact", event="end", obstacle=name, t=t, **ep)
                     del self._contact[name]
+                    continue
+            if ep is not None:
+                ep["above_limit_s"] += h if f > limit else 0.0
+                ep["impulse_Ns"] += f * h
+
+    def close_contacts(self) -> None:
+        """When the server stops: each contact episode still going, with its figures so far (``"event": "open"``)."""
+        for name, ep in list(self._contact.items()):
+            self._log(kind="contact", event="open", obstacle=name, t=ep["t_peak"], **ep)
+        self._contact.clear()
 
 
 def main(argv=None) -> int:
@@ -252,6 +265,7 @@ def main(argv=None) -> int:
             pass
         finally:
             server.stop()
+            sim.close_contacts()
     return 0
 
 

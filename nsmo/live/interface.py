@@ -73,7 +73,8 @@ class Arm(Protocol):
         """The next state (blocks until it arrives)."""
 
     def gravity(self) -> np.ndarray:
-        """The gravity torque the arm adds to what it is sent, at its last state (n,); zeros if it adds none."""
+        """The gravity torque the arm adds to what it is sent, at its last state (n,); zeros if it adds none. The
+        array may be the arm's own buffer, valid until the next call (the loop copies it)."""
 
     def write(self, tau: np.ndarray) -> None:
         """The torque to apply from now until the next write (n,)."""

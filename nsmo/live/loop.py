@@ -42,6 +42,7 @@ from ..control import MODE_CODES, ControlCycle
 from ..design import design_controller, design_observer
 from ..detect import ProtectionParams
 from ..errors import ArmError, ConfigError, NsmoError
+from . import _kernels
 from .interface import ArmState
 
 __all__ = ["DriveLog", "Target", "drive", "MAX_DURATION", "STARTUP", "START_TOLERANCE"]
@@ -108,7 +109,9 @@ class DriveLog:
             own weight, the gravity torque its own model added.
         q_d, v_d: The target. q_hat, v_hat, tau_d_hat: The observer's estimate. flags: Fig. 5's flags.
         mode: The reaction's mode per state (0 tracking, 1 reacting, 2 returning, 3 held: nsmo.control.MODES).
-        loop_s: The loop's own time per period (wall clock from the state's arrival to the command's send).
+        loop_s: The loop's own time per period: wall clock from the state's arrival to the command handed to the arm
+            (the cycle, the arm's gravity torque, the limits). write_s: The arm's own ``write`` call per period
+            (pylibfranka's ``writeOnce``: packing and sending the command).
         success_rate: The arm's command success rate (NaN where it reports none).
         stop_reason: Why the loop ended. address, joint_names, dt: The arm and its period.
         gains, protection: The observer gains and the ``ProtectionParams`` used. model: The model's name.
@@ -130,6 +133,7 @@ class DriveLog:
     flags: np.ndarray
     mode: np.ndarray
     loop_s: np.ndarray
+    write_s: np.ndarray
     success_rate: np.ndarray
     stop_reason: str
     address: str
@@ -141,6 +145,11 @@ class DriveLog:
     compensates_gravity: bool
     startup_s: float = 0.0
 
+
+#: Why ``admittance`` is refused on an arm whose drives limit the torque rate (docs/reactions.md, measured).
+ADMITTANCE_REFUSED = ("another reaction on an arm whose drives limit the torque rate: admittance diverged there in "
+                      "every measured case (the UR5 and the Panda at 1000 N m/s, the franka-sim FR3 against a wall; "
+                      "docs/reactions.md); stop2 or retract")
 
 #: Why a session ends when a reaction asks for the brakes (stop categories 0 and 1): the arm's own controller holds.
 BRAKE_REASON = "brakes requested: the session ends and the arm's own controller holds it"
@@ -172,7 +181,8 @@ class _Stop:
 def _records(m: int, n: int) -> dict:
     z = {k: np.zeros((m, n)) for k in ("q", "dq", "tau", "q_d", "v_d", "q_hat", "v_hat", "tau_d_hat")}
     z.update(t=np.zeros(m), periods=np.ones(m, dtype=np.int64), flags=np.zeros((m, n), dtype=bool),
-             mode=np.zeros(m, dtype=np.int8), loop_s=np.zeros(m), success_rate=np.full(m, np.nan))
+             mode=np.zeros(m, dtype=np.int8), loop_s=np.zeros(m), write_s=np.zeros(m),
+             success_rate=np.full(m, np.nan))
     return z
 
 
@@ -209,7 +219,8 @@ def drive(arm, robot, *, target=None, duration: float, protection: ProtectionPar
 
     Raises:
         ConfigError: Joints not the arm's, a bad duration, a target away from the arm's pose or outside the
-            limits — before the arm moves.
+            limits, admittance on an arm that limits its torque rate (:data:`ADMITTANCE_REFUSED`) — before the arm
+            moves.
         ArmError: The arm cannot be reached (before it moves).
     """
     duration = _check(arm, robot, duration)
@@ -219,9 +230,13 @@ def drive(arm, robot, *, target=None, duration: float, protection: ProtectionPar
     og = observer_gains or design_observer(robot, dt, bandwidth=bandwidth, encoder_resolution=res)
     cg = controller_gains or design_controller(robot, og, poles=np.asarray(poles, dtype=float))
     pp = protection if protection is not None else ProtectionParams(n=n, strategy=1)
+    if pp.reaction == "admittance" and np.isfinite(float(arm.torque_rate_limit)):
+        raise ConfigError(arm.address, "strategy", "admittance", ADMITTANCE_REFUSED)
     limit = np.minimum(np.asarray(arm.torque_limit, dtype=float), np.where(np.isfinite(robot.tau_max), robot.tau_max,
                                                                            np.inf))
-    cycle = ControlCycle(robot, og, cg, pp, dt, torque_limit=limit)
+    rate = float(arm.torque_rate_limit)         # the cycle's own rate limit: its anti-windup, and smooth stops (#22)
+    cycle = ControlCycle(robot, og, cg, pp, dt, torque_limit=limit,
+                         torque_rate_limit=rate if np.isfinite(rate) else None)
     first = arm.connect()
     target = Target.hold(first.q) if target is None else target
     target.check(robot, first.q)
@@ -241,12 +256,14 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
     dt, n = arm.dt, cycle.n
     obs, est = cycle.observer, cycle.estimate
     rate = float(arm.torque_rate_limit) * dt
-    sent, acted, bias, cmd = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    sent, bias = np.zeros(n), np.zeros(n)
     compensated = bool(arm.compensates_gravity)
     lag = int(getattr(arm, "latency", 0))
     applied = np.zeros((lag + 1, n))                # what each of the last writes made act, by iteration mod lag + 1
     told = applied[0]                               # the torque that acted over the period that just ended
-    t_rec, q_rec, tau_rec, per_rec, loop_rec = R["t"], R["q"], R["tau"], R["periods"], R["loop_s"]
+    t_rec, q_rec, tau_rec, per_rec, loop_rec, write_rec = (R[x] for x in ("t", "q", "tau", "periods", "loop_s",
+                                                                          "write_s"))
+    limit = np.ascontiguousarray(limit, dtype=float)
     tick = max(1, m // 100)
     k, reason, t0 = 0, "end of the target", float("nan")
     clock = time.perf_counter
@@ -258,6 +275,7 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
             t0, t_prev, y_prev = st.t, st.t, st.q
             if compensated:                             # before the first write acts, the arm's own weight torque
                 applied[:] = arm.gravity()
+            cycle.reset(u_prev=applied[0])              # the cycle's rate limit ramps from it, as the loop's does
             while True:
                 w0 = clock()
                 periods = max(1, int(round((st.t - t_prev) / dt))) if k else 1
@@ -273,15 +291,12 @@ def _run(arm, cycle: ControlCycle, target: Target, R: dict, m: int, limit: np.nd
                     cycle.protection.reset()
                 if compensated:                             # the arm adds its G(q): send what it adds it to
                     bias[:] = arm.gravity()
-                np.subtract(u, bias, out=cmd)               # what to send, then its change limited in place
-                np.subtract(cmd, sent, out=cmd)
-                np.clip(cmd, -rate * periods, rate * periods, out=cmd)
-                np.add(sent, cmd, out=sent)
-                np.clip(sent, -limit, limit, out=sent)
+                acted = applied[k % (lag + 1)]              # what this write makes act, `lag` periods from now
+                _kernels.send(u, bias, sent, acted, limit, rate * periods)
+                w1 = clock()
                 arm.write(sent)
-                np.add(sent, bias, out=acted)
-                applied[k % (lag + 1)] = acted
-                loop_rec[k] = clock() - w0
+                w2 = clock()
+                loop_rec[k], write_rec[k] = w1 - w0, w2 - w1
                 # row k: the torque acting over [t_k, t_k+1), the write of `lag` iterations before (nsmo's log convention)
                 t_rec[k], per_rec[k], q_rec[k], tau_rec[k] = st.t - t0, periods, st.q, applied[(k - lag) % (lag + 1)]
                 R["q_d"][k], R["v_d"][k] = q_d, v_d

@@ -23,6 +23,7 @@ import time
 from urllib.parse import parse_qs
 
 import numpy as np
+import pinocchio as pin
 
 from ..errors import ConfigError
 from ..sim import load_scenario
@@ -56,7 +57,7 @@ class SimulatedArm:
         sc = scenario
         self.scenario = sc
         self.address = address or f"sim://{sc.name}"
-        self.plant_robot, self._own_model = sc.true_robot, sc.robot
+        self.plant_robot = sc.true_robot
         self.joint_names = tuple(sc.robot.joint_names)
         self.dt = sc.dt
         self.compensates_gravity = bool(compensates_gravity)
@@ -74,6 +75,9 @@ class SimulatedArm:
         self._queue: collections.deque = collections.deque()
         self._reads = 0
         self.truth: list = []
+        model = sc.robot.model                              # G(q) of the model, the arm's own data (gravity())
+        self._gravity = (model, model.createData()) if self.compensates_gravity else None
+        self._no_gravity = np.zeros(len(self.joint_names))
 
     @classmethod
     def from_address(cls, rest: str) -> "SimulatedArm":
@@ -139,7 +143,9 @@ class SimulatedArm:
         return self._state()
 
     def gravity(self) -> np.ndarray:
-        return self._own_model.gravity(self._plant.q) if self.compensates_gravity else np.zeros(len(self.joint_names))
+        if self._gravity is None:
+            return self._no_gravity
+        return pin.computeGeneralizedGravity(*self._gravity, self._plant.q)
 
     def stop(self) -> None:
         self._u = np.zeros(len(self.joint_names))

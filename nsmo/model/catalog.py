@@ -10,6 +10,7 @@ found through :mod:`importlib.metadata`, never a fixed path.
 from __future__ import annotations
 
 import importlib.metadata
+import os
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
@@ -130,13 +131,17 @@ def robot_urdf_path(name: str) -> Path:
     return _entry_path(CATALOG[name])[0]
 
 
-def load_robot(name: str, **kwargs: Any) -> Robot:
-    """Load a robot by catalog name (see ``nsmo robots``) or by URDF path.
+def load_robot(name: str | os.PathLike, **kwargs: Any) -> Robot:
+    """Load a robot by catalog name (see ``nsmo robots``) or by URDF path (a string or a path object).
 
     Keyword arguments are those of :meth:`Robot.from_urdf` and override the
     catalog's defaults (e.g. ``load_robot("panda", joints=None)`` keeps the
     fingers actuated).
     """
+    if isinstance(name, os.PathLike):
+        name = os.fspath(name)
+    if not isinstance(name, str):
+        raise UnknownNameError("robot", repr(name), list(CATALOG))
     if name not in CATALOG:
         if name.endswith(".urdf") or Path(name).is_file():
             return Robot.from_urdf(name, **kwargs)

@@ -145,8 +145,9 @@ class Robot:
         model.gravity.linear = g
         self.gravity_vector = g
         frames = [f.name for f in model.frames]
-        if end_effector is None:
-            end_effector = frames[-1]
+        if end_effector is None:             # the last frame on the last joint (a URDF may list frames of the base last)
+            distal = [f.name for f in model.frames if f.parentJoint == model.njoints - 1]
+            end_effector = distal[-1] if distal else frames[-1]
         elif not model.existFrame(end_effector):
             raise UnknownNameError("frame", end_effector, frames)
         self.end_effector = end_effector

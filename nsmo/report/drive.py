@@ -6,7 +6,7 @@ Written whole or not at all (:func:`nsmo.report.folder.atomic_folder`):
   positions read, the torque sent — above gravity for an arm that carries its weight — and the arm's measured
   velocity), which ``nsmo identify``, ``nsmo calibrate`` and ``nsmo estimate`` read;
 * ``drive.npz`` — every recorded signal (the target, the estimate, the flags, the modes, the periods, the loop's
-  own time per period);
+  own time per period and the arm's write call's);
 * ``metrics.json`` — :func:`drive_metrics`; ``gains.json`` — the observer's gains; ``inputs.json`` — what was asked
   (address, model, target, duration, thresholds), so the folder says how to run it again;
 * ``fig_tracking.png``, ``fig_tau_d_hat.png``, ``fig_periods.png`` and ``replay.html``.
@@ -33,10 +33,11 @@ _ROBOT_CLOCK = "t [s] (the robot's clock)"
 
 def drive_metrics(log) -> dict:
     """The figures of a :class:`~nsmo.live.loop.DriveLog`: periods on the robot's clock (median, 99th percentile, late
-    states and missed periods), the loop's own time per period, the arm's command success rate, tracking RMS while
+    states and missed periods), the loop's own time per period and the arm's ``write`` call's, the arm's command
+    success rate, tracking RMS while
     tracking, the flagged intervals, the reaction's actions and why the run stopped."""
     dts = np.diff(log.t)
-    us = log.loop_s * 1e6
+    us, ws = log.loop_s * 1e6, log.write_s * 1e6
     sr = log.success_rate[np.isfinite(log.success_rate)]
     track = log.mode == 0
     err = (log.q - log.q_d)[track]
@@ -56,6 +57,7 @@ def drive_metrics(log) -> dict:
                     "late_states": int(np.count_nonzero(log.periods > 1)),
                     "missed_periods": int((log.periods - 1).sum())},
         "loop_us": {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "max": float(us.max())},
+        "write_us": {"median": float(np.median(ws)), "p99": float(np.percentile(ws, 99)), "max": float(ws.max())},
         "command_success_rate": {"last": float(sr[-1]), "min": float(sr.min())} if sr.size else None,
         "tracking_rms": np.sqrt((err**2).mean(axis=0)).tolist() if err.size else None,
         "tau_d_hat_max_abs": np.abs(log.tau_d_hat).max(axis=0).tolist(),
@@ -74,7 +76,8 @@ def drive_text(m: dict) -> str:
              f"  periods: median {p['median_s'] * 1e3:.3f} ms, 99th percentile {p['p99_s'] * 1e3:.3f} ms, "
              f"{p['late_states']} late states, {p['missed_periods']} missed periods"
              + (f"; command success rate {sr['last']:.3f} (lowest {sr['min']:.3f})" if sr else ""),
-             f"  the loop's own time per period: median {lo['median']:.0f} us, 99th percentile {lo['p99']:.0f} us",
+             f"  the loop's own time per period: median {lo['median']:.0f} us, 99th percentile {lo['p99']:.0f} us; "
+             f"the arm's write: median {m['write_us']['median']:.0f} us",
              "  tracking RMS " + ("-" if m["tracking_rms"] is None else str(np.round(m["tracking_rms"], 5).tolist()))
              + f" rad; flagged {m['flagged_s']:.3f} s in {len(m['flagged_intervals'])} interval(s)"]
     for r in m["flagged_intervals"][:10]:
@@ -126,7 +129,7 @@ def write_drive(out_dir, log, robot, inputs: dict, *, html: bool = True) -> dict
                   tmp / "log.csv")
         np.savez_compressed(tmp / "drive.npz", t=log.t, periods=log.periods, q=log.q, dq=log.dq, tau=log.tau,
                             q_d=log.q_d, v_d=log.v_d, q_hat=log.q_hat, v_hat=log.v_hat, tau_d_hat=log.tau_d_hat,
-                            flags=log.flags, mode=log.mode, loop_s=log.loop_s, success_rate=log.success_rate,
+                            flags=log.flags, mode=log.mode, loop_s=log.loop_s, write_s=log.write_s, success_rate=log.success_rate,
                             joint_names=np.array(log.joint_names), t_start=log.t_start)
         (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2))
         (tmp / "gains.json").write_text(json.dumps({"observer": log.gains.to_dict()}, indent=1))

@@ -306,6 +306,27 @@ def test_the_torque_rate_limit_holds_from_the_second_command_on(paper_arm):
     assert np.abs(plant.q - (paper_arm.neutral() + 0.1)).max() < 0.005  # and it still gets there (anti-windup)
 
 
+def test_reset_with_the_acting_torque_limits_the_first_command_too(ur5):
+    """An arm's interface that ramps from the torque acting when the cycle takes over (the gravity torque an arm that
+    carries its weight adds): ``reset(u_prev=...)`` makes the first command's change rate-limited from it as well,
+    where without it the first command is whatever the law asks (here tens of N m away)."""
+    dt, rate = 1e-3, 1000.0
+    og = nsmo.design_observer(ur5, dt)
+    cg = nsmo.design_controller(ur5, og)
+    q = ur5.neutral() + 0.3
+    z, g = np.zeros(ur5.n), ur5.gravity(q)
+    free = ControlCycle(ur5, og, cg, None, dt, torque_rate_limit=rate)
+    assert np.abs(free.step(q, q, z, z) - z).max() > 10.0                # the first command, from zero: unlimited
+    cycle = ControlCycle(ur5, og, cg, None, dt, torque_rate_limit=rate)
+    cycle.reset(u_prev=np.zeros(ur5.n))
+    assert np.abs(cycle.step(q, q, z, z)).max() <= rate * dt + 1e-12     # from zero: one period's change
+    cycle.reset(u_prev=g)
+    u = cycle.step(q, q, z, z)
+    assert np.abs(u - g).max() <= rate * dt + 1e-12 and np.abs(u).max() > 10.0   # from the weight's torque
+    with pytest.raises(nsmo.InputError, match="u_prev"):
+        cycle.reset(u_prev=[1.0, float("nan")])
+
+
 def test_a_bad_torque_rate_limit_is_named(paper_arm):
     og = nsmo.design_observer(paper_arm, 1e-3)
     cg = nsmo.design_controller(paper_arm, og)

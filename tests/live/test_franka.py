@@ -2,9 +2,13 @@
 scripted pushes act, flags them within 30 ms on the robot's clock, and refuses bad input before the arm moves."""
 
 import json
+import warnings
 
 import numpy as np
 import pytest
+
+import nsmo
+from nsmo.live.franka import FR3_TORQUE_LIMIT
 
 from _shared import run_nsmo
 
@@ -52,7 +56,8 @@ def test_hold_flags_every_push_within_30_ms_and_nothing_else(franka_server, fr3_
 
 def test_bad_input_is_a_named_error_before_the_arm_moves(franka_server, fr3_urdf, tmp_path):
     """An unreachable address, a trajectory 0.1 rad from the arm, a URDF whose joints are not the arm's, thresholds
-    for another robot and a duration of 0: each exit status 2 with one line, nothing written, the arm unmoved."""
+    for another robot, a duration of 0 and admittance on drives that limit the torque rate (it diverged there in
+    every measured case): each exit status 2 with one line, nothing written, the arm unmoved."""
     server = franka_server({})
     far = tmp_path / "far.csv"
     rows = [[t, *(np.array(HOME) + np.array([0.1, 0, 0, 0, 0, 0, 0]))] for t in (0.0, 1.0)]
@@ -66,7 +71,9 @@ def test_bad_input_is_a_named_error_before_the_arm_moves(franka_server, fr3_urdf
               "joint 'joint1' is at"),
              ([server.address, "--robot", "paper_2dof", "--hold", "--duration", 1], "key 'joints'"),
              ([server.address, "--robot", fr3_urdf, "--hold", "--duration", 1, "--thresholds", two], "tau_s"),
-             ([server.address, "--robot", fr3_urdf, "--hold", "--duration", 0], "key 'duration'")]
+             ([server.address, "--robot", fr3_urdf, "--hold", "--duration", 0], "key 'duration'"),
+             ([server.address, "--robot", fr3_urdf, "--arm-gravity", fr3_urdf, "--hold", "--duration", 1,
+               "--strategy", "admittance"], "key 'strategy' = 'admittance'")]
     for args, match in cases:
         proc = run_nsmo("drive", *args, "--out", out, "--quiet", timeout=120)
         assert proc.returncode == 2, (args, proc.stderr)
@@ -184,3 +191,58 @@ def test_stop_category_0_ends_the_session_at_the_push(franka_server, fr3_urdf, t
     d = np.load(out / "drive.npz")
     end_ms = (float(d["t"][-1]) + float(d["t_start"])) * 1e3
     assert 0.0 <= end_ms - onset["step"] <= 30.0, (end_ms, onset["step"])
+
+
+def _sweep(path, duration: float, turn: float = 0.6, hold: float = 2.0):
+    """Joint 1 from HOME by ``turn`` rad in ``duration`` s (a quintic, at rest at both ends), then ``hold`` s."""
+    t = np.arange(0.0, duration + hold + 1e-9, 1e-3)
+    x = np.clip(t / duration, 0.0, 1.0)
+    q = np.tile(HOME, (t.size, 1))
+    q[:, 0] += turn * (10 * x**3 - 15 * x**4 + 6 * x**5)
+    path.write_text("t," + ",".join(f"q.joint{i}" for i in range(1, 8)) + "\n"
+                    + "\n".join(",".join(f"{v:.6f}" for v in (ti, *qi)) for ti, qi in zip(t, q)) + "\n")
+    return path
+
+
+def test_an_obstacle_is_flagged_and_the_reactions_halve_its_force(franka_server, fr3_urdf, tmp_path):
+    """The arm turns joint 1 into a wall 0.3 m to its side (its forearm meets it at about 0.26 rad); the MJCF has
+    friction and damping the model lacks and twice the rotor inertia the model guesses. With flags only the
+    controller keeps pressing (the clamp's force grows to the torque limits); with stop2 the arm stops and holds
+    where it met the wall, and with retract it backs off and holds clear of it. The contact's onset is flagged
+    within 30 ms (the robot's clock), and each reaction's peak force is at most half of that without one: what is
+    left is the impact, before any flag."""
+    scene = {"joints": {"frictionloss": [0.4] * 4 + [0.2] * 3, "damping": [0.3, 0.3, 0.2, 0.2, 0.05, 0.05, 0.05],
+                        "armature": [0.1, 0.1, 0.08, 0.08, 0.03, 0.03, 0.02]},
+             "obstacles": [{"name": "wall", "pos": [0.5, 0.3, 0.65], "size": [0.2, 0.02, 0.2]}]}
+    guess = tmp_path / "fr3.urdf"
+    guess.write_text(fr3_urdf.read_text())
+    guess.with_suffix(".toml").write_text("armature = [0.05, 0.05, 0.04, 0.04, 0.015, 0.015, 0.01]\n")
+    sweep = _sweep(tmp_path / "sweep.csv", 6.0)
+    thr = tmp_path / "thr.toml"
+    thr.write_text("[protection]\ntau_s = [3.0, 3.0, 3.0, 3.0, 1.0, 1.0, 1.0]\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", nsmo.MissingMeshWarning)
+        model = nsmo.load_robot(fr3_urdf)                   # the gravity the arm adds (--arm-gravity)
+    runs = {}
+    for strategy in ("0", "stop2", "retract"):
+        server = franka_server(scene)
+        out = tmp_path / f"wall-{strategy}"
+        proc = run_nsmo("drive", server.drive_address, "--robot", guess, "--arm-gravity", fr3_urdf, "--trajectory",
+                        sweep, "--thresholds", thr, "--strategy", strategy, "--out", out, "--quiet", "--no-html")
+        assert proc.returncode == 0, proc.stderr + proc.stdout
+        server.stop()                                   # the truth's open contact episodes are written at the stop
+        contacts = [e for e in server.events() if e["kind"] == "contact"]
+        onset = next(e for e in contacts if e["event"] == "onset")
+        assert 2.5 < onset["t"] < 3.1, onset               # where the forearm meets the wall
+        assert _flag_latency_ms(out, onset["step"]) <= 30.0
+        runs[strategy] = contacts
+        d = np.load(out / "drive.npz")      # what was sent: within the FR3's torque limits and its 1000 N m/s
+        sent = d["tau"][2:] - np.array([model.gravity(q) for q in d["q"][:-2]])   # row k acted from write k - 2
+        assert np.all(np.abs(sent) <= FR3_TORQUE_LIMIT + 1e-9)
+        assert np.all(np.abs(np.diff(sent, axis=0)) <= 1.0 * d["periods"][1:-2, None] + 1e-9)
+    peak = {s: max(e["peak"] for e in c if e["event"] in ("end", "open")) for s, c in runs.items()}
+    assert peak["0"] > 140.0, peak                       # pressed: above ISO/TS 15066's 140 N for the hand
+    assert peak["stop2"] <= 0.5 * peak["0"] and peak["retract"] <= 0.5 * peak["0"], peak
+    ends = [e for e in runs["retract"] if e["event"] == "end"]
+    assert len([e for e in runs["retract"] if e["event"] == "onset"]) == 1 and ends, runs["retract"]
+    assert ends[0]["t"] - ends[0]["onset"] < 0.2            # backed off within 200 ms, and never touched again

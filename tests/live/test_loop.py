@@ -225,5 +225,9 @@ def test_a_held_arm_is_reported_as_held(tmp_path):
     proc = run_nsmo("drive", "sim://paper-2dof", "--robot", "paper_2dof", "--out", out, "--hold", "--duration", "6",
                     "--strategy", "stop2", "--quiet", "--no-html")
     assert proc.returncode == 0, proc.stderr
-    modes = [r["mode"] for r in json.loads((out / "metrics.json").read_text())["reaction"]]
+    metrics = json.loads((out / "metrics.json").read_text())
+    modes = [r["mode"] for r in metrics["reaction"]]
     assert "react" in modes and modes[-1] == "hold", modes
+    timing = np.load(out / "drive.npz")                     # the loop's own time and the arm's write, apart
+    assert timing["loop_s"].min() > 0 and timing["write_s"].min() > 0
+    assert metrics["write_us"]["median"] == pytest.approx(np.median(timing["write_s"]) * 1e6)

@@ -172,6 +172,21 @@ def test_prismatic_cart_pole_dynamics(tmp_path, rng):
         np.testing.assert_allclose(robot.coriolis_matrix(q, v) @ v, [mp * l * np.sin(th) * v[1] ** 2, 0.0], atol=1e-12)
 
 
+def test_default_end_effector_is_on_the_last_joint(tmp_path):
+    """A URDF whose frames, in Pinocchio's order (by joint name), end with one on an earlier link (the FR3 franka-sim serves ends with
+    link0's accelerometer): the default end effector is still the last frame on the last joint."""
+    text = CART_POLE.format(mc=1, mp=1, l=0.5, I=0.01).replace(
+        "</robot>", '  <link name="cart_sensor"/>\n  <joint name="sensor_joint" type="fixed"><parent link="cart"/>'
+                    '<child link="cart_sensor"/></joint>\n</robot>')
+    path = tmp_path / "cart_pole.urdf"
+    path.write_text(text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", nsmo.MissingMeshWarning)
+        robot = Robot.from_urdf(path)
+    assert [f.name for f in robot.model.frames][-1] == "cart_sensor"           # on the first joint, after the pole
+    assert robot.end_effector == "pole"
+
+
 # --------------------------------------------------------------------------- sidecar and options
 
 
@@ -247,6 +262,19 @@ def test_floating_base_refused(tmp_path):
       <limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>""")
     with pytest.raises(nsmo.UrdfError, match="joint 'free' is of type 'floating'.*fixed-base"):
         Robot.from_urdf(p)
+
+
+def test_a_path_object_loads_like_its_string(tmp_path):
+    """``load_robot`` takes a ``pathlib.Path`` as it takes the string (it once raised AttributeError), and anything
+    else that is no name is a named error."""
+    path = tmp_path / "cart_pole.urdf"
+    path.write_text(CART_POLE.format(mc=1, mp=1, l=0.5, I=0.01))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", nsmo.MissingMeshWarning)
+        robot = nsmo.load_robot(path)
+    assert robot.joint_names == ("slide", "hinge")
+    with pytest.raises(nsmo.UnknownNameError, match="unknown robot '3'"):
+        nsmo.load_robot(3)
 
 
 def test_unknown_joint_and_frame():

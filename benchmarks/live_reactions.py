@@ -10,7 +10,8 @@ damping the model lacks, and twice the rotor inertia the model's sidecar guesses
 whole run), and from the drive's recording the flag's latency after the contact's onset (the robot's clock), the
 flange's speed over the 10 ms before the onset, the time from the flag until every joint is slower than 0.01 rad/s
 for 20 ms, and the flange's largest displacement from where it was at the flag. Stop categories 0 and 1 end the session (the arm's
-own controller holds it) and their runs record no rest. ``admittance`` is refused on drives that limit the torque
+own controller holds it) and their runs record no rest. Strategy 2 takes the obstacle's side from the contact
+isolated from τ̂_d (``nsmo drive``'s default on a live arm). ``admittance`` is refused on drives that limit the torque
 rate (nsmo.live.loop.ADMITTANCE_REFUSED). Wall-clock paced: each row takes about 13 s.
 """
 
@@ -40,7 +41,7 @@ SCENE = {"joints": {"frictionloss": [0.4] * 4 + [0.2] * 3, "damping": [0.3, 0.3,
                     "armature": ARMATURE},
          "obstacles": [{"name": "wall", "pos": [0.5, 0.3, 0.65], "size": [0.2, 0.02, 0.2]}]}
 THRESHOLDS = "[protection]\ntau_s = [3.0, 3.0, 3.0, 3.0, 1.0, 1.0, 1.0]\n"
-REACTIONS = ("0", "1", "stop0", "stop1", "stop2", "retract", "float")     # admittance: refused on rate-limited drives
+REACTIONS = ("0", "1", "2", "stop0", "stop1", "stop2", "retract", "float")   # admittance: refused (rate-limited)
 DURATIONS, TURN, HOLD = (6.0, 3.0), 0.6, 2.0
 
 
@@ -159,7 +160,7 @@ def table(rows: list) -> str:
 
 
 def _name(reaction: str) -> str:
-    return {"0": "none", "1": "Strategy 1"}.get(reaction, reaction)
+    return {"0": "none", "1": "Strategy 1", "2": "Strategy 2 (isolated)"}.get(reaction, reaction)
 
 
 def main() -> int:

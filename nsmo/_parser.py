@@ -384,12 +384,19 @@ def flag_thresholds(args, n: int):
 
 
 def drive_protection(args, n: int):
-    """The reaction of ``drive``: ``--thresholds FILE`` (its table) with ``--strategy`` over it, or the defaults."""
+    """The reaction of ``drive``: ``--thresholds FILE`` (its table) with ``--strategy`` over it, or the defaults. A
+    live arm has no simulator to tell Strategy 2 the obstacle's side: unless the table names ``phi_p``, it is the side
+    of the contact isolated from τ̂_d (``phi_p = "isolated"``), not the constant default, which may point into the
+    obstacle."""
+    from pathlib import Path
+
+    from ._toml import load_toml
     from .detect import ProtectionParams
 
-    if args.thresholds:
-        return ProtectionParams.from_toml(args.thresholds, n=n, strategy=args.strategy)
-    return ProtectionParams(n=n, strategy=args.strategy)
+    pp = (ProtectionParams.from_toml(args.thresholds, n=n, strategy=args.strategy) if args.thresholds
+          else ProtectionParams(n=n, strategy=args.strategy))
+    named = args.thresholds and "phi_p" in load_toml(Path(args.thresholds)).get("protection", {})
+    return pp.replace(phi_p="isolated") if pp.strategy == 2 and not named else pp
 
 
 #: The arguments that name input files (a robot or model may be a catalog name: only existing paths count).

@@ -152,6 +152,7 @@ class ControlCycle:
         if self._rated and self.protection.safety is not None:       # stops the rate-limited drives can follow
             model, data = robot.model, robot.model.createData()
             self.protection.safety.stop_jerk = lambda q: self.torque_rate_limit / np.diag(pin.crba(model, data, q))
+            self.protection.safety.stiffness = np.abs(np.diag(controller_gains.K[n:, :n]))   # k_i = p₁p₂ (retract)
         self._reacting = params.reaction is not None      # a reaction of nsmo.control.safety (else none of its paths)
         self.estimate: Estimate = self.observer.estimate
         self.reference: ProtectionOutput | None = None

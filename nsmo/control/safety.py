@@ -26,8 +26,11 @@ deceleration ``stop_decel`` :math:`a_i` per joint, every joint in the same time
 :math:`T = \max_i |\dot q_{0,i}|/a_i` (so the arm stops along the path it was on):
 :math:`q_r(t) = q_0 + \dot q_0 (t - t^2/2T)` for :math:`t < T`. Retract's move follows a trapezoid in
 :math:`s` (acceleration :math:`\min_i a_i/|d_i|`, top speed ``retract_speed`` and no joint above its velocity
-limit), added to the stop. What happens once the flag has fallen is :class:`nsmo.control.reaction.Protection`'s
-(``resume``).
+limit), added to the stop. On drives that limit the torque rate R_i both are smooth (docs/reactions.md), and
+retract's top speed is also held to what the controller's feedback can follow: a reference running away from an arm
+held back (by the obstacle it just met) at ṡ asks the feedback for a torque slewing at :math:`M_{ii} k_i |d_i|
+\dot s` (k_i the controller's position gain), kept to :data:`RETRACT_RATE_SHARE` of R_i (not in the paper). What
+happens once the flag has fallen is :class:`nsmo.control.reaction.Protection`'s (``resume``).
 """
 
 from __future__ import annotations
@@ -37,7 +40,12 @@ import numpy as np
 from ..detect import ProtectionParams
 from . import _kernels
 
-__all__ = ["SafetyReaction"]
+__all__ = ["SafetyReaction", "RETRACT_RATE_SHARE"]
+
+#: On drives that limit the torque rate R_i: the share of it retract's move may ask of the controller's feedback,
+#: M_ii(q) k_i |d_i| ṡ ≤ share × R_i, k_i the controller's position gain (docs/reactions.md: on the franka-sim FR3,
+#: retract at its 0.5 rad/s default rang back into the wall after the faster sweep's impact).
+RETRACT_RATE_SHARE = 0.5
 
 
 class SafetyReaction:
@@ -69,6 +77,9 @@ class SafetyReaction:
         #: With drives that limit the torque rate: a callable q -> the largest jerk per joint (rad/s³) the drives
         #: can follow there (their rate limits over M(q)'s diagonal); the controlled stop is then smooth.
         self.stop_jerk = None
+        #: With drives that limit the torque rate: the controller's position gain per joint (rad/s² per rad; the
+        #: product of its poles), which caps retract's speed so that its feedback stays within the rate (below).
+        self.stiffness = None
         self._jerk = None              # stop_jerk at the pose the stop began from
         self.reference = np.zeros((3, n))
         self._t = 0.0
@@ -101,6 +112,9 @@ class SafetyReaction:
         if P[6] > 0.0:                 # drives that limit the torque rate: s = dist (10x³ − 15x⁴ + 6x⁵), x = t/T_r,
             # with its peak speed 1.875 dist/T_r, acceleration 5.77 dist/T_r² and starting jerk 60 dist/T_r³ within them
             jerk = float(np.min(self._jerk[moving] / a[moving]))
+            if self.stiffness is not None:     # the feedback's own slew, M_ii k_i |d_i| ṡ, at most half the rate R_i
+                vtop = min(vtop, float(np.min(RETRACT_RATE_SHARE * self._jerk[moving]
+                                              / (self.stiffness[moving] * a[moving]))))
             T_r = max(1.875 * dist / vtop, np.sqrt(5.774 * dist / acc), (60.0 * dist / jerk) ** (1.0 / 3.0))
             P[1:6] = dist, vtop, acc, 0.5 * T_r, 0.0
             return

@@ -219,8 +219,8 @@ def drive(arm, robot, *, target=None, duration: float, protection: ProtectionPar
 
     Raises:
         ConfigError: Joints not the arm's, a bad duration, a target away from the arm's pose or outside the
-            limits, admittance on an arm that limits its torque rate (:data:`ADMITTANCE_REFUSED`) — before the arm
-            moves.
+            limits, admittance on an arm that limits its torque rate (:data:`ADMITTANCE_REFUSED`), Strategy 2 with
+            ``phi_p = "geometry"`` (no simulator to give it) — before the arm moves.
         ArmError: The arm cannot be reached (before it moves).
     """
     duration = _check(arm, robot, duration)
@@ -232,6 +232,9 @@ def drive(arm, robot, *, target=None, duration: float, protection: ProtectionPar
     pp = protection if protection is not None else ProtectionParams(n=n, strategy=1)
     if pp.reaction == "admittance" and np.isfinite(float(arm.torque_rate_limit)):
         raise ConfigError(arm.address, "strategy", "admittance", ADMITTANCE_REFUSED)
+    if pp.strategy == 2 and pp.geometric:
+        raise ConfigError(arm.address, "phi_p", "geometry", "'isolated' or the obstacle's side per joint: a live arm "
+                                                           "has no simulator to say where the obstacle is")
     limit = np.minimum(np.asarray(arm.torque_limit, dtype=float), np.where(np.isfinite(robot.tau_max), robot.tau_max,
                                                                            np.inf))
     rate = float(arm.torque_rate_limit)         # the cycle's own rate limit: its anti-windup, and smooth stops (#22)

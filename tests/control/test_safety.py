@@ -172,6 +172,31 @@ def test_with_a_torque_rate_limit_the_held_stop_is_smooth_and_within_the_drives_
     assert stop1.step(np.zeros(2), True)[2][0] == pytest.approx(-40.0)
 
 
+def test_with_a_torque_rate_limit_retract_moves_no_faster_than_the_feedback_can_follow():
+    """Retract from rest along d = τ̂_c/|τ̂_c| on drives with jerk capacity R/M_ii and a controller of position gain k:
+    every joint's reference speed stays within RETRACT_RATE_SHARE · (R/M_ii) / k (the feedback's torque slew against
+    an arm held back, within that share of the rate), below retract_speed, and the retract still covers its
+    distance; without the controller's gain it runs at retract_speed."""
+    from nsmo.control.safety import RETRACT_RATE_SHARE
+
+    p = ProtectionParams(n=2, strategy="retract", retract_speed=0.5, retract_distance=0.05)
+    jerk, k, tau = np.array([833.0, 2000.0]), np.array([3200.0, 3200.0]), np.array([-3.0, -4.0])
+
+    def speeds(stiffness):
+        sr = SafetyReaction(p, 1e-3)
+        sr.stop_jerk, sr.stiffness = (lambda q: jerk), stiffness
+        sr.begin(np.zeros(2), np.zeros(2), tau)
+        refs = np.array([sr.step(tau, True).copy() for _ in range(1500)])
+        return np.abs(refs[:, 1]).max(axis=0), refs[-1, 0]
+
+    capped, end = speeds(k)
+    assert (capped <= RETRACT_RATE_SHARE * jerk / k + 1e-9).all()
+    assert capped[0] == pytest.approx(RETRACT_RATE_SHARE * jerk[0] / k[0], rel=0.02)      # the tighter joint sets it
+    np.testing.assert_allclose(end, 0.05 * tau / np.linalg.norm(tau), atol=1e-9)            # the whole distance
+    free, _ = speeds(None)
+    assert free.max() == pytest.approx(0.5 * 0.8, rel=0.02)        # retract_speed along s, |d_2| = 0.8 of it on joint 2
+
+
 def test_stop2_holds_a_ur5_behind_a_1000_Nm_per_s_drive():
     """libfranka's torque-rate limit: with the steps of a constant deceleration the held stop diverged after a ball;
     smooth, it comes to rest."""

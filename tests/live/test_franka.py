@@ -245,4 +245,4 @@ def test_an_obstacle_is_flagged_and_the_reactions_halve_its_force(franka_server,
     assert peak["stop2"] <= 0.5 * peak["0"] and peak["retract"] <= 0.5 * peak["0"], peak
     ends = [e for e in runs["retract"] if e["event"] == "end"]
     assert len([e for e in runs["retract"] if e["event"] == "onset"]) == 1 and ends, runs["retract"]
-    assert ends[0]["t"] - ends[0]["onset"] < 0.2            # backed off within 200 ms, and never touched again
+    assert ends[0]["t"] - ends[0]["onset"] < 0.3            # backed off within 300 ms, and never touched again

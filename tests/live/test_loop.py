@@ -140,7 +140,7 @@ def test_a_sensor_that_sticks_stops_the_loop(paper_arm):
 
     sc = load_scenario("paper-2dof").replace(events=())
     arm = Glitch(sc)
-    log = drive(arm, paper_arm, duration=5.0, protection=sc.protection)
+    log = drive(arm, paper_arm, duration=5.0, protection=sc.protection.replace(strategy=1))
     assert log.stop_reason.startswith("sensor fault on joint 'joint2'")
     assert 1.0 < log.t[-1] < 1.1
     assert np.all(np.abs(log.tau) <= arm.torque_limit + 1e-9)
@@ -231,3 +231,23 @@ def test_a_held_arm_is_reported_as_held(tmp_path):
     timing = np.load(out / "drive.npz")                     # the loop's own time and the arm's write, apart
     assert timing["loop_s"].min() > 0 and timing["write_s"].min() > 0
     assert metrics["write_us"]["median"] == pytest.approx(np.median(timing["write_s"]) * 1e6)
+
+
+def test_strategy_2_on_a_live_arm_takes_the_isolated_side(tmp_path, paper_arm):
+    """No simulator tells a live arm's Strategy 2 where the obstacle is: ``nsmo drive --strategy 2`` takes the side of
+    the contact isolated from τ̂_d unless the thresholds name one, and ``phi_p = "geometry"`` is refused before the
+    arm moves."""
+    out = tmp_path / "s2"
+    proc = run_nsmo("drive", "sim://paper-2dof", "--robot", "paper_2dof", "--out", out, "--hold", "--duration", "1",
+                    "--strategy", "2", "--quiet", "--no-html")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((out / "inputs.json").read_text())["protection"]["phi_p"] == "isolated"
+    thr = tmp_path / "thr.toml"
+    thr.write_text("[protection]\ntau_s = [1.0, 2.0]\nphi_p = [-1.0, 1.0]\n")
+    proc = run_nsmo("drive", "sim://paper-2dof", "--robot", "paper_2dof", "--out", tmp_path / "named", "--hold",
+                    "--duration", "1", "--strategy", "2", "--thresholds", thr, "--quiet", "--no-html")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((tmp_path / "named" / "inputs.json").read_text())["protection"]["phi_p"] == [-1.0, 1.0]
+    with pytest.raises(nsmo.ConfigError, match="key 'phi_p' = 'geometry'"):
+        drive(SimulatedArm(load_scenario("paper-2dof")), paper_arm, duration=1.0,
+              protection=nsmo.ProtectionParams(n=2, strategy=2, phi_p="geometry"))

@@ -219,7 +219,7 @@ class ControlCycle:
                                 for val, name in ((y, "y"), (q_d, "q_d"), (v_d, "v_d"), (a_d, "a_d")))
         if u_applied is not None:
             try:
-                ok = type(u_applied) is _ND and _kernels.vectors_ok(u_applied, y, y, y, self.n)
+                ok = type(u_applied) is _ND and _kernels.vectors_ok(u_applied, y, y, y, self.n)   # y: checked above
             except TypeError:
                 ok = False
             if not ok:

@@ -78,6 +78,7 @@ class SimulatedArm:
         model = sc.robot.model                              # G(q) of the model, the arm's own data (gravity())
         self._gravity = (model, model.createData()) if self.compensates_gravity else None
         self._no_gravity = np.zeros(len(self.joint_names))
+        self._gravity_t = None                              # the plant's time of the last G(q) (one call per period)
 
     @classmethod
     def from_address(cls, rest: str) -> "SimulatedArm":
@@ -115,6 +116,7 @@ class SimulatedArm:
         events = [copy.deepcopy(e) for e in sc.events]          # bound and changed by the run: copies
         self._env = Environment(self.plant_robot, events, PlantFriction(**sc.friction) if sc.friction else None)
         self._u[:] = 0.0
+        self._gravity_t = None
         self._queue = collections.deque(np.zeros(len(self.joint_names)) for _ in range(self.delay))
         return self._state()
 
@@ -143,9 +145,13 @@ class SimulatedArm:
         return self._state()
 
     def gravity(self) -> np.ndarray:
+        """G(q) at the plant's pose, computed once per pose: the loop asks for it, then the plant's step applies it."""
         if self._gravity is None:
             return self._no_gravity
-        return pin.computeGeneralizedGravity(*self._gravity, self._plant.q)
+        if self._gravity_t != self._plant.t:
+            pin.computeGeneralizedGravity(*self._gravity, self._plant.q)
+            self._gravity_t = self._plant.t
+        return self._gravity[1].g
 
     def stop(self) -> None:
         self._u = np.zeros(len(self.joint_names))

@@ -2,7 +2,9 @@
 scripted pushes act, flags them within 30 ms on the robot's clock, and refuses bad input before the arm moves."""
 
 import json
+import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -193,15 +195,15 @@ def test_stop_category_0_ends_the_session_at_the_push(franka_server, fr3_urdf, t
     assert 0.0 <= end_ms - onset["step"] <= 30.0, (end_ms, onset["step"])
 
 
-def _sweep(path, duration: float, turn: float = 0.6, hold: float = 2.0):
-    """Joint 1 from HOME by ``turn`` rad in ``duration`` s (a quintic, at rest at both ends), then ``hold`` s."""
-    t = np.arange(0.0, duration + hold + 1e-9, 1e-3)
-    x = np.clip(t / duration, 0.0, 1.0)
-    q = np.tile(HOME, (t.size, 1))
-    q[:, 0] += turn * (10 * x**3 - 15 * x**4 + 6 * x**5)
-    path.write_text("t," + ",".join(f"q.joint{i}" for i in range(1, 8)) + "\n"
-                    + "\n".join(",".join(f"{v:.6f}" for v in (ti, *qi)) for ti, qi in zip(t, q)) + "\n")
-    return path
+def _wall_case():
+    """The wall case of ``benchmarks/live_reactions.py`` (its scene, sweep and thresholds): the test re-runs three of
+    that benchmark's reactions on the very case its table reports."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+    try:
+        import live_reactions
+    finally:
+        sys.path.pop(0)
+    return live_reactions
 
 
 def test_an_obstacle_is_flagged_and_the_reactions_halve_its_force(franka_server, fr3_urdf, tmp_path):
@@ -211,15 +213,14 @@ def test_an_obstacle_is_flagged_and_the_reactions_halve_its_force(franka_server,
     where it met the wall, and with retract it backs off and holds clear of it. The contact's onset is flagged
     within 30 ms (the robot's clock), and each reaction's peak force is at most half of that without one: what is
     left is the impact, before any flag."""
-    scene = {"joints": {"frictionloss": [0.4] * 4 + [0.2] * 3, "damping": [0.3, 0.3, 0.2, 0.2, 0.05, 0.05, 0.05],
-                        "armature": [0.1, 0.1, 0.08, 0.08, 0.03, 0.03, 0.02]},
-             "obstacles": [{"name": "wall", "pos": [0.5, 0.3, 0.65], "size": [0.2, 0.02, 0.2]}]}
+    case = _wall_case()
+    scene = case.SCENE
     guess = tmp_path / "fr3.urdf"
     guess.write_text(fr3_urdf.read_text())
-    guess.with_suffix(".toml").write_text("armature = [0.05, 0.05, 0.04, 0.04, 0.015, 0.015, 0.01]\n")
-    sweep = _sweep(tmp_path / "sweep.csv", 6.0)
+    guess.with_suffix(".toml").write_text(f"armature = {[a / 2 for a in case.ARMATURE]}\n")   # half the truth
+    sweep = case.sweep_csv(tmp_path / "sweep.csv", 6.0)
     thr = tmp_path / "thr.toml"
-    thr.write_text("[protection]\ntau_s = [3.0, 3.0, 3.0, 3.0, 1.0, 1.0, 1.0]\n")
+    thr.write_text(case.THRESHOLDS)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", nsmo.MissingMeshWarning)
         model = nsmo.load_robot(fr3_urdf)                   # the gravity the arm adds (--arm-gravity)

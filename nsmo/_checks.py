@@ -40,13 +40,16 @@ def positive_scalar(x, name: str, *, allow_zero: bool = False) -> float:
     return val
 
 
+_F64 = np.dtype(np.float64)
+
+
 def fast_vector(x, n: int, name: str) -> np.ndarray:
     """Like :func:`as_vector` but without copying a float64 vector and without the finiteness check.
 
     For the hot path: the caller checks finiteness in a compiled kernel and calls
     :func:`as_vector` for the error message when it fails.
     """
-    if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (n,):
+    if type(x) is np.ndarray and x.dtype is _F64 and x.shape == (n,):
         return x
     return as_vector(x, n, name)
 

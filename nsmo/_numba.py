@@ -27,7 +27,7 @@ set_numba_cache_dir()         # before numba reads it (nsmo/__init__ has set it 
 
 from numba import njit  # noqa: E402
 
-__all__ = ["all_finite", "kernels_cached", "mark_kernels_cached", "njit", "once", "sigma", "warm_up"]
+__all__ = ["all_finite", "entry_point", "kernels_cached", "mark_kernels_cached", "njit", "once", "sigma", "warm_up"]
 
 
 @njit(cache=True)
@@ -75,6 +75,23 @@ def warm_up() -> None:
     for v in (z, ro):
         all_finite(v, v)
     sigma(1, 0.0)
+
+
+def entry_point(kernel, *example):
+    """The compiled function of ``kernel`` for exactly the types of ``example`` (compiled, or loaded from the
+    cache, now), called without the dispatcher: the dispatcher's type resolution costs about 40 ns per argument,
+    the call itself then about half.
+
+    Only for arguments whose types never change: the caller's own buffers and what Pinocchio returns. The compiled
+    function does not check what it is given (a float32 or a strided array would be read as the example's type),
+    so arguments a user passes must go through the dispatcher.
+    """
+    from numba import typeof
+
+    sig = tuple(typeof(a) for a in example)
+    if sig not in kernel.overloads:
+        kernel.compile(sig)
+    return kernel.overloads[sig].entry_point
 
 
 def _marker() -> Path:

@@ -13,6 +13,8 @@ import numpy as np
 
 from .. import _numba
 from .._numba import all_finite, njit, sigma
+from ..detect._kernels import band_step
+from ..estimation._kernels import gate_begin, smo_update
 
 
 @njit(cache=True)
@@ -28,37 +30,83 @@ def vectors_ok(a, b, c, d, n):
     return all_finite(a, b) and all_finite(c, d)
 
 
-# ---------------------------------------------------------------------------- controller
-# SlidingModeController: P stacks G, (A + K)·dt, B⁺K and B⁺L̄₁ (zero-padded) into (6n, 2n); V is
-# (9, 2n) with rows 0 the integral of eq. (24), 1 ŝ, 2 ς, 3 σ₃₀ρ, 4 viscous, 5 Coulomb (first n
-# entries), 6 a = B⁺Û_κ, 7 F(q̂̇) (first n), 8 this period's increment of the integral; C holds (1/ε, 1/v_c).
+# ---------------------------------------------------------------------------- the fused period
+# ControlCycle's everyday period (tracking, no flag up, Fig. 5's band alone, one observer sub-step) as three calls
+# around its three Pinocchio calls, on the observer's (V, X, I), the flag's (F, flags, I) and the controller's V
+# (layouts in nsmo.estimation._kernels, nsmo.detect._kernels and below): what the objects' own methods compute in
+# six, bit for bit.
 
 @njit(cache=True)
-def smc_step(qd, vd, ad, qh, vh, y, P, V, kind, C):
+def cycle_begin(y, q_d, v_d, a_d, u, V, X, I, C):
+    """The period's inputs checked (n entries each, all finite), the reference kept in the controller's buffer C
+    (rows 12–14) and the observer's sample begun (``gate_begin``). Returns −2 (nothing changed) if an input is not n
+    finite numbers, else ``gate_begin``'s code."""
+    n = V.shape[1]
+    if y.shape[0] != n or q_d.shape[0] != n or v_d.shape[0] != n or a_d.shape[0] != n or u.shape[0] != n:
+        return -2
+    if not (all_finite(y, q_d) and all_finite(v_d, a_d) and all_finite(u, u)):
+        return -2
+    for i in range(n):
+        C[C_REF, i], C[C_REF + 1, i], C[C_REF + 2, i] = q_d[i], v_d[i], a_d[i]
+    return gate_begin(y, u, V, X, I)
+
+
+@njit(cache=True)
+def cycle_quiet(g, M, V, X, F, flags, I, C):
+    """The observer's sub-step with g = ABA(q̂, q̂̇, τ) and M = CRBA(y) (``smo_update``), Fig. 5's band on the new
+    τ̂_d (``band_step``), and while no flag is up the law on the reference ``cycle_begin`` kept (``smc_step``: RNEA
+    follows). Returns −1 if the estimate is not finite (nothing else done), 1 if a flag is up (the law not
+    evaluated: the reaction decides the reference), else 0."""
+    if not smo_update(V, X, g, M, 0):
+        return -1
+    if band_step(V[13], F, flags, I):
+        return 1
+    n = V.shape[1]
+    smc_step(C[C_REF, :n], C[C_REF + 1, :n], C[C_REF + 2, :n], V[10], V[11], V[9], C)
+    return 0
+
+
+@njit(cache=True)
+def cycle_finish(r, C, V, lim, out):
+    """Eq. (28) from RNEA's r with the observer's τ̂_d (V row 13), saturated at ±lim into out (``smc_finish_saturate``)."""
+    return smc_finish_saturate(r, C, V[13], lim, out)
+
+
+# ---------------------------------------------------------------------------- controller
+# SlidingModeController keeps the law in one (12 + 6n, 2n) buffer V, so that its kernels take few arguments: rows
+# 0 the integral of eq. (24), 1 ŝ, 2 ς, 3 σ₃₀ρ, 4 viscous, 5 Coulomb (first n entries), 6 a = B⁺Û_κ, 7 F(q̂̇)
+# (first n), 8 this period's increment of the integral, 9 (1/ε, 1/v_c), 10 (σ's code, whether the law compensates
+# τ̂_d), 11 the torque of eq. (28) (first n), 12–14 the fused period's reference q_d, q̇_d, q̈_d (first n), then P:
+# G, (A + K)·dt, B⁺K and B⁺L̄₁ (zero-padded), 6n rows.
+C_SCALARS, C_FLAGS, C_U, C_REF, C_P = 9, 10, 11, 12, 15
+
+
+@njit(cache=True)
+def smc_step(qd, vd, ad, qh, vh, y, V):
     """Eqs. (23)–(30) on the estimate: ŝ, the integral of (A + K)ς, a = B⁺Û_κ and F(q̂̇)."""
     n = qh.shape[0]
     m = 2 * n
-    inv_eps, inv_cv = C[0], C[1]
+    inv_eps, inv_cv, kind = V[C_SCALARS, 0], V[C_SCALARS, 1], int(V[C_FLAGS, 0])
     for i in range(n):
         V[2, i] = qd[i] - qh[i]
         V[2, n + i] = vd[i] - vh[i]
     for i in range(m):
         acc = 0.0
         for j in range(m):
-            acc += P[i, j] * (V[2, j] - V[0, j])
+            acc += V[C_P + i, j] * (V[2, j] - V[0, j])
         V[1, i] = acc
     for i in range(m):
         acc = 0.0
         for j in range(m):
-            acc += P[m + i, j] * V[2, j]
+            acc += V[C_P + m + i, j] * V[2, j]
         V[0, i] += acc
         V[8, i] = acc
     for i in range(n):
         acc = ad[i] + V[3, i] * sigma(kind, V[1, n + i] * inv_eps)
         for j in range(m):
-            acc -= P[2 * m + i, j] * V[2, j]
+            acc -= V[C_P + 2 * m + i, j] * V[2, j]
         for j in range(n):
-            acc -= P[2 * m + n + i, j] * (y[j] - qh[j])
+            acc -= V[C_P + 2 * m + n + i, j] * (y[j] - qh[j])
         V[6, i] = acc
         f = V[4, i] * vh[i]
         if V[5, i] != 0.0:
@@ -67,19 +115,19 @@ def smc_step(qd, vd, ad, qh, vh, y, P, V, kind, C):
 
 
 @njit(cache=True)
-def smc_finish(r, V, tau_d, compensate, out):
-    """out = r + F(q̂̇) (eq. 28, r = M(q̂) a + C(q̂, q̂̇) q̂̇ + G(q̂) from RNEA, F in V row 7), less τ̂_d where the gains
-    compensate the disturbance."""
-    n = out.shape[0]
-    for i in range(n):
-        out[i] = r[i] + V[7, i] - (tau_d[i] if compensate else 0.0)
+def smc_finish(r, V, tau_d):
+    """V[11] = r + F(q̂̇) (eq. 28, r = M(q̂) a + C(q̂, q̂̇) q̂̇ + G(q̂) from RNEA, F in V row 7), less τ̂_d where the
+    gains compensate the disturbance."""
+    compensate = V[C_FLAGS, 1] != 0.0
+    for i in range(r.shape[0]):
+        V[C_U, i] = r[i] + V[7, i] - (tau_d[i] if compensate else 0.0)
 
 
 @njit(cache=True)
-def smc_finish_saturate(r, V, tau_d, compensate, u, lim, out):
-    """:func:`smc_finish` into u, then :func:`saturate_step` of u into out (the period no bound acts: one call)."""
-    smc_finish(r, V, tau_d, compensate, u)
-    return saturate_step(u, lim, V, out)
+def smc_finish_saturate(r, V, tau_d, lim, out):
+    """:func:`smc_finish`, then :func:`saturate_step` of its torque into out (the period no bound acts: one call)."""
+    smc_finish(r, V, tau_d)
+    return saturate_step(V[C_U, :r.shape[0]], lim, V, out)
 
 
 @njit(cache=True)
@@ -244,18 +292,26 @@ def warm_up() -> None:
     fl, fl_ro = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
     fl_ro.flags.writeable = False
     for v in (z, ro):
-        smc_step(z, z, z, v, v, z, np.zeros((6 * n, 2 * n)), np.zeros((9, 2 * n)), 1, np.ones(2))
+        smc_step(z, z, z, v, v, z, np.zeros((C_P + 6 * n, 2 * n)))
         react_step(v, v, z, fl, z, np.ones((6, n)), 0.0, 0.0, True, np.zeros((3, n)), np.zeros(n, dtype=np.int8))
     for flags in (fl, fl_ro):
         bound_step(z, ro, flags, z, np.ones((6, n)), 0, -1.0, z.copy(), z.copy())
         bound_step(z, z, flags, z, np.ones((6, n)), 0, -1.0, z.copy(), z.copy())
     vectors_ok(z, z, z, z, n)
-    saturate_step(z, np.ones(n), np.zeros((9, 2 * n)), z.copy())
+    Vo, Xo, Io, Co = np.ones((20, n)), np.zeros((7, 7)), np.zeros((3, n), dtype=np.int64), np.zeros((C_P + 6, 2))
+    Xo[3, :7] = 1.0
     for v in (z, ro):
-        rate_step(v, np.ones(n), z, np.ones(n), np.zeros((9, 2 * n)), True, z.copy())
+        cycle_begin(v, v, v, v, z, Vo, Xo, Io, Co)
+        cycle_begin(z, z, z, z, v, Vo, Xo, Io, Co)
+    Vc = np.zeros((C_P + 6 * n, 2 * n))
+    saturate_step(z, np.ones(n), Vc, z.copy())
+    saturate_step(Vc[C_U, :n], np.ones(n), Vc, z.copy())
     for v in (z, ro):
-        smc_finish(z, np.zeros((9, 2 * n)), v, True, z.copy())
-        smc_finish_saturate(z, np.zeros((9, 2 * n)), v, True, z.copy(), np.ones(n), z.copy())
+        rate_step(v, np.ones(n), z, np.ones(n), Vc, True, z.copy())
+        rate_step(Vc[C_U, :n], np.ones(n), z, np.ones(n), Vc, True, z.copy())
+    for v in (z, ro):
+        smc_finish(z, Vc, v)
+        smc_finish_saturate(z, Vc, v, np.ones(n), z.copy())
     hermite_step(z, z, z, z, z, 0.5, 1.0, np.zeros((3, n)))
     S = np.ones((7, n))
     safety_reference(S, np.ones(7), 0.5, np.zeros((3, n)))

@@ -61,23 +61,23 @@ class SlidingModeController:
         self.dt = positive_scalar(dt, "dt")
         self.n = n
         A, _, _ = state_space(n)
-        # The law's matrices and vectors in two buffers (layout in nsmo.control._kernels): few kernel arguments.
-        self._P = np.zeros((6 * n, 2 * n))
-        self._P[:2 * n] = gains.G
-        self._P[2 * n:4 * n] = (A + gains.K) * self.dt
-        self._P[4 * n:5 * n] = gains.K[n:]                          # B⁺K: the rows that reach the torque
-        self._P[5 * n:, :n] = gains.L1[n:]                          # B⁺L̄₁
-        self._V = np.zeros((9, 2 * n))
-        self._V[3, :n] = gains.sign30 * np.asarray(gains.rho, dtype=float)
-        self._V[4, :n], self._V[5, :n] = robot.viscous, robot.coulomb
-        self._kind, inv_eps = switching_code(gains.switching, gains.boundary_layer)
-        self._C = np.array([inv_eps, 1.0 / robot.coulomb_velocity])
-        self._a, self._fric = self._V[6, :n], self._V[7, :n]
-        self._s = self._V[1].view()
+        # The law's matrices and vectors in one buffer (layout in nsmo.control._kernels): few kernel arguments.
+        P0 = _kernels.C_P
+        self._V = V = np.zeros((P0 + 6 * n, 2 * n))
+        V[P0:P0 + 2 * n] = gains.G
+        V[P0 + 2 * n:P0 + 4 * n] = (A + gains.K) * self.dt
+        V[P0 + 4 * n:P0 + 5 * n] = gains.K[n:]                      # B⁺K: the rows that reach the torque
+        V[P0 + 5 * n:, :n] = gains.L1[n:]                           # B⁺L̄₁
+        V[3, :n] = gains.sign30 * np.asarray(gains.rho, dtype=float)
+        V[4, :n], V[5, :n] = robot.viscous, robot.coulomb
+        kind, inv_eps = switching_code(gains.switching, gains.boundary_layer)
+        V[_kernels.C_SCALARS, :2] = inv_eps, 1.0 / robot.coulomb_velocity
+        V[_kernels.C_FLAGS, :2] = kind, float(bool(gains.compensate_disturbance))
+        self._a, self._fric = V[6, :n], V[7, :n]
+        self._s = V[1].view()
         self._s.flags.writeable = False
         self._model, self._data = robot.model, robot.model.createData()
-        self._compensate = bool(gains.compensate_disturbance)
-        self._u = np.zeros(n)                                        # the torque of eq. (28), reused per period
+        self._u = V[_kernels.C_U, :n]                                 # the torque of eq. (28), reused per period
         _kernels.warm_up()
 
     def reset(self) -> None:
@@ -96,9 +96,21 @@ class SlidingModeController:
     def advance_saturate(self, qd, vd, ad, qh, vh, y, tau_d, limit: np.ndarray, out: np.ndarray) -> bool:
         """:meth:`advance` then :meth:`saturate` of its torque into ``out``, in one call (the period no bound of
         eqs. 35–36 acts); the unsaturated torque stays in :attr:`torque`. Returns whether any joint saturated."""
-        _kernels.smc_step(qd, vd, ad, qh, vh, y, self._P, self._V, self._kind, self._C)
-        return _kernels.smc_finish_saturate(pin.rnea(self._model, self._data, qh, vh, self._a), self._V, tau_d,
-                                            self._compensate, self._u, limit, out)
+        _kernels.smc_step(qd, vd, ad, qh, vh, y, self._V)
+        return _kernels.smc_finish_saturate(pin.rnea(self._model, self._data, qh, vh, self._a), self._V, tau_d, limit,
+                                            out)
+
+    @property
+    def buffer(self) -> np.ndarray:
+        """The array the law's kernels work on (layout in :mod:`nsmo.control._kernels`), for a loop that calls them
+        itself (:class:`nsmo.ControlCycle`): ``smc_step``, RNEA at (q̂, q̂̇, :attr:`acceleration`), then
+        ``smc_finish_saturate``. Written into, it changes the controller."""
+        return self._V
+
+    @property
+    def acceleration(self) -> np.ndarray:
+        """a = B⁺Û_κ of the last :meth:`advance` (eq. 29; a view): RNEA's acceleration argument for eq. (28)."""
+        return self._a
 
     @property
     def torque(self) -> np.ndarray:
@@ -154,7 +166,6 @@ class SlidingModeController:
         """The law of :meth:`update`, unchecked: on float64 vectors of the robot's size, already checked finite (the
         1 kHz loop's entry). Returns a view the next call overwrites (:meth:`update` returns a copy)."""
         # ς = x_d − x̂ (eq. 23), ŝ (eq. 24), a = B⁺Û_κ (eqs. 29–30) and F(q̂̇), in one compiled step.
-        _kernels.smc_step(qd, vd, ad, qh, vh, y, self._P, self._V, self._kind, self._C)
-        u = self._u
-        _kernels.smc_finish(pin.rnea(self._model, self._data, qh, vh, self._a), self._V, tau_d, self._compensate, u)
-        return u                                                     # eq. (28), a view the next period overwrites
+        _kernels.smc_step(qd, vd, ad, qh, vh, y, self._V)
+        _kernels.smc_finish(pin.rnea(self._model, self._data, qh, vh, self._a), self._V, tau_d)
+        return self._u                                                    # eq. (28), a view the next period overwrites

@@ -30,6 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_vector, per_joint, positive_scalar
+from .._numba import entry_point
 from ..design import ControllerGains, ObserverGains
 from ..errors import DesignError, InputError
 from ..estimation import Estimate, SlidingModeObserver
@@ -141,7 +142,7 @@ class ControlCycle:
         lim = robot.tau_max if torque_limit is None else per_joint(torque_limit, n)
         if lim is None or np.isnan(lim).any() or np.any(lim <= 0):
             raise InputError("torque_limit", f"expected a positive limit or {n} of them (N m), got {torque_limit!r}")
-        self.torque_limit = np.array(lim, dtype=float)
+        self._limit = np.array(lim, dtype=float)      # read by compiled code that does not check its type (_finish)
         rate = np.full(n, np.inf) if torque_rate_limit is None else per_joint(torque_rate_limit, n)
         if rate is None or np.isnan(rate).any() or np.any(rate <= 0):
             raise InputError("torque_rate_limit", f"expected a positive limit or {n} of them (N m/s), got "
@@ -160,6 +161,30 @@ class ControlCycle:
         self._zero = np.zeros(n)
         self._zero.flags.writeable = False
         self._from_prev = False                # the first command's change is limited from u (reset(u_prev))
+        # The everyday period fused (_fused_step): one observer sub-step, Fig. 5's band alone, no bound while tracking.
+        self._fusable = (observer_gains.substeps == 1 and self.protection.flagger.band_only
+                         and not self.protection.bounding)
+        self._obs_buf, self._ctl_buf = self.observer.buffers, self.controller.buffer
+        self._flag_buf = self.protection.flagger.buffers
+        self._qhat, self._vh, self._tau = (self.observer.position_estimate, self.observer.velocity_input,
+                                           self.observer.torque_input)
+        self._acc, self._u_law, self._reading = self.controller.acceleration, self.controller.torque, self.observer.reading
+        model, data = self._pin = robot.model, robot.model.createData()
+        # ... its two kernels on the cycle's own buffers and Pinocchio's results called without numba's dispatcher
+        # (about 0.5 µs a period; the inputs a caller passes go through cycle_begin, which the dispatcher checks)
+        q0 = pin.neutral(model)
+        M0, g0 = pin.crba(model, data, q0), pin.aba(model, data, q0, np.zeros(n), np.zeros(n))
+        V, X, _ = self._obs_buf
+        self._quiet = entry_point(_kernels.cycle_quiet, g0, M0, V, X, *self._flag_buf, self._ctl_buf)
+        self._finish = entry_point(_kernels.cycle_finish, pin.rnea(model, data, q0, np.zeros(n), np.zeros(n)),
+                                   self._ctl_buf, V, self._limit, self._ua)
+
+    @property
+    def torque_limit(self) -> np.ndarray:
+        """The largest |torque| per joint, N m (a read-only view)."""
+        v = self._limit.view()
+        v.flags.writeable = False
+        return v
 
     @property
     def sensor_fault(self) -> np.ndarray:
@@ -208,6 +233,39 @@ class ControlCycle:
         Raises:
             InputError: A vector of the wrong size or not finite (nothing is changed).
         """
+        obs, prot = self.observer, self.protection
+        if (self._fusable and prot.mode == "track" and obs.initialized and type(y) is _ND and type(q_d) is _ND
+                and type(v_d) is _ND and type(a_d) is _ND and (u_applied is None or type(u_applied) is _ND)):
+            # The everyday period fused: the observer's sub-step, the band and (no flag up) the law in one compiled
+            # call between the Pinocchio calls (nsmo.control._kernels, "the fused period"), bit for bit what the
+            # path through the objects' methods below gives.
+            V, X, I = self._obs_buf
+            C = self._ctl_buf
+            code = _kernels.cycle_begin(y, q_d, v_d, a_d, self.u if u_applied is None else u_applied, V, X, I, C)
+            if code > -2:                      # else not n finite numbers each: the checked path below says which
+                y = self._reading
+                if not obs.gated(code):        # a joint re-locked: the estimate restarted, the period goes on
+                    return self._command(prot.reference(q_d, v_d, a_d, y, self.estimate,
+                                                        self._side if phi_p is None else phi_p, self.u), y, True)
+                model, data = self._pin
+                M = pin.crba(model, data, y)
+                flag = self._quiet(pin.aba(model, data, self._qhat, self._vh, self._tau), M, V, X, *self._flag_buf, C)
+                if flag:
+                    if flag < 0:
+                        obs.diverged(M)
+                    ref = prot.respond(q_d, v_d, a_d, y, self.estimate, self._side if phi_p is None else phi_p,
+                                       flagged=True)   # a flag came up: the reaction decides the reference
+                    return self._command(ref, y, True)
+                self.reference = prot.quiet(q_d, v_d, a_d)
+                prev = self.u
+                self.u = out = self._ub if prev is self._ua else self._ua
+                est = self.estimate
+                self.saturated = self._finish(pin.rnea(model, data, est.q, est.v, self._acc), C, V, self._limit, out)
+                self.u_ctrl = self._u_law
+                if self._rated:                # the drives' torque-rate limits, from the last command
+                    self.saturated |= self.controller.limit_rate(self._u_law, self._limit, prev, self._rate_dt, out)
+                self._from_prev = False
+                return out
         try:    # the kernel's signature admits contiguous float64 vectors only (else TypeError)
             ok = (type(y) is _ND and type(q_d) is _ND and type(v_d) is _ND and type(a_d) is _ND
                   and _kernels.vectors_ok(y, q_d, v_d, a_d, self.n))
@@ -224,7 +282,6 @@ class ControlCycle:
                 ok = False
             if not ok:
                 u_applied = as_vector(u_applied, self.n, "u_applied")
-        obs, prot = self.observer, self.protection
         started = obs.initialized              # a command was sent before (the rate limit starts from it)
         if started:
             obs.advance(y, self.u if u_applied is None else u_applied)
@@ -233,6 +290,12 @@ class ControlCycle:
             obs.reset(y)
         est = self.estimate
         ref = prot.reference(q_d, v_d, a_d, y, est, self._side if phi_p is None else phi_p, self.u)
+        return self._command(ref, y, started)
+
+    def _command(self, ref, y, started: bool) -> np.ndarray:
+        """The period's torque for the reference ``ref`` (the protection's, from the observer's estimate): the law,
+        the bounds or a reaction's gravity torque, the effort and rate limits."""
+        prot, est = self.protection, self.estimate
         if prot.released:
             self.controller.reset()            # no integral wind-up carried out of the reaction
         ctl = self.controller
@@ -241,20 +304,20 @@ class ControlCycle:
         if self._reacting and prot.gravity_only:   # stop0, stop1 at rest, float: the gravity-holding torque alone
             u_ctrl = (pin.computeGeneralizedGravity(*self._gravity, est.q) if self._gravity is not None
                       else self._zero)
-            self.saturated = bool(np.any(np.abs(u_ctrl) > self.torque_limit))
-            np.clip(u_ctrl, -self.torque_limit, self.torque_limit, out=self.u)
+            self.saturated = bool(np.any(np.abs(u_ctrl) > self._limit))
+            np.clip(u_ctrl, -self._limit, self._limit, out=self.u)
             u_in = u_ctrl
         elif prot.bounding:                    # eqs. (35)–(36) about the gravity torque, then the effort limits
             u_ctrl = ctl.advance(ref.q_d, ref.v_d, ref.a_d, est.q, est.v, y, est.tau_d)
             bias = None if self._gravity is None else pin.computeGeneralizedGravity(*self._gravity, est.q)
             u_in = prot.limit(u_ctrl, est, ref.flags, bias)
-            self.saturated = ctl.saturate(u_in, self.torque_limit, self.u)
+            self.saturated = ctl.saturate(u_in, self._limit, self.u)
         else:                                  # no bound acts: the law and the effort limits in one call
             self.saturated = ctl.advance_saturate(ref.q_d, ref.v_d, ref.a_d, est.q, est.v, y, est.tau_d,
-                                                  self.torque_limit, self.u)
+                                                  self._limit, self.u)
             u_ctrl = u_in = ctl.torque
         if self._rated and (started or self._from_prev):   # the drives' torque-rate limits, from the last command
-            self.saturated |= ctl.limit_rate(u_in, self.torque_limit, prev, self._rate_dt, self.u,
+            self.saturated |= ctl.limit_rate(u_in, self._limit, prev, self._rate_dt, self.u,
                                              unwind=not prot.gravity_only)
         self.u_ctrl, self.reference = u_ctrl, ref
         self._from_prev = False

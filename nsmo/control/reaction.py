@@ -120,7 +120,7 @@ class Protection:
 
     def reset(self) -> None:
         """Back to tracking with every flag down (a new run)."""
-        self.flagger = self.p.flag(self.dt)
+        self.flagger.reset()
         self.mode, self._return_t, self._return_from = "track", 0.0, None
         self.bound, self.released, self._ack = self._no_bound, False, False
 
@@ -161,8 +161,21 @@ class Protection:
                 callable returning it (or ``None``), evaluated only when a flag is up.
             u: The torque of the last period (for a dynamic threshold's c_u term).
         """
-        p = self.p
         self.flagger.update(estimate.tau_d, estimate.v, a_d, u)
+        return self.respond(q_d, v_d, a_d, q_meas, estimate, phi_p)
+
+    def quiet(self, q_d, v_d, a_d) -> ProtectionOutput:
+        """The everyday period, for a loop that has advanced :attr:`flagger` itself (a compiled band fused with the
+        observer's kernels, :class:`nsmo.ControlCycle`) and found no flag up while tracking: the nominal reference."""
+        self.flagger.any = self.released = False
+        return _output(ProtectionOutput, (q_d, v_d, a_d, self._no_flags, "track", self._no_labels))  # tuple.__new__
+
+    def respond(self, q_d, v_d, a_d, q_meas, estimate, phi_p=None, flagged=None) -> ProtectionOutput:
+        """:meth:`reference` once :attr:`flagger` has been advanced for this sample (by :meth:`reference`, or by a
+        loop that runs its kernel itself: then ``flagged`` says whether a flag is up)."""
+        p = self.p
+        if flagged is not None:
+            self.flagger.any = flagged
         strong = self.flagger.any
         self.released = False
         if not strong and self.mode == "track":        # the everyday period: nothing to do (tuple.__new__: the

@@ -9,7 +9,7 @@ lags (1: no lag), 11 the change threshold τ_c (inf: no change detector), 12 the
 α_β = 1 − e^{−dt/T_β}, 13 and 14 the speed and the reference acceleration below which a joint rests (the change detector arms on an
 arm at rest); I rows
 0 samples above a threshold, 1 samples flagged, 2 samples the baseline has stood frozen, 3 (column 0) samples the
-arm has rested.
+arm has rested, 4 and 5 (every column) the debounce and the hold in samples.
 """
 
 from __future__ import annotations
@@ -36,9 +36,10 @@ def moving_threshold(F, C, v, a, u, keep):
 
 
 @njit(cache=True)
-def band_step(tau_hat, F, flags, I, on_steps, hold_steps):
+def band_step(tau_hat, F, flags, I):
     """Fig. 5's flag with debounce, hysteresis and hold alone, in place, on |τ̂_i − b_i| (b = F[2]); returns whether
     any flag is up (the loop's path while no change detector is asked for)."""
+    on_steps, hold_steps = I[4, 0], I[5, 0]
     anyf = False
     for i in range(tau_hat.shape[0]):
         mag = abs(tau_hat[i] - F[2, i])
@@ -56,7 +57,7 @@ def band_step(tau_hat, F, flags, I, on_steps, hold_steps):
 
 
 @njit(cache=True)
-def flag_step(tau_hat, v, a, F, C, flags, I, on_steps, hold_steps, keep, freeze_steps, arm_steps):
+def flag_step(tau_hat, v, a, F, C, flags, I, keep, freeze_steps, arm_steps):
     """Fig. 5's flag with debounce, hysteresis and hold, in place, on |τ̂_i − b_i| (b = F[2], 0 but for a
     centred dynamic threshold), or'd with the change detector: |τ̂_i − b_i| − β_i > τ_c,i, what the disturbance's
     magnitude gained on its baseline β_i (a push adds to the torque a held arm bears; a slip its own controller
@@ -68,7 +69,8 @@ def flag_step(tau_hat, v, a, F, C, flags, I, on_steps, hold_steps, keep, freeze_
     while disarmed). ``arm_steps`` < 0: no change detector (Fig. 5's flag alone, :func:`band_step`). Returns whether
     any flag is up."""
     if arm_steps < 0:
-        return band_step(tau_hat, F, flags, I, on_steps, hold_steps)
+        return band_step(tau_hat, F, flags, I)
+    on_steps, hold_steps = I[4, 0], I[5, 0]
     n = tau_hat.shape[0]
     rest = True
     for i in range(n):
@@ -104,8 +106,8 @@ def flag_step(tau_hat, v, a, F, C, flags, I, on_steps, hold_steps, keep, freeze_
 
 
 @njit(cache=True)
-def flag_series(tau_hat, v, a, u, F, C, flags, I, on_steps, hold_steps, keep, freeze_steps, arm_steps, dynamic,
-                out_flags, out_thr, out_ctr, out_dev):
+def flag_series(tau_hat, v, a, u, F, C, flags, I, keep, freeze_steps, arm_steps, dynamic, out_flags, out_thr,
+                out_ctr, out_dev):
     """The flag over a whole record (m, n), as :func:`flag_step` (and :func:`moving_threshold` when ``dynamic``)
     one sample after another; rows k of ``out_flags``, ``out_thr``, ``out_ctr`` and ``out_dev`` receive the flags,
     the threshold, the centre and the change detector's deviation of sample k. The loop both the offline estimate
@@ -113,7 +115,7 @@ def flag_series(tau_hat, v, a, u, F, C, flags, I, on_steps, hold_steps, keep, fr
     for k in range(tau_hat.shape[0]):
         if dynamic:
             moving_threshold(F, C, v[k], a[k], u[k], keep)
-        flag_step(tau_hat[k], v[k], a[k], F, C, flags, I, on_steps, hold_steps, keep, freeze_steps, arm_steps)
+        flag_step(tau_hat[k], v[k], a[k], F, C, flags, I, keep, freeze_steps, arm_steps)
         for i in range(tau_hat.shape[1]):
             out_flags[k, i] = flags[i]
             out_thr[k, i] = F[0, i]
@@ -132,11 +134,11 @@ def warm_up() -> None:
     ro.flags.writeable = False
     fl = np.zeros(n, dtype=np.bool_)
     for v in (z, ro):
-        band_step(v, np.ones((7, n)), fl.copy(), np.zeros((4, n), dtype=np.int64), 0, 0)
+        band_step(v, np.ones((7, n)), fl.copy(), np.zeros((6, n), dtype=np.int64))
         for w in (z, ro):
             for arm in (0, -1):
-                flag_step(v, w, w, np.ones((7, n)), np.ones((15, n)), fl.copy(), np.zeros((4, n), dtype=np.int64), 0,
-                          0, 0.8, 0, arm)
+                flag_step(v, w, w, np.ones((7, n)), np.ones((15, n)), fl.copy(), np.zeros((6, n), dtype=np.int64), 0.8,
+                          0, arm)
         moving_threshold(np.ones((7, n)), np.ones((15, n)), v, z, z, 0.8)
         moving_threshold(np.ones((7, n)), np.ones((15, n)), v, v, v, 0.8)
 

@@ -67,15 +67,15 @@ class DisturbanceFlag:
         n = len(self.tau_s)
         self.release = (1.0 - hysteresis) * self.tau_s
         self.dt = dt = positive_scalar(dt, "dt")
-        self._on_steps = int(round(debounce / dt))
-        self._hold_steps = int(round(hold / dt))
         self._freeze_steps = int(round(positive_scalar(baseline_hold, "baseline_hold", allow_zero=True) / dt))
         self._arm_steps = int(round(positive_scalar(rest_time, "rest_time", allow_zero=True) / dt))
         self.flags = np.zeros(n, dtype=bool)
         self.any = False
         # thresholds, release levels, centres, the centre's lags, the change detector's baseline (NaN: not started)
         self._F = np.vstack([self.tau_s, self.release, np.zeros((3, n)), np.full(n, np.nan), np.zeros(n)])
-        self._I = np.zeros((4, n), dtype=np.int64)    # samples above a threshold, flagged, baseline frozen, at rest
+        # samples above a threshold, flagged, baseline frozen, at rest; the debounce and the hold in samples
+        self._I = np.zeros((6, n), dtype=np.int64)
+        self._I[4], self._I[5] = int(round(debounce / dt)), int(round(hold / dt))
 
         def row(c, default=0.0):
             return np.full(n, default) if c is None else np.broadcast_to(np.asarray(c, dtype=float), (n,))
@@ -123,19 +123,39 @@ class DisturbanceFlag:
         if type(tau_hat) is not np.ndarray or tau_hat.dtype is not _F64:
             tau_hat = np.asarray(tau_hat, dtype=float)
         if self._arm_steps < 0:                     # the band alone: the loop's path without a change detector
-            self.any = _kernels.band_step(tau_hat, self._F, self.flags, self._I, self._on_steps, self._hold_steps)
+            self.any = _kernels.band_step(tau_hat, self._F, self.flags, self._I)
             return self.flags
         z = self._zero
         self.any = _kernels.flag_step(tau_hat, z if v is None else v, z if a is None else a, self._F, self._C,
-                                      self.flags, self._I, self._on_steps, self._hold_steps, self._keep,
+                                      self.flags, self._I, self._keep,
                                       self._freeze_steps, self._arm_steps)
         return self.flags
+
+    def reset(self) -> None:
+        """Every flag down and every state as constructed (a new run), in place: :attr:`buffers` stay the arrays."""
+        F = self._F
+        F[0], F[1], F[2:5], F[5], F[6] = self.tau_s, self.release, 0.0, np.nan, 0.0
+        self._I[:4] = 0
+        self.flags[:] = False
+        self.any = False
+
+    @property
+    def band_only(self) -> bool:
+        """Whether the flag is Fig. 5's band alone (static thresholds, no change detector): a sample is then
+        ``band_step`` on :attr:`buffers` (what :class:`nsmo.ControlCycle` fuses with the observer's kernels)."""
+        return not self.dynamic and self._arm_steps < 0
+
+    @property
+    def buffers(self) -> tuple:
+        """(F, flags, I): the arrays ``band_step`` works on (layouts in :mod:`nsmo.detect._kernels`); written into,
+        they change the flag."""
+        return self._F, self.flags, self._I
 
     def run(self, tau_hat, v, a, u, out_flags, out_threshold, out_centre, out_deviation) -> None:
         """:meth:`update` over a record (contiguous float (m, n) arrays), the results in the ``out_`` arrays;
         see :func:`flag_record`."""
-        _kernels.flag_series(tau_hat, v, a, u, self._F, self._C, self.flags, self._I, self._on_steps,
-                             self._hold_steps, self._keep, self._freeze_steps, self._arm_steps, self.dynamic,
+        _kernels.flag_series(tau_hat, v, a, u, self._F, self._C, self.flags, self._I, self._keep,
+                             self._freeze_steps, self._arm_steps, self.dynamic,
                              out_flags, out_threshold, out_centre, out_deviation)
         self.any = bool(self.flags.any())
 

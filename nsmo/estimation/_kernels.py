@@ -16,16 +16,26 @@ from .. import _numba
 from .._numba import njit, sigma
 
 # ---------------------------------------------------------------------------- observer
-# SlidingModeObserver: V is (15, n) with rows 0 v_guard, 1 u_guard, 2 viscous, 3 Coulomb, 4 rho,
-# 5 the guarded velocity fed to g, 6 g's torque argument, 7 s (of the output), 8 y of the last sample, 9 y of
-# this one, 10 q̂, 11 q̂̇, 12 f̂_d, 13 τ̂_d, 14 the guarded u; X is (3, 7n) with rows 0 x̂ (first
-# 3n entries), 1 the next x̂, 2 the work vector [x̂; y_a; Δy; g; u_s]; C holds the scalars
-# (1/v_c, 1/ε, g guard).
+# SlidingModeObserver keeps its whole state in three arrays, so that a sample is two calls of four or five arguments
+# (a numba call costs about 50 ns per argument):
+# V is (19 + n, n) with rows 0 v_guard, 1 u_guard, 2 viscous, 3 Coulomb, 4 rho, 5 the guarded velocity fed to g,
+#   6 g's torque argument, 7 s (of the output), 8 y of the last sample, 9 y of this one, 10 q̂, 11 q̂̇, 12 f̂_d,
+#   13 τ̂_d, 14 the guarded u, 15 the innovation gate G, 16 the gated reading, 17 the last raw reading, 18 how many
+#   rejected readings in a row each lay within G of the one before, then H (n rows);
+# X is (4 + 3n, 7n) with rows 0 x̂ (first 3n entries), 1 the next x̂, 2 the work vector [x̂; y_a; Δy; g; u_s],
+#   3 the scalars (1/v_c, 1/ε, g guard, dt, re-lock count, σ's code, sub-steps), then W (3n rows):
+#   x⁺ = W [x̂; y_a; Δy; g; u_s];
+# I is (3, n) int64 with rows 0 consecutive rejected readings, 1 rejected readings since the start, 2 re-locks.
+V_GATE, V_OUT, V_RAW, V_CONSISTENT, V_H = 15, 16, 17, 18, 19
+X_SCALARS, X_W = 3, 4
+S_INV_CV, S_INV_EPS, S_G_GUARD, S_DT, S_RELOCK, S_KIND, S_SUB = range(7)
+
 
 @njit(cache=True)
-def _smo_prepare(V, X, inv_cv):
+def _smo_prepare(V, X):
     """Guarded velocity estimate V[5] and the torque argument of g: V[6] = u − F(V[5])."""
     n = V.shape[1]
+    inv_cv = X[X_SCALARS, S_INV_CV]
     for i in range(n):
         v = min(max(X[0, n + i], -V[0, i]), V[0, i])
         V[5, i] = v
@@ -36,43 +46,45 @@ def _smo_prepare(V, X, inv_cv):
 
 
 @njit(cache=True)
-def gate_reading(y, u, X, G, dt, out, run, Y, relock):
-    """Innovation gating: out = y, except where |y − (q̂ + dt q̂̇)| > G (a reading the arm cannot have reached
-    in one period), where out is that prediction; run counts each joint's consecutive rejections.
+def gate_reading(y, u, V, X, I):
+    """Innovation gating: V[16] = y, except where |y − (q̂ + dt q̂̇)| > G = V[15] (a reading the arm cannot have
+    reached in one period), where it is that prediction; I[0] counts each joint's consecutive rejections.
 
-    Re-lock: Y row 0 holds each joint's last raw reading, row 1 how many rejected readings in a row each lay
-    within G of the one before (a sensor that reads steadily elsewhere, not a glitch). When that count reaches
-    ``relock``, the estimate is what is wrong: the reading is accepted (out = y) and Y[1] set to −1, for the
-    caller to restart the estimate there.
+    Re-lock: V[17] holds each joint's last raw reading, V[18] how many rejected readings in a row each lay within G
+    of the one before (a sensor that reads steadily elsewhere, not a glitch). When that count reaches the re-lock
+    count, the estimate is what is wrong: the reading is accepted and V[18] set to −1, for the caller to restart
+    the estimate there.
     Returns how many joints were rejected, or −1 (and nothing changed) if y or u is not finite."""
     n = y.shape[0]
     for i in range(n):
         if not (math.isfinite(y[i]) and math.isfinite(u[i])):
             return -1
+    dt, relock = X[X_SCALARS, S_DT], X[X_SCALARS, S_RELOCK]
     bad = 0
     for i in range(n):
         pred = X[0, i] + dt * X[0, n + i]
-        step = y[i] - Y[0, i]
-        if abs(y[i] - pred) > G[i]:
-            Y[1, i] = Y[1, i] + 1.0 if (run[i] > 0 and abs(step) <= G[i]) else 0.0
-            if Y[1, i] >= relock:
-                out[i] = y[i]
-                run[i] = 0
-                Y[1, i] = -1.0
+        step = y[i] - V[V_RAW, i]
+        G = V[V_GATE, i]
+        if abs(y[i] - pred) > G:
+            V[V_CONSISTENT, i] = V[V_CONSISTENT, i] + 1.0 if (I[0, i] > 0 and abs(step) <= G) else 0.0
+            if V[V_CONSISTENT, i] >= relock:
+                V[V_OUT, i] = y[i]
+                I[0, i] = 0
+                V[V_CONSISTENT, i] = -1.0
             else:
-                out[i] = pred
-                run[i] += 1
+                V[V_OUT, i] = pred
+                I[0, i] += 1
                 bad += 1
         else:
-            out[i] = y[i]
-            run[i] = 0
-            Y[1, i] = 0.0
-        Y[0, i] = y[i]
+            V[V_OUT, i] = y[i]
+            I[0, i] = 0
+            V[V_CONSISTENT, i] = 0.0
+        V[V_RAW, i] = y[i]
     return bad
 
 
 @njit(cache=True)
-def smo_begin(V, X, y, u, C):
+def smo_begin(V, X, y, u):
     """Start a sample with measurement y and torque u: False (and nothing changed) if either is not finite."""
     n = V.shape[1]
     for i in range(n):
@@ -82,32 +94,32 @@ def smo_begin(V, X, y, u, C):
         V[8, i] = V[9, i]
         V[9, i] = y[i]
         V[14, i] = min(max(u[i], -V[1, i]), V[1, i])
-    _smo_prepare(V, X, C[0])
+    _smo_prepare(V, X)
     return True
 
 
 @njit(cache=True)
-def gate_begin(y, u, X, G, dt, out, run, Y, relock, V, C, counts):
-    """One sample's start in one call (the 1 kHz loop's): :func:`gate_reading` of y into ``out``, then
-    :func:`smo_begin` with ``out``; ``counts`` row 0 += the joints rejected (a glitch predicted through), row 1 +=
-    the joints re-locked. Returns −1 (and nothing changed) if y or u is not finite, 1 if a joint re-locked (the
-    caller restarts the estimate at ``out``), 2 if a joint's reading was rejected, else 0."""
-    bad = gate_reading(y, u, X, G, dt, out, run, Y, relock)
-    if bad < 0 or not smo_begin(V, X, out, u, C):
+def gate_begin(y, u, V, X, I):
+    """One sample's start in one call (the 1 kHz loop's): :func:`gate_reading` of y, then :func:`smo_begin` with the
+    gated reading; I row 1 += the joints rejected (a glitch predicted through), row 2 += the joints re-locked.
+    Returns −1 (and nothing changed) if y or u is not finite, 1 if a joint re-locked (the caller restarts the
+    estimate at the gated reading), 2 if a joint's reading was rejected, else 0."""
+    bad = gate_reading(y, u, V, X, I)
+    if bad < 0 or not smo_begin(V, X, V[V_OUT], u):
         return -1
     n = y.shape[0]
     again = 0
     for i in range(n):
-        if bad and run[i] > 0:
-            counts[0, i] += 1
-        if Y[1, i] < 0:
-            counts[1, i] += 1
+        if bad and I[0, i] > 0:
+            I[1, i] += 1
+        if V[V_CONSISTENT, i] < 0:
+            I[2, i] += 1
             again = 1
     return again if again else (2 if bad else 0)
 
 
 @njit(cache=True)
-def smo_output(V, X, H, M):
+def smo_output(V, X, M):
     """q̂, q̂̇, f̂_d, s = H (q̂ − y) of this sample's reading y = V[9] (eq. 15) and τ̂_d = M f̂_d (eq. 18)
     into V[10:14] and V[7], M given by its upper triangle (as CRBA fills it).
 
@@ -123,7 +135,7 @@ def smo_output(V, X, H, M):
     for i in range(n):
         acc = 0.0
         for j in range(n):
-            acc += H[i, j] * (X[0, j] - V[9, j])
+            acc += V[V_H + i, j] * (X[0, j] - V[9, j])
         V[7, i] = acc
         ok = ok and math.isfinite(acc)
     for i in range(n):
@@ -135,8 +147,8 @@ def smo_output(V, X, H, M):
 
 
 @njit(cache=True)
-def smo_update(V, X, W, H, g, M, k, sub, kind, C):
-    """Sub-step k of ``sub``: x̂ ← W [x̂; y_a; Δy; clip(g); u_s], exactly discretized; then the next
+def smo_update(V, X, g, M, k):
+    """Sub-step k of the sample's sub-steps: x̂ ← W [x̂; y_a; Δy; clip(g); u_s], exactly discretized; then the next
     sub-step's g input, or after the last one the outputs (:func:`smo_output` with M = M(y)).
 
     The measurement is interpolated, y_a = y0 + k Δy with Δy = (y − y0)/sub (first-order hold);
@@ -145,7 +157,8 @@ def smo_update(V, X, W, H, g, M, k, sub, kind, C):
     """
     n = V.shape[1]
     m = 3 * n
-    inv_eps, g_guard = C[1], C[2]
+    inv_eps, g_guard = X[X_SCALARS, S_INV_EPS], X[X_SCALARS, S_G_GUARD]
+    kind, sub = int(X[X_SCALARS, S_KIND]), X[X_SCALARS, S_SUB]
     for i in range(m):
         X[2, i] = X[0, i]
     for i in range(n):
@@ -156,19 +169,19 @@ def smo_update(V, X, W, H, g, M, k, sub, kind, C):
     for i in range(n):
         acc = 0.0                                   # s_i = (H (q̂ − y_a))_i
         for j in range(n):
-            acc += H[i, j] * (X[0, j] - X[2, m + j])
+            acc += V[V_H + i, j] * (X[0, j] - X[2, m + j])
         X[2, m + 3 * n + i] = -V[4, i] * sigma(kind, acc * inv_eps)
     for i in range(m):
         acc = 0.0
         for j in range(7 * n):
-            acc += W[i, j] * X[2, j]
+            acc += X[X_W + i, j] * X[2, j]
         X[1, i] = acc
     for i in range(m):
         X[0, i] = X[1, i]
     if k + 1 < sub:
-        _smo_prepare(V, X, C[0])
+        _smo_prepare(V, X)
         return True
-    return smo_output(V, X, H, M)
+    return smo_output(V, X, M)
 
 
 # ---------------------------------------------------------------------------- momentum observer
@@ -296,13 +309,13 @@ def warm_up() -> None:
     z, zz = np.zeros(n), np.zeros((n, n))
     ro = np.zeros(n)
     ro.flags.writeable = False
-    V, X, C = np.ones((15, n)), np.zeros((3, 7 * n)), np.ones(3)
-    smo_begin(V, X, z, z, C)
+    V, X, I = np.ones((V_H + n, n)), np.zeros((X_W + 3 * n, 7 * n)), np.zeros((3, n), dtype=np.int64)
+    X[X_SCALARS, :7] = 1.0
+    smo_begin(V, X, z, z)
     for v in (z, ro):
-        gate_begin(v, z, X, np.ones(n), 1e-3, z.copy(), np.zeros(n, dtype=np.int64), np.zeros((2, n)), 50.0, V, C,
-                   np.zeros((2, n), dtype=np.int64))
-    smo_update(V, X, np.zeros((3 * n, 7 * n)), zz, z, zz, 0, 1, 1, C)
-    smo_output(V, X, zz, zz)
+        gate_begin(v, z, V, X, I)
+    smo_update(V, X, z, zz, 0)
+    smo_output(V, X, zz)
     Vm, Cm = np.ones((9, n)), np.ones(3)
     momentum_velocity(Vm, z, z, Cm)
     momentum_residual(Vm, z, zz, z, np.ones((n, n)), zz.copy(), Cm)

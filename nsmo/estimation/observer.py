@@ -54,6 +54,7 @@ import pinocchio as pin
 import scipy.linalg as sla
 
 from .._checks import as_vector, fast_vector, per_joint, positive_scalar
+from .._numba import entry_point
 from ..design import ObserverGains, check_observer, descriptor_form
 from ..errors import InputError, NsmoError
 from ..switching import switching_code
@@ -62,6 +63,7 @@ from . import _kernels
 __all__ = ["Estimate", "SlidingModeObserver", "discretize_foh"]
 
 G_GUARD = 1e6
+_ND, _F64 = np.ndarray, np.dtype(np.float64)
 
 
 class Estimate(NamedTuple):
@@ -82,6 +84,9 @@ class Estimate(NamedTuple):
     tau_d: np.ndarray
     f_d: np.ndarray
     s: np.ndarray
+
+
+_new_estimate = tuple.__new__     # a NamedTuple made from a tuple without its keyword-argument wrapper (1000 a second)
 
 
 def discretize_foh(Ae: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -153,21 +158,40 @@ class SlidingModeObserver:
         Ad, G0y, G1y = discretize_foh(Ae, Bl, h)
         _, G0w, _ = discretize_foh(Ae, Bw, h)
         # One matrix for the whole step: x⁺ = W [x; y_a; Δy; g; u_s] (see the module docstring).
-        self._W = np.ascontiguousarray(np.hstack([Ad, G0y, G1y, G0w]))
+        W = np.hstack([Ad, G0y, G1y, G0w])
         self._sub = gains.substeps
         self._kind, inv_eps = switching_code(gains.switching, gains.boundary_layer)
-        self._H = np.ascontiguousarray(gains.H, dtype=float)
         vg = np.where(np.isfinite(robot.v_max), 10 * robot.v_max, 100.0) if v_guard is None else _guard(v_guard, n, "v_guard")
         ug = np.where(np.isfinite(robot.tau_max), 10 * robot.tau_max, 1e4) if u_guard is None else _guard(u_guard, n, "u_guard")
-        # Every vector of the step in one buffer (rows as documented in nsmo.estimation._kernels): the
-        # kernels take few arguments and the loop allocates nothing.
-        self._V = np.zeros((15, n))
-        self._V[0], self._V[1] = np.broadcast_to(vg, (n,)), np.broadcast_to(ug, (n,))
-        self._V[2], self._V[3], self._V[4] = robot.viscous, robot.coulomb, gains.rho
-        self._X = np.zeros((3, 7 * n))
-        self._C = np.array([1.0 / robot.coulomb_velocity, inv_eps, G_GUARD])
+        vlim = np.where(np.isfinite(robot.v_max), robot.v_max, 10.0)
+        if gate is False:
+            G = np.full(n, np.inf)
+        else:
+            G = 2.0 * vlim * self.dt + 0.005 if gate is None else per_joint(gate, n)
+            if G is None or not np.all(G > 0):
+                raise InputError("gate", f"expected a positive innovation gate or {n} of them (rad or m), got {gate!r}")
+        if isinstance(fault_after, bool) or not isinstance(fault_after, (int, np.integer)) or fault_after < 1:
+            raise InputError("fault_after", f"expected a number of samples >= 1, got {fault_after!r}")
+        self.fault_after = int(fault_after)
+        relock = positive_scalar(relock_after, "relock_after")
+        relock_steps = float(max(int(round(relock / self.dt)), self.fault_after + 1))
+        # The whole state in three arrays (layouts in nsmo.estimation._kernels): the kernels take few arguments and
+        # the loop allocates nothing.
+        K = _kernels
+        self._V = V = np.zeros((K.V_H + n, n))
+        V[0], V[1] = np.broadcast_to(vg, (n,)), np.broadcast_to(ug, (n,))
+        V[2], V[3], V[4] = robot.viscous, robot.coulomb, gains.rho
+        V[K.V_GATE] = G
+        V[K.V_H:] = gains.H
+        self._X = X = np.zeros((K.X_W + 3 * n, 7 * n))
+        X[K.X_SCALARS, :7] = (1.0 / robot.coulomb_velocity, inv_eps, G_GUARD, self.dt, relock_steps, self._kind,
+                              self._sub)
+        X[K.X_W:] = W
+        self._I = np.zeros((3, n), dtype=np.int64)  # consecutive rejected readings; since the start: rejected, re-locks
+        self._run = self._I[0]
+        self.rejected, self.relocked = self._I[1], self._I[2]    # views, counted by the gating kernel
+        self.any_rejected = False                        # whether the last sample rejected a reading (cheap test)
         self._model, self._data = robot.model, robot.model.createData()
-        V, X = self._V, self._X
         self._qhat, self._vh, self._tau, self._yv = X[0, :n], V[5], V[6], V[9]
         # The estimate as read-only views of the buffer (what the control cycle reads; copied by update).
         views = [V[i].view() for i in (10, 11, 13, 12, 7)]
@@ -175,35 +199,20 @@ class SlidingModeObserver:
             w.flags.writeable = False
         self._estimate_view = Estimate(*views)
         self._started = False
-        vlim = np.where(np.isfinite(robot.v_max), robot.v_max, 10.0)
-        if gate is False:
-            self._G = np.full(n, np.inf)
-        else:
-            G = 2.0 * vlim * self.dt + 0.005 if gate is None else per_joint(gate, n)
-            if G is None or not np.all(G > 0):
-                raise InputError("gate", f"expected a positive innovation gate or {n} of them (rad or m), got {gate!r}")
-            self._G = np.array(G, dtype=float)
-        if isinstance(fault_after, bool) or not isinstance(fault_after, (int, np.integer)) or fault_after < 1:
-            raise InputError("fault_after", f"expected a number of samples >= 1, got {fault_after!r}")
-        self.fault_after = int(fault_after)
-        relock = positive_scalar(relock_after, "relock_after")
-        self._relock = float(max(int(round(relock / self.dt)), self.fault_after + 1))
-        self._run = np.zeros(n, dtype=np.int64)          # consecutive rejected readings per joint
-        self._Y = np.zeros((2, n))                       # last raw reading, consistent rejections in a row
-        self._counts = np.zeros((2, n), dtype=np.int64)  # per joint since the start: rejected readings, re-locks
-        self.rejected, self.relocked = self._counts[0], self._counts[1]    # views, counted by the gating kernel
-        self.any_rejected = False                        # whether the last sample rejected a reading (cheap test)
-        self._ygate = np.zeros(n)
-        # The kernels' fixed arguments, gathered once (the loop passes them as they are).
-        self._gate_args = (X, self._G, self.dt, self._ygate, self._run, self._Y, self._relock, V, self._C,
-                           self._counts)
-        self._smo_args = (V, X, self._W, self._H)
+        self._shape = (n,)
         _kernels.warm_up()
+        # The sub-step's kernel on the observer's buffers and Pinocchio's results, called without numba's dispatcher
+        # (nsmo._numba.entry_point); the gate too where update() has checked its inputs (compiled for any strides).
+        q0 = pin.neutral(robot.model)
+        M0, g0 = pin.crba(self._model, self._data, q0), pin.aba(self._model, self._data, q0, np.zeros(n), np.zeros(n))
+        self._update = entry_point(_kernels.smo_update, V, X, g0, M0, 0)
+        strided = np.zeros(2 * n)[::2]
+        self._gate_any = entry_point(_kernels.gate_begin, strided, strided, V, X, self._I)
 
     @property
     def gate(self) -> np.ndarray:
         """The innovation gate per joint, rad or m (∞: none); see the module docstring."""
-        return self._G.copy()
+        return self._V[_kernels.V_GATE].copy()
 
     @property
     def v_guard(self) -> np.ndarray:
@@ -244,15 +253,15 @@ class SlidingModeObserver:
     def reset(self, q0) -> Estimate:
         """Restart the estimate at x̂ = [q0; 0; 0] (f̂_d = 0)."""
         q0 = as_vector(q0, self.n, "q0")
-        self._X[:] = 0.0
+        self._X[:3] = 0.0                             # the state rows (not the scalars, not W)
         self._X[0, :self.n] = q0
         self._V[8] = self._V[9] = q0
         self._V[7] = 0.0
         self._run[:] = 0
         self.any_rejected = False
-        self._Y[0], self._Y[1] = q0, 0.0
+        self._V[_kernels.V_RAW], self._V[_kernels.V_CONSISTENT] = q0, 0.0
         self._started = True
-        _kernels.smo_output(self._V, self._X, self._H, pin.crba(self._model, self._data, q0))
+        _kernels.smo_output(self._V, self._X, pin.crba(self._model, self._data, q0))
         return self._copy_estimate()
 
     @property
@@ -269,9 +278,13 @@ class SlidingModeObserver:
         Raises:
             InputError: q or u_prev of the wrong size or not finite (the state is left as it was).
         """
-        n = self.n
-        y = fast_vector(q, n, "q")
-        u = fast_vector(u_prev, n, "u_prev")
+        if type(q) is _ND and type(u_prev) is _ND and q.dtype is _F64 and u_prev.dtype is _F64 and \
+                q.shape == self._shape and u_prev.shape == self._shape and self._started:
+            # float64 vectors of n: the compiled gate called directly (compiled for any strides; it checks finiteness)
+            self._advance(q, u_prev, self._gate_any)
+            return self._copy_estimate()
+        y = fast_vector(q, self.n, "q")
+        u = fast_vector(u_prev, self.n, "u_prev")
         if not self._started:
             return self.reset(y)
         self.advance(y, u)
@@ -286,31 +299,69 @@ class SlidingModeObserver:
         ``y`` and ``u`` already (float64 vectors of the robot's size; a non-finite entry still raises InputError with
         the state unchanged). The observer must be started (:attr:`initialized`); the result is in :attr:`estimate`
         (views that the next sample overwrites)."""
-        # Gate the reading (a glitch is predicted through), start the sample, count rejections and re-locks.
-        code = _kernels.gate_begin(y, u, *self._gate_args)
-        self.any_rejected = code == 2
-        if code == 1 or code < 0:
-            if code < 0:
-                as_vector(y, self.n, "q"), as_vector(u, self.n, "u_prev")   # raises with the index
-            self.reset(self._ygate)                      # a steady reading elsewhere: re-lock (module docstring)
-            return
-        model, data, sub, kind, C = self._model, self._data, self._sub, self._kind, self._C
-        M = pin.crba(model, data, self._yv)                             # upper triangle of M(q), for eq. (18)
-        if sub == 1:
-            ok = _kernels.smo_update(*self._smo_args, pin.aba(model, data, self._qhat, self._vh, self._tau), M, 0, 1,
-                                     kind, C)                          # g(x̂, u) of eq. (12) from ABA
-        else:
-            for k in range(sub):
-                g = pin.aba(model, data, self._qhat, self._vh, self._tau)   # g(x̂, u) of eq. (12)
-                ok = _kernels.smo_update(*self._smo_args, g, M, k, sub, kind, C)
-        if not ok:  # non-finite estimate: only reachable with allow_unstable=True
-            V, X = self._V, self._X
-            X[0, :3 * self.n] = X[2, :3 * self.n]                       # the last sub-step's start
-            _kernels.smo_output(V, X, self._H, M)                       # ... and the estimate read from it
-            raise NsmoError("observer diverged (non-finite estimate; only possible with allow_unstable=True); "
-                            "state left at the last finite value")
+        self._advance(y, u, _kernels.gate_begin)
 
+    def _advance(self, y, u, gate) -> None:
+        """:meth:`advance` with ``gate`` the gating kernel: numba's dispatcher (any input types), or the compiled
+        function for float64 vectors :meth:`update` has checked."""
+        # Gate the reading (a glitch is predicted through), start the sample, count rejections and re-locks.
+        V, X = self._V, self._X
+        code = gate(y, u, V, X, self._I)
+        if code < 0:
+            as_vector(y, self.n, "q"), as_vector(u, self.n, "u_prev")   # raises with the index
+        if not self.gated(code):
+            return
+        model, data, sub = self._model, self._data, self._sub
+        M = pin.crba(model, data, self._yv)                             # upper triangle of M(q), for eq. (18)
+        for k in range(sub):                                            # g(x̂, u) of eq. (12) from ABA
+            if not self._update(V, X, pin.aba(model, data, self._qhat, self._vh, self._tau), M, k):
+                self.diverged(M)
+
+    # ------------------------------------------------------------------ for a loop that fuses kernels
+    @property
+    def buffers(self) -> tuple:
+        """(V, X, I): the arrays the observer's kernels work on, layouts in :mod:`nsmo.estimation._kernels`. For a
+        loop that calls those kernels itself, fused with its own (:class:`nsmo.ControlCycle`): a sample is then
+        ``gate_begin`` on them, :meth:`gated` with its code, and ``smo_update`` with ABA at (q̂, :attr:`torque_input`)
+        and CRBA at :attr:`reading`; :meth:`diverged` if that returns False. Written into, they change the observer."""
+        return self._V, self._X, self._I
+
+    @property
+    def velocity_input(self) -> np.ndarray:
+        """The guarded velocity estimate g(x̂, u) is evaluated at, this sample (a view)."""
+        return self._vh
+
+    @property
+    def torque_input(self) -> np.ndarray:
+        """The torque argument of g(x̂, u), u − F(q̂̇) with the guards, this sample (a view)."""
+        return self._tau
+
+    @property
+    def position_estimate(self) -> np.ndarray:
+        """q̂, the state's first n entries (a view: what ABA evaluates g at)."""
+        return self._qhat
+
+    def gated(self, code: int) -> bool:
+        """Take the code of ``gate_begin`` (0 accepted, 2 a reading rejected and predicted through, 1 a joint
+        re-locked): on a re-lock, restart the estimate at the gated reading. Returns whether the sample goes on
+        (False after a re-lock: the estimate is the restarted one)."""
+        self.any_rejected = code == 2
+        if code == 1:
+            self.reset(self._V[_kernels.V_OUT])          # a steady reading elsewhere: re-lock (module docstring)
+            return False
+        return True
+
+    def diverged(self, M) -> None:
+        """The estimate is not finite (only reachable with allow_unstable=True): leave the state at the last
+        sub-step's start, the estimate read from it, and raise NsmoError."""
+        V, X = self._V, self._X
+        X[0, :3 * self.n] = X[2, :3 * self.n]
+        _kernels.smo_output(V, X, M)
+        raise NsmoError("observer diverged (non-finite estimate; only possible with allow_unstable=True); "
+                        "state left at the last finite value")
 
     def _copy_estimate(self) -> Estimate:
-        e = self._estimate_view
-        return Estimate(q=e.q.copy(), v=e.v.copy(), tau_d=e.tau_d.copy(), f_d=e.f_d.copy(), s=e.s.copy())
+        """The estimate as a record of its own: one copy of the buffer's rows 7–13 (s, y, q̂, q̂̇, f̂_d, τ̂_d), the
+        record's arrays views of it."""
+        B = self._V[7:14].copy()
+        return _new_estimate(Estimate, (B[3], B[4], B[6], B[5], B[0]))

@@ -21,7 +21,9 @@ def _reference(t, n):
 
 @pytest.mark.parametrize("name, strategy, bounds", [("paper_2dof", 2, "any"), ("ur5", 1, "any"), ("panda", 2, "always")])
 def test_cycle_equals_the_public_objects_in_turn(name, strategy, bounds):
-    """Through a torque event that raises the flags, a reaction and a return: same torques to 1e-9."""
+    """Through a torque event that raises the flags, a reaction and a return, a one-sample encoder glitch and a
+    reading that jumps and stays (rejected, then re-locked): same torques to 1e-9. The paper arm and the UR5 take the
+    cycle's fused path while tracking (Fig. 5's band, no bound then), the Panda (bounds always) the objects'."""
     robot = nsmo.load_robot(name)
     n = robot.n
     og = nsmo.design_observer(robot, DT)
@@ -44,6 +46,10 @@ def test_cycle_equals_the_public_objects_in_turn(name, strategy, bounds):
         t = k * DT
         env.discrete_update(t, DT, plant.q, plant.v)
         y = quantize(plant.q, 2**16)
+        if k == 650:
+            y[0] += 0.3                                          # a glitch: predicted through
+        if k >= 750:
+            y[n - 1] += 0.05                                     # a steady offset: rejected, then re-locked
         qd, vd, ad = _reference(t, n)
         qd = qd + robot.neutral()
         u = cycle.step(y, qd, vd, ad)
@@ -66,6 +72,8 @@ def test_cycle_equals_the_public_objects_in_turn(name, strategy, bounds):
         modes.add(ref.mode)
         plant.step(u, env)
     assert modes == {"track", "react", "return"}      # the comparison covered every branch
+    assert cycle.observer.rejected[0] == 1 and cycle.observer.relocked.tolist() == [0] * (n - 1) + [1]
+    assert cycle.observer.rejected.tolist() == obs.rejected.tolist()
 
 
 def test_compiled_reaction_matches_the_equations(rng):

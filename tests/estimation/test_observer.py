@@ -224,22 +224,25 @@ def test_kernels_guard_velocity_torque_and_g():
     from nsmo.estimation import _kernels
     from nsmo.estimation.observer import G_GUARD
 
-    V, X = np.zeros((15, 1)), np.zeros((3, 7))
+    K = _kernels
+    V, X = np.zeros((K.V_H + 1, 1)), np.zeros((K.X_W + 3, 7))
     V[0], V[1], V[2], V[3], V[4] = 0.5, 20.0, 2.0, 1.5, 3.0          # v_guard, u_guard, F_v, F_c, ρ
-    C = np.array([1 / 0.1, 1 / 0.01, G_GUARD])                        # 1/v_c, 1/ε, g guard
+    V[K.V_H] = 2.0                                                    # H
+    X[K.X_SCALARS, :3] = [1 / 0.1, 1 / 0.01, G_GUARD]                 # 1/v_c, 1/ε, g guard
+    X[K.X_SCALARS, K.S_KIND] = 1                                      # sat
     X[0, :3] = [0.2, -4.0, 0.0]                                       # q̂̇ below −v_guard: clipped to −0.5
-    assert _kernels.smo_begin(V, X, np.array([0.1]), np.array([-50.0]), C)
+    assert _kernels.smo_begin(V, X, np.array([0.1]), np.array([-50.0]))
     assert V[5, 0] == -0.5 and V[14, 0] == -20.0
     X[0, :3] = [0.2, 4.0, 0.0]                                        # q̂, q̂̇ (beyond the guard), f̂_d
     V[9] = 0.1
-    assert _kernels.smo_begin(V, X, np.array([0.3]), np.array([50.0]), C)
+    assert _kernels.smo_begin(V, X, np.array([0.3]), np.array([50.0]))
     assert V[8, 0] == 0.1 and V[9, 0] == 0.3 and V[14, 0] == 20.0     # y shifted in, u clipped to u_guard
     assert V[5, 0] == 0.5                                             # q̂̇ clipped to v_guard
     assert V[6, 0] == pytest.approx(20.0 - 2.0 * 0.5 - 1.5 * np.tanh(0.5 / 0.1), rel=1e-14)
-    W = np.zeros((3, 7))                                              # x⁺ = 0: only the work vector X[2] is read
-    H = np.array([[2.0]])
+    # W = 0 (x⁺ = 0): only the work vector X[2] is read
     for k, sub in ((0, 4), (2, 4)):
-        _kernels.smo_update(V, X, W, H, np.array([-3e9]), np.eye(1), k, sub, 1, C)
+        X[K.X_SCALARS, K.S_SUB] = sub
+        _kernels.smo_update(V, X, np.array([-3e9]), np.eye(1), k)
         dy = (0.3 - 0.1) / sub
         ya = 0.1 + k * dy
         assert X[2, 3] == pytest.approx(ya, rel=1e-14) and X[2, 4] == pytest.approx(dy, rel=1e-14)

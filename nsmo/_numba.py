@@ -30,7 +30,7 @@ from numba import njit  # noqa: E402
 __all__ = ["all_finite", "entry_point", "kernels_cached", "mark_kernels_cached", "njit", "once", "sigma", "warm_up"]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sigma(kind, z):
     """The switching function: 0 sgn(z), 1 sat(z), 2 tanh(z) (z already divided by the boundary layer)."""
     if kind == 0:
@@ -40,7 +40,7 @@ def sigma(kind, z):
     return math.tanh(z)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def all_finite(a, b):
     """True if every entry of the vectors a and b is finite."""
     for i in range(a.shape[0]):

@@ -44,8 +44,10 @@ def cycle_begin(y, q_d, v_d, a_d, u, V, X, I, C):
     n = V.shape[1]
     if y.shape[0] != n or q_d.shape[0] != n or v_d.shape[0] != n or a_d.shape[0] != n or u.shape[0] != n:
         return -2
-    if not (all_finite(y, q_d) and all_finite(v_d, a_d) and all_finite(u, u)):
-        return -2
+    for i in range(n):
+        if not (math.isfinite(y[i]) and math.isfinite(q_d[i]) and math.isfinite(v_d[i]) and math.isfinite(a_d[i])
+                and math.isfinite(u[i])):
+            return -2
     for i in range(n):
         C[C_REF, i], C[C_REF + 1, i], C[C_REF + 2, i] = q_d[i], v_d[i], a_d[i]
     return gate_begin(y, u, V, X, I)
@@ -81,7 +83,7 @@ def cycle_finish(r, C, V, lim, out):
 C_SCALARS, C_FLAGS, C_U, C_REF, C_P = 9, 10, 11, 12, 15
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def smc_step(qd, vd, ad, qh, vh, y, V):
     """Eqs. (23)–(30) on the estimate: ŝ, the integral of (A + K)ς, a = B⁺Û_κ and F(q̂̇)."""
     n = qh.shape[0]
@@ -114,7 +116,7 @@ def smc_step(qd, vd, ad, qh, vh, y, V):
         V[7, i] = f
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def smc_finish(r, V, tau_d):
     """V[11] = r + F(q̂̇) (eq. 28, r = M(q̂) a + C(q̂, q̂̇) q̂̇ + G(q̂) from RNEA, F in V row 7), less τ̂_d where the
     gains compensate the disturbance."""
@@ -123,14 +125,14 @@ def smc_finish(r, V, tau_d):
         V[C_U, i] = r[i] + V[7, i] - (tau_d[i] if compensate else 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def smc_finish_saturate(r, V, tau_d, lim, out):
     """:func:`smc_finish`, then :func:`saturate_step` of its torque into out (the period no bound acts: one call)."""
     smc_finish(r, V, tau_d)
     return saturate_step(V[C_U, :r.shape[0]], lim, V, out)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def saturate_step(u, lim, V, out):
     """out = u clipped to ±lim (the effort limits); where a joint saturates, this period's increment of the
     controller's integral (V row 8, as smc_step left it) is taken back on its two rows (anti-windup by

@@ -244,7 +244,7 @@ class ControlCycle:
             code = _kernels.cycle_begin(y, q_d, v_d, a_d, self.u if u_applied is None else u_applied, V, X, I, C)
             if code > -2:                      # else not n finite numbers each: the checked path below says which
                 y = self._reading
-                if not obs.gated(code):        # a joint re-locked: the estimate restarted, the period goes on
+                if (code or obs.any_rejected) and not obs.gated(code):   # re-locked: the estimate restarted there
                     return self._command(prot.reference(q_d, v_d, a_d, y, self.estimate,
                                                         self._side if phi_p is None else phi_p, self.u), y, True)
                 model, data = self._pin

@@ -35,7 +35,7 @@ def moving_threshold(F, C, v, a, u, keep):
         F[2, i] = F[2, i] + C[10, i] * (F[4, i] - F[2, i])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def band_step(tau_hat, F, flags, I):
     """Fig. 5's flag with debounce, hysteresis and hold alone, in place, on |τ̂_i − b_i| (b = F[2]); returns whether
     any flag is up (the loop's path while no change detector is asked for)."""

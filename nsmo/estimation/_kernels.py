@@ -31,7 +31,7 @@ X_SCALARS, X_W = 3, 4
 S_INV_CV, S_INV_EPS, S_G_GUARD, S_DT, S_RELOCK, S_KIND, S_SUB = range(7)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _smo_prepare(V, X):
     """Guarded velocity estimate V[5] and the torque argument of g: V[6] = u − F(V[5])."""
     n = V.shape[1]
@@ -45,7 +45,7 @@ def _smo_prepare(V, X):
         V[6, i] = V[14, i] - f
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def gate_reading(y, u, V, X, I):
     """Innovation gating: V[16] = y, except where |y − (q̂ + dt q̂̇)| > G = V[15] (a reading the arm cannot have
     reached in one period), where it is that prediction; I[0] counts each joint's consecutive rejections.
@@ -83,7 +83,7 @@ def gate_reading(y, u, V, X, I):
     return bad
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def smo_begin(V, X, y, u):
     """Start a sample with measurement y and torque u: False (and nothing changed) if either is not finite."""
     n = V.shape[1]
@@ -98,7 +98,7 @@ def smo_begin(V, X, y, u):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def gate_begin(y, u, V, X, I):
     """One sample's start in one call (the 1 kHz loop's): :func:`gate_reading` of y, then :func:`smo_begin` with the
     gated reading; I row 1 += the joints rejected (a glitch predicted through), row 2 += the joints re-locked.
@@ -118,7 +118,7 @@ def gate_begin(y, u, V, X, I):
     return again if again else (2 if bad else 0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def smo_output(V, X, M):
     """q̂, q̂̇, f̂_d, s = H (q̂ − y) of this sample's reading y = V[9] (eq. 15) and τ̂_d = M f̂_d (eq. 18)
     into V[10:14] and V[7], M given by its upper triangle (as CRBA fills it).
@@ -146,7 +146,7 @@ def smo_output(V, X, M):
     return ok
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def smo_update(V, X, g, M, k):
     """Sub-step k of the sample's sub-steps: x̂ ← W [x̂; y_a; Δy; clip(g); u_s], exactly discretized; then the next
     sub-step's g input, or after the last one the outputs (:func:`smo_output` with M = M(y)).

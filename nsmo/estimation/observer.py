@@ -136,6 +136,13 @@ class SlidingModeObserver:
     Call :meth:`update` once per sample with the measured q of this sample and the
     torque that acted during the sample that just ended. The first call (or
     :meth:`reset`) starts the estimate at x̂ = [q; 0; 0].
+
+    Attributes:
+        initialized: Whether the estimate has started (by :meth:`reset` or a first :meth:`update`; :meth:`clear`
+            ends it). Read it; the observer sets it.
+        rejected, relocked: Per joint since the start, the readings the innovation gate rejected and the re-locks
+            (views the gating kernel counts in).
+        any_rejected: Whether the last sample rejected a reading.
     """
 
     def __init__(self, robot, gains: ObserverGains, dt: float, *, v_guard=None, u_guard=None,
@@ -198,7 +205,7 @@ class SlidingModeObserver:
         for w in views:
             w.flags.writeable = False
         self._estimate_view = Estimate(*views)
-        self._started = False
+        self.initialized = False
         self._shape = (n,)
         _kernels.warm_up()
         # The sub-step's kernel on the observer's buffers and Pinocchio's results, called without numba's dispatcher
@@ -246,9 +253,6 @@ class SlidingModeObserver:
         return self._yv
 
     # ------------------------------------------------------------------ state
-    @property
-    def initialized(self) -> bool:
-        return self._started
 
     def reset(self, q0) -> Estimate:
         """Restart the estimate at x̂ = [q0; 0; 0] (f̂_d = 0)."""
@@ -260,14 +264,14 @@ class SlidingModeObserver:
         self._run[:] = 0
         self.any_rejected = False
         self._V[_kernels.V_RAW], self._V[_kernels.V_CONSISTENT] = q0, 0.0
-        self._started = True
+        self.initialized = True
         _kernels.smo_output(self._V, self._X, pin.crba(self._model, self._data, q0))
         return self._copy_estimate()
 
     @property
     def state(self) -> np.ndarray:
         """The augmented estimate [q̂; q̂̇; f̂_d] (a copy)."""
-        if not self._started:
+        if not self.initialized:
             raise InputError("observer", "not started: call reset(q0) or update(q, u_prev) first")
         return self._X[0, :3 * self.n].copy()
 
@@ -279,20 +283,20 @@ class SlidingModeObserver:
             InputError: q or u_prev of the wrong size or not finite (the state is left as it was).
         """
         if type(q) is _ND and type(u_prev) is _ND and q.dtype is _F64 and u_prev.dtype is _F64 and \
-                q.shape == self._shape and u_prev.shape == self._shape and self._started:
+                q.shape == self._shape and u_prev.shape == self._shape and self.initialized:
             # float64 vectors of n: the compiled gate called directly (compiled for any strides; it checks finiteness)
             self._advance(q, u_prev, self._gate_any)
             return self._copy_estimate()
         y = fast_vector(q, self.n, "q")
         u = fast_vector(u_prev, self.n, "u_prev")
-        if not self._started:
+        if not self.initialized:
             return self.reset(y)
         self.advance(y, u)
         return self._copy_estimate()
 
     def clear(self) -> None:
         """Forget the estimate: the next :meth:`update` starts again at its reading (as the first one does)."""
-        self._started = False
+        self.initialized = False
 
     def advance(self, y: np.ndarray, u: np.ndarray) -> None:
         """One sample, as :meth:`update` but unchecked and without a copy: for the 1 kHz loop, which has checked

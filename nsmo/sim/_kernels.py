@@ -139,6 +139,16 @@ def quantize(q, step, out):
 
 
 @njit(cache=True)
+def log_period(L, k, y, q_hat, v_hat, tau_hat, u, u_ctrl, state, flags, F):
+    """Row k of a run's log in one call: L[k] rows 0 y, 1 q̂, 2 q̂̇, 3 τ̂_d, 4 u, 5 u_ctrl, 6 and 7 the plant's
+    (q, q̇) (``state``'s rows), F[k] the flags."""
+    for i in range(y.shape[0]):
+        L[k, 0, i], L[k, 1, i], L[k, 2, i], L[k, 3, i] = y[i], q_hat[i], v_hat[i], tau_hat[i]
+        L[k, 4, i], L[k, 5, i], L[k, 6, i], L[k, 7, i] = u[i], u_ctrl[i], state[0, i], state[1, i]
+        F[k, i] = flags[i]
+
+
+@njit(cache=True)
 def implausible(q, v, bounds):
     """The first joint whose state is not finite or beyond bounds (rows: q low, q high, |v| high), or −1."""
     for i in range(q.shape[0]):

@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_vector, fast_vector, positive_scalar
+from .._numba import entry_point
 from ..errors import InputError
 from . import _kernels
 
@@ -81,6 +82,9 @@ class Plant:
         self._q.flags.writeable = self._v.flags.writeable = self._state.flags.writeable = False
         self._model, self._data = robot.model, robot.model.createData()
         _kernels.warm_up()
+        # the RK4 stage on the plant's own buffers and ABA's result, called without numba's dispatcher
+        z = np.zeros(n)
+        self._stage = entry_point(_kernels.plant_stage, self._B, 0, pin.aba(self._model, self._data, z, z, z), self._C)
         self.q = robot.neutral() if q0 is None else as_vector(q0, n, "q0")
         self.v = np.zeros(n) if v0 is None else as_vector(v0, n, "v0")
         self._brake_setup(brake_torque, brake_delay)
@@ -200,7 +204,7 @@ class Plant:
         z = env.z.copy() if live else None
         balls = live and z.shape[0] > 0
         qs, vs, tau, first = self._qs, self._vs, self._tau, self._first
-        stage, aba, model, data = _kernels.plant_stage, pin.aba, self._model, self._data
+        stage, aba, model, data = self._stage, pin.aba, self._model, self._data
         _kernels.plant_start(B, fast_vector(u, self.robot.n, "u"), level, drag, load, C)
         first_events = None
         for i in range(self.substeps):

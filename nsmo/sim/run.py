@@ -98,12 +98,16 @@ def run_scenario(scenario, *, protected: bool = True, encoder_noise: float = 0.0
 
 
 
+_BLOCK = ("y", "q_hat", "v_hat", "tau_d_hat", "u", "u_ctrl")     # the signals of _kernels.log_period's block
+
+
 def _allocate(steps: int, n: int, m: int, dt: float, reference) -> dict:
     """Every signal of a run, allocated once (the nominal reference, known in advance, filled in)."""
     S = {"t": np.arange(steps) * dt}
     S["q_ref"], S["v_ref"], S["a_ref"] = reference.sample(S["t"])
     for k in ("y", "q_hat", "v_hat", "tau_d_hat", "tau_d", "tau_env", "u", "u_ctrl", "q_cmd", "v_cmd"):
-        S[k] = np.zeros((steps, n))
+        # y, q̂, q̂̇, τ̂_d, u and u_ctrl are logged as one block (_simulate), their places kept here
+        S[k] = None if k in _BLOCK else np.zeros((steps, n))
     S["u_bound"] = np.full((steps, n), np.inf)
     S["flags"] = np.zeros((steps, n), dtype=bool)
     S["rejected"] = np.zeros((steps, n), dtype=bool)
@@ -136,7 +140,8 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
     model_error = sc.plant_robot is not None
     truth_data, model_data = truth.model.createData(), robot.model.createData()
     steps = S["t"].shape[0]
-    plant_log = np.zeros((steps, 2, n))          # (q, v): rows of the plant's buffer, logged as one block
+    # y, q̂, q̂̇, τ̂_d, u, u_ctrl and the plant's (q, q̇) per period, logged by one compiled call (split below)
+    L, flags = np.zeros((steps, 8, n)), S["flags"]
     ref_q, ref_v, ref_a = S["q_ref"], S["v_ref"], S.pop("a_ref")
     counts = sc.encoder_counts
     rng = np.random.default_rng(seed)
@@ -159,12 +164,7 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
             y = y + rng.normal(0.0, encoder_noise, n)
         u = cycle.step(y, ref_q[k], ref_v[k], ref_a[k], side)
         ref = cycle.reference
-        plant_log[k] = plant.state
-        S["y"][k] = y
-        S["q_hat"][k], S["v_hat"][k], S["tau_d_hat"][k] = est.q, est.v, est.tau_d
-        S["u"][k] = u
-        S["u_ctrl"][k] = cycle.u_ctrl
-        S["flags"][k] = ref.flags
+        _kernels.log_period(L, k, y, est.q, est.v, est.tau_d, u, cycle.u_ctrl, plant.state, ref.flags, flags)
         if cycle.observer.any_rejected:
             S["rejected"][k] = cycle.observer.rejecting
         if ref.mode != "track":
@@ -191,11 +191,13 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
                                              + robot.friction_torque(v_now) - applied)
         if env.live:
             S["force"][k] = env.forces
-            env.contacts(plant_log[k, 0], S["contact_point"][k], S["contact_force"][k])
+            env.contacts(L[k, 6], S["contact_point"][k], S["contact_force"][k])
         j = _kernels.implausible(plant.q, plant.v, bounds)
         if j >= 0:
             raise NsmoError(f"scenario '{sc.name}': the simulated plant left the physically plausible at t = {t:.3f} s "
                             f"(joint '{robot.joint_names[j]}': q = {plant.q[j]:.4g}, v = {plant.v[j]:.4g}; an event's "
                             "force or torque too large for the arm, or a contact too stiff for the plant step: "
                             "lower the event, or raise 'substeps')")
-    return plant_log
+    for i, key in enumerate(_BLOCK):
+        S[key] = np.ascontiguousarray(L[:, i])
+    return L[:, 6:8]

@@ -5,8 +5,9 @@
 Checks COMMIT out into a temporary git worktree and times, in alternating child processes (so that a busy
 moment of a shared machine hits both), `ControlCycle.step` with no flag up (the fastest of 7 blocks of 20 000
 steps) for the paper arm, the UR5 and the Panda, the Pinocchio calls such a cycle cannot avoid (ABA + CRBA +
-nonlinear effects, same process), and the wall time of one protected `paper-2dof` run as microseconds per
-simulated millisecond. Prints, per tree, the best of the rounds. Wall-clock figures: machine-dependent; the ratios
+nonlinear effects, same process), `SlidingModeObserver.update` against its ABA + CRBA calls, and the wall time
+of one protected `paper-2dof` run as microseconds per simulated millisecond (also without its events: periods with
+no contact, no flag and no reaction). Prints, per tree, the best of the rounds. Wall-clock figures: machine-dependent; the ratios
 and the before/after factor are what carry to other machines.
 """
 
@@ -48,11 +49,17 @@ for name in ("paper_2dof", "ur5", "panda"):
     m, d = robot.model, robot.model.createData()
     def unavoidable():
         pin.aba(m, d, q, v, u); pin.crba(m, d, q); pin.nonLinearEffects(m, d, q, v)
-    out[name] = {"cycle_us": best(lambda: c.step(q, q, z, z)), "pinocchio_us": best(unavoidable)}
+    obs = nsmo.SlidingModeObserver(robot, og, dt)
+    obs.update(q, u)
+    out[name] = {"cycle_us": best(lambda: c.step(q, q, z, z)), "pinocchio_us": best(unavoidable),
+                 "observer_us": best(lambda: obs.update(q, u)),
+                 "aba_crba_us": best(lambda: (pin.aba(m, d, q, v, u), pin.crba(m, d, q)))}
 sc = load_scenario("paper-2dof")
 run_scenario(sc.replace(duration=1.0))
 wall = min(run_scenario(sc, protected=True).wall_time_s for _ in range(2))
 out["sim_us_per_ms"] = wall / (sc.duration / sc.dt) * 1e6
+quiet = sc.replace(events=[])                     # the same run without its events: no contact, no flag, no reaction
+out["sim_quiet_us_per_ms"] = min(run_scenario(quiet, protected=True).wall_time_s for _ in range(2)) / (sc.duration / sc.dt) * 1e6
 print(json.dumps(out))
 """
 
@@ -85,16 +92,22 @@ def main(argv=None) -> int:
                            capture_output=True)
     best = {k: {name: min((x[name] for x in v), key=lambda row: row["cycle_us"] if isinstance(row, dict) else row)
                 for name in v[0]} for k, v in runs.items()}
-    print(f"{'robot':12s} {'before: step us, ratio':>24s} {'now: step us, ratio':>22s}")
+    print(f"{'robot':12s} {'before: step us, ratio':>24s} {'now: step us, ratio':>22s}"
+          f" {'before: observer us, ratio':>28s} {'now: observer us, ratio':>26s}")
     for name in ("paper_2dof", "ur5", "panda"):
         b, n = best["before"][name], best["now"][name]
+        obs = [(r["observer_us"], r["observer_us"] / r["aba_crba_us"]) if "observer_us" in r else (float("nan"),) * 2
+               for r in (b, n)]
         print(f"{name:12s} {b['cycle_us']:10.2f} {b['cycle_us'] / b['pinocchio_us']:8.2f}x"
-              f" {n['cycle_us']:12.2f} {n['cycle_us'] / n['pinocchio_us']:8.2f}x")
+              f" {n['cycle_us']:12.2f} {n['cycle_us'] / n['pinocchio_us']:8.2f}x"
+              f" {obs[0][0]:14.2f} {obs[0][1]:8.2f}x {obs[1][0]:14.2f} {obs[1][1]:8.2f}x")
     pin_paper = best["now"]["paper_2dof"]["pinocchio_us"]
     for key in ("before", "now"):
-        us = best[key]["sim_us_per_ms"]
-        print(f"paper-2dof run, {key}: {us:.1f} us per simulated ms ({1e3 / us:.1f}x real time, "
-              f"{us / pin_paper:.1f} paper-arm Pinocchio-call sets)")
+        for what, label in (("sim_us_per_ms", "paper-2dof run"), ("sim_quiet_us_per_ms", "the same, no events")):
+            us = best[key].get(what)
+            if us is not None:
+                print(f"{label}, {key}: {us:.1f} us per simulated ms ({1e3 / us:.1f}x real time, "
+                      f"{us / pin_paper:.1f} paper-arm Pinocchio-call sets)")
     return 0
 
 

@@ -162,7 +162,9 @@ def test_testing_md_names_where_the_kernels_are_cached():
     text = (ROOT / "docs" / "testing.md").read_text()
     assert "`__pycache__`" not in text and "`~/.cache/nsmo/numba`" in text
     if "XDG_CACHE_HOME" not in os.environ and os.environ["NUMBA_CACHE_DIR"].startswith(str(Path.home())):
-        assert os.environ["NUMBA_CACHE_DIR"] == str(Path.home() / ".cache" / "nsmo" / "numba")
+        from nsmo._cache import kernels_tag
+
+        assert os.environ["NUMBA_CACHE_DIR"] == str(Path.home() / ".cache" / "nsmo" / "numba" / kernels_tag())
 
 
 def test_benchmarks_md_tables_hold_the_committed_json_and_a_fresh_quality_run():

@@ -313,11 +313,15 @@ class SlidingModeObserver:
         code = gate(y, u, V, X, self._I)
         if code < 0:
             as_vector(y, self.n, "q"), as_vector(u, self.n, "u_prev")   # raises with the index
-        if not self.gated(code):
+        if (code or self.any_rejected) and not self.gated(code):        # (code 0 after code 0: nothing to record)
             return
         model, data, sub = self._model, self._data, self._sub
         M = pin.crba(model, data, self._yv)                             # upper triangle of M(q), for eq. (18)
-        for k in range(sub):                                            # g(x̂, u) of eq. (12) from ABA
+        if sub == 1:                                                    # g(x̂, u) of eq. (12) from ABA
+            if not self._update(V, X, pin.aba(model, data, self._qhat, self._vh, self._tau), M, 0):
+                self.diverged(M)
+            return
+        for k in range(sub):
             if not self._update(V, X, pin.aba(model, data, self._qhat, self._vh, self._tau), M, k):
                 self.diverged(M)
 

@@ -273,3 +273,10 @@ def warm_up() -> None:
     brake_step(z.copy(), z.copy(), z, z, np.ones(n), z.copy(), np.ones(n), 1e-3)
     stribeck_level(z, np.zeros((4, n)), 0.01)
     plant_stage(np.zeros((21, n)), 0, z, np.ones(3))
+    state = np.zeros((2, n))
+    state.flags.writeable = False
+    fl, fl_ro = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
+    fl_ro.flags.writeable = False
+    for u_ctrl in (z, ro):                       # the law's torque, or a read-only zero (no gravity, stop0 or float)
+        for flags in (fl, fl_ro):                # this period's flags, or the quiet period's read-only none
+            log_period(np.zeros((1, 8, n)), 0, z, ro, ro, ro, z, u_ctrl, state, flags, np.zeros((1, n), np.bool_))

@@ -89,9 +89,12 @@ def entry_point(kernel, *example):
     from numba import typeof
 
     sig = tuple(typeof(a) for a in example)
-    if sig not in kernel.overloads:
-        kernel.compile(sig)
-    return kernel.overloads[sig].entry_point
+    try:
+        if sig not in kernel.overloads:
+            kernel.compile(sig)
+        return kernel.overloads[sig].entry_point
+    except (AttributeError, KeyError, TypeError):   # another numba's internals: the dispatcher, slower but the same
+        return kernel
 
 
 def _marker() -> Path:

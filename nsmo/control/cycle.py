@@ -165,7 +165,8 @@ class ControlCycle:
         self._fusable = (observer_gains.substeps == 1 and self.protection.flagger.band_only
                          and not self.protection.bounding)
         self._obs_buf, self._ctl_buf = self.observer.buffers, self.controller.buffer
-        self._flag_buf = self.protection.flagger.buffers
+        self._flagger = self.protection.flagger
+        self._flag_buf = self._flagger.buffers
         self._qhat, self._vh, self._tau = (self.observer.position_estimate, self.observer.velocity_input,
                                            self.observer.torque_input)
         self._acc, self._u_law, self._reading = self.controller.acceleration, self.controller.torque, self.observer.reading
@@ -234,8 +235,9 @@ class ControlCycle:
             InputError: A vector of the wrong size or not finite (nothing is changed).
         """
         obs, prot = self.observer, self.protection
-        if (self._fusable and prot.mode == "track" and obs.initialized and type(y) is _ND and type(q_d) is _ND
-                and type(v_d) is _ND and type(a_d) is _ND and (u_applied is None or type(u_applied) is _ND)):
+        if (self._fusable and prot.mode == "track" and obs.initialized and prot.flagger is self._flagger
+                and type(y) is _ND and type(q_d) is _ND and type(v_d) is _ND and type(a_d) is _ND
+                and (u_applied is None or type(u_applied) is _ND)):
             # The everyday period fused: the observer's sub-step, the band and (no flag up) the law in one compiled
             # call between the Pinocchio calls (nsmo.control._kernels, "the fused period"), bit for bit what the
             # path through the objects' methods below gives.

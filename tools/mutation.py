@@ -5,8 +5,9 @@ that module's tests on it, and restores the file. A mutant is *killed* when a te
 *survives* when every test passes: either the tests miss a real bug there, or the change is *equivalent* (the
 program computes the same thing, e.g. ``x >= 0`` for ``x > 0`` where x is never 0). Because rewriting a file
 changes the compiled numba kernels too, every mutant runs with a fresh numba cache: a copy of the cache of the
-unchanged code without the mutated module's kernels (all kernels when the mutant is in ``nsmo/_numba.py``,
-whose helpers are inlined into the others).
+unchanged code without the mutated module's kernels (and the control kernels' when it is the observer's or the
+flag's, which the fused period inlines; all kernels when the mutant is in ``nsmo/_numba.py``, whose helpers are
+inlined into the others).
 
 Usage::
 
@@ -51,7 +52,7 @@ MODULES = {
     "nsmo/control/controller.py": ["tests/control/test_controller.py", "tests/control/test_cycle.py"],
     "nsmo/detect/params.py": ["tests/control/test_protection.py", "tests/detect", "tests/sim/test_scenario.py"],
     "nsmo/detect/flag.py": ["tests/control/test_protection.py", "tests/detect", "tests/control/test_cycle.py"],
-    "nsmo/detect/_kernels.py": ["tests/detect", "tests/control/test_protection.py"],
+    "nsmo/detect/_kernels.py": ["tests/detect", "tests/control/test_protection.py", "tests/control/test_cycle.py"],
     "nsmo/control/reaction.py": ["tests/control/test_protection.py", "tests/control/test_cycle.py"],
     "nsmo/control/_kernels.py": ["tests/control"],
     "nsmo/control/cycle.py": ["tests/control/test_cycle.py", "tests/control"],
@@ -65,6 +66,10 @@ MODULES = {
                           "tests/control/test_controller.py"],
     "nsmo/_numba.py": ["tests/test_shared.py", "tests/estimation/test_observer.py", "tests/control/test_cycle.py"],
 }
+
+#: Modules whose kernels nsmo/control/_kernels.py calls (inlined into its compiled code): a mutant there makes the
+#: control kernels' cached code stale too.
+INLINED_INTO_CONTROL = ("nsmo/estimation/_kernels.py", "nsmo/detect/_kernels.py")
 
 _ARITH = ("Add", "Sub", "Mul", "Div", "Pow")
 _COMPARE = ("Eq", "NotEq", "Lt", "LtE", "Gt", "GtE")
@@ -97,12 +102,14 @@ def run_tests(module: str, tests: list[str], pristine: Path, cwd: Path | None = 
     cache = Path(tempfile.mkdtemp(prefix="nsmo-numba-"))
     try:
         if module != "nsmo/_numba.py":
-            pkg_dir, stem = Path(module).parent.name, Path(module).stem + "."
+            drop = {(Path(module).parent.name, Path(module).stem + ".")}
+            if module in INLINED_INTO_CONTROL:             # the fused period's kernels inline these modules' kernels
+                drop.add(("control", "_kernels."))
             for sub in pristine.iterdir():
                 keep_dir = cache / sub.name
                 keep_dir.mkdir()
                 for f in sub.iterdir():
-                    if not (sub.name.startswith(pkg_dir + "_") and f.name.startswith(stem)):
+                    if not any(sub.name.startswith(d + "_") and f.name.startswith(stem) for d, stem in drop):
                         shutil.copy2(f, keep_dir / f.name)
         env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), PYTHONPATH=cwd)
         return subprocess.call([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests],

@@ -40,7 +40,7 @@ def vectors_ok(a, b, c, d, n):
 def cycle_begin(y, q_d, v_d, a_d, u, V, X, I, C):
     """The period's inputs checked (n entries each, all finite), the reference kept in the controller's buffer C
     (rows 12–14) and the observer's sample begun (``gate_begin``). Returns −2 (nothing changed) if an input is not n
-    finite numbers, else ``gate_begin``'s code."""
+    finite numbers, else ``gate_begin``'s code (−1, nothing changed, would be a non-finite y or u again)."""
     n = V.shape[1]
     if y.shape[0] != n or q_d.shape[0] != n or v_d.shape[0] != n or a_d.shape[0] != n or u.shape[0] != n:
         return -2

@@ -244,7 +244,7 @@ class ControlCycle:
             V, X, I = self._obs_buf
             C = self._ctl_buf
             code = _kernels.cycle_begin(y, q_d, v_d, a_d, self.u if u_applied is None else u_applied, V, X, I, C)
-            if code > -2:                      # else not n finite numbers each: the checked path below says which
+            if code >= 0:                      # else not n finite numbers each: the checked path below says which
                 y = self._reading
                 if (code or obs.any_rejected) and not obs.gated(code):   # re-locked: the estimate restarted there
                     return self._command(prot.reference(q_d, v_d, a_d, y, self.estimate,

@@ -1,5 +1,7 @@
 """ControlCycle: the fused loop gives what the three public objects give in turn, and guards its input."""
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -19,8 +21,9 @@ def _reference(t, n):
     return 0.3 * np.sin(w * t), 0.3 * w * np.cos(w * t), -0.3 * w**2 * np.sin(w * t)
 
 
-@pytest.mark.parametrize("name, strategy, bounds", [("paper_2dof", 2, "any"), ("ur5", 1, "any"), ("panda", 2, "always")])
-def test_cycle_equals_the_public_objects_in_turn(name, strategy, bounds):
+@pytest.mark.parametrize("name, strategy, bounds, compensate", [("paper_2dof", 2, "any", False), ("ur5", 1, "any", True),
+                                                               ("panda", 2, "always", False)])
+def test_cycle_equals_the_public_objects_in_turn(name, strategy, bounds, compensate):
     """Through a torque event that raises the flags, a reaction and a return, a one-sample encoder glitch and a
     reading that jumps and stays (rejected, then re-locked): same torques to 1e-9. The paper arm and the UR5 take the
     cycle's fused path while tracking (Fig. 5's band, no bound then), the Panda (bounds always) the objects'."""
@@ -28,6 +31,8 @@ def test_cycle_equals_the_public_objects_in_turn(name, strategy, bounds):
     n = robot.n
     og = nsmo.design_observer(robot, DT)
     cg = nsmo.design_controller(robot, og)
+    if compensate:                                               # u less τ̂_d (not in the paper)
+        cg = dataclasses.replace(cg, compensate_disturbance=True)
     pp = dict(n=n, strategy=strategy, tau_s=np.full(n, 1.0), delta=np.full(n, 4.0), k=np.full(n, 0.5), bounds=bounds,
               return_time=0.2)
     cycle = ControlCycle(robot, og, cg, ProtectionParams(**pp), DT)
@@ -125,6 +130,12 @@ def test_bad_input_names_the_vector_and_changes_nothing(paper_arm):
                         ((q, q, np.array([np.inf, 0.0]), z), r"v_d.*index \[0\]")):
         with pytest.raises(nsmo.InputError, match=match):
             cycle.step(*args)
+        np.testing.assert_array_equal(cycle.observer.state, state)
+        np.testing.assert_array_equal(cycle.u, u)
+    for applied, match in ((np.array([0.0, np.nan]), r"u_applied.*index \[1\]"),
+                           (np.zeros(3), r"u_applied: expected shape \(2,\)")):
+        with pytest.raises(nsmo.InputError, match=match):       # the torque that acted, checked as the rest
+            cycle.step(q, q, z, z, u_applied=applied)
         np.testing.assert_array_equal(cycle.observer.state, state)
         np.testing.assert_array_equal(cycle.u, u)
     # Lists, integer and non-contiguous arrays are accepted (converted), with the same result.

@@ -11,8 +11,8 @@ whole run), and from the drive's recording the flag's latency after the contact'
 flange's speed over the 10 ms before the onset, the time from the flag until every joint is slower than 0.01 rad/s
 for 20 ms, and the flange's largest displacement from where it was at the flag. Stop categories 0 and 1 end the session (the arm's
 own controller holds it) and their runs record no rest. Strategy 2 takes the obstacle's side from the contact
-isolated from τ̂_d (``nsmo drive``'s default on a live arm). ``admittance`` is refused on drives that limit the torque
-rate (nsmo.live.loop.ADMITTANCE_REFUSED). Wall-clock paced: each row takes about 13 s.
+isolated from τ̂_d (``nsmo drive``'s default on a live arm). Admittance yields within what the feedback can follow at
+the drives' rate (nsmo.control.safety). Wall-clock paced: each row takes about 13 s.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ SCENE = {"joints": {"frictionloss": [0.4] * 4 + [0.2] * 3, "damping": [0.3, 0.3,
                     "armature": ARMATURE},
          "obstacles": [{"name": "wall", "pos": [0.5, 0.3, 0.65], "size": [0.2, 0.02, 0.2]}]}
 THRESHOLDS = "[protection]\ntau_s = [3.0, 3.0, 3.0, 3.0, 1.0, 1.0, 1.0]\n"
-REACTIONS = ("0", "1", "2", "stop0", "stop1", "stop2", "retract", "float")   # admittance: refused (rate-limited)
+REACTIONS = ("0", "1", "2", "stop0", "stop1", "stop2", "retract", "float", "admittance")
 DURATIONS, TURN, HOLD = (6.0, 3.0), 0.6, 2.0
 
 

@@ -266,14 +266,16 @@ def safety_reference(S, P, t, out):
 
 
 @njit(cache=True)
-def admittance_step(tau, S, dt, tau_s, vmax):
+def admittance_step(tau, S, dt, tau_s, vmax, amax):
     """One period of M Δ̈ + D Δ̇ = τ_e, τ_e,i = sgn τ_i max(|τ_i| − τ_s,i, 0) (what stands above the threshold),
-    by semi-implicit Euler (Δ̇ first, clipped at ±vmax_i, then Δ with the new Δ̇); returns max |Δ̇|."""
+    by semi-implicit Euler (Δ̇ first, its change held to ±amax_i dt and its value to ±vmax_i, then Δ with the new
+    Δ̇); returns max |Δ̇|."""
     top = 0.0
     for i in range(tau.shape[0]):
         e = max(abs(tau[i]) - tau_s[i], 0.0)
         e = e if tau[i] > 0 else -e
-        w = S[4, i] + dt * S[5, i] * (e - S[6, i] * S[4, i])
+        step = dt * S[5, i] * (e - S[6, i] * S[4, i])
+        w = S[4, i] + min(max(step, -amax[i] * dt), amax[i] * dt)
         S[4, i] = min(max(w, -vmax[i]), vmax[i])
         S[3, i] += dt * S[4, i]
         top = max(top, abs(S[4, i]))
@@ -318,4 +320,4 @@ def warm_up() -> None:
     S = np.ones((7, n))
     safety_reference(S, np.ones(7), 0.5, np.zeros((3, n)))
     for v in (z, ro):
-        admittance_step(v, S, 1e-3, z, z)
+        admittance_step(v, S, 1e-3, z, z, z)

@@ -154,6 +154,7 @@ class ControlCycle:
             model, data = robot.model, robot.model.createData()
             self.protection.safety.stop_jerk = lambda q: self.torque_rate_limit / np.diag(pin.crba(model, data, q))
             self.protection.safety.stiffness = np.abs(np.diag(controller_gains.K[n:, :n]))   # k_i = p₁p₂ (retract)
+            self.protection.safety.damping = np.abs(np.diag(controller_gains.K[n:, n:]))     # c_i = p₁ + p₂
         self._reacting = params.reaction is not None      # a reaction of nsmo.control.safety (else none of its paths)
         self.estimate: Estimate = self.observer.estimate
         self.reference: ProtectionOutput | None = None

@@ -29,7 +29,10 @@ deceleration ``stop_decel`` :math:`a_i` per joint, every joint in the same time
 limit), added to the stop. On drives that limit the torque rate R_i both are smooth (docs/reactions.md), and
 retract's top speed is also held to what the controller's feedback can follow: a reference running away from an arm
 held back (by the obstacle it just met) at ṡ asks the feedback for a torque slewing at :math:`M_{ii} k_i |d_i|
-\dot s` (k_i the controller's position gain), kept to :data:`RETRACT_RATE_SHARE` of R_i (not in the paper). What
+\dot s` (k_i the controller's position gain), kept to :data:`RETRACT_RATE_SHARE` of R_i (not in the paper). The
+admittance's offset is held the same way on such drives: :math:`M_{ii} k_i |\dot\Delta_i|` and
+:math:`M_{ii} c_i |\ddot\Delta_i|` (c_i the velocity gain, the sum of the poles) each within that share of R_i;
+without it, its virtual mass answers a step of τ̂_d with a step of acceleration that the drives cannot follow. What
 happens once the flag has fallen is :class:`nsmo.control.reaction.Protection`'s (``resume``).
 """
 
@@ -78,8 +81,11 @@ class SafetyReaction:
         #: can follow there (their rate limits over M(q)'s diagonal); the controlled stop is then smooth.
         self.stop_jerk = None
         #: With drives that limit the torque rate: the controller's position gain per joint (rad/s² per rad; the
-        #: product of its poles), which caps retract's speed so that its feedback stays within the rate (below).
-        self.stiffness = None
+        #: product of its poles), which caps retract's speed so that its feedback stays within the rate (below), and
+        #: its velocity gain (1/s; the sum of the poles), which with it caps the admittance's Δ̇ and Δ̈.
+        self.stiffness = self.damping = None
+        self._yield_acc = np.full(n, np.inf)                 # admittance's |Δ̈| cap (finite on rate-limited drives)
+        self._yield_now = self._yield_speed
         self._jerk = None              # stop_jerk at the pose the stop began from
         self.reference = np.zeros((3, n))
         self._t = 0.0
@@ -94,6 +100,10 @@ class SafetyReaction:
         self.gravity_only = self.kind in ("stop0", "float")
         self.brake = self.kind == "stop0"
         self.done = self.kind == "stop0"
+        if self.kind == "admittance" and self.stop_jerk is not None and self.stiffness is not None \
+                and self.damping is not None:   # what the feedback can follow within the drives' rate, here
+            self._yield_now = np.minimum(self._yield_speed, RETRACT_RATE_SHARE * self._jerk / self.stiffness)
+            self._yield_acc = RETRACT_RATE_SHARE * self._jerk / self.damping
         if self.kind == "retract":
             norm = float(np.linalg.norm(tau_c))
             if norm > 0:
@@ -154,7 +164,7 @@ class SafetyReaction:
         kind = self.kind
         if kind == "admittance" and not self._holding:
             top = _kernels.admittance_step(tau_c if strong else self._no_push, self._S, self.dt, self.p.tau_s,
-                                           self._yield_speed)
+                                           self._yield_now, self._yield_acc)
             self.done = not strong and t >= T and top < self.p.v_zero
         elif kind == "float" and not self._holding:
             self.done = not strong

@@ -146,11 +146,6 @@ class DriveLog:
     startup_s: float = 0.0
 
 
-#: Why ``admittance`` is refused on an arm whose drives limit the torque rate (docs/reactions.md, measured).
-ADMITTANCE_REFUSED = ("another reaction on an arm whose drives limit the torque rate: admittance diverged there in "
-                      "every measured case (the UR5 and the Panda at 1000 N m/s, the franka-sim FR3 against a wall; "
-                      "docs/reactions.md); stop2 or retract")
-
 #: Why a session ends when a reaction asks for the brakes (stop categories 0 and 1): the arm's own controller holds.
 BRAKE_REASON = "brakes requested: the session ends and the arm's own controller holds it"
 
@@ -219,8 +214,7 @@ def drive(arm, robot, *, target=None, duration: float, protection: ProtectionPar
 
     Raises:
         ConfigError: Joints not the arm's, a bad duration, a target away from the arm's pose or outside the
-            limits, admittance on an arm that limits its torque rate (:data:`ADMITTANCE_REFUSED`), Strategy 2 with
-            ``phi_p = "geometry"`` (no simulator to give it) — before the arm moves.
+            limits, Strategy 2 with ``phi_p = "geometry"`` (no simulator to give it) — before the arm moves.
         ArmError: The arm cannot be reached (before it moves).
     """
     duration = _check(arm, robot, duration)
@@ -230,8 +224,6 @@ def drive(arm, robot, *, target=None, duration: float, protection: ProtectionPar
     og = observer_gains or design_observer(robot, dt, bandwidth=bandwidth, encoder_resolution=res)
     cg = controller_gains or design_controller(robot, og, poles=np.asarray(poles, dtype=float))
     pp = protection if protection is not None else ProtectionParams(n=n, strategy=1)
-    if pp.reaction == "admittance" and np.isfinite(float(arm.torque_rate_limit)):
-        raise ConfigError(arm.address, "strategy", "admittance", ADMITTANCE_REFUSED)
     if pp.strategy == 2 and pp.geometric:
         raise ConfigError(arm.address, "phi_p", "geometry", "'isolated' or the obstacle's side per joint: a live arm "
                                                            "has no simulator to say where the obstacle is")

@@ -197,6 +197,32 @@ def test_with_a_torque_rate_limit_retract_moves_no_faster_than_the_feedback_can_
     assert free.max() == pytest.approx(0.5 * 0.8, rel=0.02)        # retract_speed along s, |d_2| = 0.8 of it on joint 2
 
 
+def test_with_a_torque_rate_limit_admittance_yields_no_faster_than_the_feedback_can_follow():
+    """A step of τ̂_c well above τ_s on drives with jerk capacity R/M_ii and a controller of gains k (position) and c
+    (velocity): Δ̇ stays within RETRACT_RATE_SHARE · (R/M_ii) / k and changes by at most that share of (R/M_ii) / c
+    per second, and it still yields along τ̂_c; without the gains, the virtual mass's step of acceleration."""
+    from nsmo.control.safety import RETRACT_RATE_SHARE
+
+    p = ProtectionParams(n=2, strategy="admittance", tau_s=np.array([1.0, 1.0]), admittance_mass=0.2,
+                         admittance_damping=5.0, retract_speed=0.5)
+    jerk, k, c, tau = np.array([833.0, 2000.0]), np.full(2, 3200.0), np.full(2, 120.0), np.array([9.0, -5.0])
+
+    def offsets(gains):
+        sr = SafetyReaction(p, 1e-3)
+        sr.stop_jerk = lambda q: jerk
+        sr.stiffness, sr.damping = gains
+        sr.begin(np.zeros(2), np.zeros(2), tau)
+        return np.array([sr.step(tau, True)[1].copy() for _ in range(400)])      # q̇ of the reference: Δ̇
+
+    v = offsets((k, c))
+    vmax, amax = RETRACT_RATE_SHARE * jerk / k, RETRACT_RATE_SHARE * jerk / c
+    assert (np.abs(v) <= vmax + 1e-12).all() and (np.abs(np.diff(v, axis=0)) <= amax * 1e-3 + 1e-12).all()
+    np.testing.assert_allclose(np.abs(v[-1]), vmax, rtol=1e-9)                # it yields, at what the drive allows
+    assert np.all(np.sign(v[-1]) == np.sign(tau))
+    free = offsets((None, None))
+    assert np.abs(free[0]).max() == pytest.approx(1e-3 * (9.0 - 1.0) / 0.2, rel=1e-9)     # dt (|τ| − τ_s) / M
+
+
 def test_stop2_holds_a_ur5_behind_a_1000_Nm_per_s_drive():
     """libfranka's torque-rate limit: with the steps of a constant deceleration the held stop diverged after a ball;
     smooth, it comes to rest."""

@@ -58,8 +58,7 @@ def test_hold_flags_every_push_within_30_ms_and_nothing_else(franka_server, fr3_
 
 def test_bad_input_is_a_named_error_before_the_arm_moves(franka_server, fr3_urdf, tmp_path):
     """An unreachable address, a trajectory 0.1 rad from the arm, a URDF whose joints are not the arm's, thresholds
-    for another robot, a duration of 0 and admittance on drives that limit the torque rate (it diverged there in
-    every measured case): each exit status 2 with one line, nothing written, the arm unmoved."""
+    for another robot and a duration of 0: each exit status 2 with one line, nothing written, the arm unmoved."""
     server = franka_server({})
     far = tmp_path / "far.csv"
     rows = [[t, *(np.array(HOME) + np.array([0.1, 0, 0, 0, 0, 0, 0]))] for t in (0.0, 1.0)]
@@ -73,9 +72,7 @@ def test_bad_input_is_a_named_error_before_the_arm_moves(franka_server, fr3_urdf
               "joint 'joint1' is at"),
              ([server.address, "--robot", "paper_2dof", "--hold", "--duration", 1], "key 'joints'"),
              ([server.address, "--robot", fr3_urdf, "--hold", "--duration", 1, "--thresholds", two], "tau_s"),
-             ([server.address, "--robot", fr3_urdf, "--hold", "--duration", 0], "key 'duration'"),
-             ([server.address, "--robot", fr3_urdf, "--arm-gravity", fr3_urdf, "--hold", "--duration", 1,
-               "--strategy", "admittance"], "key 'strategy' = 'admittance'")]
+             ([server.address, "--robot", fr3_urdf, "--hold", "--duration", 0], "key 'duration'")]
     for args, match in cases:
         proc = run_nsmo("drive", *args, "--out", out, "--quiet", timeout=120)
         assert proc.returncode == 2, (args, proc.stderr)
@@ -210,7 +207,8 @@ def test_an_obstacle_is_flagged_and_the_reactions_halve_its_force(franka_server,
     """The arm turns joint 1 into a wall 0.3 m to its side (its forearm meets it at about 0.26 rad); the MJCF has
     friction and damping the model lacks and twice the rotor inertia the model guesses. With flags only the
     controller keeps pressing (the clamp's force grows to the torque limits); with stop2 the arm stops and holds
-    where it met the wall, and with retract it backs off and holds clear of it. The contact's onset is flagged
+    where it met the wall, with retract it backs off and holds clear of it, and admittance gives way within what the
+    drives' torque rate lets the feedback follow (it diverged before that cap). The contact's onset is flagged
     within 30 ms (the robot's clock), and each reaction's peak force is at most half of that without one: what is
     left is the impact, before any flag."""
     case = _wall_case()
@@ -225,7 +223,7 @@ def test_an_obstacle_is_flagged_and_the_reactions_halve_its_force(franka_server,
         warnings.simplefilter("ignore", nsmo.MissingMeshWarning)
         model = nsmo.load_robot(fr3_urdf)                   # the gravity the arm adds (--arm-gravity)
     runs = {}
-    for strategy in ("0", "stop2", "retract"):
+    for strategy in ("0", "stop2", "retract", "admittance"):
         server = franka_server(scene)
         out = tmp_path / f"wall-{strategy}"
         proc = run_nsmo("drive", server.drive_address, "--robot", guess, "--arm-gravity", fr3_urdf, "--trajectory",
@@ -243,7 +241,7 @@ def test_an_obstacle_is_flagged_and_the_reactions_halve_its_force(franka_server,
         assert np.all(np.abs(np.diff(sent, axis=0)) <= 1.0 * d["periods"][1:-2, None] + 1e-9)
     peak = {s: max(e["peak"] for e in c if e["event"] in ("end", "open")) for s, c in runs.items()}
     assert peak["0"] > 140.0, peak                       # pressed: above ISO/TS 15066's 140 N for the hand
-    assert peak["stop2"] <= 0.5 * peak["0"] and peak["retract"] <= 0.5 * peak["0"], peak
+    assert all(peak[s] <= 0.5 * peak["0"] for s in ("stop2", "retract", "admittance")), peak
     ends = [e for e in runs["retract"] if e["event"] == "end"]
     assert len([e for e in runs["retract"] if e["event"] == "onset"]) == 1 and ends, runs["retract"]
     assert ends[0]["t"] - ends[0]["onset"] < 0.3            # backed off within 300 ms, and never touched again

@@ -43,7 +43,7 @@ from .reaction import Protection, ProtectionOutput
 
 __all__ = ["ControlCycle"]
 
-_ND = np.ndarray
+_ND, _F64 = np.ndarray, np.dtype(np.float64)
 
 
 #: The spacing of the surface the cycle isolates contacts on with ``phi_p = "isolated"``, m.
@@ -162,7 +162,7 @@ class ControlCycle:
         self._zero = np.zeros(n)
         self._zero.flags.writeable = False
         self._from_prev = False                # the first command's change is limited from u (reset(u_prev))
-        # The everyday period fused (_fused_step): one observer sub-step, Fig. 5's band alone, no bound while tracking.
+        # The everyday period fused (step): one observer sub-step, Fig. 5's band alone, no bound while tracking.
         self._fusable = (observer_gains.substeps == 1 and self.protection.flagger.band_only
                          and not self.protection.bounding)
         self._obs_buf, self._ctl_buf = self.observer.buffers, self.controller.buffer
@@ -238,7 +238,8 @@ class ControlCycle:
         obs, prot = self.observer, self.protection
         if (self._fusable and prot.mode == "track" and obs.initialized and prot.flagger is self._flagger
                 and type(y) is _ND and type(q_d) is _ND and type(v_d) is _ND and type(a_d) is _ND
-                and (u_applied is None or type(u_applied) is _ND)):
+                and y.dtype is _F64 and q_d.dtype is _F64 and v_d.dtype is _F64 and a_d.dtype is _F64
+                and (u_applied is None or type(u_applied) is _ND and u_applied.dtype is _F64)):
             # The everyday period fused: the observer's sub-step, the band and (no flag up) the law in one compiled
             # call between the Pinocchio calls (nsmo.control._kernels, "the fused period"), bit for bit what the
             # path through the objects' methods below gives.

@@ -127,7 +127,9 @@ def test_bad_input_names_the_vector_and_changes_nothing(paper_arm):
                         ((q, [0.1], z, z), r"q_d"),
                         ((q, np.array([0.1]), z, z), r"q_d: expected shape \(2,\)"),
                         ((q, q, np.zeros(3), z), r"v_d: expected shape \(2,\)"),
-                        ((q, q, np.array([np.inf, 0.0]), z), r"v_d.*index \[0\]")):
+                        ((q, q, np.array([np.inf, 0.0]), z), r"v_d.*index \[0\]"),
+                        ((np.array(["a", "b"]), q, z, z), r"y: expected a numeric vector"),     # not the fused
+                        ((q, q, np.array([1j, 0j]), z), r"v_d: expected a real vector")):       # path's dtype
         with pytest.raises(nsmo.InputError, match=match):
             cycle.step(*args)
         np.testing.assert_array_equal(cycle.observer.state, state)

@@ -3,7 +3,8 @@
     python benchmarks/profile_run.py [SCENARIO]
 
 Prints each part's share of the run's time (cProfile's overhead inflates small
-calls, so the shares are indicative) and the real-time factor of an unprofiled run.
+calls, so the shares are indicative), the real-time factor of an unprofiled run, and the share of periods that
+leave the control cycle's fused path (a flag up, or a reaction or its return under way).
 """
 
 import cProfile
@@ -23,7 +24,8 @@ PARTS = {
 
 sc = load_scenario(sys.argv[1] if len(sys.argv) > 1 else "paper-2dof")
 run_scenario(sc)                                   # compile / load the kernels first
-wall = run_scenario(sc).wall_time_s
+log = run_scenario(sc)
+wall = log.wall_time_s
 prof = cProfile.Profile()
 prof.runcall(run_scenario, sc)
 st = pstats.Stats(prof)
@@ -46,3 +48,7 @@ for part, t in sorted(own.items(), key=lambda kv: -kv[1]):
     print(f"  {100 * t / total:5.1f} %  {part}")
 print(f"real-time factor without the profiler: {sc.duration / wall:.1f} "
       f"({1e6 * wall * sc.dt / sc.duration:.1f} us per control period)")
+# The periods that leave the cycle's fused path (docs/benchmarks.md): a flag up, or a reaction or its return under way.
+flagged, reacting = log.signals["flags"].any(axis=1), log.signals["mode"] != 0
+print(f"periods off the cycle's fused path: {100 * (flagged | reacting).mean():.0f} % "
+      f"(a flag up in {100 * flagged.mean():.0f} %)")

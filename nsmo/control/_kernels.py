@@ -74,6 +74,13 @@ def cycle_finish(r, C, V, lim, out):
     return smc_finish_saturate(r, C, V[13], lim, out)
 
 
+@njit(cache=True)
+def cycle_law(r, C, V):
+    """Eq. (28) from RNEA's r with the observer's τ̂_d (V row 13), unsaturated (``smc_finish``): for a period the
+    bounds of eqs. (35)–(36) act in (a return), which then bound and saturate it."""
+    smc_finish(r, C, V[13])
+
+
 # ---------------------------------------------------------------------------- controller
 # SlidingModeController keeps the law in one (12 + 6n, 2n) buffer V, so that its kernels take few arguments: rows
 # 0 the integral of eq. (24), 1 ŝ, 2 ς, 3 σ₃₀ρ, 4 viscous, 5 Coulomb (first n entries), 6 a = B⁺Û_κ, 7 F(q̂̇)
@@ -210,6 +217,15 @@ def hermite_step(q_d, v_d, a_d, dq, dv, s, T, out):
 
 
 @njit(cache=True)
+def return_step(q_d, v_d, a_d, dq, dv, s, T, out, rows):
+    """``hermite_step`` into out, and the same rows copied into ``rows`` (the fused period's reference, C rows 12–14)."""
+    hermite_step(q_d, v_d, a_d, dq, dv, s, T, out)
+    for k in range(3):
+        for i in range(q_d.shape[0]):
+            rows[k, i] = out[k, i]
+
+
+@njit(cache=True)
 def bound_step(u, tau, flags, bias, R, mask_mode, s_return, out_u, out_b):
     """Eqs. (35)–(36) about ``bias``: u_δ = δ e^{−|k τ̂|}, raised towards the effort limits by the
     smoothstep of ``s_return`` (≥ 0 during a return, < 0 otherwise), on the joints the mask mode
@@ -317,6 +333,8 @@ def warm_up() -> None:
         smc_finish(z, Vc, v)
         smc_finish_saturate(z, Vc, v, np.ones(n), z.copy())
     hermite_step(z, z, z, z, z, 0.5, 1.0, np.zeros((3, n)))
+    for rows in (np.zeros((3, n)), Vc[C_REF:C_REF + 3, :n]):   # a scratch, or the fused period's reference
+        return_step(z, z, z, z, z, 0.5, 1.0, np.zeros((3, n)), rows)
     S = np.ones((7, n))
     safety_reference(S, np.ones(7), 0.5, np.zeros((3, n)))
     for v in (z, ro):

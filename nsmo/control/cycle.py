@@ -162,9 +162,8 @@ class ControlCycle:
         self._zero = np.zeros(n)
         self._zero.flags.writeable = False
         self._from_prev = False                # the first command's change is limited from u (reset(u_prev))
-        # The everyday period fused (step): one observer sub-step, Fig. 5's band alone, no bound while tracking.
-        self._fusable = (observer_gains.substeps == 1 and self.protection.flagger.band_only
-                         and not self.protection.bounding)
+        # The everyday period and a return's fused (step): one observer sub-step, Fig. 5's band alone.
+        self._fusable = observer_gains.substeps == 1 and self.protection.flagger.band_only
         self._obs_buf, self._ctl_buf = self.observer.buffers, self.controller.buffer
         self._flagger = self.protection.flagger
         self._flag_buf = self._flagger.buffers
@@ -178,8 +177,10 @@ class ControlCycle:
         M0, g0 = pin.crba(model, data, q0), pin.aba(model, data, q0, np.zeros(n), np.zeros(n))
         V, X, _ = self._obs_buf
         self._quiet = entry_point(_kernels.cycle_quiet, g0, M0, V, X, *self._flag_buf, self._ctl_buf)
-        self._finish = entry_point(_kernels.cycle_finish, pin.rnea(model, data, q0, np.zeros(n), np.zeros(n)),
-                                   self._ctl_buf, V, self._limit, self._ua)
+        r0 = pin.rnea(model, data, q0, np.zeros(n), np.zeros(n))
+        self._finish = entry_point(_kernels.cycle_finish, r0, self._ctl_buf, V, self._limit, self._ua)
+        self._law = entry_point(_kernels.cycle_law, r0, self._ctl_buf, V)
+        self._ref_rows = self._ctl_buf[_kernels.C_REF:_kernels.C_REF + 3, :n]   # the fused period's reference
 
     @property
     def torque_limit(self) -> np.ndarray:
@@ -236,13 +237,15 @@ class ControlCycle:
             InputError: A vector of the wrong size or not finite (nothing is changed).
         """
         obs, prot = self.observer, self.protection
-        if (self._fusable and prot.mode == "track" and obs.initialized and prot.flagger is self._flagger
+        mode = prot.mode
+        if (self._fusable and (mode == "track" or mode == "return") and obs.initialized and prot.flagger is self._flagger
                 and type(y) is _ND and type(q_d) is _ND and type(v_d) is _ND and type(a_d) is _ND
                 and y.dtype is _F64 and q_d.dtype is _F64 and v_d.dtype is _F64 and a_d.dtype is _F64
                 and (u_applied is None or type(u_applied) is _ND and u_applied.dtype is _F64)):
             # The everyday period fused: the observer's sub-step, the band and (no flag up) the law in one compiled
             # call between the Pinocchio calls (nsmo.control._kernels, "the fused period"), bit for bit what the
-            # path through the objects' methods below gives.
+            # path through the objects' methods below gives. A return after a reaction is fused too: its blended
+            # reference replaces the nominal one the law reads, and the bounds of eqs. (35)–(36) act on the law.
             V, X, I = self._obs_buf
             C = self._ctl_buf
             code = _kernels.cycle_begin(y, q_d, v_d, a_d, self.u if u_applied is None else u_applied, V, X, I, C)
@@ -251,6 +254,7 @@ class ControlCycle:
                 if (code or obs.any_rejected) and not obs.gated(code):   # re-locked: the estimate restarted there
                     return self._command(prot.reference(q_d, v_d, a_d, y, self.estimate,
                                                         self._side if phi_p is None else phi_p, self.u), y, True)
+                blend = None if mode == "track" else prot.return_blend(q_d, v_d, a_d, self._ref_rows)
                 model, data = self._pin
                 M = pin.crba(model, data, y)
                 flag = self._quiet(pin.aba(model, data, self._qhat, self._vh, self._tau), M, V, X, *self._flag_buf, C)
@@ -260,14 +264,22 @@ class ControlCycle:
                     ref = prot.respond(q_d, v_d, a_d, y, self.estimate, self._side if phi_p is None else phi_p,
                                        flagged=True)   # a flag came up: the reaction decides the reference
                     return self._command(ref, y, True)
-                self.reference = prot.quiet(q_d, v_d, a_d)
+                self.reference = ref = prot.quiet(q_d, v_d, a_d) if mode == "track" else prot.returned(q_d, v_d, a_d,
+                                                                                                      blend)
                 prev = self.u
                 self.u = out = self._ub if prev is self._ua else self._ua
                 est = self.estimate
-                self.saturated = self._finish(pin.rnea(model, data, est.q, est.v, self._acc), C, V, self._limit, out)
-                self.u_ctrl = self._u_law
+                r = pin.rnea(model, data, est.q, est.v, self._acc)
+                u_in = self.u_ctrl = self._u_law
+                if prot.bounding:              # a return: eq. (28), bounded (eqs. 35–36), then the effort limits
+                    self._law(r, C, V)
+                    u_in = prot.limit(u_in, est, ref.flags, None if self._gravity is None
+                                      else pin.computeGeneralizedGravity(*self._gravity, est.q))
+                    self.saturated = self.controller.saturate(u_in, self._limit, out)
+                else:
+                    self.saturated = self._finish(r, C, V, self._limit, out)
                 if self._rated:                # the drives' torque-rate limits, from the last command
-                    self.saturated |= self.controller.limit_rate(self._u_law, self._limit, prev, self._rate_dt, out)
+                    self.saturated |= self.controller.limit_rate(u_in, self._limit, prev, self._rate_dt, out)
                 self._from_prev = False
                 return out
         try:    # the kernel's signature admits contiguous float64 vectors only (else TypeError)

@@ -97,6 +97,7 @@ class Protection:
         self._mask_mode = {"any": 0, "flagged": 1, "always": 2}[params.bounds]
         self._codes = np.zeros(params.n, dtype=np.int8)
         self._unused = np.zeros((3, params.n))
+        self._unused_rows = np.zeros((3, params.n))
         self._no_bias = np.zeros(params.n)
         # With a centred band the reaction measures the disturbance from its centre: τ̂_d − b(t).
         self._centred = params.centred
@@ -192,7 +193,7 @@ class Protection:
                 side = np.asarray(known, dtype=float)
         labels = self._no_labels
         yielding = strong and p.strategy == 2
-        out = np.empty((3, p.n)) if yielding or self.mode != "track" else None
+        out = np.empty((3, p.n)) if yielding else None
         if strong:
             # Table I (labels where flagged) and, for Strategy 2, eqs. (38)–(39): q̇̃_d held over
             # [t, t + Δt]. Joints not reacting (weak, or at rest: Remark 1) hold their measured
@@ -216,15 +217,36 @@ class Protection:
         if self.mode == "react":                                     # the last flag just fell
             self._start_return(estimate, q_d, v_d)
         if self.mode == "return":
-            self._return_t += self.dt
-            s = self._return_s()
-            if s >= 1.0:
-                self.mode = "track"
-                self.bound = self._no_bound               # what limit() records while it bounds nothing
-            else:
-                _kernels.hermite_step(q_d, v_d, a_d, *self._return_from, s, p.return_time, out)
-                return ProtectionOutput(out[0], out[1], out[2], flags, "return", labels)
+            return self.returned(q_d, v_d, a_d, self.return_blend(q_d, v_d, a_d), flags)
         return ProtectionOutput(q_d, v_d, a_d, flags, "track", labels)
+
+    def return_blend(self, q_d, v_d, a_d, rows=None) -> np.ndarray | None:
+        """The reference of the next period of a return (mode ``"return"``), nothing changed: rows (q, q̇, q̈) of the
+        cubic Hermite blend from where the reaction left the arm back to the nominal (q_d, q̇_d, q̈_d), also written
+        into ``rows`` if given (a loop's own copy of the reference); ``None`` if the return ends with this period
+        (the nominal reference then)."""
+        T = self.p.return_time
+        t = self._return_t + self.dt
+        s = min(t / T, 1.0) if T > 0 else 1.0                   # _return_s() after the period's step
+        if s >= 1.0:
+            return None
+        out = np.empty((3, self.p.n))
+        _kernels.return_step(q_d, v_d, a_d, *self._return_from, s, T, out, self._unused_rows if rows is None else rows)
+        return out
+
+    def returned(self, q_d, v_d, a_d, blend, flags=None) -> ProtectionOutput:
+        """A period of a return with no flag up, for a loop that has advanced :attr:`flagger` itself (or for
+        :meth:`respond`): the return moves on by one period, to the reference :meth:`return_blend` gave (``blend``),
+        or, with ``None``, ends (tracking again, on the nominal reference)."""
+        if flags is None:                                 # the loop's call (respond has done this, and may have
+            self.flagger.any = self.released = False      # begun the return this period: released stays)
+            flags = self.flagger.flags.copy()
+        self._return_t += self.dt
+        if blend is None:
+            self.mode = "track"
+            self.bound = self._no_bound                   # what limit() records while it bounds nothing
+            return ProtectionOutput(q_d, v_d, a_d, flags, "track", self._no_labels)
+        return ProtectionOutput(blend[0], blend[1], blend[2], flags, "return", self._no_labels)
 
     def _safety_reference(self, q_d, v_d, a_d, q_meas, estimate, strong: bool) -> ProtectionOutput | None:
         """A period of a reaction of :mod:`nsmo.control.safety`: begun at the flag (from tracking or a return),

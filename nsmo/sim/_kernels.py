@@ -28,6 +28,21 @@ def same(a, b):
 
 
 @njit(cache=True)
+def frame_jacobian(J, p, cols, J6):
+    """A frame's 6 x n Jacobian in LOCAL_WORLD_ALIGNED axes from the joints' world Jacobian J (Pinocchio's
+    ``data.J`` after ``computeJointJacobians``) and the frame's origin p: on the columns ``cols`` (the joints that
+    support the frame), J6 = [J_lin − p × J_ang; J_ang], as Pinocchio's ``getFrameJacobian`` computes it (the same
+    operations, so bit for bit the same); zero elsewhere."""
+    J6[:] = 0.0
+    for j in cols:
+        wx, wy, wz = J[3, j], J[4, j], J[5, j]
+        J6[0, j] = J[0, j] - (p[1] * wz - p[2] * wy)
+        J6[1, j] = J[1, j] - (p[2] * wx - p[0] * wz)
+        J6[2, j] = J[2, j] - (p[0] * wy - p[1] * wx)
+        J6[3, j], J6[4, j], J6[5, j] = wx, wy, wz
+
+
+@njit(cache=True)
 def point_jacobian(R, p, J6, offset, v, out_p, out_pdot, J):
     """The point p + R offset: world position, velocity J v and J = J_lin − [r]× J_ang (r = R offset)."""
     n = J6.shape[1]
@@ -48,13 +63,16 @@ def point_jacobian(R, p, J6, offset, v, out_p, out_pdot, J):
 
 
 @njit(cache=True)
-def rope_force(R, p, J6, offset, v, anchor, length, stiffness, damping, tau):
-    """A rope from the point to the anchor: tension max(k (ℓ − ℓ₀) − c ṗ·û, 0) and tau = Jᵀ(tension û);
-    returns the tension, or −1 (tau untouched) while the rope is slack."""
+def rope_force(R, p, J6, offset, v, anchor, pull, pull_dir, length, stiffness, damping, tau):
+    """A rope from the point to the anchor moved by ``pull`` along ``pull_dir`` (a + pull d): tension
+    max(k (ℓ − ℓ₀) − c ṗ·û, 0) and tau = Jᵀ(tension û); returns the tension, or −1 (tau untouched) while the rope is
+    slack."""
     n = J6.shape[1]
     P, pdot, J = np.empty(3), np.empty(3), np.empty((3, n))
     point_jacobian(R, p, J6, offset, v, P, pdot, J)
-    d = anchor - P
+    d = np.empty(3)
+    for k in range(3):
+        d[k] = (anchor[k] + pull * pull_dir[k]) - P[k]
     ell = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
     if ell <= length or ell == 0.0:
         return -1.0
@@ -130,6 +148,21 @@ def friction_state(v, S, C):
 
 
 # ---------------------------------------------------------------------------- plant
+
+@njit(cache=True)
+def rk4_point(z, zdot, c, out):
+    """An RK4 stage's state, out = z + c ż (the balls' state, with numpy's order of operations)."""
+    for i in range(z.shape[0]):
+        out[i] = z[i] + c * zdot[i]
+
+
+@njit(cache=True)
+def rk4_combine(z, Zd, w, out):
+    """RK4's step, out = z + w (ż₁ + 2 ż₂ + 2 ż₃ + ż₄) with w = h/6 and the stages' ż the rows of Zd (numpy's order of
+    operations)."""
+    for i in range(z.shape[0]):
+        out[i] = z[i] + w * (((Zd[0, i] + 2.0 * Zd[1, i]) + 2.0 * Zd[2, i]) + Zd[3, i])
+
 
 @njit(cache=True)
 def quantize(q, step, out):
@@ -266,10 +299,13 @@ def warm_up() -> None:
         quantize(v, 1.0, z.copy())
         friction_state(v, np.zeros((4, n)), np.ones(3))
         point_jacobian(Rf, e3, j6, e3, v, e3.copy(), e3.copy(), np.zeros((3, n)))
-    rope_force(Rf, e3, j6, e3, z, e3, 1.0, 1.0, 1.0, z.copy())
+    frame_jacobian(np.asfortranarray(j6), e3, np.zeros(1, np.int64), j6.copy())
+    rope_force(Rf, e3, j6, e3, z, e3, 0.0, e3, 1.0, 1.0, 1.0, z.copy())
     wall_force(Rf, e3, j6, e3, z, e3, e3, 1.0, 1.0, z.copy())
     ball_contact(Rf, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), e3.copy())
     plant_start(np.zeros((21, n)), z, z, z, z, np.ones(3))
+    rk4_point(z, z, 1.0, z.copy())
+    rk4_combine(z, np.zeros((4, n)), 1.0, z.copy())
     brake_step(z.copy(), z.copy(), z, z, np.ones(n), z.copy(), np.ones(n), 1e-3)
     stribeck_level(z, np.zeros((4, n)), 0.01)
     plant_stage(np.zeros((21, n)), 0, z, np.ones(3))

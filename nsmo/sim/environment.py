@@ -47,25 +47,46 @@ def _pos(name: str, val: float, source="environment") -> float:
 
 
 class _Kinematics:
-    """Frame placements and point Jacobians at a state, computed once per evaluation and shared."""
+    """Frame placements and Jacobians at a state, computed once per evaluation and shared.
+
+    :meth:`at` makes two Pinocchio calls (the joints' world Jacobians and every frame's placement); a frame's
+    rotation and origin are read through views of Pinocchio's data, bound once, and its Jacobian is formed from
+    the joints' by a compiled kernel (:func:`nsmo.sim._kernels.frame_jacobian`, the same arithmetic as Pinocchio's
+    ``getFrameJacobian``) the first time it is asked for at a state."""
 
     def __init__(self, robot):
         self.model = robot.model
         self.data = robot.model.createData()
         self.q = np.full(robot.n, np.nan)
         self.n = robot.n
+        self._J = self.data.J                 # a view: Pinocchio fills it in place
+        self._frames: dict = {}               # fid -> [R view, p view, J6, supporting columns, state stamp]
+        self._stamp = 0
 
     def at(self, q: np.ndarray) -> None:
         if not _kernels.same(q, self.q):
             pin.computeJointJacobians(self.model, self.data, q)
             pin.updateFramePlacements(self.model, self.data)
             self.q[:] = q
+            self._stamp += 1
+
+    def _bind(self, fid: int) -> list:
+        joint = self.model.frames[fid].parentJoint
+        cols = [c for j in self.model.supports[joint].tolist()[1:]
+                for c in range(self.model.joints[j].idx_v, self.model.joints[j].idx_v + self.model.joints[j].nv)]
+        oMf = self.data.oMf[fid]
+        entry = [oMf.rotation, oMf.translation, np.zeros((6, self.model.nv)), np.array(cols, dtype=np.int64), -1]
+        self._frames[fid] = entry
+        return entry
 
     def frame(self, fid: int):
-        """(R, p, J6): the frame's rotation, origin and 6 x n Jacobian in world-aligned axes."""
-        oMf = self.data.oMf[fid]
-        J6 = pin.getFrameJacobian(self.model, self.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        return oMf.rotation, oMf.translation, J6
+        """(R, p, J6): the frame's rotation, origin and 6 x n Jacobian in world-aligned axes, at the state of the
+        last :meth:`at` (views, overwritten by the next state's: copy them to keep them)."""
+        entry = self._frames.get(fid) or self._bind(fid)
+        if entry[4] != self._stamp:
+            _kernels.frame_jacobian(self._J, entry[1], entry[3], entry[2])
+            entry[4] = self._stamp
+        return entry[0], entry[1], entry[2]
 
     def point(self, fid: int, offset: np.ndarray, v: np.ndarray):
         """World position, velocity and Jacobian (3 x n) of a point fixed in frame fid."""
@@ -116,6 +137,7 @@ class Rope:
             raise ConfigError(self.name, "offset", self.offset, "a point [x, y, z] in the frame, m")
         self.offset = off
         self._pull_dir = None
+        self._tau = np.empty(robot.n)         # the torque of the last evaluation (overwritten by the next)
 
     @property
     def held(self) -> bool:
@@ -144,14 +166,16 @@ class Rope:
         return self._anchor + self.pull * (3 * s**2 - 2 * s**3) * self._pull_dir
 
     def force(self, t, kin, q, v):
-        """(joint torque, tension in N)."""
-        if not self.active(t) or self._pull_dir is None:
+        """(joint torque, tension in N); the torque is a buffer the next evaluation overwrites."""
+        if not self.start <= t <= self.end or self._pull_dir is None:
             return None, 0.0
         kin.at(q)
-        tau = np.empty(kin.n)
-        tension = _kernels.rope_force(*kin.frame(self.fid), self.offset, v, self.anchor_at(t), self.length,
-                                      self.stiffness, self.damping, tau)
-        return (None, 0.0) if tension < 0 else (tau, tension)
+        x = (t - self.start) / self.rise if self.rise > 0 else 1.0
+        s = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)          # anchor_at's smoothstep, without its arrays
+        R, p, J6 = kin.frame(self.fid)
+        tension = _kernels.rope_force(R, p, J6, self.offset, v, self._anchor, self.pull * (3 * s**2 - 2 * s**3),
+                                      self._pull_dir, self.length, self.stiffness, self.damping, self._tau)
+        return (None, 0.0) if tension < 0 else (self._tau, tension)
 
 
 @dataclass
@@ -203,6 +227,7 @@ class Ball:
         self._a, self._b = (np.asarray(s_, dtype=float) for s_ in self.segment)
         self.launched = False
         self.done = False        # set once the ball has left the link for good (no more evaluation)
+        self._tau, self._acc = np.empty(robot.n), np.empty(3)   # the last evaluation's (overwritten by the next)
         self._touched = False
         self._apart = 0
 
@@ -241,15 +266,17 @@ class Ball:
         return np.concatenate([c, self.speed * direction])
 
     def force(self, t, kin, q, v, z):
-        """(joint torque, contact force in N, ball acceleration) for ball state z = [c, ċ]."""
+        """(joint torque, contact force in N, ball acceleration) for ball state z = [c, ċ]; the torque and the
+        acceleration are buffers the next evaluation overwrites."""
         kin.at(q)
-        tau, acc = np.empty(kin.n), np.empty(3)
-        F = _kernels.ball_contact(*kin.frame(self.fid), self._a, self._b, z, v, self.radius + self.link_radius,
-                                  self.stiffness, self.damping, self.mass, tau, acc)
+        R, p, J6 = kin.frame(self.fid)
+        F = _kernels.ball_contact(R, p, J6, self._a, self._b, z, v, self.radius + self.link_radius,
+                                  self.stiffness, self.damping, self.mass, self._tau, self._acc)
         if F < 0:
-            return None, 0.0, np.zeros(3)
+            self._acc[:] = 0.0
+            return None, 0.0, self._acc
         self._touched = True
-        return tau, F, acc
+        return self._tau, F, self._acc
 
 
 @dataclass
@@ -299,6 +326,7 @@ class Wall:
             if pl.shape != (3,) or not np.isfinite(pl).all():
                 raise ConfigError(self.name, "plane", self.plane, "a point [x, y, z] of the wall, m (world axes)")
             self._normal, self._plane = nrm / np.linalg.norm(nrm), pl
+        self._tau = np.empty(robot.n)         # the torque of the last evaluation (overwritten by the next)
 
     @property
     def placed(self) -> bool:
@@ -334,10 +362,10 @@ class Wall:
         if not self.active(t) or self._plane is None:
             return None, 0.0
         kin.at(q)
-        tau = np.empty(kin.n)
-        F = _kernels.wall_force(*kin.frame(self.fid), self.offset, v, self._plane, self._normal, self.stiffness,
-                                self.damping, tau)
-        return (None, 0.0) if F < 0 else (tau, F)
+        R, p, J6 = kin.frame(self.fid)
+        F = _kernels.wall_force(R, p, J6, self.offset, v, self._plane, self._normal, self.stiffness, self.damping,
+                                self._tau)
+        return (None, 0.0) if F < 0 else (self._tau, F)
 
 
 def contact_point(robot, event, q: np.ndarray) -> np.ndarray | None:
@@ -611,6 +639,9 @@ class Environment:
         self._zero_tau.flags.writeable = False
         self.forces = np.zeros(len(self.events))
         self._live: list[tuple[int, object]] = []
+        self._stages: list[tuple] = []            # the live events as event_torque walks them: (k, e, kind, ball row)
+        self._tau = np.zeros(robot.n)             # event_torque's buffers
+        self._zdot_out = np.zeros_like(self.z)
         self._t = 0.0
         self._idle_until = -np.inf
 
@@ -727,6 +758,10 @@ class Environment:
         # Only the elements that can act during [t, t + dt] are evaluated at the integration stages.
         self._live = [(k, e) for k, e in enumerate(self.events)
                       if (e.active(t) if isinstance(e, Ball) else e.start <= t + dt and t <= e.end)]
+        self._stages = [(k, e, "ball" if isinstance(e, Ball) else "push" if isinstance(e, Push)
+                         else "torque" if isinstance(e, TorqueEvent) else "contact",
+                         6 * self._ball_index[id(e)] if isinstance(e, Ball) else -1) for k, e in self._live]
+        self._zdot_out.fill(0.0)          # a ball not live this period keeps a zero derivative
         if not self._live:
             self.forces[:] = 0.0          # the plant records forces only while an event is live
             # Idle until the next start (balls in flight keep the environment awake).
@@ -763,31 +798,35 @@ class Environment:
         With ``record`` (the first evaluation of a control period), :attr:`forces` restarts at each event's force
         (N, or N m for torque events); later evaluations keep the largest, so :attr:`forces` is the period's peak
         (a contact shorter than a period is not missed).
+
+        The torque and the derivative returned are buffers the next evaluation overwrites (copy them to keep
+        them).
         """
+        forces = self.forces
         if record:
-            self.forces[:] = 0.0
+            forces.fill(0.0)
         if not self._live:
             return self._zero_tau, self._zdot
-        tau = np.zeros(self.robot.n)
-        zdot = np.zeros_like(z)
-        for k, e in self._live:
+        tau, zdot, kin = self._tau, self._zdot_out, self.kin
+        tau.fill(0.0)
+        kin.at(q)
+        for k, e, kind, bi in self._stages:
             f = 0.0
-            if isinstance(e, Ball):
-                bi = 6 * self._ball_index[id(e)]
+            if kind == "ball":
                 zb = z[bi:bi + 6]
-                tq, f, acc = e.force(t, self.kin, q, v, zb)
+                tq, f, acc = e.force(t, kin, q, v, zb)
                 zdot[bi:bi + 3] = zb[3:]
                 zdot[bi + 3:bi + 6] = acc
-            elif isinstance(e, (Rope, Wall)):
-                tq, f = e.force(t, self.kin, q, v)
-            elif isinstance(e, Push):
-                tq, f = e.force_at(t, self.kin, q, v)
-            else:
+            elif kind == "push":
+                tq, f = e.force_at(t, kin, q, v)
+            elif kind == "torque":
                 tq = e.value(t)
                 if tq is not None:
                     f = float(np.max(np.abs(tq)))
+            else:                                    # a rope or a wall
+                tq, f = e.force(t, kin, q, v)
             if tq is not None:
                 tau += tq
-            if record or f > self.forces[k]:
-                self.forces[k] = f
+            if record or f > forces[k]:
+                forces[k] = f
         return tau, zdot

@@ -203,6 +203,8 @@ class Plant:
         live = env is not None and env.live
         z = env.z.copy() if live else None
         balls = live and z.shape[0] > 0
+        if balls:
+            Zd, zs_buf = np.empty((4, z.shape[0])), np.empty(z.shape[0])   # the stages' ż, and a stage's state
         qs, vs, tau, first = self._qs, self._vs, self._tau, self._first
         stage, aba, model, data = self._stage, pin.aba, self._model, self._data
         _kernels.plant_start(B, fast_vector(u, self.robot.n, "u"), level, drag, load, C)
@@ -221,19 +223,23 @@ class Plant:
             C[0] = hp
             try:
                 for piece in range(pieces):
-                    t, zs, zd = t0 + i * h + piece * hp, z, []
+                    t, zs = t0 + i * h + piece * hp, z
                     for j, c in enumerate((0.0, 0.5 * hp, 0.5 * hp, hp)):
-                        if j:
-                            zs = z + c * zd[-1] if balls else z
+                        if j and balls:                      # the balls' stage state z + c ż (RK4)
+                            _kernels.rk4_point(z, Zd[j - 1], c, zs_buf)
+                            zs = zs_buf
                         start = i == 0 and piece == 0 and j == 0
                         ev, zdot = env.event_torque(t + c, qs, vs, zs, start)
                         if start:
                             first_events = ev.copy()
-                        zd.append(zdot.copy() if balls else zdot)
+                        if balls:
+                            Zd[j] = zdot
                         tau += ev
                         stage(B, j, aba(model, data, qs, vs, tau), C)
                     if balls:
-                        z = z + hp / 6 * (zd[0] + 2 * zd[1] + 2 * zd[2] + zd[3])
+                        z_next = np.empty_like(z)
+                        _kernels.rk4_combine(z, Zd, hp / 6, z_next)
+                        z = z_next
             finally:
                 C[0] = h
         if stick or self.braking:

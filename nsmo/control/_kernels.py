@@ -217,9 +217,10 @@ def hermite_step(q_d, v_d, a_d, dq, dv, s, T, out):
 
 
 @njit(cache=True)
-def return_step(q_d, v_d, a_d, dq, dv, s, T, out, rows):
-    """``hermite_step`` into out, and the same rows copied into ``rows`` (the fused period's reference, C rows 12–14)."""
-    hermite_step(q_d, v_d, a_d, dq, dv, s, T, out)
+def return_step(q_d, v_d, a_d, D, s, T, out, rows):
+    """``hermite_step`` from (dq, dv) = the rows of D into out, and the same rows copied into ``rows`` (the fused
+    period's reference, C rows 12–14)."""
+    hermite_step(q_d, v_d, a_d, D[0], D[1], s, T, out)
     for k in range(3):
         for i in range(q_d.shape[0]):
             rows[k, i] = out[k, i]
@@ -334,7 +335,7 @@ def warm_up() -> None:
         smc_finish_saturate(z, Vc, v, np.ones(n), z.copy())
     hermite_step(z, z, z, z, z, 0.5, 1.0, np.zeros((3, n)))
     for rows in (np.zeros((3, n)), Vc[C_REF:C_REF + 3, :n]):   # a scratch, or the fused period's reference
-        return_step(z, z, z, z, z, 0.5, 1.0, np.zeros((3, n)), rows)
+        return_step(z, z, z, np.zeros((2, n)), 0.5, 1.0, np.zeros((3, n)), rows)
     S = np.ones((7, n))
     safety_reference(S, np.ones(7), 0.5, np.zeros((3, n)))
     for v in (z, ro):

@@ -82,7 +82,7 @@ class Protection:
         self.flagger = params.flag(dt)
         self.mode = "track"
         self._return_t = 0.0
-        self._return_from = None
+        self._return_from = np.zeros((2, params.n))   # where the return starts from: (q̂ − q_d, q̂̇ − q̇_d)
         self._no_bound = np.full(params.n, np.inf)
         self._no_bound.flags.writeable = False
         self.bound = self._no_bound
@@ -98,6 +98,7 @@ class Protection:
         self._codes = np.zeros(params.n, dtype=np.int8)
         self._unused = np.zeros((3, params.n))
         self._unused_rows = np.zeros((3, params.n))
+        self._blend = np.zeros((3, params.n))      # a return's reference (return_blend)
         self._no_bias = np.zeros(params.n)
         # With a centred band the reaction measures the disturbance from its centre: τ̂_d − b(t).
         self._centred = params.centred
@@ -122,7 +123,8 @@ class Protection:
     def reset(self) -> None:
         """Back to tracking with every flag down (a new run)."""
         self.flagger.reset()
-        self.mode, self._return_t, self._return_from = "track", 0.0, None
+        self.mode, self._return_t = "track", 0.0
+        self._return_from[:] = 0.0
         self.bound, self.released, self._ack = self._no_bound, False, False
 
     @property
@@ -226,27 +228,26 @@ class Protection:
         into ``rows`` if given (a loop's own copy of the reference); ``None`` if the return ends with this period
         (the nominal reference then)."""
         T = self.p.return_time
-        t = self._return_t + self.dt
-        s = min(t / T, 1.0) if T > 0 else 1.0                   # _return_s() after the period's step
+        s = min((self._return_t + self.dt) / T, 1.0) if T > 0 else 1.0     # _return_s() after the period's step
         if s >= 1.0:
             return None
-        out = np.empty((3, self.p.n))
-        _kernels.return_step(q_d, v_d, a_d, *self._return_from, s, T, out, self._unused_rows if rows is None else rows)
+        out = self._blend                                         # overwritten by the next period's
+        _kernels.return_step(q_d, v_d, a_d, self._return_from, s, T, out, self._unused_rows if rows is None else rows)
         return out
 
     def returned(self, q_d, v_d, a_d, blend, flags=None) -> ProtectionOutput:
         """A period of a return with no flag up, for a loop that has advanced :attr:`flagger` itself (or for
         :meth:`respond`): the return moves on by one period, to the reference :meth:`return_blend` gave (``blend``),
         or, with ``None``, ends (tracking again, on the nominal reference)."""
-        if flags is None:                                 # the loop's call (respond has done this, and may have
-            self.flagger.any = self.released = False      # begun the return this period: released stays)
-            flags = self.flagger.flags.copy()
+        if flags is None:                                 # the loop's call, no flag up (respond has done this, and
+            self.flagger.any = self.released = False      # may have begun the return this period: released stays)
+            flags = self._no_flags
         self._return_t += self.dt
         if blend is None:
             self.mode = "track"
             self.bound = self._no_bound                   # what limit() records while it bounds nothing
-            return ProtectionOutput(q_d, v_d, a_d, flags, "track", self._no_labels)
-        return ProtectionOutput(blend[0], blend[1], blend[2], flags, "return", self._no_labels)
+            return _output(ProtectionOutput, (q_d, v_d, a_d, flags, "track", self._no_labels))
+        return _output(ProtectionOutput, (blend[0], blend[1], blend[2], flags, "return", self._no_labels))
 
     def _safety_reference(self, q_d, v_d, a_d, q_meas, estimate, strong: bool) -> ProtectionOutput | None:
         """A period of a reaction of :mod:`nsmo.control.safety`: begun at the flag (from tracking or a return),
@@ -280,7 +281,8 @@ class Protection:
         """The reaction is over: blend back to the nominal reference from where the arm is (its estimated state),
         not from the last reaction reference, which may point away at the yield speed."""
         self.mode, self.released, self._return_t = "return", True, 0.0
-        self._return_from = (estimate.q - q_d, estimate.v - v_d)
+        np.subtract(estimate.q, q_d, out=self._return_from[0])
+        np.subtract(estimate.v, v_d, out=self._return_from[1])
 
     def _return_s(self) -> float:
         """Progress s ∈ [0, 1] of the return blend."""

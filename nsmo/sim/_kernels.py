@@ -193,6 +193,18 @@ def implausible(q, v, bounds):
 
 
 @njit(cache=True)
+def encoder_read(state, step, bounds, out):
+    """A period's reading of the plant's state (q; q̇): ``implausible``'s code for it, and while it is plausible
+    (−1) the encoder's reading of q in out: rounded to a multiple of step as ``quantize`` does, or exact (step 0)."""
+    j = implausible(state[0], state[1], bounds)
+    if j >= 0:
+        return j
+    for i in range(state.shape[1]):
+        out[i] = np.round(state[0, i] / step) * step if step > 0 else state[0, i]
+    return -1
+
+
+@njit(cache=True)
 def _plant_torque(B, C, first):
     """Stage torque B[4] = u + F_plant(vs) − F_model(vs) at the stage velocity vs = B[3]."""
     inv_cv, inv_veps = C[1], C[2]
@@ -293,6 +305,9 @@ def warm_up() -> None:
     ro = np.zeros(n)
     ro.flags.writeable = False
     Rf = np.asfortranarray(np.eye(3))
+    ro2 = np.zeros((2, n))
+    ro2.flags.writeable = False
+    encoder_read(ro2, 1.0, np.ones((3, n)), z.copy())
     for v in (z, ro):
         implausible(v, v, np.ones((3, n)))
         same(v, z)

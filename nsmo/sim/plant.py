@@ -77,6 +77,7 @@ class Plant:
         self._no_friction = np.zeros(n)
         #: The events' joint torque at the start of the last period (without the unmodelled friction).
         self.event_torque = np.zeros(n)
+        self._events_zero = True
         self._q, self._v = self._B[0].view(), self._B[1].view()   # read-only views of the state
         self._state = self._B[:2].view()
         self._q.flags.writeable = self._v.flags.writeable = self._state.flags.writeable = False
@@ -173,7 +174,7 @@ class Plant:
     def v(self, value) -> None:
         self._B[1] = as_vector(value, self.robot.n, "v")
 
-    def step(self, u: np.ndarray, env=None) -> np.ndarray | None:
+    def step(self, u: np.ndarray, env=None, out: np.ndarray | None = None) -> np.ndarray | None:
         """Advance one control period with torque u held; returns the external torque at its start.
 
         Args:
@@ -185,13 +186,14 @@ class Plant:
                 and ``event_torque(t, q, v, z, record) -> (tau, zdot)`` (the events' joint torque,
                 called only while ``live``; the first call of the period has ``record=True``).
                 ``None`` for no external torque.
+            out: Where to write the returned torque (a float vector of n; default a new one).
 
         Returns:
             The environment's joint torque at the start of the period (the true τ_d there: the
             events' torque, also left in :attr:`event_torque`, plus the unmodelled friction),
             or ``None`` without an environment.
         """
-        B, C, h, t0 = self._B, self._C, self.h, self.t
+        B, C = self._B, self._C
         fr = None if env is None else env.friction
         stick = fr is not None and fr.stick
         if self.braking or stick:
@@ -200,20 +202,56 @@ class Plant:
             level = drag = load = self._no_friction
         else:
             level, drag, load, C[2] = fr.level, fr.drag, fr.load, 1.0 / fr.v_eps
-        live = env is not None and env.live
-        z = env.z.copy() if live else None
-        balls = live and z.shape[0] > 0
+        _kernels.plant_start(B, fast_vector(u, self.robot.n, "u"), level, drag, load, C)
+        if env is not None and env.live:
+            first_events = self._live_stages(env)
+        else:
+            first_events = None
+            stage, aba, model, data, qs, vs, tau = self._stage, pin.aba, self._model, self._data, self._qs, self._vs, \
+                self._tau
+            for _ in range(self.substeps):            # the four stages of each RK4 step
+                stage(B, 0, aba(model, data, qs, vs, tau), C)
+                stage(B, 1, aba(model, data, qs, vs, tau), C)
+                stage(B, 2, aba(model, data, qs, vs, tau), C)
+                stage(B, 3, aba(model, data, qs, vs, tau), C)
+        if stick or self.braking:
+            M = self.robot.mass_matrix(self._start[0], self._data)
+        if stick:
+            self._stick(fr, M)
+        if self.braking:
+            _kernels.brake_step(B[0], B[1], self._start[0], self._start[1], np.diag(M), self._lock, self.brake_torque,
+                                self.dt)
+        self._steps += 1
+        self.t = self._steps * self.dt
+        if env is None:
+            return None
+        if out is None:
+            out = self._first.copy()
+        else:
+            out[:] = self._first
+        if stick:
+            out += fr.holding                  # what static friction held against is part of the true τ_d
+        if first_events is not None:
+            out += first_events
+            self.event_torque[:] = first_events
+            self._events_zero = False
+        elif not self._events_zero:
+            self.event_torque[:] = 0.0
+            self._events_zero = True
+        return out
+
+    def _live_stages(self, env) -> np.ndarray:
+        """The period's RK4 steps while an event may act: the events' torque at every stage (their state z, the
+        balls', integrated alongside); returns their torque at the period's start."""
+        B, C, h, t0 = self._B, self._C, self.h, self.t
+        qs, vs, tau = self._qs, self._vs, self._tau
+        stage, aba, model, data = self._stage, pin.aba, self._model, self._data
+        z = env.z.copy()
+        balls = z.shape[0] > 0
         if balls:
             Zd, zs_buf = np.empty((4, z.shape[0])), np.empty(z.shape[0])   # the stages' ż, and a stage's state
-        qs, vs, tau, first = self._qs, self._vs, self._tau, self._first
-        stage, aba, model, data = self._stage, pin.aba, self._model, self._data
-        _kernels.plant_start(B, fast_vector(u, self.robot.n, "u"), level, drag, load, C)
         first_events = None
         for i in range(self.substeps):
-            if not live:
-                for j in range(4):
-                    stage(B, j, aba(model, data, qs, vs, tau), C)
-                continue
             # A fast ball: the step is cut so that it moves at most half its contact reach per piece (swept test).
             pieces = env.split(z, h) if balls else 1
             if pieces > MAX_SPLIT:
@@ -242,28 +280,8 @@ class Plant:
                         z = z_next
             finally:
                 C[0] = h
-        if stick or self.braking:
-            M = self.robot.mass_matrix(self._start[0], self._data)
-        if stick:
-            self._stick(fr, M)
-        if self.braking:
-            _kernels.brake_step(B[0], B[1], self._start[0], self._start[1], np.diag(M), self._lock, self.brake_torque,
-                                self.dt)
-        self._steps += 1
-        self.t = self._steps * self.dt
-        if env is None:
-            return None
-        if live:
-            env.z = z
-        out = first.copy()
-        if stick:
-            out += fr.holding                  # what static friction held against is part of the true τ_d
-        if first_events is not None:
-            out += first_events
-            self.event_torque[:] = first_events
-        else:
-            self.event_torque[:] = 0.0
-        return out
+        env.z = z
+        return first_events
 
 
 class _TimeTorque:

@@ -130,51 +130,59 @@ def _plausible(truth) -> np.ndarray:
                       np.where(np.isfinite(truth.v_max), 10 * truth.v_max, 100.0)])
 
 
+def _implausible(sc, robot, plant, t: float, j: int) -> None:
+    raise NsmoError(f"scenario '{sc.name}': the simulated plant left the physically plausible at t = {t:.3f} s "
+                    f"(joint '{robot.joint_names[j]}': q = {plant.q[j]:.4g}, v = {plant.v[j]:.4g}; an event's "
+                    "force or torque too large for the arm, or a contact too stiff for the plant step: "
+                    "lower the event, or raise 'substeps')")
+
+
 def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, seed, progress) -> np.ndarray:
     """The closed loop, period by period, every signal written into ``S`` and ``labels``; returns the plant's
     (q, q̇) per period."""
     robot, dt, n = sc.robot, sc.dt, sc.robot.n
-    prot, est = cycle.protection, cycle.estimate
+    prot, est, obs, flagger = cycle.protection, cycle.estimate, cycle.observer, cycle.protection.flagger
     truth = sc.true_robot
     bounds = _plausible(truth)
     model_error = sc.plant_robot is not None
     truth_data, model_data = truth.model.createData(), robot.model.createData()
-    steps = S["t"].shape[0]
+    ts = S["t"]
+    steps = ts.shape[0]
     # y, q̂, q̂̇, τ̂_d, u, u_ctrl and the plant's (q, q̇) per period, logged by one compiled call (split below)
     L, flags = np.zeros((steps, 8, n)), S["flags"]
     ref_q, ref_v, ref_a = S["q_ref"], S["v_ref"], S.pop("a_ref")
+    tau_d, tau_env, mode_log = S["tau_d"], S["tau_env"], S["mode"]
     counts = sc.encoder_counts
     rng = np.random.default_rng(seed)
-    step_sign = 2 * np.pi / counts if counts is not None else None
-    y = np.zeros(n)
+    step_sign = 2 * np.pi / counts if counts is not None else 0.0     # 0: the exact position
+    reading = np.zeros(n)                  # the encoder's reading, overwritten each period
+    y = reading
     side = (lambda: env.obstacle_side(y)) if prot.p.geometric else None   # φ_p from the obstacles' known positions
     brakes = prot.safety is not None             # only the stop categories engage the brakes
     tick = max(1, steps // 100)
     for k in range(steps):
         if progress is not None and k % tick == 0:
             progress(k / steps)
-        t = S["t"][k]
+        t = ts[k]
+        j = _kernels.encoder_read(plant.state, step_sign, bounds, reading)   # the state the last step left, checked
+        if j >= 0:
+            _implausible(sc, robot, plant, ts[k - 1] if k else 0.0, j)
         env.discrete_update(t, dt, plant.q, plant.v)
-        if step_sign is None:
-            y = plant.q.copy()
-        else:
-            y = np.empty(n)
-            _kernels.quantize(plant.q, step_sign, y)
-        if encoder_noise > 0:
-            y = y + rng.normal(0.0, encoder_noise, n)
+        live = env.live
+        y = reading if encoder_noise <= 0 else reading + rng.normal(0.0, encoder_noise, n)
         u = cycle.step(y, ref_q[k], ref_v[k], ref_a[k], side)
         ref = cycle.reference
         _kernels.log_period(L, k, y, est.q, est.v, est.tau_d, u, cycle.u_ctrl, plant.state, ref.flags, flags)
-        if cycle.observer.any_rejected:
-            S["rejected"][k] = cycle.observer.rejecting
+        if obs.any_rejected:
+            S["rejected"][k] = obs.rejecting
         if ref.mode != "track":
-            S["mode"][k] = MODE_CODES[ref.mode]
+            mode_log[k] = MODE_CODES[ref.mode]
             S["q_cmd"][k], S["v_cmd"][k] = ref.q_d, ref.v_d
         if prot.bounding:
             S["u_bound"][k] = prot.bound
-        if env.live:
+        if live:
             env.geometry(plant.q, S["event_a"][k], S["event_b"][k])
-        if prot.flagger.any and protected:
+        if flagger.any and protected:
             ratio = np.where(ref.flags, np.abs(est.tau_d) / prot.p.tau_s, -1.0)
             labels[k] = ref.labels[int(np.argmax(ratio))]
         if brakes:
@@ -182,22 +190,20 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
             plant.set_brake(S["brake"][k])
         if model_error:                      # what the model lacks at this state: τ_model(q, q̇, q̈) − (u + τ_env)
             q_now, v_now = plant.q.copy(), plant.v.copy()
-        S["tau_d"][k] = plant.step(u, env)   # the environment's torque at t_k, from the step's first stage
-        S["tau_env"][k] = plant.event_torque
+        plant.step(u, env, tau_d[k])         # the environment's torque at t_k, from the step's first stage
+        if live:
+            tau_env[k] = plant.event_torque
         if model_error:
-            applied = u + S["tau_d"][k]
+            applied = u + tau_d[k]
             acc = pin.aba(truth.model, truth_data, q_now, v_now, applied - truth.friction_torque(v_now))
-            S["tau_d"][k] = S["tau_d"][k] + (pin.rnea(robot.model, model_data, q_now, v_now, acc)
-                                             + robot.friction_torque(v_now) - applied)
-        if env.live:
+            tau_d[k] += (pin.rnea(robot.model, model_data, q_now, v_now, acc) + robot.friction_torque(v_now)
+                         - applied)
+        if live:
             S["force"][k] = env.forces
             env.contacts(L[k, 6], S["contact_point"][k], S["contact_force"][k])
-        j = _kernels.implausible(plant.q, plant.v, bounds)
-        if j >= 0:
-            raise NsmoError(f"scenario '{sc.name}': the simulated plant left the physically plausible at t = {t:.3f} s "
-                            f"(joint '{robot.joint_names[j]}': q = {plant.q[j]:.4g}, v = {plant.v[j]:.4g}; an event's "
-                            "force or torque too large for the arm, or a contact too stiff for the plant step: "
-                            "lower the event, or raise 'substeps')")
+    j = _kernels.implausible(plant.q, plant.v, bounds)
+    if j >= 0:
+        _implausible(sc, robot, plant, ts[-1], j)
     for i, key in enumerate(_BLOCK):
         S[key] = np.ascontiguousarray(L[:, i])
     return L[:, 6:8]

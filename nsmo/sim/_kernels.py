@@ -65,7 +65,7 @@ def point_jacobian(R, p, J6, offset, v, out_p, out_pdot, J):
 @njit(cache=True)
 def rope_force(R, p, J6, offset, v, anchor, pull, pull_dir, length, stiffness, damping, tau):
     """A rope from the point to the anchor moved by ``pull`` along ``pull_dir`` (a + pull d): tension
-    max(k (ℓ − ℓ₀) − c ṗ·û, 0) and tau = Jᵀ(tension û); returns the tension, or −1 (tau untouched) while the rope is
+    max(k (ℓ − ℓ₀) − c ṗ·û, 0) and tau += Jᵀ(tension û); returns the tension, or −1 (tau untouched) while the rope is
     slack."""
     n = J6.shape[1]
     P, pdot, J = np.empty(3), np.empty(3), np.empty((3, n))
@@ -79,14 +79,14 @@ def rope_force(R, p, J6, offset, v, anchor, pull, pull_dir, length, stiffness, d
     u = d / ell
     tension = max(stiffness * (ell - length) - damping * (pdot[0] * u[0] + pdot[1] * u[1] + pdot[2] * u[2]), 0.0)
     for j in range(n):
-        tau[j] = tension * (J[0, j] * u[0] + J[1, j] * u[1] + J[2, j] * u[2])
+        tau[j] += tension * (J[0, j] * u[0] + J[1, j] * u[1] + J[2, j] * u[2])
     return tension
 
 
 @njit(cache=True)
 def wall_force(R, p, J6, offset, v, plane, normal, stiffness, damping, tau):
     """A wall through ``plane`` with outward ``normal`` (unit): penetration δ = (plane − P)·n̂ of the point P,
-    F = max(k δ + c δ̇, 0) and tau = Jᵀ(F n̂); returns F, or −1 (tau untouched) while the point is clear of it."""
+    F = max(k δ + c δ̇, 0) and tau += Jᵀ(F n̂); returns F, or −1 (tau untouched) while the point is clear of it."""
     n = J6.shape[1]
     P, pdot, J = np.empty(3), np.empty(3), np.empty((3, n))
     point_jacobian(R, p, J6, offset, v, P, pdot, J)
@@ -96,18 +96,22 @@ def wall_force(R, p, J6, offset, v, plane, normal, stiffness, damping, tau):
     rate = -(pdot[0] * normal[0] + pdot[1] * normal[1] + pdot[2] * normal[2])
     F = max(stiffness * pen + damping * rate, 0.0)
     for j in range(n):
-        tau[j] = F * (J[0, j] * normal[0] + J[1, j] * normal[1] + J[2, j] * normal[2])
+        tau[j] += F * (J[0, j] * normal[0] + J[1, j] * normal[1] + J[2, j] * normal[2])
     return F
 
 
 @njit(cache=True)
-def ball_contact(R, p, J6, seg_a, seg_b, z, v, reach, stiffness, damping, mass, tau, acc):
+def ball_contact(R, p, J6, seg_a, seg_b, z, v, reach, stiffness, damping, mass, tau, zdot):
     """Hunt–Crossley contact of a ball z = [c, ċ] with the link capsule from seg_a to seg_b (frame points).
 
-    F = max(k δ^1.5 (1 + α δ̇), 0) with δ = reach − (distance from c to the segment); tau = Jᵀ(−F n̂)
-    at the nearest segment point, acc = F n̂ / mass. Returns F, or −1 (outputs untouched) without contact.
+    F = max(k δ^1.5 (1 + α δ̇), 0) with δ = reach − (distance from c to the segment); tau += Jᵀ(−F n̂)
+    at the nearest segment point, and the ball's ż = [ċ, F n̂ / mass] in zdot (c̈ = 0 without contact). Returns F,
+    or −1 (tau untouched) without contact.
     """
     n = J6.shape[1]
+    for k in range(3):
+        zdot[k] = z[3 + k]
+        zdot[3 + k] = 0.0
     a, b = np.empty(3), np.empty(3)
     for k in range(3):
         a[k] = p[k] + R[k, 0] * seg_a[0] + R[k, 1] * seg_a[1] + R[k, 2] * seg_a[2]
@@ -132,10 +136,66 @@ def ball_contact(R, p, J6, seg_a, seg_b, z, v, reach, stiffness, damping, mass, 
     pen_rate = -((z[3] - pdot[0]) * nrm[0] + (z[4] - pdot[1]) * nrm[1] + (z[5] - pdot[2]) * nrm[2])
     F = max(stiffness * pen ** 1.5 * (1.0 + damping * pen_rate), 0.0)
     for j in range(n):
-        tau[j] = -F * (J[0, j] * nrm[0] + J[1, j] * nrm[1] + J[2, j] * nrm[2])
+        tau[j] += -F * (J[0, j] * nrm[0] + J[1, j] * nrm[1] + J[2, j] * nrm[2])
     for k in range(3):
-        acc[k] = F * nrm[k] / mass
+        zdot[3 + k] = F * nrm[k] / mass
     return F
+
+
+# For Strategy 2's φ_p (Environment.obstacle_side): each obstacle's point P on the arm, the obstacle's point obs, the
+# point's Jacobian J (3 x n) and the gap between them (the nearest obstacle is the one with the smallest gap).
+
+@njit(cache=True)
+def rope_side(R, p, J6, offset, anchor, pull, pull_dir, length, P, obs, J):
+    """A held rope: P its tie point, obs its anchor a + pull d; returns ℓ₀ − |obs − P| (negative while stretched)."""
+    pdot, zero = np.empty(3), np.zeros(J6.shape[1])
+    point_jacobian(R, p, J6, offset, zero, P, pdot, J)
+    for k in range(3):
+        obs[k] = anchor[k] + pull * pull_dir[k]
+    return length - math.sqrt((obs[0] - P[0]) ** 2 + (obs[1] - P[1]) ** 2 + (obs[2] - P[2]) ** 2)
+
+
+@njit(cache=True)
+def ball_side(R, p, J6, seg_a, seg_b, c, reach, P, obs, J):
+    """A flying ball at c: P the link capsule's axis point nearest to it, obs = c; returns the gap between the ball's
+    surface and the capsule's (|c − P| − reach)."""
+    a, b, ab = np.empty(3), np.empty(3), np.empty(3)
+    for k in range(3):
+        a[k] = R[k, 0] * seg_a[0] + R[k, 1] * seg_a[1] + R[k, 2] * seg_a[2] + p[k]
+        b[k] = R[k, 0] * seg_b[0] + R[k, 1] * seg_b[1] + R[k, 2] * seg_b[2] + p[k]
+        ab[k] = b[k] - a[k]
+    s = (((c[0] - a[0]) * ab[0] + (c[1] - a[1]) * ab[1] + (c[2] - a[2]) * ab[2])
+         / max(ab[0] ** 2 + ab[1] ** 2 + ab[2] ** 2, 1e-12))
+    s = min(max(s, 0.0), 1.0)
+    near, offset = np.empty(3), np.empty(3)
+    for k in range(3):
+        near[k] = a[k] + s * ab[k]
+        obs[k] = c[k]
+    for k in range(3):
+        offset[k] = R[0, k] * (near[0] - p[0]) + R[1, k] * (near[1] - p[1]) + R[2, k] * (near[2] - p[2])
+    pdot, zero = np.empty(3), np.zeros(J6.shape[1])
+    point_jacobian(R, p, J6, offset, zero, P, pdot, J)
+    return math.sqrt((c[0] - near[0]) ** 2 + (c[1] - near[1]) ** 2 + (c[2] - near[2]) ** 2) - reach
+
+
+@njit(cache=True)
+def wall_side(R, p, J6, offset, plane, normal, P, obs, J):
+    """A wall: P the link point that meets it, obs the wall's point across from it; returns P's distance to it."""
+    pdot, zero = np.empty(3), np.zeros(J6.shape[1])
+    point_jacobian(R, p, J6, offset, zero, P, pdot, J)
+    gap = (P[0] - plane[0]) * normal[0] + (P[1] - plane[1]) * normal[1] + (P[2] - plane[2]) * normal[2]
+    for k in range(3):
+        obs[k] = P[k] - gap * normal[k]
+    return gap
+
+
+@njit(cache=True)
+def obstacle_phi(P, obs, J, out):
+    """φ_p,i = (P − obs)·J_i/‖J_i‖ per joint (0 where ‖J_i‖ ≤ 1e-9: the joint does not move the point)."""
+    for j in range(J.shape[1]):
+        nrm = math.sqrt(J[0, j] ** 2 + J[1, j] ** 2 + J[2, j] ** 2)
+        proj = (P[0] - obs[0]) * J[0, j] + (P[1] - obs[1]) * J[1, j] + (P[2] - obs[2]) * J[2, j]
+        out[j] = proj / max(nrm, 1e-12) if nrm > 1e-9 else 0.0
 
 
 @njit(cache=True)
@@ -316,8 +376,12 @@ def warm_up() -> None:
         point_jacobian(Rf, e3, j6, e3, v, e3.copy(), e3.copy(), np.zeros((3, n)))
     frame_jacobian(np.asfortranarray(j6), e3, np.zeros(1, np.int64), j6.copy())
     rope_force(Rf, e3, j6, e3, z, e3, 0.0, e3, 1.0, 1.0, 1.0, z.copy())
+    rope_side(Rf, e3, j6, e3, e3, 0.0, e3, 1.0, e3.copy(), e3.copy(), np.zeros((3, n)))
+    ball_side(Rf, e3, j6, e3, e3, e3, 1.0, e3.copy(), e3.copy(), np.zeros((3, n)))
+    wall_side(Rf, e3, j6, e3, e3, e3, e3.copy(), e3.copy(), np.zeros((3, n)))
+    obstacle_phi(e3, e3, np.zeros((3, n)), z.copy())
     wall_force(Rf, e3, j6, e3, z, e3, e3, 1.0, 1.0, z.copy())
-    ball_contact(Rf, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), e3.copy())
+    ball_contact(Rf, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), np.zeros(6))
     plant_start(np.zeros((21, n)), z, z, z, z, np.ones(3))
     rk4_point(z, z, 1.0, z.copy())
     rk4_combine(z, np.zeros((4, n)), 1.0, z.copy())

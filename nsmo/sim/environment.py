@@ -161,21 +161,37 @@ class Rope:
             d = self._anchor - p
             self._pull_dir = d / max(float(np.linalg.norm(d)), 1e-12)
 
+    def obstacle(self, t: float, kin: _Kinematics, P, obs, J) -> float | None:
+        """For Strategy 2's φ_p at kin's state (:meth:`Environment.obstacle_side`): the tie point P, the anchor obs,
+        P's Jacobian J and the gap ℓ₀ − |obs − P| (filled in; ``None``, nothing filled, while the rope is not held)."""
+        if not (self.start <= t <= self.end and self._pull_dir is not None):
+            return None
+        x = (t - self.start) / self.rise if self.rise > 0 else 1.0
+        s = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
+        return _kernels.rope_side(*kin.frame(self.fid), self.offset, self._anchor, self.pull * (3 * s**2 - 2 * s**3),
+                                  self._pull_dir, self.length, P, obs, J)
+
     def anchor_at(self, t: float) -> np.ndarray:
         s = min(max((t - self.start) / self.rise, 0.0), 1.0) if self.rise > 0 else 1.0
         return self._anchor + self.pull * (3 * s**2 - 2 * s**3) * self._pull_dir
 
     def force(self, t, kin, q, v):
         """(joint torque, tension in N); the torque is a buffer the next evaluation overwrites."""
-        if not self.start <= t <= self.end or self._pull_dir is None:
-            return None, 0.0
         kin.at(q)
+        self._tau.fill(0.0)
+        tension = self.accumulate(t, kin, v, self._tau)
+        return (self._tau, tension) if tension > 0 else (None, 0.0)
+
+    def accumulate(self, t, kin, v, tau, z=None, zdot=None) -> float:
+        """Add the rope's joint torque at t, kin's state (:meth:`_Kinematics.at`) and v into tau; returns the tension
+        (0 while it is slack or not held)."""
+        if not self.start <= t <= self.end or self._pull_dir is None:
+            return 0.0
         x = (t - self.start) / self.rise if self.rise > 0 else 1.0
         s = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)          # anchor_at's smoothstep, without its arrays
         R, p, J6 = kin.frame(self.fid)
-        tension = _kernels.rope_force(R, p, J6, self.offset, v, self._anchor, self.pull * (3 * s**2 - 2 * s**3),
-                                      self._pull_dir, self.length, self.stiffness, self.damping, self._tau)
-        return (None, 0.0) if tension < 0 else (self._tau, tension)
+        return max(_kernels.rope_force(R, p, J6, self.offset, v, self._anchor, self.pull * (3 * s**2 - 2 * s**3),
+                                       self._pull_dir, self.length, self.stiffness, self.damping, tau), 0.0)
 
 
 @dataclass
@@ -265,18 +281,33 @@ class Ball:
         self.launched = True
         return np.concatenate([c, self.speed * direction])
 
+    def obstacle(self, t: float, kin: _Kinematics, c, P, obs, J) -> float | None:
+        """For Strategy 2's φ_p at kin's state, the ball at c (:meth:`Environment.obstacle_side`): the capsule's axis
+        point P nearest to it, obs = c, P's Jacobian J and the gap between the surfaces (``None`` unless it flies)."""
+        if not (self.launched and not self.done):
+            return None
+        return _kernels.ball_side(*kin.frame(self.fid), self._a, self._b, c, self.radius + self.link_radius, P, obs, J)
+
     def force(self, t, kin, q, v, z):
         """(joint torque, contact force in N, ball acceleration) for ball state z = [c, ċ]; the torque and the
         acceleration are buffers the next evaluation overwrites."""
         kin.at(q)
+        self._tau.fill(0.0)
+        zdot = np.zeros(6)
+        F = self.accumulate(t, kin, v, self._tau, z, zdot)
+        self._acc[:] = zdot[3:]
+        return (self._tau, F, self._acc) if F > 0 else (None, 0.0, self._acc)
+
+    def accumulate(self, t, kin, v, tau, z=None, zdot=None) -> float:
+        """Add the ball's joint torque at kin's state (:meth:`_Kinematics.at`), v and its state z = [c, ċ] into tau,
+        and write ż = [ċ, c̈] into zdot; returns the contact force (0 without contact)."""
         R, p, J6 = kin.frame(self.fid)
         F = _kernels.ball_contact(R, p, J6, self._a, self._b, z, v, self.radius + self.link_radius,
-                                  self.stiffness, self.damping, self.mass, self._tau, self._acc)
+                                  self.stiffness, self.damping, self.mass, tau, zdot)
         if F < 0:
-            self._acc[:] = 0.0
-            return None, 0.0, self._acc
+            return 0.0
         self._touched = True
-        return self._tau, F, self._acc
+        return F
 
 
 @dataclass
@@ -345,6 +376,13 @@ class Wall:
     def active(self, t: float) -> bool:
         return self.start <= t <= self.end
 
+    def obstacle(self, t: float, kin: _Kinematics, P, obs, J) -> float | None:
+        """For Strategy 2's φ_p at kin's state (:meth:`Environment.obstacle_side`): the link point P, the wall's point
+        obs across from it, P's Jacobian J and P's distance to the wall (``None`` while it does not stand)."""
+        if not (self.start <= t <= self.end and self._plane is not None):
+            return None
+        return _kernels.wall_side(*kin.frame(self.fid), self.offset, self._plane, self._normal, P, obs, J)
+
     def prepare(self, t: float, kin: _Kinematics, q, v) -> None:
         """Place the wall ``gap`` ahead of the point at start time (where it is not given)."""
         if self._plane is None and t >= self.start:
@@ -358,14 +396,20 @@ class Wall:
             self._plane = p - self.gap * self._normal
 
     def force(self, t, kin, q, v):
-        """(joint torque, contact force in N)."""
-        if not self.active(t) or self._plane is None:
-            return None, 0.0
+        """(joint torque, contact force in N); the torque is a buffer the next evaluation overwrites."""
         kin.at(q)
+        self._tau.fill(0.0)
+        F = self.accumulate(t, kin, v, self._tau)
+        return (self._tau, F) if F > 0 else (None, 0.0)
+
+    def accumulate(self, t, kin, v, tau, z=None, zdot=None) -> float:
+        """Add the wall's joint torque at t, kin's state (:meth:`_Kinematics.at`) and v into tau; returns the contact
+        force (0 while the point is clear of it)."""
+        if not self.start <= t <= self.end or self._plane is None:
+            return 0.0
         R, p, J6 = kin.frame(self.fid)
-        F = _kernels.wall_force(R, p, J6, self.offset, v, self._plane, self._normal, self.stiffness, self.damping,
-                                self._tau)
-        return (None, 0.0) if F < 0 else (self._tau, F)
+        return max(_kernels.wall_force(R, p, J6, self.offset, v, self._plane, self._normal, self.stiffness,
+                                       self.damping, tau), 0.0)
 
 
 def contact_point(robot, event, q: np.ndarray) -> np.ndarray | None:
@@ -640,6 +684,8 @@ class Environment:
         self.forces = np.zeros(len(self.events))
         self._live: list[tuple[int, object]] = []
         self._stages: list[tuple] = []            # the live events as event_torque walks them: (k, e, kind, ball row)
+        # per event, obstacle_side's point on the arm, the obstacle's point and the point's Jacobian
+        self._side_buffers = [(np.zeros(3), np.zeros(3), np.zeros((3, robot.n))) for _ in self.events]
         self._tau = np.zeros(robot.n)             # event_torque's buffers
         self._zdot_out = np.zeros_like(self.z)
         self._t = 0.0
@@ -658,37 +704,24 @@ class Environment:
         would call a ball a rope (a ball on the positive side of a link can only push it negative);
         with this sign its labels describe the contact (docs/reproduction.md).
         """
-        best, best_gap = None, np.inf
-        self.kin.at(q)
-        zero = np.zeros(self.robot.n)
-        for e in self.events:
-            if isinstance(e, Rope) and e.active(self._t) and e.held:
-                p, _, J = self.kin.point(e.fid, e.offset, zero)
-                obs = e.anchor_at(self._t)
-                gap = e.length - float(np.linalg.norm(obs - p))
-            elif isinstance(e, Ball) and e.active(self._t):
-                i = self.balls.index(e)
-                obs = self.z[6 * i:6 * i + 3]
-                oMf = self.kin.data.oMf[e.fid]
-                a, b = (oMf.act(x) for x in e.axis)
-                ab = b - a
-                s = float(np.clip((obs - a) @ ab / max(ab @ ab, 1e-12), 0.0, 1.0))
-                near = a + s * ab
-                gap = float(np.linalg.norm(obs - near)) - e.radius - e.link_radius
-                p, _, J = self.kin.point(e.fid, oMf.rotation.T @ (near - oMf.translation), zero)
-            elif isinstance(e, Wall) and e.active(self._t) and e.placed:
-                p, _, J = self.kin.point(e.fid, e.offset, zero)
-                gap = float((p - e.plane_point) @ e.outward_normal)
-                obs = p - gap * e.outward_normal                # the wall's point across from the arm's
+        kin, t = self.kin, self._t
+        kin.at(q)
+        best, best_gap = -1, np.inf
+        for k, e in self._live:                           # the obstacles acting now are among the live events
+            if isinstance(e, Ball):
+                i = 6 * self._ball_index[id(e)]
+                gap = e.obstacle(t, kin, self.z[i:i + 3], *self._side_buffers[k])
+            elif isinstance(e, (Rope, Wall)):
+                gap = e.obstacle(t, kin, *self._side_buffers[k])
             else:
                 continue
-            if gap < best_gap:
-                best_gap, best = gap, (p, obs, J)
-        if best is None:
+            if gap is not None and gap < best_gap:
+                best_gap, best = gap, k
+        if best < 0:
             return None
-        p, obs, J = best
-        norms = np.linalg.norm(J, axis=0)
-        return np.where(norms > 1e-9, (p - obs) @ J / np.maximum(norms, 1e-12), 0.0)
+        out = np.empty(self.robot.n)
+        _kernels.obstacle_phi(*self._side_buffers[best], out)
+        return out
 
     def geometry(self, q: np.ndarray, a: np.ndarray, b: np.ndarray) -> None:
         """Fill a, b (m x 3, NaN on entry) with each element's points for drawing: a rope's tie point
@@ -758,8 +791,7 @@ class Environment:
         # Only the elements that can act during [t, t + dt] are evaluated at the integration stages.
         self._live = [(k, e) for k, e in enumerate(self.events)
                       if (e.active(t) if isinstance(e, Ball) else e.start <= t + dt and t <= e.end)]
-        self._stages = [(k, e, "ball" if isinstance(e, Ball) else "push" if isinstance(e, Push)
-                         else "torque" if isinstance(e, TorqueEvent) else "contact",
+        self._stages = [(k, e, "push" if isinstance(e, Push) else "torque" if isinstance(e, TorqueEvent) else "contact",
                          6 * self._ball_index[id(e)] if isinstance(e, Ball) else -1) for k, e in self._live]
         self._zdot_out.fill(0.0)          # a ball not live this period keeps a zero derivative
         if not self._live:
@@ -811,22 +843,19 @@ class Environment:
         tau.fill(0.0)
         kin.at(q)
         for k, e, kind, bi in self._stages:
-            f = 0.0
-            if kind == "ball":
-                zb = z[bi:bi + 6]
-                tq, f, acc = e.force(t, kin, q, v, zb)
-                zdot[bi:bi + 3] = zb[3:]
-                zdot[bi + 3:bi + 6] = acc
-            elif kind == "push":
-                tq, f = e.force_at(t, kin, q, v)
-            elif kind == "torque":
-                tq = e.value(t)
+            if kind == "contact":                    # a rope, a wall or a ball: its torque added into tau
+                f = e.accumulate(t, kin, v, tau, z[bi:bi + 6], zdot[bi:bi + 6]) if bi >= 0 else \
+                    e.accumulate(t, kin, v, tau)
+            else:
+                f = 0.0
+                if kind == "push":
+                    tq, f = e.force_at(t, kin, q, v)
+                else:
+                    tq = e.value(t)
+                    if tq is not None:
+                        f = float(np.max(np.abs(tq)))
                 if tq is not None:
-                    f = float(np.max(np.abs(tq)))
-            else:                                    # a rope or a wall
-                tq, f = e.force(t, kin, q, v)
-            if tq is not None:
-                tau += tq
+                    tau += tq
             if record or f > forces[k]:
                 forces[k] = f
         return tau, zdot

@@ -19,12 +19,13 @@ from .._numba import njit
 # a point's position, velocity and 3 x n Jacobian.
 
 @njit(cache=True)
-def same(a, b):
-    """True if the vectors a and b are equal entry by entry."""
+def take(a, b):
+    """Whether the vector a differs from b anywhere (b is then overwritten with a)."""
     for i in range(a.shape[0]):
         if a[i] != b[i]:
-            return False
-    return True
+            b[:] = a
+            return True
+    return False
 
 
 @njit(cache=True)
@@ -210,6 +211,13 @@ def friction_state(v, S, C):
 # ---------------------------------------------------------------------------- plant
 
 @njit(cache=True)
+def add_into(a, b):
+    """a += b (a stage's torque plus the events')."""
+    for i in range(a.shape[0]):
+        a[i] = a[i] + b[i]
+
+
+@njit(cache=True)
 def rk4_point(z, zdot, c, out):
     """An RK4 stage's state, out = z + c ż (the balls' state, with numpy's order of operations)."""
     for i in range(z.shape[0]):
@@ -370,7 +378,7 @@ def warm_up() -> None:
     encoder_read(ro2, 1.0, np.ones((3, n)), z.copy())
     for v in (z, ro):
         implausible(v, v, np.ones((3, n)))
-        same(v, z)
+        take(v, z.copy())
         quantize(v, 1.0, z.copy())
         friction_state(v, np.zeros((4, n)), np.ones(3))
         point_jacobian(Rf, e3, j6, e3, v, e3.copy(), e3.copy(), np.zeros((3, n)))
@@ -384,6 +392,7 @@ def warm_up() -> None:
     ball_contact(Rf, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), np.zeros(6))
     plant_start(np.zeros((21, n)), z, z, z, z, np.ones(3))
     rk4_point(z, z, 1.0, z.copy())
+    add_into(z.copy(), z)
     rk4_combine(z, np.zeros((4, n)), 1.0, z.copy())
     brake_step(z.copy(), z.copy(), z, z, np.ones(n), z.copy(), np.ones(n), 1e-3)
     stribeck_level(z, np.zeros((4, n)), 0.01)

@@ -64,10 +64,9 @@ class _Kinematics:
         self._stamp = 0
 
     def at(self, q: np.ndarray) -> None:
-        if not _kernels.same(q, self.q):
+        if _kernels.take(q, self.q):                      # a new state (kept in self.q)
             pin.computeJointJacobians(self.model, self.data, q)
             pin.updateFramePlacements(self.model, self.data)
-            self.q[:] = q
             self._stamp += 1
 
     def _bind(self, fid: int) -> list:

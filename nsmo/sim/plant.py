@@ -272,7 +272,7 @@ class Plant:
                             first_events = ev.copy()
                         if balls:
                             Zd[j] = zdot
-                        tau += ev
+                        _kernels.add_into(tau, ev)
                         stage(B, j, aba(model, data, qs, vs, tau), C)
                     if balls:
                         z_next = np.empty_like(z)

@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..control import MODE_CODES, ControlCycle
+from .._numba import entry_point
 from ..errors import NsmoError
 from . import _kernels
 from .environment import Environment, PlantFriction
@@ -157,6 +158,9 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
     step_sign = 2 * np.pi / counts if counts is not None else 0.0     # 0: the exact position
     reading = np.zeros(n)                  # the encoder's reading, overwritten each period
     y = reading
+    state = plant.state
+    read = entry_point(_kernels.encoder_read, state, step_sign, bounds, reading)   # its arguments never change
+    log_quiet = quiet_torque = quiet_flags = None     # the log's kernel for the everyday period, fixed below
     side = (lambda: env.obstacle_side(y)) if prot.p.geometric else None   # φ_p from the obstacles' known positions
     brakes = prot.safety is not None             # only the stop categories engage the brakes
     tick = max(1, steps // 100)
@@ -164,7 +168,7 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
         if progress is not None and k % tick == 0:
             progress(k / steps)
         t = ts[k]
-        j = _kernels.encoder_read(plant.state, step_sign, bounds, reading)   # the state the last step left, checked
+        j = read(state, step_sign, bounds, reading)   # the state the last step left, checked
         if j >= 0:
             _implausible(sc, robot, plant, ts[k - 1] if k else 0.0, j)
         env.discrete_update(t, dt, plant.q, plant.v)
@@ -172,7 +176,15 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
         y = reading if encoder_noise <= 0 else reading + rng.normal(0.0, encoder_noise, n)
         u = cycle.step(y, ref_q[k], ref_v[k], ref_a[k], side)
         ref = cycle.reference
-        _kernels.log_period(L, k, y, est.q, est.v, est.tau_d, u, cycle.u_ctrl, plant.state, ref.flags, flags)
+        u_ctrl, ref_flags = cycle.u_ctrl, ref.flags
+        if u_ctrl is quiet_torque and ref_flags is quiet_flags:   # the objects of the first period: the law's torque,
+            log_quiet(L, k, y, est.q, est.v, est.tau_d, u, u_ctrl, state, ref_flags, flags)   # no flag (their types)
+        else:
+            _kernels.log_period(L, k, y, est.q, est.v, est.tau_d, u, u_ctrl, state, ref_flags, flags)
+            if log_quiet is None:
+                quiet_torque, quiet_flags = u_ctrl, ref_flags
+                log_quiet = entry_point(_kernels.log_period, L, k, y, est.q, est.v, est.tau_d, u, u_ctrl, state,
+                                        ref_flags, flags)
         if obs.any_rejected:
             S["rejected"][k] = obs.rejecting
         if ref.mode != "track":

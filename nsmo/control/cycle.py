@@ -164,6 +164,7 @@ class ControlCycle:
         self._from_prev = False                # the first command's change is limited from u (reset(u_prev))
         # The everyday period and a return's fused (step): one observer sub-step, Fig. 5's band alone.
         self._fusable = observer_gains.substeps == 1 and self.protection.flagger.band_only
+        self._track_bounded = self.protection.bounding     # while tracking the bounds act always or never
         self._obs_buf, self._ctl_buf = self.observer.buffers, self.controller.buffer
         self._flagger = self.protection.flagger
         self._flag_buf = self._flagger.buffers
@@ -271,7 +272,8 @@ class ControlCycle:
                 est = self.estimate
                 r = pin.rnea(model, data, est.q, est.v, self._acc)
                 u_in = self.u_ctrl = self._u_law
-                if prot.bounding:              # a return: eq. (28), bounded (eqs. 35–36), then the effort limits
+                bounded = self._track_bounded if ref.mode == "track" else prot.bounding
+                if bounded:                    # eq. (28), bounded (eqs. 35–36), then the effort limits
                     self._law(r, C, V)
                     u_in = prot.limit(u_in, est, ref.flags, None if self._gravity is None
                                       else pin.computeGeneralizedGravity(*self._gravity, est.q))

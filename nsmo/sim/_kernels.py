@@ -191,6 +191,34 @@ def wall_side(R, p, J6, offset, plane, normal, P, obs, J):
 
 
 @njit(cache=True)
+def ball_near(R, p, seg_a, seg_b, c, link_radius, near, point):
+    """A ball at c and the link capsule from seg_a to seg_b (frame points) of radius link_radius: near, the axis point
+    nearest to c, and point, the capsule's surface point towards c; returns |c − near|."""
+    a, b, ab = np.empty(3), np.empty(3), np.empty(3)
+    for k in range(3):
+        a[k] = R[k, 0] * seg_a[0] + R[k, 1] * seg_a[1] + R[k, 2] * seg_a[2] + p[k]
+        b[k] = R[k, 0] * seg_b[0] + R[k, 1] * seg_b[1] + R[k, 2] * seg_b[2] + p[k]
+        ab[k] = b[k] - a[k]
+    s = (((c[0] - a[0]) * ab[0] + (c[1] - a[1]) * ab[1] + (c[2] - a[2]) * ab[2])
+         / max(ab[0] ** 2 + ab[1] ** 2 + ab[2] ** 2, 1e-12))
+    s = min(max(s, 0.0), 1.0)
+    for k in range(3):
+        near[k] = a[k] + s * ab[k]
+    dist = math.sqrt((near[0] - c[0]) ** 2 + (near[1] - c[1]) ** 2 + (near[2] - c[2]) ** 2)
+    for k in range(3):
+        point[k] = near[k] - link_radius * (near[k] - c[k]) / max(dist, 1e-12)
+    return dist
+
+
+@njit(cache=True)
+def scaled_unit(d, f, out):
+    """out = f d / max(|d|, 1e-12): a force of size f along d."""
+    nrm = max(math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2), 1e-12)
+    for k in range(3):
+        out[k] = f * d[k] / nrm
+
+
+@njit(cache=True)
 def obstacle_phi(P, obs, J, out):
     """φ_p,i = (P − obs)·J_i/‖J_i‖ per joint (0 where ‖J_i‖ ≤ 1e-9: the joint does not move the point)."""
     for j in range(J.shape[1]):
@@ -388,6 +416,8 @@ def warm_up() -> None:
     ball_side(Rf, e3, j6, e3, e3, e3, 1.0, e3.copy(), e3.copy(), np.zeros((3, n)))
     wall_side(Rf, e3, j6, e3, e3, e3, e3.copy(), e3.copy(), np.zeros((3, n)))
     obstacle_phi(e3, e3, np.zeros((3, n)), z.copy())
+    ball_near(Rf, e3, e3, e3, e3, 1.0, e3.copy(), e3.copy())
+    scaled_unit(e3, 1.0, e3.copy())
     wall_force(Rf, e3, j6, e3, z, e3, e3, 1.0, 1.0, z.copy())
     ball_contact(Rf, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), np.zeros(6))
     plant_start(np.zeros((21, n)), z, z, z, z, np.ones(3))

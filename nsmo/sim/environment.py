@@ -32,6 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import per_joint
+from .._numba import entry_point
 from ..errors import ConfigError, UnknownNameError
 from ..model.robot import frame_index
 from . import _kernels
@@ -243,6 +244,7 @@ class Ball:
         self.launched = False
         self.done = False        # set once the ball has left the link for good (no more evaluation)
         self._tau, self._acc = np.empty(robot.n), np.empty(3)   # the last evaluation's (overwritten by the next)
+        self._near, self._point = np.empty(3), np.empty(3)       # prepare's nearest points
         self._touched = False
         self._apart = 0
 
@@ -262,12 +264,7 @@ class Ball:
         """
         if self.launched and not self.done and self._touched and z is not None:
             kin.at(q)
-            oMf = kin.data.oMf[self.fid]
-            a, b = oMf.act(self._a), oMf.act(self._b)
-            ab = b - a
-            c = z[:3]
-            s = float(np.clip((c - a) @ ab / max(ab @ ab, 1e-12), 0.0, 1.0))
-            gap = float(np.linalg.norm(c - (a + s * ab))) - self.radius - self.link_radius
+            gap = self.nearest(kin, z[:3], self._near, self._point) - self.radius - self.link_radius
             self._apart = self._apart + 1 if gap > 0.01 else 0
             self.done = self._apart >= 50
         if self.launched or t < self.start:
@@ -279,6 +276,12 @@ class Ball:
         c = p - direction * (self.radius + self.link_radius + self.gap)
         self.launched = True
         return np.concatenate([c, self.speed * direction])
+
+    def nearest(self, kin: _Kinematics, c, near, point) -> float:
+        """At kin's state, the ball at c: near, the link capsule's axis point nearest to it, and point, the capsule's
+        surface point towards it (filled in); returns the distance from c to near."""
+        R, p, _ = kin.frame(self.fid)
+        return _kernels.ball_near(R, p, self._a, self._b, c, self.link_radius, near, point)
 
     def obstacle(self, t: float, kin: _Kinematics, c, P, obs, J) -> float | None:
         """For Strategy 2's φ_p at kin's state, the ball at c (:meth:`Environment.obstacle_side`): the capsule's axis
@@ -614,6 +617,7 @@ class PlantFriction:
                              np.maximum(self.static, self.coulomb)])
         self.level = self._S[3]
         self._C = np.array([0.0, self.stick_velocity, self.stick_time])
+        self._dt, self._v, self._state_step = 0.0, None, None    # update's last period and velocity vector
         if not isinstance(self.stick, bool):
             raise ConfigError("friction", "stick", self.stick, "true or false")
         _pos("stribeck_velocity", self.stribeck_velocity, "friction")
@@ -626,9 +630,15 @@ class PlantFriction:
             self._S[3] = self.coulomb if self.stribeck_velocity <= 0 else self._hold   # starts at rest
 
     def update(self, dt: float, v: np.ndarray) -> None:
-        self._C[0] = dt
+        """The friction state after a period of dt at velocity v (once per control period)."""
+        if dt != self._dt:
+            self._C[0] = self._dt = dt
         if not self.stick:
-            _kernels.friction_state(v, self._S, self._C)
+            if v is self._v:               # the plant's velocity, the same view every period: no dispatch
+                self._state_step(v, self._S, self._C)
+            else:
+                _kernels.friction_state(v, self._S, self._C)
+                self._v, self._state_step = v, entry_point(_kernels.friction_state, v, self._S, self._C)
             return
         if self.stribeck_velocity > 0:
             _kernels.stribeck_level(v, self._S, self.stribeck_velocity)
@@ -731,9 +741,10 @@ class Environment:
         self.kin.at(q)
         zero = np.zeros(self.robot.n)
         for k, e in self._live:
-            if isinstance(e, Rope) and e.held:
-                a[k] = self.kin.point(e.fid, e.offset, zero)[0]
-                b[k] = e.anchor_at(self._t)
+            if isinstance(e, Rope):
+                P, obs, J = self._side_buffers[k]
+                if e.obstacle(self._t, self.kin, P, obs, J) is not None:     # held: its tie point and anchor
+                    a[k], b[k] = P, obs
             elif isinstance(e, Ball):
                 i = 6 * self._ball_index[id(e)]
                 a[k] = b[k] = self.z[i:i + 3]
@@ -755,23 +766,23 @@ class Environment:
             if f <= 0 or isinstance(e, TorqueEvent):
                 continue
             if isinstance(e, Rope):
-                p = self.kin.point(e.fid, e.offset, zero)[0]
-                d = e.anchor_at(self._t) - p
+                p, obs, J = self._side_buffers[k]
+                if e.obstacle(self._t, self.kin, p, obs, J) is None:
+                    continue
+                d = obs - p
             elif isinstance(e, Ball):
-                oMf = self.kin.data.oMf[e.fid]
-                a, b = (oMf.act(x) for x in e.axis)
-                c = self.z[6 * self._ball_index[id(e)]:][:3]
-                ab = b - a
-                near = a + float(np.clip((c - a) @ ab / max(ab @ ab, 1e-12), 0.0, 1.0)) * ab
+                near, p, _ = self._side_buffers[k]
+                i = 6 * self._ball_index[id(e)]
+                c = self.z[i:i + 3]
+                e.nearest(self.kin, c, near, p)
                 d = near - c
-                p = near - e.link_radius * d / max(float(np.linalg.norm(d)), 1e-12)
             elif isinstance(e, Wall):
                 p, d = self.kin.point(e.fid, e.offset, zero)[0], e.outward_normal
             else:
                 p = self.kin.point(e.fid, e.point, zero)[0]
                 d = self.kin.data.oMf[e.fid].rotation @ e.unit_direction
             point[k] = p
-            force[k] = f * d / max(float(np.linalg.norm(d)), 1e-12)
+            _kernels.scaled_unit(d, f, force[k])
 
     def discrete_update(self, t: float, dt: float, q: np.ndarray, v: np.ndarray) -> None:
         """Once per control period: launch balls, fix rope anchors, update the friction state."""

@@ -316,9 +316,10 @@ def _plant_torque(B, C, first):
 
 
 @njit(cache=True)
-def plant_start(B, u, level, drag, load, C):
+def plant_start(B, u, level, drag, load, C, out):
     """Start a control period of the plant's RK4 (see :func:`plant_stage`): u, the friction level, drag
-    and load-dependent friction held over it, stage 0 at (q, v)."""
+    and load-dependent friction held over it, stage 0 at (q, v); out = the plant's friction beyond the model's at
+    the period's start (B row 6)."""
     for i in range(B.shape[1]):
         B[5, i] = min(max(u[i], -B[20, i]), B[20, i])          # the drives saturate at their effort limits
         B[17, i] = level[i]
@@ -327,6 +328,8 @@ def plant_start(B, u, level, drag, load, C):
         B[2, i] = B[0, i]
         B[3, i] = B[1, i]
     _plant_torque(B, C, True)
+    for i in range(B.shape[1]):
+        out[i] = B[6, i]
 
 
 @njit(cache=True)
@@ -420,7 +423,8 @@ def warm_up() -> None:
     scaled_unit(e3, 1.0, e3.copy())
     wall_force(Rf, e3, j6, e3, z, e3, e3, 1.0, 1.0, z.copy())
     ball_contact(Rf, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), np.zeros(6))
-    plant_start(np.zeros((21, n)), z, z, z, z, np.ones(3))
+    for u in (z, ro):
+        plant_start(np.zeros((21, n)), u, z, z, z, np.ones(3), z.copy())
     rk4_point(z, z, 1.0, z.copy())
     add_into(z.copy(), z)
     rk4_combine(z, np.zeros((4, n)), 1.0, z.copy())

@@ -73,7 +73,7 @@ class Plant:
         self._B[20] = robot.tau_max if torque_limit is None else np.broadcast_to(torque_limit, (n,))
         self._B[7], self._B[8] = robot.viscous, robot.coulomb
         self._C = np.array([self.h, 1.0 / robot.coulomb_velocity, 1.0])        # (h, 1/v_c, 1/v_eps)
-        self._qs, self._vs, self._tau, self._first = (self._B[i] for i in (2, 3, 4, 6))
+        self._qs, self._vs, self._tau = (self._B[i] for i in (2, 3, 4))
         self._no_friction = np.zeros(n)
         #: The events' joint torque at the start of the last period (without the unmodelled friction).
         self.event_torque = np.zeros(n)
@@ -202,7 +202,11 @@ class Plant:
             level = drag = load = self._no_friction
         else:
             level, drag, load, C[2] = fr.level, fr.drag, fr.load, 1.0 / fr.v_eps
-        _kernels.plant_start(B, fast_vector(u, self.robot.n, "u"), level, drag, load, C)
+        if out is None:
+            out = np.empty(self.robot.n)
+        elif type(out) is not np.ndarray or out.dtype != np.float64 or out.shape != (self.robot.n,):
+            raise InputError("out", f"expected a float vector of {self.robot.n} to write into, got {out!r}")
+        _kernels.plant_start(B, fast_vector(u, self.robot.n, "u"), level, drag, load, C, out)   # out: B row 6
         if env is not None and env.live:
             first_events = self._live_stages(env)
         else:
@@ -225,10 +229,6 @@ class Plant:
         self.t = self._steps * self.dt
         if env is None:
             return None
-        if out is None:
-            out = self._first.copy()
-        else:
-            out[:] = self._first
         if stick:
             out += fr.holding                  # what static friction held against is part of the true τ_d
         if first_events is not None:

@@ -25,8 +25,9 @@ def _reference(t, n):
                                                                ("panda", 2, "always", False)])
 def test_cycle_equals_the_public_objects_in_turn(name, strategy, bounds, compensate):
     """Through a torque event that raises the flags, a reaction and a return, a one-sample encoder glitch and a
-    reading that jumps and stays (rejected, then re-locked): same torques to 1e-9. The paper arm and the UR5 take the
-    cycle's fused path while tracking (Fig. 5's band, no bound then), the Panda (bounds always) the objects'."""
+    reading that jumps and stays (rejected, then re-locked): same torques to 1e-9. The cycle's fused path (Fig. 5's
+    band) takes the tracking and the return periods: on the paper arm and the UR5 with the bounds on the return's only,
+    on the Panda with the bounds always."""
     robot = nsmo.load_robot(name)
     n = robot.n
     og = nsmo.design_observer(robot, DT)

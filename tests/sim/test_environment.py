@@ -265,3 +265,67 @@ def test_stick_friction_holds_a_joint_below_the_static_level_and_the_truth_says_
     assert moved[1] > 0.05 and tau[1] == pytest.approx(-1.0, abs=0.01)       # sliding: Coulomb, Stribeck gone
     moved, _ = hold(2.9, stick=False)                                       # the smooth law: it creeps
     assert abs(moved[1]) > 1e-3
+
+
+@pytest.mark.parametrize("name", ["paper_2dof", "ur5", "panda"])
+def test_frames_from_the_joint_jacobians_are_pinocchios_bit_for_bit(name):
+    """The environment's kinematics read a frame's placement through views of Pinocchio's data and form its Jacobian
+    from the joints' (a kernel): the same numbers as Pinocchio's getFrameJacobian, to the bit, on every frame."""
+    import pinocchio as pin
+
+    robot = nsmo.load_robot(name)
+    kin = Environment(robot).kin
+    model, data = robot.model, robot.model.createData()
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q = robot.random_configuration(rng)
+        kin.at(q)
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        for fid in range(model.nframes):
+            R, p, J6 = kin.frame(fid)
+            np.testing.assert_array_equal(J6, pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED))
+            np.testing.assert_array_equal(R, data.oMf[fid].rotation)
+            np.testing.assert_array_equal(p, data.oMf[fid].translation)
+
+
+def test_events_add_their_torques_in_order_and_a_ball_its_derivative(paper_arm):
+    """Two ropes and a ball at once: the environment's torque is the events' own, added in order (the first on zero),
+    and the ball's derivative is [ċ, F n̂ / m]; the buffers are reused, the values not."""
+    ropes = [Rope(name=f"r{i}", frame="end_effector", start=0.0, end=1.0, length=0.1, stiffness=100.0 + 7.0 * i,
+                  anchor=np.array(a)) for i, a in enumerate(([1.0, 1.0, 0.0], [-1.0, 0.5, 0.2]))]
+    ball = Ball(name="b", frame="link2", start=0.0, direction=[0.0, 1.0, 0.0], segment=([0, 0, 0], [0.3, 0, 0]),
+                speed=1.0, gap=0.0, stiffness=3000.0)
+    env = Environment(paper_arm, ropes + [ball])
+    q, v = np.array([0.3, 0.4]), np.array([0.5, -0.4])
+    env.discrete_update(0.0, 1e-3, q, v)
+    z = env.z.copy()
+    z[:3] += 0.5 * z[3:] * 1e-2 - 0.002 * z[3:] / np.linalg.norm(z[3:])   # the ball 2 mm into the link
+    tau, zdot = env.event_torque(0.001, q, v, z, record=True)
+    parts = [r.force(0.001, env.kin, q, v)[0].copy() for r in ropes]
+    tb, F, acc = ball.force(0.001, env.kin, q, v, z)
+    assert F > 0 and all(p is not None for p in parts)
+    np.testing.assert_array_equal(tau, ((np.zeros(2) + parts[0]) + parts[1]) + tb)
+    np.testing.assert_array_equal(zdot, np.concatenate([z[3:], acc]))
+    assert np.linalg.norm(acc) == pytest.approx(F / ball.mass)
+    np.testing.assert_array_equal(env.forces[2], F)
+
+
+def test_plant_step_writes_its_torque_into_out_and_refuses_a_wrong_one(paper_arm):
+    from nsmo.errors import InputError
+    from nsmo.sim import Plant
+
+    env = Environment(paper_arm, [], PlantFriction(coulomb=[0.05, 0.05], static=[0.2, 0.2]))
+    a, b = Plant(paper_arm, 1e-3, substeps=2), Plant(paper_arm, 1e-3, substeps=2)
+    out = np.full(2, np.nan)
+    for k in range(30):
+        u = np.array([0.4, -0.3]) * np.sin(0.1 * k)
+        env.discrete_update(k * 1e-3, 1e-3, a.q, a.v)
+        ret = a.step(u, env, out)
+        assert ret is out and np.array_equal(out, b.step(u, env))   # the same torque, written where asked
+    assert np.abs(out).max() > 0
+    state = a.state.copy()
+    for bad in (np.zeros(3), np.zeros(2, dtype=np.float32), [0.0, 0.0]):
+        with pytest.raises(InputError, match="out"):
+            a.step(np.zeros(2), env, bad)
+        np.testing.assert_array_equal(a.state, state)                # nothing changed

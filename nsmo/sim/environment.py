@@ -693,6 +693,7 @@ class Environment:
         self.forces = np.zeros(len(self.events))
         self._live: list[tuple[int, object]] = []
         self._stages: list[tuple] = []            # the live events as event_torque walks them: (k, e, kind, ball row)
+        self._single = None                       # (k, e, ball row) while one rope, wall or ball acts alone
         # per event, obstacle_side's point on the arm, the obstacle's point and the point's Jacobian
         self._side_buffers = [(np.zeros(3), np.zeros(3), np.zeros((3, robot.n))) for _ in self.events]
         self._tau = np.zeros(robot.n)             # event_torque's buffers
@@ -804,6 +805,8 @@ class Environment:
         self._stages = [(k, e, "push" if isinstance(e, Push) else "torque" if isinstance(e, TorqueEvent) else "contact",
                          6 * self._ball_index[id(e)] if isinstance(e, Ball) else -1) for k, e in self._live]
         self._zdot_out.fill(0.0)          # a ball not live this period keeps a zero derivative
+        one = self._stages[0] if len(self._stages) == 1 else None
+        self._single = (one[0], one[1], one[3]) if one is not None and one[2] == "contact" else None
         if not self._live:
             self.forces[:] = 0.0          # the plant records forces only while an event is live
             # Idle until the next start (balls in flight keep the environment awake).
@@ -833,6 +836,22 @@ class Environment:
         if self.friction is not None:
             tau = tau + self.friction.torque(v)
         return tau, zdot
+
+    def stage_torque(self, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """For a plant's integration stage after the period's first: :meth:`event_torque` at (t, q, v, z) added into
+        the stage torque ``tau``; returns the balls' state derivative (a buffer). While one rope, wall or ball acts
+        alone its kernel adds into tau directly (the same sum: τ + (0 + τ_e) = τ + τ_e)."""
+        if self._single is None:
+            ev, zdot = self.event_torque(t, q, v, z)
+            _kernels.add_into(tau, ev)
+            return zdot
+        k, e, bi = self._single
+        self.kin.at(q)
+        f = e.accumulate(t, self.kin, v, tau) if bi < 0 else \
+            e.accumulate(t, self.kin, v, tau, z[bi:bi + 6], self._zdot_out[bi:bi + 6])
+        if f > self.forces[k]:
+            self.forces[k] = f
+        return self._zdot_out
 
     def event_torque(self, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray, record: bool = False):
         """Joint torque of the events (not the friction) and the balls' state derivative at (t, q, v, z).

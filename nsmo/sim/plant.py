@@ -18,6 +18,8 @@ from .._numba import entry_point
 from ..errors import InputError
 from . import _kernels
 
+_F64 = np.dtype(np.float64)
+
 __all__ = ["Plant", "drive_open_loop", "quantize"]
 
 
@@ -184,8 +186,9 @@ class Plant:
                 ``friction`` (a :class:`~nsmo.sim.environment.PlantFriction`, evaluated in
                 compiled code, or ``None``), ``live`` (whether any event may act this period)
                 and ``event_torque(t, q, v, z, record) -> (tau, zdot)`` (the events' joint torque,
-                called only while ``live``; the first call of the period has ``record=True``).
-                ``None`` for no external torque.
+                called only while ``live``; the first call of the period has ``record=True``), and
+                optionally ``stage_torque(t, q, v, z, tau) -> zdot`` (the same torque added into the stage's
+                ``tau``, for the period's later stages). ``None`` for no external torque.
             out: Where to write the returned torque (a float vector of n; default a new one).
 
         Returns:
@@ -204,7 +207,7 @@ class Plant:
             level, drag, load, C[2] = fr.level, fr.drag, fr.load, 1.0 / fr.v_eps
         if out is None:
             out = np.empty(self.robot.n)
-        elif type(out) is not np.ndarray or out.dtype != np.float64 or out.shape != (self.robot.n,):
+        elif type(out) is not np.ndarray or out.dtype is not _F64 or out.shape != (self.robot.n,):
             raise InputError("out", f"expected a float vector of {self.robot.n} to write into, got {out!r}")
         _kernels.plant_start(B, fast_vector(u, self.robot.n, "u"), level, drag, load, C, out)   # out: B row 6
         if env is not None and env.live:
@@ -248,6 +251,7 @@ class Plant:
         stage, aba, model, data = self._stage, pin.aba, self._model, self._data
         z = env.z.copy()
         balls = z.shape[0] > 0
+        add = getattr(env, "stage_torque", None)       # an environment that adds its torque into the stage's
         if balls:
             Zd, zs_buf = np.empty((4, z.shape[0])), np.empty(z.shape[0])   # the stages' ż, and a stage's state
         first_events = None
@@ -266,13 +270,17 @@ class Plant:
                         if j and balls:                      # the balls' stage state z + c ż (RK4)
                             _kernels.rk4_point(z, Zd[j - 1], c, zs_buf)
                             zs = zs_buf
-                        start = i == 0 and piece == 0 and j == 0
-                        ev, zdot = env.event_torque(t + c, qs, vs, zs, start)
-                        if start:
+                        if i == 0 and piece == 0 and j == 0:     # the period's first: its torque recorded
+                            ev, zdot = env.event_torque(t, qs, vs, zs, True)
                             first_events = ev.copy()
+                            _kernels.add_into(tau, ev)
+                        elif add is not None:
+                            zdot = add(t + c, qs, vs, zs, tau)
+                        else:
+                            ev, zdot = env.event_torque(t + c, qs, vs, zs, False)
+                            _kernels.add_into(tau, ev)
                         if balls:
                             Zd[j] = zdot
-                        _kernels.add_into(tau, ev)
                         stage(B, j, aba(model, data, qs, vs, tau), C)
                     if balls:
                         z_next = np.empty_like(z)

@@ -4,7 +4,7 @@
 
 Prints each part's share of the run's time (cProfile's overhead inflates small
 calls, so the shares are indicative), the real-time factor of an unprofiled run, and the share of periods that
-leave the control cycle's fused path (a flag up, or a reaction or its return under way).
+leave the control cycle's fused path (a flag up, or a reaction under way).
 """
 
 import cProfile
@@ -15,11 +15,11 @@ from nsmo.sim import load_scenario, run_scenario
 
 # Parts, by the functions whose cumulative time they are (each excludes the parts nested in it).
 PARTS = {
-    "plant: RK4 stages (ABA + compiled stage)": ("plant.py", "step"),
-    "environment: events' forces at the stages": ("environment.py", "event_torque"),
-    "environment: once per period (friction state, launches)": ("environment.py", "discrete_update"),
-    "control cycle (observer, protection, controller, bounds)": ("cycle.py", "step"),
-    "obstacle side for Strategy 2 (while flagged)": ("environment.py", "obstacle_side"),
+    "plant: RK4 stages (ABA + compiled stage)": [("plant.py", "step")],
+    "environment: events' forces at the stages": [("environment.py", "event_torque"), ("environment.py", "stage_torque")],
+    "environment: once per period (friction state, launches)": [("environment.py", "discrete_update")],
+    "control cycle (observer, protection, controller, bounds)": [("cycle.py", "step")],
+    "obstacle side for Strategy 2 (while flagged)": [("environment.py", "obstacle_side")],
 }
 
 sc = load_scenario(sys.argv[1] if len(sys.argv) > 1 else "paper-2dof")
@@ -31,8 +31,8 @@ prof.runcall(run_scenario, sc)
 st = pstats.Stats(prof)
 cum = {}
 for (file, _, func), (_, _, _, ct, _) in st.stats.items():
-    for part, (f, fn) in PARTS.items():
-        if file.endswith(f) and func == fn:
+    for part, places in PARTS.items():
+        if any(file.endswith(f) and func == fn for f, fn in places):
             cum[part] = cum.get(part, 0.0) + ct
 total = next(ct for (file, _, func), (_, _, _, ct, _) in st.stats.items()
              if file.endswith("run.py") and func == "run_scenario")
@@ -48,7 +48,9 @@ for part, t in sorted(own.items(), key=lambda kv: -kv[1]):
     print(f"  {100 * t / total:5.1f} %  {part}")
 print(f"real-time factor without the profiler: {sc.duration / wall:.1f} "
       f"({1e6 * wall * sc.dt / sc.duration:.1f} us per control period)")
-# The periods that leave the cycle's fused path (docs/benchmarks.md): a flag up, or a reaction or its return under way.
-flagged, reacting = log.signals["flags"].any(axis=1), log.signals["mode"] != 0
-print(f"periods off the cycle's fused path: {100 * (flagged | reacting).mean():.0f} % "
-      f"(a flag up in {100 * flagged.mean():.0f} %)")
+# The periods that leave the cycle's fused path (docs/benchmarks.md): a flag up, or a reaction under way or holding
+# (mode 1 or 3; a return, mode 2, is fused).
+mode = log.signals["mode"]
+flagged, reacting = log.signals["flags"].any(axis=1), (mode == 1) | (mode == 3)
+print(f"periods off the cycle's fused path: {100 * (flagged | reacting).mean():.1f} % "
+      f"(a flag up in {100 * flagged.mean():.1f} %; a return, fused, in {100 * (mode == 2).mean():.0f} %)")

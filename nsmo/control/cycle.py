@@ -242,7 +242,8 @@ class ControlCycle:
         if (self._fusable and (mode == "track" or mode == "return") and obs.initialized and prot.flagger is self._flagger
                 and type(y) is _ND and type(q_d) is _ND and type(v_d) is _ND and type(a_d) is _ND
                 and y.dtype is _F64 and q_d.dtype is _F64 and v_d.dtype is _F64 and a_d.dtype is _F64
-                and (u_applied is None or type(u_applied) is _ND and u_applied.dtype is _F64)):
+                and y.ndim == 1 and q_d.ndim == 1 and v_d.ndim == 1 and a_d.ndim == 1
+                and (u_applied is None or type(u_applied) is _ND and u_applied.dtype is _F64 and u_applied.ndim == 1)):
             # The everyday period fused: the observer's sub-step, the band and (no flag up) the law in one compiled
             # call between the Pinocchio calls (nsmo.control._kernels, "the fused period"), bit for bit what the
             # path through the objects' methods below gives. A return after a reaction is fused too: its blended

@@ -130,7 +130,9 @@ def test_bad_input_names_the_vector_and_changes_nothing(paper_arm):
                         ((q, q, np.zeros(3), z), r"v_d: expected shape \(2,\)"),
                         ((q, q, np.array([np.inf, 0.0]), z), r"v_d.*index \[0\]"),
                         ((np.array(["a", "b"]), q, z, z), r"y: expected a numeric vector"),     # not the fused
-                        ((q, q, np.array([1j, 0j]), z), r"v_d: expected a real vector")):       # path's dtype
+                        ((q, q, np.array([1j, 0j]), z), r"v_d: expected a real vector"),        # path's dtype
+                        ((q.reshape(2, 1), q, z, z), r"y: expected shape \(2,\)"),             # nor its ndim
+                        ((q, q, z, np.zeros((1, 2))), r"a_d: expected shape \(2,\)")):
         with pytest.raises(nsmo.InputError, match=match):
             cycle.step(*args)
         np.testing.assert_array_equal(cycle.observer.state, state)
@@ -146,6 +148,11 @@ def test_bad_input_names_the_vector_and_changes_nothing(paper_arm):
     for _ in range(5):
         ref.step(q, q, z, z)
     a = cycle.step([0.1, 0.2], np.array([0.1, 0.2, 9.0])[:2], np.zeros(4)[::2], np.zeros(2, dtype=int))
+    np.testing.assert_array_equal(a, ref.step(q, q, z, z))
+    # Strided and read-only float vectors take the fused path: read as they are.
+    frozen = np.array([0.1, 0.2])
+    frozen.flags.writeable = False
+    a = cycle.step(np.array([0.1, 7.0, 0.2])[::2], frozen, np.zeros(6)[::3], z).copy()
     np.testing.assert_array_equal(a, ref.step(q, q, z, z))
 
 

@@ -278,6 +278,15 @@ def log_period(L, k, y, q_hat, v_hat, tau_hat, u, u_ctrl, state, flags, F):
 
 
 @njit(cache=True)
+def log_reference(Q, V, U, k, q_d, v_d, bound, bounding):
+    """Row k of a run's commanded reference (Q, V) while it is not the nominal one, and of the bounds U if they act."""
+    for i in range(q_d.shape[0]):
+        Q[k, i], V[k, i] = q_d[i], v_d[i]
+        if bounding:
+            U[k, i] = bound[i]
+
+
+@njit(cache=True)
 def implausible(q, v, bounds):
     """The first joint whose state is not finite or beyond bounds (rows: q low, q high, |v| high), or −1."""
     for i in range(q.shape[0]):
@@ -438,3 +447,5 @@ def warm_up() -> None:
     for u_ctrl in (z, ro):                       # the law's torque, or a read-only zero (no gravity, stop0 or float)
         for flags in (fl, fl_ro):                # this period's flags, or the quiet period's read-only none
             log_period(np.zeros((1, 8, n)), 0, z, ro, ro, ro, z, u_ctrl, state, flags, np.zeros((1, n), np.bool_))
+    for bound in (z, ro):                        # the bounds this period, or the read-only none
+        log_reference(np.zeros((1, n)), np.zeros((1, n)), np.zeros((1, n)), 0, z, z, bound, True)

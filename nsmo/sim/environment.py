@@ -694,6 +694,7 @@ class Environment:
         self._live: list[tuple[int, object]] = []
         self._stages: list[tuple] = []            # the live events as event_torque walks them: (k, e, kind, ball row)
         self._single = None                       # (k, e, ball row) while one rope, wall or ball acts alone
+        self.balls_live = False
         # per event, obstacle_side's point on the arm, the obstacle's point and the point's Jacobian
         self._side_buffers = [(np.zeros(3), np.zeros(3), np.zeros((3, robot.n))) for _ in self.events]
         self._tau = np.zeros(robot.n)             # event_torque's buffers
@@ -805,6 +806,8 @@ class Environment:
         self._stages = [(k, e, "push" if isinstance(e, Push) else "torque" if isinstance(e, TorqueEvent) else "contact",
                          6 * self._ball_index[id(e)] if isinstance(e, Ball) else -1) for k, e in self._live]
         self._zdot_out.fill(0.0)          # a ball not live this period keeps a zero derivative
+        #: Whether a ball flies this period (else the balls' state z stands still over it).
+        self.balls_live = any(isinstance(e, Ball) for _, e in self._live)
         one = self._stages[0] if len(self._stages) == 1 else None
         self._single = (one[0], one[1], one[3]) if one is not None and one[2] == "contact" else None
         if not self._live:

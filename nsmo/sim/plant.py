@@ -188,7 +188,8 @@ class Plant:
                 and ``event_torque(t, q, v, z, record) -> (tau, zdot)`` (the events' joint torque,
                 called only while ``live``; the first call of the period has ``record=True``), and
                 optionally ``stage_torque(t, q, v, z, tau) -> zdot`` (the same torque added into the stage's
-                ``tau``, for the period's later stages). ``None`` for no external torque.
+                ``tau``, for the period's later stages) and ``balls_live`` (whether z moves this period).
+                ``None`` for no external torque.
             out: Where to write the returned torque (a float vector of n; default a new one).
 
         Returns:
@@ -250,7 +251,7 @@ class Plant:
         qs, vs, tau = self._qs, self._vs, self._tau
         stage, aba, model, data = self._stage, pin.aba, self._model, self._data
         z = env.z.copy()
-        balls = z.shape[0] > 0
+        balls = z.shape[0] > 0 and getattr(env, "balls_live", True)   # else z stands still (ż = 0) this period
         add = getattr(env, "stage_torque", None)       # an environment that adds its torque into the stage's
         if balls:
             Zd, zs_buf = np.empty((4, z.shape[0])), np.empty(z.shape[0])   # the stages' ż, and a stage's state

@@ -153,6 +153,7 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
     L, flags = np.zeros((steps, 8, n)), S["flags"]
     ref_q, ref_v, ref_a = S["q_ref"], S["v_ref"], S.pop("a_ref")
     tau_d, tau_env, mode_log = S["tau_d"], S["tau_env"], S["mode"]
+    q_cmd, v_cmd, u_bound = S["q_cmd"], S["v_cmd"], S["u_bound"]
     counts = sc.encoder_counts
     rng = np.random.default_rng(seed)
     step_sign = 2 * np.pi / counts if counts is not None else 0.0     # 0: the exact position
@@ -189,9 +190,9 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
             S["rejected"][k] = obs.rejecting
         if ref.mode != "track":
             mode_log[k] = MODE_CODES[ref.mode]
-            S["q_cmd"][k], S["v_cmd"][k] = ref.q_d, ref.v_d
-        if prot.bounding:
-            S["u_bound"][k] = prot.bound
+            _kernels.log_reference(q_cmd, v_cmd, u_bound, k, ref.q_d, ref.v_d, prot.bound, prot.bounding)
+        elif prot.bounding:
+            u_bound[k] = prot.bound
         if live:
             env.geometry(plant.q, S["event_a"][k], S["event_b"][k])
         if flagger.any and protected:

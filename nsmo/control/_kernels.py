@@ -30,17 +30,28 @@ def vectors_ok(a, b, c, d, n):
     return all_finite(a, b) and all_finite(c, d)
 
 
+# SlidingModeController keeps the law in one (12 + 6n, 2n) buffer V, so that its kernels take few arguments: rows
+# 0 the integral of eq. (24), 1 ŝ, 2 ς, 3 σ₃₀ρ, 4 viscous, 5 Coulomb (first n entries), 6 a = B⁺Û_κ, 7 F(q̂̇)
+# (first n), 8 this period's increment of the integral, 9 (1/ε, 1/v_c), 10 (σ's code, whether the law compensates
+# τ̂_d), 11 the torque of eq. (28) (first n), 12–14 the fused period's reference q_d, q̇_d, q̈_d (first n), then P:
+# G, (A + K)·dt, B⁺K and B⁺L̄₁ (zero-padded), 6n rows.
+C_SCALARS, C_FLAGS, C_U, C_REF, C_P = 9, 10, 11, 12, 15
+
+
 # ---------------------------------------------------------------------------- the fused period
 # ControlCycle's everyday period (tracking, no flag up, Fig. 5's band alone, one observer sub-step) as three calls
 # around its three Pinocchio calls, on the observer's (V, X, I), the flag's (F, flags, I) and the controller's V
 # (layouts in nsmo.estimation._kernels, nsmo.detect._kernels and below): what the objects' own methods compute in
 # six, bit for bit.
 
-@njit(cache=True)
+@njit("int64(float64[::1], float64[::1], float64[::1], float64[::1], float64[::1], float64[:, ::1], float64[:, ::1], "
+      "int64[:, ::1], float64[:, ::1])", cache=True)
 def cycle_begin(y, q_d, v_d, a_d, u, V, X, I, C):
     """The period's inputs checked (n entries each, all finite), the reference kept in the controller's buffer C
     (rows 12–14) and the observer's sample begun (``gate_begin``). Returns −2 (nothing changed) if an input is not n
-    finite numbers, else ``gate_begin``'s code (−1, nothing changed, would be a non-finite y or u again)."""
+    finite numbers, else ``gate_begin``'s code (−1, nothing changed, would be a non-finite y or u again). Its
+    signature admits contiguous, writable float64 vectors only: anything else is a TypeError before it runs (the
+    caller then takes its checked path)."""
     n = V.shape[1]
     if y.shape[0] != n or q_d.shape[0] != n or v_d.shape[0] != n or a_d.shape[0] != n or u.shape[0] != n:
         return -2
@@ -81,14 +92,7 @@ def cycle_law(r, C, V):
     smc_finish(r, C, V[13])
 
 
-# ---------------------------------------------------------------------------- controller
-# SlidingModeController keeps the law in one (12 + 6n, 2n) buffer V, so that its kernels take few arguments: rows
-# 0 the integral of eq. (24), 1 ŝ, 2 ς, 3 σ₃₀ρ, 4 viscous, 5 Coulomb (first n entries), 6 a = B⁺Û_κ, 7 F(q̂̇)
-# (first n), 8 this period's increment of the integral, 9 (1/ε, 1/v_c), 10 (σ's code, whether the law compensates
-# τ̂_d), 11 the torque of eq. (28) (first n), 12–14 the fused period's reference q_d, q̇_d, q̈_d (first n), then P:
-# G, (A + K)·dt, B⁺K and B⁺L̄₁ (zero-padded), 6n rows.
-C_SCALARS, C_FLAGS, C_U, C_REF, C_P = 9, 10, 11, 12, 15
-
+# ---------------------------------------------------------------------------- controller (its buffer's layout above)
 
 @njit(cache=True, inline="always")
 def smc_step(qd, vd, ad, qh, vh, y, V):
@@ -321,9 +325,7 @@ def warm_up() -> None:
     vectors_ok(z, z, z, z, n)
     Vo, Xo, Io, Co = np.ones((20, n)), np.zeros((7, 7)), np.zeros((3, n), dtype=np.int64), np.zeros((C_P + 6, 2))
     Xo[3, :7] = 1.0
-    for v in (z, ro):
-        cycle_begin(v, v, v, v, z, Vo, Xo, Io, Co)
-        cycle_begin(z, z, z, z, v, Vo, Xo, Io, Co)
+    cycle_begin(z, z, z, z, z, Vo, Xo, Io, Co)
     Vc = np.zeros((C_P + 6 * n, 2 * n))
     saturate_step(z, np.ones(n), Vc, z.copy())
     saturate_step(Vc[C_U, :n], np.ones(n), Vc, z.copy())

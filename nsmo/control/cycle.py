@@ -43,7 +43,7 @@ from .reaction import Protection, ProtectionOutput
 
 __all__ = ["ControlCycle"]
 
-_ND, _F64 = np.ndarray, np.dtype(np.float64)
+_ND = np.ndarray
 
 
 #: The spacing of the surface the cycle isolates contacts on with ``phi_p = "isolated"``, m.
@@ -239,19 +239,18 @@ class ControlCycle:
         """
         obs, prot = self.observer, self.protection
         mode = prot.mode
-        if (self._fusable and (mode == "track" or mode == "return") and obs.initialized and prot.flagger is self._flagger
-                and type(y) is _ND and type(q_d) is _ND and type(v_d) is _ND and type(a_d) is _ND
-                and y.dtype is _F64 and q_d.dtype is _F64 and v_d.dtype is _F64 and a_d.dtype is _F64
-                and y.ndim == 1 and q_d.ndim == 1 and v_d.ndim == 1 and a_d.ndim == 1
-                and (u_applied is None or type(u_applied) is _ND and u_applied.dtype is _F64 and u_applied.ndim == 1)):
+        if self._fusable and (mode == "track" or mode == "return") and obs.initialized and prot.flagger is self._flagger:
             # The everyday period fused: the observer's sub-step, the band and (no flag up) the law in one compiled
             # call between the Pinocchio calls (nsmo.control._kernels, "the fused period"), bit for bit what the
             # path through the objects' methods below gives. A return after a reaction is fused too: its blended
             # reference replaces the nominal one the law reads, and the bounds of eqs. (35)–(36) act on the law.
             V, X, I = self._obs_buf
             C = self._ctl_buf
-            code = _kernels.cycle_begin(y, q_d, v_d, a_d, self.u if u_applied is None else u_applied, V, X, I, C)
-            if code >= 0:                      # else not n finite numbers each: the checked path below says which
+            try:      # its signature admits contiguous, writable float64 vectors only (anything else: TypeError)
+                code = _kernels.cycle_begin(y, q_d, v_d, a_d, self.u if u_applied is None else u_applied, V, X, I, C)
+            except TypeError:
+                code = -3
+            if code >= 0:                      # else not n finite float numbers each: the checked path below says which
                 y = self._reading
                 if (code or obs.any_rejected) and not obs.gated(code):   # re-locked: the estimate restarted there
                     return self._command(prot.reference(q_d, v_d, a_d, y, self.estimate,

@@ -149,7 +149,7 @@ def test_bad_input_names_the_vector_and_changes_nothing(paper_arm):
         ref.step(q, q, z, z)
     a = cycle.step([0.1, 0.2], np.array([0.1, 0.2, 9.0])[:2], np.zeros(4)[::2], np.zeros(2, dtype=int))
     np.testing.assert_array_equal(a, ref.step(q, q, z, z))
-    # Strided and read-only float vectors take the fused path: read as they are.
+    # Strided and read-only float vectors: the same torque (not the fused path's signature: the checked path's).
     frozen = np.array([0.1, 0.2])
     frozen.flags.writeable = False
     a = cycle.step(np.array([0.1, 7.0, 0.2])[::2], frozen, np.zeros(6)[::3], z).copy()

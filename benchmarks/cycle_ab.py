@@ -6,9 +6,11 @@ Checks COMMIT out into a temporary git worktree and times, in alternating child 
 moment of a shared machine hits both), `ControlCycle.step` with no flag up (the fastest of 7 blocks of 20 000
 steps) for the paper arm, the UR5 and the Panda, the Pinocchio calls such a cycle cannot avoid (ABA + CRBA +
 nonlinear effects, same process), `SlidingModeObserver.update` against its ABA + CRBA calls, and the wall time
-of one protected `paper-2dof` run as microseconds per simulated millisecond (also without its events: periods with
-no contact, no flag and no reaction). Prints, per tree, the best of the rounds. Wall-clock figures: machine-dependent; the ratios
-and the before/after factor are what carry to other machines.
+of one protected `paper-2dof` run (the fastest of 3) as microseconds per simulated millisecond (also without its events: periods with
+no contact, no flag and no reaction). Each ratio is taken within one child (the Pinocchio calls measured in the
+same process, just before and after), and the table gives, per tree, the median ratio over the rounds and its range
+(a shared machine's busy moment slows one round's calls and not the other's: a ratio across rounds would mix them).
+Wall-clock figures: machine-dependent; the ratios and the before/after factor are what carry to other machines.
 """
 
 from __future__ import annotations
@@ -56,10 +58,10 @@ for name in ("paper_2dof", "ur5", "panda"):
                  "aba_crba_us": best(lambda: (pin.aba(m, d, q, v, u), pin.crba(m, d, q)))}
 sc = load_scenario("paper-2dof")
 run_scenario(sc.replace(duration=1.0))
-wall = min(run_scenario(sc, protected=True).wall_time_s for _ in range(2))
+wall = min(run_scenario(sc, protected=True).wall_time_s for _ in range(3))
 out["sim_us_per_ms"] = wall / (sc.duration / sc.dt) * 1e6
 quiet = sc.replace(events=[])                     # the same run without its events: no contact, no flag, no reaction
-out["sim_quiet_us_per_ms"] = min(run_scenario(quiet, protected=True).wall_time_s for _ in range(2)) / (sc.duration / sc.dt) * 1e6
+out["sim_quiet_us_per_ms"] = min(run_scenario(quiet, protected=True).wall_time_s for _ in range(3)) / (sc.duration / sc.dt) * 1e6
 print(json.dumps(out))
 """
 
@@ -90,24 +92,36 @@ def main(argv=None) -> int:
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(old)], check=False,
                            capture_output=True)
-    best = {k: {name: min((x[name] for x in v), key=lambda row: row["cycle_us"] if isinstance(row, dict) else row)
-                for name in v[0]} for k, v in runs.items()}
-    print(f"{'robot':12s} {'before: step us, ratio':>24s} {'now: step us, ratio':>22s}"
-          f" {'before: observer us, ratio':>28s} {'now: observer us, ratio':>26s}")
+    def ratios(rows, num, den):
+        r = sorted(num(x) / den(x) for x in rows)
+        return r[len(r) // 2] if len(r) % 2 else 0.5 * (r[len(r) // 2 - 1] + r[len(r) // 2]), r[0], r[-1]
+
+    def cell(rows, num, den):
+        med, lo, hi = ratios(rows, num, den)
+        return f"{med:5.2f}x ({lo:.2f}-{hi:.2f})"
+
+    print(f"median over {args.rounds} rounds (range); us: the fastest round's")
+    print(f"{'robot':12s} {'before: cycle':>24s} {'now: cycle':>24s} {'before: observer':>24s} {'now: observer':>24s}")
     for name in ("paper_2dof", "ur5", "panda"):
-        b, n = best["before"][name], best["now"][name]
-        obs = [(r["observer_us"], r["observer_us"] / r["aba_crba_us"]) if "observer_us" in r else (float("nan"),) * 2
-               for r in (b, n)]
-        print(f"{name:12s} {b['cycle_us']:10.2f} {b['cycle_us'] / b['pinocchio_us']:8.2f}x"
-              f" {n['cycle_us']:12.2f} {n['cycle_us'] / n['pinocchio_us']:8.2f}x"
-              f" {obs[0][0]:14.2f} {obs[0][1]:8.2f}x {obs[1][0]:14.2f} {obs[1][1]:8.2f}x")
-    pin_paper = best["now"]["paper_2dof"]["pinocchio_us"]
+        cols = []
+        for key in ("before", "now"):
+            rows = runs[key]
+            cols.append(f"{min(x[name]['cycle_us'] for x in rows):6.2f} " +
+                        cell(rows, lambda x: x[name]["cycle_us"], lambda x: x[name]["pinocchio_us"]))
+        for key in ("before", "now"):
+            rows = [x for x in runs[key] if "observer_us" in x[name]]
+            cols.append(f"{min(x[name]['observer_us'] for x in rows):6.2f} " +
+                        cell(rows, lambda x: x[name]["observer_us"], lambda x: x[name]["aba_crba_us"]) if rows
+                        else f"{'-':>24s}")
+        print(f"{name:12s} " + " ".join(f"{c:>24s}" for c in cols))
     for key in ("before", "now"):
         for what, label in (("sim_us_per_ms", "paper-2dof run"), ("sim_quiet_us_per_ms", "the same, no events")):
-            us = best[key].get(what)
-            if us is not None:
-                print(f"{label}, {key}: {us:.1f} us per simulated ms ({1e3 / us:.1f}x real time, "
-                      f"{us / pin_paper:.1f} paper-arm Pinocchio-call sets)")
+            rows = [x for x in runs[key] if what in x]
+            if rows:
+                us = min(x[what] for x in rows)
+                med, lo, hi = ratios(rows, lambda x: x[what], lambda x: x["paper_2dof"]["pinocchio_us"])
+                print(f"{label}, {key}: {med:.1f} paper-arm Pinocchio-call sets per simulated ms ({lo:.1f}-{hi:.1f}); "
+                      f"fastest {us:.1f} us ({1e3 / us:.1f}x real time)")
     return 0
 
 

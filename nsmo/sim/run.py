@@ -165,14 +165,15 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
     side = (lambda: env.obstacle_side(y)) if prot.p.geometric else None   # φ_p from the obstacles' known positions
     brakes = prot.safety is not None             # only the stop categories engage the brakes
     tick = max(1, steps // 100)
-    for k in range(steps):
+    plant_q, plant_v = plant.q, plant.v          # read-only views of the plant's state
+    bounded = prot.bounding                      # while tracking the bounds act always or never
+    for k, t in enumerate(ts.tolist()):
         if progress is not None and k % tick == 0:
             progress(k / steps)
-        t = ts[k]
         j = read(state, step_sign, bounds, reading)   # the state the last step left, checked
         if j >= 0:
             _implausible(sc, robot, plant, ts[k - 1] if k else 0.0, j)
-        env.discrete_update(t, dt, plant.q, plant.v)
+        env.discrete_update(t, dt, plant_q, plant_v)
         live = env.live
         y = reading if encoder_noise <= 0 else reading + rng.normal(0.0, encoder_noise, n)
         u = cycle.step(y, ref_q[k], ref_v[k], ref_a[k], side)
@@ -191,7 +192,7 @@ def _simulate(sc, cycle, env, plant, S, labels, *, protected, encoder_noise, see
         if ref.mode != "track":
             mode_log[k] = MODE_CODES[ref.mode]
             _kernels.log_reference(q_cmd, v_cmd, u_bound, k, ref.q_d, ref.v_d, prot.bound, prot.bounding)
-        elif prot.bounding:
+        elif bounded:
             u_bound[k] = prot.bound
         if live:
             env.geometry(plant.q, S["event_a"][k], S["event_b"][k])

@@ -166,14 +166,14 @@ class Rope:
         P's Jacobian J and the gap ℓ₀ − |obs − P| (filled in; ``None``, nothing filled, while the rope is not held)."""
         if not (self.start <= t <= self.end and self._pull_dir is not None):
             return None
+        return _kernels.rope_side(*kin.frame(self.fid), self.offset, self._anchor, self._pulled(t), self._pull_dir,
+                                  self.length, P, obs, J)
+
+    def _pulled(self, t: float) -> float:
+        """How far the anchor has moved along its pull direction at t: ``pull`` times the smoothstep over ``rise``."""
         x = (t - self.start) / self.rise if self.rise > 0 else 1.0
         s = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
-        return _kernels.rope_side(*kin.frame(self.fid), self.offset, self._anchor, self.pull * (3 * s**2 - 2 * s**3),
-                                  self._pull_dir, self.length, P, obs, J)
-
-    def anchor_at(self, t: float) -> np.ndarray:
-        s = min(max((t - self.start) / self.rise, 0.0), 1.0) if self.rise > 0 else 1.0
-        return self._anchor + self.pull * (3 * s**2 - 2 * s**3) * self._pull_dir
+        return self.pull * (3 * s**2 - 2 * s**3)
 
     def force(self, t, kin, q, v):
         """(joint torque, tension in N); the torque is a buffer the next evaluation overwrites."""
@@ -187,11 +187,9 @@ class Rope:
         (0 while it is slack or not held)."""
         if not self.start <= t <= self.end or self._pull_dir is None:
             return 0.0
-        x = (t - self.start) / self.rise if self.rise > 0 else 1.0
-        s = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)          # anchor_at's smoothstep, without its arrays
         R, p, J6 = kin.frame(self.fid)
-        return max(_kernels.rope_force(R, p, J6, self.offset, v, self._anchor, self.pull * (3 * s**2 - 2 * s**3),
-                                       self._pull_dir, self.length, self.stiffness, self.damping, tau), 0.0)
+        return max(_kernels.rope_force(R, p, J6, self.offset, v, self._anchor, self._pulled(t), self._pull_dir,
+                                       self.length, self.stiffness, self.damping, tau), 0.0)
 
 
 @dataclass
@@ -247,11 +245,6 @@ class Ball:
         self._near, self._point = np.empty(3), np.empty(3)       # prepare's nearest points
         self._touched = False
         self._apart = 0
-
-    @property
-    def axis(self) -> tuple:
-        """The two ends of the link capsule's axis, in the frame's coordinates."""
-        return self._a, self._b
 
     def active(self, t: float) -> bool:
         return self.launched and not self.done

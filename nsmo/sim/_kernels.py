@@ -156,10 +156,9 @@ def rope_side(R, p, J6, offset, anchor, pull, pull_dir, length, P, obs, J):
     return length - math.sqrt((obs[0] - P[0]) ** 2 + (obs[1] - P[1]) ** 2 + (obs[2] - P[2]) ** 2)
 
 
-@njit(cache=True)
-def ball_side(R, p, J6, seg_a, seg_b, c, reach, P, obs, J):
-    """A flying ball at c: P the link capsule's axis point nearest to it, obs = c; returns the gap between the ball's
-    surface and the capsule's (|c − P| − reach)."""
+@njit(cache=True, inline="always")
+def capsule_nearest(R, p, seg_a, seg_b, c, near):
+    """The axis point near of the link capsule from seg_a to seg_b (frame points) nearest to c; returns |c − near|."""
     a, b, ab = np.empty(3), np.empty(3), np.empty(3)
     for k in range(3):
         a[k] = R[k, 0] * seg_a[0] + R[k, 1] * seg_a[1] + R[k, 2] * seg_a[2] + p[k]
@@ -168,15 +167,23 @@ def ball_side(R, p, J6, seg_a, seg_b, c, reach, P, obs, J):
     s = (((c[0] - a[0]) * ab[0] + (c[1] - a[1]) * ab[1] + (c[2] - a[2]) * ab[2])
          / max(ab[0] ** 2 + ab[1] ** 2 + ab[2] ** 2, 1e-12))
     s = min(max(s, 0.0), 1.0)
-    near, offset = np.empty(3), np.empty(3)
     for k in range(3):
         near[k] = a[k] + s * ab[k]
-        obs[k] = c[k]
+    return math.sqrt((near[0] - c[0]) ** 2 + (near[1] - c[1]) ** 2 + (near[2] - c[2]) ** 2)
+
+
+@njit(cache=True)
+def ball_side(R, p, J6, seg_a, seg_b, c, reach, P, obs, J):
+    """A flying ball at c: P the link capsule's axis point nearest to it, obs = c; returns the gap between the ball's
+    surface and the capsule's (|c − P| − reach)."""
+    near, offset = np.empty(3), np.empty(3)
+    dist = capsule_nearest(R, p, seg_a, seg_b, c, near)
     for k in range(3):
+        obs[k] = c[k]
         offset[k] = R[0, k] * (near[0] - p[0]) + R[1, k] * (near[1] - p[1]) + R[2, k] * (near[2] - p[2])
     pdot, zero = np.empty(3), np.zeros(J6.shape[1])
     point_jacobian(R, p, J6, offset, zero, P, pdot, J)
-    return math.sqrt((c[0] - near[0]) ** 2 + (c[1] - near[1]) ** 2 + (c[2] - near[2]) ** 2) - reach
+    return dist - reach
 
 
 @njit(cache=True)
@@ -194,17 +201,7 @@ def wall_side(R, p, J6, offset, plane, normal, P, obs, J):
 def ball_near(R, p, seg_a, seg_b, c, link_radius, near, point):
     """A ball at c and the link capsule from seg_a to seg_b (frame points) of radius link_radius: near, the axis point
     nearest to c, and point, the capsule's surface point towards c; returns |c − near|."""
-    a, b, ab = np.empty(3), np.empty(3), np.empty(3)
-    for k in range(3):
-        a[k] = R[k, 0] * seg_a[0] + R[k, 1] * seg_a[1] + R[k, 2] * seg_a[2] + p[k]
-        b[k] = R[k, 0] * seg_b[0] + R[k, 1] * seg_b[1] + R[k, 2] * seg_b[2] + p[k]
-        ab[k] = b[k] - a[k]
-    s = (((c[0] - a[0]) * ab[0] + (c[1] - a[1]) * ab[1] + (c[2] - a[2]) * ab[2])
-         / max(ab[0] ** 2 + ab[1] ** 2 + ab[2] ** 2, 1e-12))
-    s = min(max(s, 0.0), 1.0)
-    for k in range(3):
-        near[k] = a[k] + s * ab[k]
-    dist = math.sqrt((near[0] - c[0]) ** 2 + (near[1] - c[1]) ** 2 + (near[2] - c[2]) ** 2)
+    dist = capsule_nearest(R, p, seg_a, seg_b, c, near)
     for k in range(3):
         point[k] = near[k] - link_radius * (near[k] - c[k]) / max(dist, 1e-12)
     return dist

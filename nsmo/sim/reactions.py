@@ -5,8 +5,8 @@ Each case, on any robot:
 
 1. **motion**: a quintic from a pose q₀ along a joint-space direction d over 2 s, scaled so that the end
    effector moves at ``speed`` m/s at its peak (mid-way, t = 1 s, where the obstacle is), then held;
-2. **plant**: the model's rotational inertias 10 % higher, rotor inertia (0.05 kg m²) and Coulomb friction (0.5 N m
-   per joint) the model lacks — not its masses, so that the gravity model stays right (what float needs);
+2. **plant**: the model's rotational inertias 10 % higher, and rotor inertia (0.05 kg m²) and Coulomb friction (0.5 N m)
+   per joint beyond the model's — not its masses, so that the gravity model stays right (what float needs);
 3. **thresholds**: τ_s,i = 3 × the largest |τ̂_d,i| of the same motion without contact after 0.3 s (at least 2 % of
    the largest torque it takes), as ``nsmo.sim.sizing`` sets them; the Strategies' δ, k and k_s scale with them;
 4. **event**: ``"clamp"``, a wall across the end effector's path 40 ms ahead of it at 0.96 s (10 kN/m, as the
@@ -32,6 +32,7 @@ _MOTION = {"paper_2dof": ([0.3, 0.5], [1.0, 0.5]),
            "ur5": ([0.0, -1.2, 1.2, -1.5, -1.5, 0.0], [0.0, 1.0, -0.5, 0.0, 0.0, 0.0]),
            "panda": ([0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8], [0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0])}
 _T, _DUR = 2.0, 2.5          # the quintic's duration and the run's, s
+_ARMATURE, _COULOMB = 0.05, 0.5      # the rotor inertia (kg m²) and Coulomb friction (N m) the plant has beyond the model
 
 
 def _motion(robot, speed: float) -> tuple[np.ndarray, np.ndarray]:
@@ -57,13 +58,17 @@ def _motion(robot, speed: float) -> tuple[np.ndarray, np.ndarray]:
     return q0, q0 + scale * d
 
 
-def _doc(robot_name: str, q0, q1, events: list, protection: dict, rate=None) -> dict:
+def _doc(robot, q0, q1, events: list, protection: dict, rate=None) -> dict:
     extra = {} if rate is None else {"torque_rate_limit": rate}
-    return {**extra, "name": "reaction-case", "robot": robot_name, "dt": 0.001, "duration": _DUR, "substeps": 2,
+    # [plant] armature and coulomb are the simulated arm's own (they replace the model's): the model's plus what it
+    # lacks, so that an arm whose URDF sidecar has rotor inertia (the paper arm's) is not made lighter than its model
+    plant = {"inertia_scale": 1.1, "armature": (robot.armature + _ARMATURE).tolist(),
+             "coulomb": (robot.coulomb + _COULOMB).tolist()}
+    return {**extra, "name": "reaction-case", "robot": robot.name, "dt": 0.001, "duration": _DUR, "substeps": 2,
             "q0": q0.tolist(), "encoder_counts": 1048576,
             "reference": {"kind": "waypoints", "times": [0.0, _T], "positions": [q0.tolist(), q1.tolist()]},
             "observer": {"preset": "recommended"}, "controller": {"poles": [-40.0, -80.0]},
-            "plant": {"inertia_scale": 1.1, "armature": 0.05, "coulomb": 0.5},
+            "plant": plant,
             "protection": protection, "events": events}
 
 
@@ -80,7 +85,7 @@ def _thresholds(robot_name: str, speed: float) -> tuple:
 
     robot = load_robot(robot_name)
     q0, q1 = _motion(robot, speed)
-    log = run_scenario(_scenario(_doc(robot_name, q0, q1, [], {"strategy": 0})), protected=False)
+    log = run_scenario(_scenario(_doc(robot, q0, q1, [], {"strategy": 0})), protected=False)
     late = log.signals["t"] >= 0.3
     noise = np.abs(log.signals["tau_d_hat"][late]).max(axis=0)
     floor = 0.02 * np.abs(log.signals["u"][late]).max(axis=0)
@@ -113,7 +118,7 @@ def reaction_case(robot_name: str, event: str, speed: float, strategy, *, torque
               "stiffness": 10_000.0}
     else:
         ev = _ball(robot, q0, q1)
-    return _scenario(_doc(robot_name, q0, q1, [ev], protection, torque_rate_limit))
+    return _scenario(_doc(robot, q0, q1, [ev], protection, torque_rate_limit))
 
 
 def _ball(robot, q0, q1) -> dict:
@@ -124,7 +129,7 @@ def _ball(robot, q0, q1) -> dict:
     frame = resolve_frame(robot, "@link:mid", "reaction case", "frame")
     a, b = link_segment(robot, frame)
     aim = a + 0.8 * (b - a)
-    ref = _scenario(_doc(robot.name, q0, q1, [], {"strategy": 0})).reference
+    ref = _scenario(_doc(robot, q0, q1, [], {"strategy": 0})).reference
     q, v, _ = ref(_T / 2)
     data = robot.model.createData()
     fid = robot.model.getFrameId(frame)

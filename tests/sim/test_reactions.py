@@ -12,7 +12,7 @@ from nsmo.report.reactions import REACTION_ORDER, reaction_row, reaction_table
 
 ROOT = Path(__file__).resolve().parents[2]
 COMMITTED = json.loads((ROOT / "benchmarks" / "results" / "reactions.json").read_text())["rows"]
-CASES = [("ur5", "clamp", 0.25), ("ur5", "ball", 0.5), ("panda", "clamp", 0.25)]
+CASES = [("ur5", "clamp", 0.25), ("ur5", "ball", 0.5), ("panda", "clamp", 0.25), ("paper_2dof", "clamp", 0.5)]
 
 
 @pytest.fixture(scope="module")
@@ -79,6 +79,23 @@ def test_float_holds_the_arms_weight():
         big = np.abs(g) > 1.0
         worst = max(worst, float((np.abs(S["u"][k] - g)[big] / np.abs(g[big])).max()))
     assert worst <= 0.02
+
+
+def test_the_plant_is_the_model_with_more_rotor_inertia_and_friction_on_every_arm():
+    """The paper arm's sidecar has rotor inertia: the case's plant adds to it (it once replaced it, which made the
+    plant 3.5 times lighter than its model)."""
+    import pinocchio as pin
+
+    from nsmo.sim.reactions import reaction_case
+
+    for robot in ("paper_2dof", "ur5", "panda"):
+        sc = reaction_case(robot, "ball", 0.25, "stop2")
+        model, plant = sc.robot, sc.true_robot
+        np.testing.assert_allclose(plant.armature, model.armature + 0.05)
+        np.testing.assert_allclose(plant.coulomb, model.coulomb + 0.5)
+        M = pin.crba(model.model, model.model.createData(), sc.q0)
+        Mp = pin.crba(plant.model, plant.model.createData(), sc.q0)
+        assert np.all(np.diag(Mp) >= np.diag(M) + 0.05 - 1e-9), robot
 
 
 def test_a_stopped_arm_stays_stopped_in_the_simulation():

@@ -24,7 +24,10 @@ the magnitude free per sample,
 reported as unresolved, with the reason, not guessed:
 
 * **the link**: k is the most distal joint whose :math:`|\hat\tau_{d,k}|` stays out of its band (the median over the
-  samples fitted); only the links of joints k and after are searched (a contact on link j loads no joint after j);
+  samples fitted); only the links of joints k and after are searched (a contact on link j loads no joint after j;
+  ``search = "all"`` searches every link, and :attr:`ContactEstimate.link_costs` gives each link's best c(p): how
+  well the link can explain τ̂_d at all, which ``benchmarks/isolation_bound.py`` turns into what any choice of link
+  from τ̂_d could achieve);
 * **one contact explains it**: the residual :math:`\hat\tau_d - J_p^T F` stays within ``fit_tolerance`` σ (5) on every
   joint and sample; if not (two contacts at once, whose sum turns in joint space as they come and go; a contact off
   the surface), the single-contact hypothesis fails;
@@ -52,10 +55,12 @@ from ..errors import ConfigError, InputError, NsmoError
 from ..model.surface import ContactSurface
 from . import _kernels
 
-__all__ = ["CONTACTS", "ContactEstimate", "ContactIsolator", "default_surface", "isolate_intervals"]
+__all__ = ["CONTACTS", "SEARCHES", "ContactEstimate", "ContactIsolator", "default_surface", "isolate_intervals"]
 
 #: The contact kinds: the sign s of F = s f n(p) (a push presses into the surface, a pull draws out of it).
 CONTACTS = {"push": -1.0, "pull": 1.0}
+#: Which links a fit searches (ContactIsolator's ``search``).
+SEARCHES = ("distal", "all")
 
 
 @dataclass(frozen=True)
@@ -74,6 +79,8 @@ class ContactEstimate:
         residual: The largest |τ̂_d − J_pᵀF| / σ over the joints and samples (module docstring).
         spread: How far from the point the candidates lie that fit as well, m.
         samples: How many samples the fit used; peak: the index (into the samples given) of the peak sample.
+        link_costs: Per joint, the smallest c(p) of eq. (I2) over the candidates on its link (NaN where its link was
+            not searched, or has no candidate).
     """
 
     resolved: bool
@@ -89,6 +96,7 @@ class ContactEstimate:
     spread: float
     samples: int
     peak: int
+    link_costs: np.ndarray
 
     def as_dict(self) -> dict:
         """The estimate as plain numbers, ``None`` where there is none (what a run's ``metrics.json`` records)."""
@@ -145,11 +153,13 @@ class ContactIsolator:
         tolerance: ε of the point check, in σ per sample (default 1).
         fit_tolerance: The largest residual, in σ, that one contact may leave (default 5).
         max_samples: At most this many samples of a set are fitted (evenly spaced; default 30).
+        search: ``"distal"`` (default): the links of the most distal joint that stands out and after; ``"all"``: every
+            link (what the link check and :attr:`ContactEstimate.link_costs` then compare).
     """
 
     def __init__(self, robot, threshold, surface: ContactSurface | None = None, *, contact: str = "push",
                  relative: float = 0.1, resolution: float = 0.03, tolerance: float = 1.0, fit_tolerance: float = 5.0,
-                 max_samples: int = 30):
+                 max_samples: int = 30, search: str = "distal"):
         n = robot.n
         self.threshold = as_vector(threshold, n, "threshold")
         if (self.threshold <= 0).any():
@@ -162,12 +172,15 @@ class ContactIsolator:
                 raise ConfigError("argument", key, val, "a positive number" if key != "relative" else "a number >= 0")
         if not (isinstance(max_samples, int) and max_samples >= 1):
             raise ConfigError("argument", "max_samples", max_samples, "a positive whole number")
+        if search not in SEARCHES:
+            raise ConfigError("argument", "search", search, " or ".join(f"'{x}'" for x in SEARCHES))
         self.surface = default_surface(robot) if surface is None else surface
         if self.surface.joint.max() >= n:
             raise ConfigError("argument", "surface", self.surface.joint.max(), f"points on joints 0 … {n - 1}")
         self.robot, self.n, self.contact, self.sign = robot, n, contact, CONTACTS[contact]
         self.resolution, self.tolerance, self.max_samples = float(resolution), float(tolerance), max_samples
         self.relative, self.fit_tolerance = float(relative), float(fit_tolerance)
+        self.search = search
         self._model = robot.model
         self._data = robot.model.createData()
         self._jid = [next(j for j in range(1, self._model.njoints) if self._model.joints[j].idx_v == c) for c in range(n)]
@@ -220,7 +233,7 @@ class ContactIsolator:
         k = int(stand[-1])
         peak = int(use[np.argmax(level[use])])
         W = 1.0 / (self.threshold + self.relative * np.abs(t2[use]))       # 1/σ per sample and joint
-        idx, pj, pts, nrm = self._cand[k]
+        idx, pj, pts, nrm = self._cand[0 if self.search == "all" else k]
         if len(idx) == 0:
             return self._none(f"the surface has no point on the links from {self.surface.link_names[k]} on", len(q2))
         cost, mag = self._cost[:len(idx)], self._mag[:len(idx)]
@@ -256,12 +269,16 @@ class ContactIsolator:
             reason = (f"the point is ambiguous: points up to {spread * 100:.0f} cm apart fit as well; only joints up "
                       f"to '{self.robot.joint_names[k]}' feel the contact" if spread > self.resolution else
                       f"the link is ambiguous: points on {links} fit as well (their surfaces meet there)")
+        link_costs = np.full(self.n, np.inf)
+        np.minimum.at(link_costs, pj, cost)
+        link_costs[np.isinf(link_costs)] = np.nan
         return ContactEstimate(not reason, reason, self.surface.link_names[j], j, p_best, n_best, pts[best].copy(),
-                               self.sign * f_peak * n_best, f_peak * a, residual, spread, len(use), peak)
+                               self.sign * f_peak * n_best, f_peak * a, residual, spread, len(use), peak, link_costs)
 
     def _none(self, reason: str, T: int) -> ContactEstimate:
         nan = np.full(3, np.nan)
-        return ContactEstimate(False, reason, None, -1, nan, nan, nan, nan, np.zeros(self.n), 0.0, np.inf, T, 0)
+        return ContactEstimate(False, reason, None, -1, nan, nan, nan, nan, np.zeros(self.n), 0.0, np.inf, T, 0,
+                               np.full(self.n, np.nan))
 
     def explained(self, q, tau_hat) -> np.ndarray | None:
         """The joint torque J_pᵀF of the contact fitted to one sample (the part of τ̂_d a single contact explains:

@@ -45,8 +45,8 @@ from ..sim.environment import contact_link
 from ..sim.scenario import scenario_from_dict
 from .spec import ISOLATION_METRICS, METRICS, RUN_METRICS, Sweep
 
-__all__ = ["build_scenario", "calibrate_observers", "column_types", "evaluate_run", "replay",
-           "row_columns"]
+__all__ = ["build_scenario", "calibrate_observers", "column_types", "contact_interval", "evaluate_run",
+           "observer_flags", "replay", "row_columns"]
 
 
 def build_scenario(sweep: Sweep, values: dict, *, calibration: bool = False):
@@ -192,19 +192,36 @@ def _observer_figures(est, flags, tau_true, win, after, tau_s, j, peak, dt) -> d
             "rms_Nm": float(np.sqrt((err ** 2).mean())) if err.size else math.nan}
 
 
+def observer_flags(sc, est: np.ndarray, tau_s: np.ndarray) -> np.ndarray:
+    """Whether any joint is flagged, per sample, for an observer's τ̂_d (steps × n) with static thresholds τ_s and the
+    scenario's debounce, hysteresis and hold (the sweep's flag, with no dynamic term)."""
+    pp = sc.protection
+    flag = ProtectionParams(n=sc.robot.n, strategy=0, tau_s=tau_s, debounce=pp.debounce,
+                            hysteresis=pp.hysteresis, hold=pp.hold).flag(sc.dt)
+    zero = np.zeros_like(est)
+    return flag_record(flag, est, zero, zero, zero).flags.any(axis=1)
+
+
+def contact_interval(flags: np.ndarray, window: tuple[int, int]) -> tuple[int, int] | None:
+    """(first, last + 1) sample of the first flagged interval that rises within the contact's window (a, stop), or
+    ``None`` if no flag rises there (a flag already up at its start does not detect it): what isolation fits."""
+    a, stop = window
+    rising = np.flatnonzero(flags[a:stop + 1] & ~np.concatenate([[flags[a - 1] if a > 0 else False], flags[a:stop]]))
+    if len(rising) == 0:
+        return None
+    h = a + int(rising[0])
+    return h, (h + int(np.argmin(flags[h:])) if not flags[h:].all() else len(flags))
+
+
 def _isolation_figures(isolator, S, est, flags, window, link: int) -> dict:
     """The contact isolated over the first flagged interval that rises in the contact's window, against the truth
     (:func:`nsmo.report.metrics.contact_errors`): resolved, link right, point error (m), peak force's relative error,
     angle (°), residual (σ), spread (m); NaN when no flag rose."""
     nan = dict.fromkeys(ISOLATION_METRICS, math.nan)
-    a, stop = window
-    if link < 0:
+    span = contact_interval(flags, window) if link >= 0 else None
+    if span is None:
         return nan
-    rising = np.flatnonzero(flags[a:stop + 1] & ~np.concatenate([[flags[a - 1] if a > 0 else False], flags[a:stop]]))
-    if len(rising) == 0:
-        return nan
-    h = a + int(rising[0])
-    end = h + int(np.argmin(flags[h:])) if not flags[h:].all() else len(flags)
+    h, end = span
     e = isolator.fit(S["y"][h:end], est[h:end])
     err = contact_errors(e, S, 0, h, link)
     return {"iso_resolved": float(e.resolved), "iso_link_ok": float(err["link_ok"]), "iso_residual": e.residual,
@@ -251,17 +268,13 @@ def _figures(sweep: Sweep, thresholds: dict, values: dict) -> dict:
         row.update(contact_s=float((b - a + 1) * dt), peak_force_N=float(S["force"][a:b + 1, 0].max()),
                    peak_joint_torque_Nm=abs(peak), joint=float(j))
     row["quiet_s"] = float((~in_window & after).sum() * dt)
-    pp = sc.protection
     iso = sweep.isolation
     if iso is not None:
         surface = ContactSurface.capsules(sc.robot, iso["radius"], iso["spacing"])
         row["link"] = float(contact_link(sc.robot, sc.events[0])) if window is not None else -1.0
     for kind, est in _estimates(sweep, sc, log).items():
         tau_s = np.asarray(thresholds[kind]) * factor
-        flag = ProtectionParams(n=sc.robot.n, strategy=0, tau_s=tau_s, debounce=pp.debounce,
-                                hysteresis=pp.hysteresis, hold=pp.hold).flag(dt)
-        zero = np.zeros_like(est)
-        flags = flag_record(flag, est, zero, zero, zero).flags.any(axis=1)
+        flags = observer_flags(sc, est, tau_s)
         figures = _observer_figures(est, flags, S["tau_d"], (a, stop, in_window), after, tau_s, j, peak, dt)
         if window is None:
             figures.update(detected=0.0, latency_s=math.nan, half_s=math.nan, peak_ratio=math.nan)

@@ -129,10 +129,30 @@ def test_side_and_intervals(ur5):
     assert [(a, b) for a, b, _ in found] == [(11, 22)] and found[0][2].resolved
 
 
+def test_each_links_best_cost_and_a_search_of_every_link(ur5):
+    """link_costs holds each searched link's best c(p): zero (to rounding) on the pushed link for a noise-free push,
+    larger on the others; the distal search leaves the links before the last joint that stands out unsearched (NaN),
+    and search="all" fills them in: a link before the contact cannot load the joints after it, so it fits worse."""
+    robot, surface = ur5
+    i = int(surface.on(5)[100])                          # on the last link: it loads joints 1 to 5
+    tau = push(robot, surface, i, 40.0, Q)[0]
+    distal = ContactIsolator(robot, np.full(6, 0.5), surface).fit(Q, tau)
+    every = ContactIsolator(robot, np.full(6, 0.5), surface, search="all").fit(Q, tau)
+    assert distal.joint == every.joint == 5 and distal.resolved and every.resolved
+    assert np.isnan(distal.link_costs[:4]).all() and np.isfinite(distal.link_costs[4:]).all()
+    np.testing.assert_allclose(every.link_costs[4:], distal.link_costs[4:])
+    assert every.link_costs[5] < 1e-6 and every.link_costs[5] == np.nanmin(every.link_costs)
+    assert (every.link_costs[:5] > 5.0).all()           # the links before leave some joint's torque unexplained
+    none = ContactIsolator(robot, np.full(6, 0.5), surface).fit(Q, np.zeros(6))
+    assert none.joint == -1 and np.isnan(none.link_costs).all()
+
+
 def test_bad_input(ur5):
     robot, surface = ur5
     with pytest.raises(ConfigError, match="contact"):
         ContactIsolator(robot, np.ones(6), surface, contact="shove")
+    with pytest.raises(ConfigError, match="search.*'distal' or 'all'"):
+        ContactIsolator(robot, np.ones(6), surface, search="proximal")
     with pytest.raises(ConfigError, match="threshold"):
         ContactIsolator(robot, np.zeros(6), surface)
     iso = ContactIsolator(robot, np.ones(6), surface)

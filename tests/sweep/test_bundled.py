@@ -66,3 +66,41 @@ def test_committed_rows_are_fresh_runs(name, index):
             assert old == v, k
         else:
             np.testing.assert_allclose(v, old, rtol=1e-6, atol=1e-9, err_msg=k)
+
+
+def test_the_isolation_bound_in_the_docs_is_its_results():
+    mod = _docs_module("isolation_bound")
+    text = (ROOT / "docs" / "isolation.md").read_text()
+    for key, body in mod.sections().items():
+        assert f"<!-- {key} -->\n{body}\n<!-- /{key} -->" in text, key
+
+
+def test_the_isolation_bound_counts_a_tie_once():
+    """Two contacts whose links tie (within ε σ per sample) count once whatever their true links: the oracle names
+    one link per tie set; a contact whose link alone fits best counts when it is the true one."""
+    bound = _docs_module("isolation_bound").bound
+    nan = float("nan")
+    tied = [{"link": 2, "samples": 10, "costs": [nan, nan, 1.0, 1.5, 30.0, 40.0]},
+            {"link": 3, "samples": 10, "costs": [nan, nan, 2.0, 1.0, 30.0, 40.0]}]
+    alone = [{"link": 4, "samples": 10, "costs": [nan, nan, 50.0, 50.0, 1.0, 30.0]},
+             {"link": 5, "samples": 10, "costs": [nan, nan, 50.0, 50.0, 1.0, 30.0]}]   # the wrong link fits best
+    score, groups = bound(tied + alone, "costs", 1.0)
+    assert score == 2 and groups[(2, 3)] == {2: 1, 3: 1} and groups[(4,)] == {4: 1, 5: 1}
+    assert bound(tied, "costs", 0.1)[0] == 2                  # a tighter ε splits the tie: each fits its own best
+
+
+@pytest.mark.parametrize("name, index", [("ur5-isolation", 208), ("panda-isolation", 9)])
+def test_the_isolation_bound_rows_are_fresh_runs(name, index):
+    mod = _docs_module("isolation_bound")
+    committed = {r["index"]: r for r in json.loads(mod.JSON.read_text())["sweeps"][name]}
+    assert index in committed
+    sweep, meta = mod.committed_sweep(name)
+    fresh = mod.contact(sweep, meta, index)
+    old = committed[index]
+    assert fresh.keys() == old.keys()
+    for k, v in fresh.items():
+        if isinstance(v, list):
+            np.testing.assert_allclose(np.array(v, dtype=float), np.array(old[k], dtype=float), rtol=1e-6, atol=1e-6,
+                                       err_msg=k)
+        else:
+            assert v == old[k], k

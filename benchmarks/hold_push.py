@@ -9,13 +9,17 @@ curve, a stick band, load-dependent friction), brought up as docs/bringup.md doe
 1. the model identified from a 30 s excitation of the plant (`nsmo.sweep.prepare.identify_plant`);
 2. thresholds calibrated on `--calibration-s` (default 180) of contact-free holding and motion (holds of 3-5 s at
    poses 0.2-0.4 rad apart, 2 s moves between them; `calibrate(..., change=True)`, armed by the reference's
-   acceleration): the absolute band (static, `tau_s`) and the change detector (`tau_c`, baseline T_b = 1 s);
+   acceleration): the absolute band (static, `tau_s`) and the change detector (`tau_c`, baseline T_b = 1 s; at
+   least `CHANGE_FLOOR` tau_s, and for comparison the quantile alone, whose false alarms step 4 counts too);
 3. per joint-loading place (the upper arm and the forearm, pushed while holding, 4 s into a hold, and while
-   moving), the smallest 300 ms half-sine push (by bisection to 2 %) each detector flags within 50 ms of its onset;
+   moving), the smallest 300 ms half-sine push (by bisection to 2 %) each detector flags within 50 ms of its onset,
+   and the smallest that changes any encoder reading in those 50 ms at all: below it a stuck joint's friction takes
+   the push, and no detector that reads the encoders alone can see it (so absolute / that push is the most any
+   such detector could gain on the band);
 4. false-alarm seconds of both over `--minutes` of held-out contact-free holding and motion (other poses, other
    hold times), after a 1 s warm-up.
 
-Deterministic; about 4 minutes here for 10 minutes of simulated motion.
+Deterministic; about 7 minutes here for 10 minutes of simulated motion.
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _results import write_json, write_sections  # noqa: E402
 
 from nsmo.detect import ProtectionParams, calibrate, estimate_log  # noqa: E402
+from nsmo.detect.calibration import CHANGE_FLOOR  # noqa: E402
 from nsmo.detect.flag import flag_record  # noqa: E402
 from nsmo.report.experiment import run_log  # noqa: E402
 from nsmo.sim import Reference, load_scenario, run_scenario  # noqa: E402
@@ -106,16 +111,32 @@ def detected(sc, place, force: float, pp: ProtectionParams) -> bool:
     return bool(flags[window].any() and not before)
 
 
-def smallest_push(sc, place, pp: ProtectionParams, hi: float = 400.0) -> float | None:
-    if not detected(sc, place, hi, pp):
+def smallest_push(sc, place, pp: ProtectionParams | None, hi: float = 400.0) -> float | None:
+    """The smallest push (N, by bisection to 2 %) that ``pp``'s flag detects within 50 ms of its onset, or with
+    ``pp = None`` that changes any encoder reading in that window at all (:func:`moves`); ``None`` above ``hi``."""
+    seen = (lambda f: moves(sc, place, f)) if pp is None else (lambda f: detected(sc, place, f, pp))
+    if not seen(hi):
         return None
     lo = 1.0
-    if detected(sc, place, lo, pp):
+    if seen(lo):
         return lo
     while hi / lo > 1.02:
         mid = np.sqrt(lo * hi)
-        lo, hi = (lo, mid) if detected(sc, place, mid, pp) else (mid, hi)
+        lo, hi = (lo, mid) if seen(mid) else (mid, hi)
     return float(hi)
+
+
+def readings(sc, place, force: float) -> np.ndarray:
+    """The encoder readings from 2 ms before a push's onset to 50 ms after it."""
+    scp, start = push_scenario(sc, place, force)
+    S = run_scenario(scp, protected=False).signals
+    return S["y"][(S["t"] >= start - 0.002) & (S["t"] <= start + WITHIN_S)]
+
+
+def moves(sc, place, force: float) -> bool:
+    """Whether the push changes any encoder reading within 50 ms of its onset, against the same run without it. A
+    push that does not is seen by no detector that reads the encoders alone (a stuck joint's friction takes it)."""
+    return bool(np.any(readings(sc, place, force) != readings(sc, place, 0.0)))
 
 
 RESULTS = Path(__file__).resolve().parent / "results" / "hold_push.json"
@@ -124,20 +145,27 @@ DOC = Path(__file__).resolve().parent.parent / "docs" / "bringup.md"
 
 def table(out: dict) -> str:
     """docs/bringup.md's table of a run's results."""
-    def n(x):
-        return "not within 400 N" if x is None else f"{x:.0f} N"
+    def n(x):                      # 1 N is where the bisection starts: seen there, the push may be smaller still
+        return "not within 400 N" if x is None else "≤ 1 N" if x <= 1.0 else f"{x:.0f} N"
 
-    lines = ["| push (300 ms half-sine, 80 % along the link) | absolute band alone | two-level | ratio |",
-             "| --- | --- | --- | --- |"]
+    def x(v, floor=None):
+        return "–" if v is None else f"≥ {v:.0f}" if floor is not None and floor <= 1.0 else f"{v:.2f}"
+
+    lines = ["| push (300 ms half-sine, 80 % along the link) | absolute band alone | two-level | ratio | "
+             "the encoders change from | the most any encoder-only detector could gain |",
+             "| --- | --- | --- | --- | --- | --- |"]
     for place, r in out["places"].items():
-        lines.append(f"| {place} | {n(r['absolute_N'])} | {n(r['two_level_N'])} | "
-                     f"{'–' if r['ratio'] is None else format(r['ratio'], '.2f')} |")
+        lines.append(f"| {place} | {n(r['absolute_N'])} | {n(r['two_level_N'])} | {x(r['ratio'])} | "
+                     f"{n(r['encoders_N'])} | {x(r['most_ratio'], r['encoders_N'])} |")
     fa = out["false_alarm_s"]
     lines += ["", f"Calibrated on {out['calibration_s']:g} s. Thresholds (N m, shoulder pan to wrist 3): absolute τ_s = "
               + ", ".join(f"{x:.2f}" for x in out["tau_s"]) + "; change τ_c = "
-              + ", ".join(f"{x:.2f}" for x in out["tau_c"]) + f" (T_β = {out['baseline_time_s']:g} s). False alarms "
+              + ", ".join(f"{x:.2f}" for x in out["tau_c"]) + f" (T_β = {out['baseline_time_s']:g} s; at least "
+              f"{out['change_floor']:g} τ_s, the quantile alone gives "
+              + ", ".join(f"{x:.2f}" for x in out["tau_c_quantile"]) + "). False alarms "
               f"over {out['held_out_s'] / 60:.0f} min of held-out contact-free holding and motion: "
-              f"{fa['absolute']:.3f} s (absolute), {fa['two_level']:.3f} s (two-level)."]
+              f"{fa['absolute']:.3f} s (absolute), {fa['two_level']:.3f} s (two-level), "
+              f"{fa['two_level_quantile']:.3f} s (two-level with τ_c the quantile alone)."]
     return "\n".join(lines)
 
 
@@ -163,22 +191,29 @@ def main(argv=None) -> int:
         sc = load_scenario(SCENARIO, model=str(urdf))
         cal_sc = contact_free(sc, args.calibration_s, seed=1)
         cal_est = estimate(cal_sc)
-        cal = calibrate([cal_est], change=True, accelerations=[cal_sc.reference.sample(cal_est.t)[2]])
+        accs = [cal_sc.reference.sample(cal_est.t)[2]]
+        cal = calibrate([cal_est], change=True, accelerations=accs)
+        quantile_alone = calibrate([cal_est], change=True, accelerations=accs, change_floor=0.0).tau_c
         common = dict(n=sc.robot.n, strategy=0, hysteresis=sc.protection.hysteresis, hold=sc.protection.hold)
         absolute = ProtectionParams(**common, tau_s=cal.tau_s)
         two_level = ProtectionParams(**common, tau_s=cal.tau_s, tau_c=cal.tau_c, baseline_time=cal.baseline_time)
-        out = {"scenario": SCENARIO, "calibration_s": args.calibration_s, "tau_s": cal.tau_s.tolist(), "tau_c": cal.tau_c.tolist(),
+        out = {"scenario": SCENARIO, "calibration_s": args.calibration_s, "tau_s": cal.tau_s.tolist(),
+               "tau_c": cal.tau_c.tolist(), "change_floor": CHANGE_FLOOR, "tau_c_quantile": quantile_alone.tolist(),
                "baseline_time_s": cal.baseline_time, "places": {}}
         for place in PLACES:
             a, b = smallest_push(sc, place, absolute), smallest_push(sc, place, two_level)
+            floor = smallest_push(sc, place, None)
             out["places"][place[0]] = {"absolute_N": a, "two_level_N": b,
-                                       "ratio": None if a is None or b is None else a / b}
+                                       "ratio": None if a is None or b is None else a / b, "encoders_N": floor,
+                                       "most_ratio": None if a is None or floor is None else a / floor}
             print(place[0], out["places"][place[0]], flush=True)
         held_sc = contact_free(sc, 60.0 * args.minutes, seed=2)
         held = estimate(held_sc)
         out["held_out_s"] = 60.0 * args.minutes
+        unfloored = ProtectionParams(**common, tau_s=cal.tau_s, tau_c=quantile_alone, baseline_time=cal.baseline_time)
         out["false_alarm_s"] = {"absolute": flagged_s(held_sc, held, absolute),
-                                "two_level": flagged_s(held_sc, held, two_level)}
+                                "two_level": flagged_s(held_sc, held, two_level),
+                                "two_level_quantile": flagged_s(held_sc, held, unfloored)}
         print(out["false_alarm_s"], flush=True)
     if args.json:
         write_json(args.json, out)

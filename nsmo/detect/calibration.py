@@ -59,7 +59,7 @@ from .flag import flag_record, lag_factor
 from .offline import motion_acceleration
 from .params import ProtectionParams
 
-__all__ = ["Calibration", "MIN_DURATION", "calibrate", "change_deviation", "false_alarm_seconds"]
+__all__ = ["CHANGE_FLOOR", "Calibration", "MIN_DURATION", "calibrate", "change_deviation", "false_alarm_seconds"]
 
 #: Seconds of contact-free data calibration needs at least.
 MIN_DURATION = 5.0
@@ -75,6 +75,13 @@ LAG_RATIOS = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
 OUTLIER_RATIO = 20.0
 #: |τ̂_d| quantiles below this (N m) are no signal at all: a still arm logged without noise.
 MIN_SIGNAL = 1e-9
+#: The change detector's threshold is at least this share of the band's, τ_c ≥ CHANGE_FLOOR · τ_s (not in the paper).
+#: On ``ur5-hold-push`` the quantile alone, over 180 s of calibration, put τ_c on two wrist joints at a tenth of τ_s or
+#: less, and the slips of a held arm in 10 held-out minutes (τ̂_d moving by tenths of a N m with nothing touching it)
+#: rose above it for 18 s; with the floor, none (``python benchmarks/hold_push.py``, docs/bringup.md). A push on that
+#: arm at rest changes the encoders at all only from about half the band's (a stuck joint's friction takes the rest),
+#: so the floor gives up nothing the encoders could tell there.
+CHANGE_FLOOR = 0.25
 
 
 def _contacts(tau, t, names, allow: bool, also=()) -> list[str]:
@@ -250,7 +257,7 @@ def change_deviation(estimate, params: ProtectionParams, acc: np.ndarray) -> np.
 def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_samples: int = 20000,
               allow_outliers: bool = False, skip: float = 1.0, centre: bool = False,
               b_velocity: float = 0.01, change: bool = False, baseline_time: float = 1.0,
-              accelerations=None) -> Calibration:
+              accelerations=None, change_floor: float = CHANGE_FLOOR) -> Calibration:
     """Fit static and dynamic thresholds to the observer's output on contact-free logs.
 
     Args:
@@ -264,7 +271,9 @@ def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_sa
         centre: Fit the band's centre b(t) too (for motions no faster than the logs'); default: a band about zero.
         b_velocity: v_b of the centre's tanh term, rad/s (the robot model's Coulomb smoothing, 0.01 by default).
         change: Fit the change detector too (:mod:`nsmo.detect.flag`): τ_c,i = m · Q_p(|τ̂_d,i| − β_i) over the
-            samples where it is armed (the arm at rest), β the baseline of time constant ``baseline_time`` (s).
+            samples where it is armed (the arm at rest), β the baseline of time constant ``baseline_time`` (s), and
+            at least ``change_floor`` · τ_s,i (:data:`CHANGE_FLOOR`: a quantile over minutes of holding does not
+            bound the slips of hours).
         accelerations: The reference acceleration q̈_d per sample of each log, for the change detector's arming
             (default the logged motion's: a stuck joint whose reference has begun to move shows none).
 
@@ -277,6 +286,8 @@ def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_sa
     estimates = list(estimates) if isinstance(estimates, (list, tuple)) else [estimates]
     if not 0.5 <= quantile < 1 or not margin >= 1:
         raise InputError("calibrate", f"quantile {quantile!r} in [0.5, 1) and margin {margin!r} >= 1 expected")
+    if not (isinstance(change_floor, (int, float)) and 0 <= change_floor <= 1):
+        raise InputError("calibrate", f"change_floor {change_floor!r}: expected a share of τ_s in [0, 1]")
     if not (isinstance(b_velocity, (int, float)) and np.isfinite(b_velocity) and b_velocity > 0):
         raise InputError("calibrate", f"b_velocity {b_velocity!r}: expected a positive velocity in rad/s")
     duration = sum(max(float(e.t.shape[0] * e.dt) - skip, 0.0) for e in estimates)
@@ -349,6 +360,11 @@ def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_sa
             raise CalibrationError("the change detector arms on an arm at rest (every joint slower than "
                                    f"{probe.rest_speed:g} rad/s for {probe.rest_time:g} s); the logs never rest")
         tau_c = margin * np.maximum(np.quantile(dev[armed], quantile, axis=0), MIN_SIGNAL)
+        floored = tau_c < change_floor * tau_s
+        if floored.any():
+            notes.append("τ_c is its floor, " + f"{change_floor:g} τ_s, on " + ", ".join(
+                f"'{names[i]}'" for i in np.flatnonzero(floored)) + " (the logs' changes at rest stay under it)")
+        tau_c = np.maximum(tau_c, change_floor * tau_s)
     return Calibration(tau_s, tau_0, c_v, c_a, c_u, *fitted, b_velocity, vmax, lag, quantile, margin,
                        np.median(v, axis=0), np.median(a, axis=0), np.median(u, axis=0), tau.max(axis=0), duration,
                        notes, tau_c, float(baseline_time))

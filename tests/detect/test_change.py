@@ -121,3 +121,29 @@ def test_change_keys_are_checked_and_written_back():
     off = ProtectionParams(n=2)
     assert not off.change and "tau_c" not in off.table() and "baseline_time" not in off.table()
     assert pp.replace(strategy=0).tau_c.tolist() == [0.5, 0.7]
+
+
+def test_calibration_keeps_tau_c_at_least_a_share_of_the_band():
+    """On a log that holds, moves and holds again, the quantile alone puts τ_c hundreds of times under τ_s (the held
+    arm's estimate barely changes in 9 s); calibration keeps it at CHANGE_FLOOR τ_s or more and says where the floor
+    binds. A floor outside [0, 1] is refused."""
+    import nsmo
+    from nsmo.detect import calibrate, estimate_log
+    from nsmo.detect.calibration import CHANGE_FLOOR
+    from nsmo.errors import InputError
+    from nsmo.report.experiment import run_log
+    from nsmo.sim import Reference, load_scenario, run_scenario
+
+    sc = load_scenario("paper-2dof")
+    p0, p1 = np.array([0.0, 0.0]), np.array([0.6, -0.4])
+    ref = Reference("waypoints", times=np.array([0.0, 3.0, 5.0, 9.0]), positions=np.array([p0, p0, p1, p1]))
+    sc = sc.replace(events=(), duration=9.0, reference=ref, q0=p0)
+    est = estimate_log(sc.robot, run_log(run_scenario(sc, protected=False), sc.robot.joint_names), gains=sc.observer)
+    alone = calibrate([est], change=True, change_floor=0.0, allow_outliers=True)
+    kept = calibrate([est], change=True, allow_outliers=True)
+    np.testing.assert_array_equal(kept.tau_s, alone.tau_s)
+    assert np.all(alone.tau_c < 0.05 * alone.tau_s)
+    np.testing.assert_allclose(kept.tau_c, CHANGE_FLOOR * kept.tau_s)
+    assert any("floor" in note and "'joint1'" in note for note in kept.notes)
+    with pytest.raises(InputError, match="change_floor"):
+        calibrate([est], change=True, change_floor=1.5, allow_outliers=True)

@@ -205,3 +205,26 @@ def test_bringup_tables_are_the_committed_runs(script, marker):
     spec.loader.exec_module(mod)
     table = mod.table(json.loads((root / "benchmarks" / "results" / f"{script}.json").read_text()))
     assert f"<!-- {marker} -->\n{table}\n<!-- /{marker} -->" in (root / "docs" / "bringup.md").read_text()
+
+
+def test_the_hold_push_encoder_floor_is_a_fresh_run():
+    """benchmarks/results/hold_push.json's smallest push that moves the encoders on the upper arm, held: a fresh run
+    of the benchmark's own scenario (the model identified again) moves them there and not 2 % below. This also keeps
+    the committed table from going stale when the identification changes (it once had)."""
+    import importlib.util
+    import json
+    import tempfile
+
+    from nsmo.sim import load_scenario
+    from nsmo.sweep.prepare import identify_plant
+
+    root = Path(__file__).resolve().parent.parent
+    spec = importlib.util.spec_from_file_location("hold_push", root / "benchmarks" / "hold_push.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    floor = json.loads((root / "benchmarks" / "results" / "hold_push.json").read_text())["places"][
+        "upper arm, holding"]["encoders_N"]
+    with tempfile.TemporaryDirectory() as tmp:
+        sc = load_scenario(mod.SCENARIO, model=str(identify_plant(load_scenario(mod.SCENARIO), Path(tmp))))
+        place = mod.PLACES[0]
+        assert mod.moves(sc, place, floor) and not mod.moves(sc, place, floor / 1.021)

@@ -254,6 +254,25 @@ def change_deviation(estimate, params: ProtectionParams, acc: np.ndarray) -> np.
     return flag_record(probe.flag(estimate.dt), estimate.tau_d_hat, estimate.v_hat, acc, z).deviation
 
 
+def _change_thresholds(estimates, tau_s, accelerations, *, skip, quantile, margin, baseline_time, floor, names,
+                       notes) -> np.ndarray:
+    """τ_c of :func:`calibrate` (``change=True``): m · Q_p of the change detector's gain where it is armed, at least
+    ``floor`` · τ_s (a note names the joints where the floor binds)."""
+    probe = ProtectionParams(n=len(tau_s), strategy=0, tau_s=tau_s, tau_c=1.0, baseline_time=baseline_time)
+    accs = accelerations or [motion_acceleration(e.q, e.dt) for e in estimates]
+    dev = np.concatenate([change_deviation(e, probe, acc)[(e.t - e.t[0]) >= skip] for e, acc in zip(estimates, accs)])
+    armed = (dev >= 0).all(axis=1)                 # −1: the detector was not armed (in motion)
+    if not armed.any():
+        raise CalibrationError("the change detector arms on an arm at rest (every joint slower than "
+                               f"{probe.rest_speed:g} rad/s for {probe.rest_time:g} s); the logs never rest")
+    tau_c = margin * np.maximum(np.quantile(dev[armed], quantile, axis=0), MIN_SIGNAL)
+    floored = tau_c < floor * tau_s
+    if floored.any():
+        notes.append(f"τ_c is its floor, {floor:g} τ_s, on " + ", ".join(f"'{names[i]}'" for i in np.flatnonzero(floored))
+                     + " (the logs' changes at rest stay under it)")
+    return np.maximum(tau_c, floor * tau_s)
+
+
 def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_samples: int = 20000,
               allow_outliers: bool = False, skip: float = 1.0, centre: bool = False,
               b_velocity: float = 0.01, change: bool = False, baseline_time: float = 1.0,
@@ -352,19 +371,8 @@ def calibrate(estimates, *, quantile: float = 0.999, margin: float = 1.5, max_sa
     tau_0, c_v, c_a, c_u = coef
     tau_c = None
     if change:
-        probe = ProtectionParams(n=n, strategy=0, tau_s=tau_s, tau_c=1.0, baseline_time=baseline_time)
-        accs = accelerations or [motion_acceleration(e.q, e.dt) for e in estimates]
-        dev = np.concatenate([change_deviation(e, probe, acc)[(e.t - e.t[0]) >= skip] for e, acc in zip(estimates, accs)])
-        armed = (dev >= 0).all(axis=1)                 # −1: the detector was not armed (in motion)
-        if not armed.any():
-            raise CalibrationError("the change detector arms on an arm at rest (every joint slower than "
-                                   f"{probe.rest_speed:g} rad/s for {probe.rest_time:g} s); the logs never rest")
-        tau_c = margin * np.maximum(np.quantile(dev[armed], quantile, axis=0), MIN_SIGNAL)
-        floored = tau_c < change_floor * tau_s
-        if floored.any():
-            notes.append("τ_c is its floor, " + f"{change_floor:g} τ_s, on " + ", ".join(
-                f"'{names[i]}'" for i in np.flatnonzero(floored)) + " (the logs' changes at rest stay under it)")
-        tau_c = np.maximum(tau_c, change_floor * tau_s)
+        tau_c = _change_thresholds(estimates, tau_s, accelerations, skip=skip, quantile=quantile, margin=margin,
+                                   baseline_time=baseline_time, floor=change_floor, names=names, notes=notes)
     return Calibration(tau_s, tau_0, c_v, c_a, c_u, *fitted, b_velocity, vmax, lag, quantile, margin,
                        np.median(v, axis=0), np.median(a, axis=0), np.median(u, axis=0), tau.max(axis=0), duration,
                        notes, tau_c, float(baseline_time))

@@ -1,6 +1,6 @@
 """A UR5 that sticks, held still and moving, pushed: the absolute band against the two-level detector (issue 24).
 
-    python benchmarks/hold_push.py [--json benchmarks/results/hold_push.json] [--minutes 10]
+    python benchmarks/hold_push.py [--json benchmarks/results/hold_push.json] [--minutes 10] [--runs 3]
     python benchmarks/hold_push.py --write-docs        # docs/bringup.md's table from benchmarks/results/hold_push.json
 
 The bundled `ur5-hold-push` plant (ur5-model-error's, with stick-slip friction: static above Coulomb, a Stribeck
@@ -9,17 +9,18 @@ curve, a stick band, load-dependent friction), brought up as docs/bringup.md doe
 1. the model identified from a 30 s excitation of the plant (`nsmo.sweep.prepare.identify_plant`);
 2. thresholds calibrated on `--calibration-s` (default 180) of contact-free holding and motion (holds of 3-5 s at
    poses 0.2-0.4 rad apart, 2 s moves between them; `calibrate(..., change=True)`, armed by the reference's
-   acceleration): the absolute band (static, `tau_s`) and the change detector (`tau_c`, baseline T_b = 1 s; at
-   least `CHANGE_FLOOR` tau_s, and for comparison the quantile alone, whose false alarms step 4 counts too);
+   acceleration): the absolute band (static, `tau_s`) and the change detector (`tau_c`, baseline T_b = 1 s) with
+   three floors (`FLOORS`): calibration's own (`CHANGE_FLOOR` tau_s), a quarter of the band, and none (the quantile
+   alone);
 3. per joint-loading place (the upper arm and the forearm, pushed while holding, 4 s into a hold, and while
-   moving), the smallest 300 ms half-sine push (by bisection to 2 %) each detector flags within 50 ms of its onset,
-   and the smallest that changes any encoder reading in those 50 ms at all: below it a stuck joint's friction takes
-   the push, and no detector that reads the encoders alone can see it (so absolute / that push is the most any
-   such detector could gain on the band);
-4. false-alarm seconds of both over `--minutes` of held-out contact-free holding and motion (other poses, other
-   hold times), after a 1 s warm-up.
+   moving), the smallest 300 ms half-sine push (by bisection to 2 %) the band and the first two change detectors
+   flag within 50 ms of its onset, and the smallest that changes any encoder reading in those 50 ms at all: below it
+   a stuck joint's friction takes the push, and no detector that reads the encoders alone can see it (so absolute /
+   that push is the most any such detector could gain on the band);
+4. false-alarm seconds of every detector over `--runs` held-out runs of `--minutes` of contact-free holding and
+   motion each (other poses, other hold times; seeds 2, 3, ...), after a 1 s warm-up.
 
-Deterministic; about 7 minutes here for 10 minutes of simulated motion.
+Deterministic; about 12 minutes here for 30 minutes of simulated holding and motion.
 """
 
 from __future__ import annotations
@@ -151,21 +152,24 @@ def table(out: dict) -> str:
     def x(v, floor=None):
         return "–" if v is None else f"≥ {v:.0f}" if floor is not None and floor <= 1.0 else f"{v:.2f}"
 
-    lines = ["| push (300 ms half-sine, 80 % along the link) | absolute band alone | two-level | ratio | "
-             "the encoders change from | the most any encoder-only detector could gain |",
-             "| --- | --- | --- | --- | --- | --- |"]
+    fl = {k: f"τ_c ≥ {v:g} τ_s" for k, v in out["floors"].items()}
+    lines = ["| push (300 ms half-sine, 80 % along the link) | absolute band alone | two-level "
+             f"({fl['two_level']}) | ratio | two-level ({fl['two_level_quarter']}) | ratio | the encoders change from | "
+             "the most any encoder-only detector could gain |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for place, r in out["places"].items():
         lines.append(f"| {place} | {n(r['absolute_N'])} | {n(r['two_level_N'])} | {x(r['ratio'])} | "
+                     f"{n(r['two_level_quarter_N'])} | {x(r['quarter_ratio'])} | "
                      f"{n(r['encoders_N'])} | {x(r['most_ratio'], r['encoders_N'])} |")
-    fa = out["false_alarm_s"]
+    fa, tc = out["false_alarm_s"], out["tau_c"]
     lines += ["", f"Calibrated on {out['calibration_s']:g} s. Thresholds (N m, shoulder pan to wrist 3): absolute τ_s = "
               + ", ".join(f"{x:.2f}" for x in out["tau_s"]) + "; change τ_c = "
-              + ", ".join(f"{x:.2f}" for x in out["tau_c"]) + f" (T_β = {out['baseline_time_s']:g} s; at least "
-              f"{out['change_floor']:g} τ_s, the quantile alone gives "
-              + ", ".join(f"{x:.2f}" for x in out["tau_c_quantile"]) + "). False alarms "
-              f"over {out['held_out_s'] / 60:.0f} min of held-out contact-free holding and motion: "
-              f"{fa['absolute']:.3f} s (absolute), {fa['two_level']:.3f} s (two-level), "
-              f"{fa['two_level_quantile']:.3f} s (two-level with τ_c the quantile alone)."]
+              + ", ".join(f"{x:.2f}" for x in tc["two_level"]) + f" ({fl['two_level']}), "
+              + ", ".join(f"{x:.2f}" for x in tc["two_level_quarter"]) + f" ({fl['two_level_quarter']}), "
+              + ", ".join(f"{x:.2f}" for x in tc["two_level_quantile"]) + f" (the quantile alone); T_β = "
+              f"{out['baseline_time_s']:g} s. False alarms over {out['held_out_s'] / 60:.0f} min of held-out "
+              f"contact-free holding and motion: {fa['absolute']:.3f} s (absolute), {fa['two_level']:.3f} s "
+              f"({fl['two_level']}), {fa['two_level_quarter']:.3f} s ({fl['two_level_quarter']}), "
+              f"{fa['two_level_quantile']:.3f} s (the quantile alone)."]
     return "\n".join(lines)
 
 
@@ -175,10 +179,47 @@ def write_docs() -> None:
     write_sections(DOC, {"hold_push:table": table(json.loads(RESULTS.read_text()))})
 
 
+#: The change detector's thresholds compared: calibration's floor (CHANGE_FLOOR τ_s), a quarter of the band, and the
+#: quantile alone (its false alarms only).
+FLOORS = {"two_level": CHANGE_FLOOR, "two_level_quarter": 0.25, "two_level_quantile": 0.0}
+
+
+def measure(sc, calibration_s: float, minutes: float, runs: int) -> dict:
+    """Steps 2-4 of the module docstring on the identified scenario ``sc``."""
+    cal_sc = contact_free(sc, calibration_s, seed=1)
+    cal_est = estimate(cal_sc)
+    accs = [cal_sc.reference.sample(cal_est.t)[2]]
+    cals = {k: calibrate([cal_est], change=True, accelerations=accs, change_floor=f) for k, f in FLOORS.items()}
+    tau_s, T_b = cals["two_level"].tau_s, cals["two_level"].baseline_time
+    common = dict(n=sc.robot.n, strategy=0, hysteresis=sc.protection.hysteresis, hold=sc.protection.hold)
+    detectors = {"absolute": ProtectionParams(**common, tau_s=tau_s),
+                 **{k: ProtectionParams(**common, tau_s=tau_s, tau_c=c.tau_c, baseline_time=T_b) for k, c in cals.items()}}
+    out = {"scenario": SCENARIO, "calibration_s": calibration_s, "tau_s": tau_s.tolist(), "baseline_time_s": T_b,
+           "floors": FLOORS, "tau_c": {k: c.tau_c.tolist() for k, c in cals.items()}, "places": {}}
+    for place in PLACES:
+        r = {f"{k}_N": smallest_push(sc, place, detectors[k]) for k in ("absolute", "two_level", "two_level_quarter")}
+        r["encoders_N"] = smallest_push(sc, place, None)
+        a = r["absolute_N"]
+        for k, key in (("two_level_N", "ratio"), ("two_level_quarter_N", "quarter_ratio"), ("encoders_N", "most_ratio")):
+            r[key] = None if a is None or r[k] is None else a / r[k]
+        out["places"][place[0]] = r
+        print(place[0], r, flush=True)
+    out["held_out_s"] = 60.0 * minutes * runs
+    out["false_alarm_s"] = dict.fromkeys(detectors, 0.0)
+    for seed in range(2, 2 + runs):                      # held-out: other poses and hold times than calibration's
+        held_sc = contact_free(sc, 60.0 * minutes, seed=seed)
+        held = estimate(held_sc)
+        for k, pp in detectors.items():
+            out["false_alarm_s"][k] += flagged_s(held_sc, held, pp)
+    print(out["false_alarm_s"], flush=True)
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", type=Path)
-    ap.add_argument("--minutes", type=float, default=10.0)
+    ap.add_argument("--minutes", type=float, default=10.0, help="minutes of each held-out run")
+    ap.add_argument("--runs", type=int, default=3, help="held-out runs (seeds 2, 3, ...)")
     ap.add_argument("--calibration-s", type=float, default=180.0, help="contact-free holding and motion calibrated on")
     ap.add_argument("--write-docs", action="store_true")
     args = ap.parse_args(argv)
@@ -187,34 +228,8 @@ def main(argv=None) -> int:
         return 0
     base = load_scenario(SCENARIO)
     with tempfile.TemporaryDirectory() as tmp:
-        urdf = identify_plant(base, Path(tmp))
-        sc = load_scenario(SCENARIO, model=str(urdf))
-        cal_sc = contact_free(sc, args.calibration_s, seed=1)
-        cal_est = estimate(cal_sc)
-        accs = [cal_sc.reference.sample(cal_est.t)[2]]
-        cal = calibrate([cal_est], change=True, accelerations=accs)
-        quantile_alone = calibrate([cal_est], change=True, accelerations=accs, change_floor=0.0).tau_c
-        common = dict(n=sc.robot.n, strategy=0, hysteresis=sc.protection.hysteresis, hold=sc.protection.hold)
-        absolute = ProtectionParams(**common, tau_s=cal.tau_s)
-        two_level = ProtectionParams(**common, tau_s=cal.tau_s, tau_c=cal.tau_c, baseline_time=cal.baseline_time)
-        out = {"scenario": SCENARIO, "calibration_s": args.calibration_s, "tau_s": cal.tau_s.tolist(),
-               "tau_c": cal.tau_c.tolist(), "change_floor": CHANGE_FLOOR, "tau_c_quantile": quantile_alone.tolist(),
-               "baseline_time_s": cal.baseline_time, "places": {}}
-        for place in PLACES:
-            a, b = smallest_push(sc, place, absolute), smallest_push(sc, place, two_level)
-            floor = smallest_push(sc, place, None)
-            out["places"][place[0]] = {"absolute_N": a, "two_level_N": b,
-                                       "ratio": None if a is None or b is None else a / b, "encoders_N": floor,
-                                       "most_ratio": None if a is None or floor is None else a / floor}
-            print(place[0], out["places"][place[0]], flush=True)
-        held_sc = contact_free(sc, 60.0 * args.minutes, seed=2)
-        held = estimate(held_sc)
-        out["held_out_s"] = 60.0 * args.minutes
-        unfloored = ProtectionParams(**common, tau_s=cal.tau_s, tau_c=quantile_alone, baseline_time=cal.baseline_time)
-        out["false_alarm_s"] = {"absolute": flagged_s(held_sc, held, absolute),
-                                "two_level": flagged_s(held_sc, held, two_level),
-                                "two_level_quantile": flagged_s(held_sc, held, unfloored)}
-        print(out["false_alarm_s"], flush=True)
+        sc = load_scenario(SCENARIO, model=str(identify_plant(base, Path(tmp))))
+        out = measure(sc, args.calibration_s, args.minutes, args.runs)
     if args.json:
         write_json(args.json, out)
     return 0

@@ -76,12 +76,12 @@ OUTLIER_RATIO = 20.0
 #: |τ̂_d| quantiles below this (N m) are no signal at all: a still arm logged without noise.
 MIN_SIGNAL = 1e-9
 #: The change detector's threshold is at least this share of the band's, τ_c ≥ CHANGE_FLOOR · τ_s (not in the paper).
-#: On ``ur5-hold-push`` the quantile alone, over 180 s of calibration, put τ_c on two wrist joints at a tenth of τ_s or
-#: less, and the slips of a held arm in 10 held-out minutes (τ̂_d moving by tenths of a N m with nothing touching it)
-#: rose above it for 18 s; with the floor, none (``python benchmarks/hold_push.py``, docs/bringup.md). A push on that
-#: arm at rest changes the encoders at all only from about half the band's (a stuck joint's friction takes the rest),
-#: so the floor gives up nothing the encoders could tell there.
-CHANGE_FLOOR = 0.25
+#: Chosen on ``ur5-hold-push`` (``python benchmarks/hold_push.py``, docs/bringup.md), a held UR5 whose joints stick,
+#: so that the change detector adds no false alarm to the band's over 30 held-out minutes: calibrated on 180 s, the
+#: quantile alone put τ_c on two wrist joints at a tenth of τ_s or less, and the arm, nothing touching it, rose above
+#: it for 69 s in those 30; a floor of a quarter still left 14 s. At rest a push on that arm changes the
+#: encoders at all only from about half the band's (a stuck joint's friction takes the rest).
+CHANGE_FLOOR = 0.5
 
 
 def _contacts(tau, t, names, allow: bool, also=()) -> list[str]:

@@ -63,7 +63,9 @@ def test_nsmo_calibrate_change_fits_the_change_detector_on_logs_that_rest(tmp_pa
                  "--bandwidth", "200", "--static", "--change", "--allow-contacts"]) == 0   # the breakaway at 3 s
     pp = nsmo.ProtectionParams.from_toml(out, n=2)
     assert pp.change and np.all(pp.tau_c < pp.tau_s) and pp.baseline_time == 1.0
-    assert np.all(pp.tau_c >= 0.25 * pp.tau_s * (1 - 1e-9))          # calibration's floor (CHANGE_FLOOR)
+    from nsmo.detect.calibration import CHANGE_FLOOR
+
+    assert np.all(pp.tau_c >= CHANGE_FLOOR * pp.tau_s * (1 - 1e-9))                 # calibration's floor
     moving = tmp_path / "moving.csv"
     write_csv(run_log(run_scenario(load_scenario("paper-2dof").replace(events=(), duration=7.0), protected=False),
                       names), moving)

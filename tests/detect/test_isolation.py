@@ -145,6 +145,12 @@ def test_each_links_best_cost_and_a_search_of_every_link(ur5):
     assert (every.link_costs[:5] > 5.0).all()           # the links before leave some joint's torque unexplained
     none = ContactIsolator(robot, np.full(6, 0.5), surface).fit(Q, np.zeros(6))
     assert none.joint == -1 and np.isnan(none.link_costs).all()
+    # a surface whose links' points are interleaved (not one run per link) gives the same costs
+    order = np.random.default_rng(0).permutation(len(surface.joint))
+    mixed = ContactSurface(surface.joint[order], surface.points[order], surface.normals[order], surface.link_names,
+                           surface.spacing)
+    again = ContactIsolator(robot, np.full(6, 0.5), mixed, search="all").fit(Q, tau)
+    np.testing.assert_allclose(again.link_costs, every.link_costs, rtol=1e-12, atol=1e-12)
 
 
 def test_bad_input(ur5):

@@ -149,17 +149,17 @@ def table(out: dict) -> str:
     def n(x):                      # 1 N is where the bisection starts: seen there, the push may be smaller still
         return "not within 400 N" if x is None else "≤ 1 N" if x <= 1.0 else f"{x:.0f} N"
 
-    def x(v, floor=None):
-        return "–" if v is None else f"≥ {v:.0f}" if floor is not None and floor <= 1.0 else f"{v:.2f}"
+    def ratio(v, below=None):     # below: the push it divides, when the bisection's 1 N start was already seen
+        return "–" if v is None else f"≥ {v:.0f}" if below is not None and below <= 1.0 else f"{v:.2f}"
 
     fl = {k: f"τ_c ≥ {v:g} τ_s" for k, v in out["floors"].items()}
     lines = ["| push (300 ms half-sine, 80 % along the link) | absolute band alone | two-level "
              f"({fl['two_level']}) | ratio | two-level ({fl['two_level_quarter']}) | ratio | the encoders change from | "
              "the most any encoder-only detector could gain |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for place, r in out["places"].items():
-        lines.append(f"| {place} | {n(r['absolute_N'])} | {n(r['two_level_N'])} | {x(r['ratio'])} | "
-                     f"{n(r['two_level_quarter_N'])} | {x(r['quarter_ratio'])} | "
-                     f"{n(r['encoders_N'])} | {x(r['most_ratio'], r['encoders_N'])} |")
+        lines.append(f"| {place} | {n(r['absolute_N'])} | {n(r['two_level_N'])} | {ratio(r['ratio'])} | "
+                     f"{n(r['two_level_quarter_N'])} | {ratio(r['quarter_ratio'])} | "
+                     f"{n(r['encoders_N'])} | {ratio(r['most_ratio'], r['encoders_N'])} |")
     fa, tc = out["false_alarm_s"], out["tau_c"]
     lines += ["", f"Calibrated on {out['calibration_s']:g} s. Thresholds (N m, shoulder pan to wrist 3): absolute τ_s = "
               + ", ".join(f"{x:.2f}" for x in out["tau_s"]) + "; change τ_c = "

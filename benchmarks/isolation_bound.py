@@ -121,9 +121,9 @@ def table(doc: dict) -> str:
     for name, rows in doc["sweeps"].items():
         n = len(rows)
         right = sum(r["chosen"] == r["link"] for r in rows)
-        est = " / ".join(f"{100 * bound(rows, 'costs', e)[0] / n:.0f} %" for e in EPSILONS)
-        tru = " / ".join(f"{100 * bound(rows, 'truth_costs', e)[0] / n:.0f} %" for e in EPSILONS)
-        lines.append(f"| `{name}` | {n} | {100 * right / n:.0f} % | {est} | {tru} |")
+        est = " / ".join(f"{100 * bound(rows, 'costs', e)[0] / n:.1f} %" for e in EPSILONS)
+        tru = " / ".join(f"{100 * bound(rows, 'truth_costs', e)[0] / n:.1f} %" for e in EPSILONS)
+        lines.append(f"| `{name}` | {n} | {100 * right / n:.1f} % | {est} | {tru} |")
     return "\n".join(lines)
 
 

@@ -115,7 +115,11 @@ def detected(sc, place, force: float, pp: ProtectionParams) -> bool:
 def smallest_push(sc, place, pp: ProtectionParams | None, hi: float = 400.0) -> float | None:
     """The smallest push (N, by bisection to 2 %) that ``pp``'s flag detects within 50 ms of its onset, or with
     ``pp = None`` that changes any encoder reading in that window at all (:func:`moves`); ``None`` above ``hi``."""
-    seen = (lambda f: moves(sc, place, f)) if pp is None else (lambda f: detected(sc, place, f, pp))
+    if pp is None:
+        quiet = readings(sc, place, 0.0)                 # the run without the push, once for the bisection
+        seen = lambda f: moves(sc, place, f, quiet)      # noqa: E731
+    else:
+        seen = lambda f: detected(sc, place, f, pp)      # noqa: E731
     if not seen(hi):
         return None
     lo = 1.0
@@ -134,10 +138,11 @@ def readings(sc, place, force: float) -> np.ndarray:
     return S["y"][(S["t"] >= start - 0.002) & (S["t"] <= start + WITHIN_S)]
 
 
-def moves(sc, place, force: float) -> bool:
-    """Whether the push changes any encoder reading within 50 ms of its onset, against the same run without it. A
-    push that does not is seen by no detector that reads the encoders alone (a stuck joint's friction takes it)."""
-    return bool(np.any(readings(sc, place, force) != readings(sc, place, 0.0)))
+def moves(sc, place, force: float, quiet: np.ndarray | None = None) -> bool:
+    """Whether the push changes any encoder reading within 50 ms of its onset, against the same run without it
+    (``quiet``, its :func:`readings`, if known). A push that does not is seen by no detector that reads the encoders
+    alone (a stuck joint's friction takes it)."""
+    return bool(np.any(readings(sc, place, force) != (readings(sc, place, 0.0) if quiet is None else quiet)))
 
 
 RESULTS = Path(__file__).resolve().parent / "results" / "hold_push.json"

@@ -116,3 +116,24 @@ def test_bad_case_names_the_key():
         reaction_case("ur5", "rope", 0.25, 0)
     with pytest.raises(ConfigError, match="speed"):
         reaction_case("ur5", "clamp", -1.0, 0)
+
+
+def test_why_stop2_is_late_on_the_ur5_is_what_the_docs_say():
+    """docs/reactions.md's account of stop2 at 0.5 m/s (benchmarks/stop2_hold.py): the ball still presses well after
+    the stop's reference is at rest and the held elbow gives way at about three times the rest speed, at the rate its
+    load changes over its stiffness; with the plant equal to the model the stops are as late (111 and 67 ms)."""
+    import importlib.util
+
+    from nsmo.report.metrics import REST_SPEED
+
+    spec = importlib.util.spec_from_file_location("stop2_hold", ROOT / "benchmarks" / "stop2_hold.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    ball = mod.case("ball", False)
+    assert ball["rest_ms"] == pytest.approx(121, abs=0.5) and ball["held_ms"] == pytest.approx(21, abs=0.5)
+    assert ball["contact_after_flag_ms"] == pytest.approx(85, abs=0.5)
+    assert ball["elbow_speed"] > 2.5 * REST_SPEED and ball["elbow_stiffness"] == pytest.approx(2722, rel=0.01)
+    assert 0.5 < (ball["elbow_load_rate"] / ball["elbow_stiffness"]) / ball["elbow_speed"] < 1.0
+    assert mod.case("ball", True)["rest_ms"] == pytest.approx(111, abs=0.5)
+    clamp = mod.case("clamp", True)
+    assert clamp["rest_ms"] == pytest.approx(67, abs=0.5) and mod.case("clamp", False)["speed_at_hold"] > 0.15

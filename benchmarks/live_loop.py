@@ -8,7 +8,10 @@ Wall-clock, so machine-dependent: the loop's own time per period (from the state
 the arm: the cycle, the arm's gravity torque, the rate and effort limits) is given as a ratio to the Pinocchio calls
 of one period (ABA + CRBA of the observer, RNEA of the controller; and G(q) for an arm that carries its weight),
 timed in the same process, over the periods with no flag up (the cycle's quiet path; the median over all periods is
-beside it). Target (issue 21): the ratio ≤ 5. The arm's own calls are outside that window and reported beside it:
+beside it). The calls are timed twice: in a loop paced like the drive's, on the same arm right after it (each
+period reads a state, makes the calls, writes zero torque: the calls then meet the caches the wait left, as the
+drive's periods do), and back to back (3000 in a row, warm). Target (issue 21): the ratio ≤ 5, to the calls in the
+loop. The arm's own calls are outside that window and reported beside it:
 its ``write`` (on the franka-sim run pylibfranka's ``writeOnce``, packing and sending the command datagram) and,
 on sim://, the plant's integration. The sim:// arms hold a pose for 10 s with their scenario's model as the plant
 (a model error would keep a flag up, and the reacting path is another figure: ``nsmo bench``'s *cycle,
@@ -21,6 +24,7 @@ in benchmarks/results/live_loop.json, with the machine.
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import platform
 import subprocess
@@ -66,8 +70,40 @@ def pinocchio_us(robot, gravity: bool, repeats: int = 3000) -> float:
     return float(np.median(ts) * 1e6)
 
 
-def row(arm: str, robot, log) -> dict:
-    """The figures of one drive: the loop's time over the quiet periods (and all), the arm's write, the ratio."""
+def pinocchio_in_loop_us(arm, robot, seconds: float = 10.0) -> float:
+    """The median time of one period's Pinocchio calls (as :func:`pinocchio_us`, at each state's q) made in a loop
+    paced like the drive's: the same arm, each period reading its state, making the calls, and writing zero torque
+    (the arm holds itself: it compensates its weight, or it is nsmo's plant with nothing pushing), microseconds.
+    The drive's periods start with the caches the wait left them, and so do these calls."""
+    m, d = robot.model, robot.model.createData()
+    rng = np.random.default_rng(0)
+    v, a, zero = rng.normal(size=robot.n) * 0.1, rng.normal(size=robot.n), np.zeros(robot.n)
+    gravity, clock = bool(arm.compensates_gravity), time.perf_counter
+    ts = np.empty(int(round(seconds / arm.dt)))
+    arm.connect()
+    gc.collect()
+    gc.disable()
+    try:
+        st = arm.begin()
+        for k in range(len(ts)):
+            t0 = clock()
+            pin.aba(m, d, st.q, v, a)
+            pin.crba(m, d, st.q)
+            pin.rnea(m, d, st.q, v, a)
+            if gravity:
+                pin.computeGeneralizedGravity(m, d, st.q)
+            ts[k] = clock() - t0
+            arm.write(zero)
+            st = arm.read()
+    finally:
+        arm.stop()
+        gc.enable()
+    return float(np.median(ts) * 1e6)
+
+
+def row(arm: str, robot, log, in_loop_us: float) -> dict:
+    """The figures of one drive: the loop's time over the quiet periods (and all), the arm's write, the ratios to the
+    Pinocchio calls back to back and in a loop paced like the drive's (``in_loop_us``)."""
     m = drive_metrics(log)
     quiet = ~log.flags.any(axis=1)
     loop_us = log.loop_s * 1e6
@@ -76,7 +112,9 @@ def row(arm: str, robot, log) -> dict:
          "quiet_share": float(quiet.mean()),
          "loop_us_median": float(np.median(loop_us[quiet])), "loop_us_p99": float(np.percentile(loop_us[quiet], 99)),
          "loop_us_median_all": m["loop_us"]["median"], "write_us_median": m["write_us"]["median"],
-         "pinocchio_us": pin_us, "ratio": float(np.median(loop_us[quiet])) / pin_us, "stop_reason": m["stop_reason"]}
+         "pinocchio_us": pin_us, "ratio": float(np.median(loop_us[quiet])) / pin_us,
+         "pinocchio_in_loop_us": in_loop_us, "ratio_in_loop": float(np.median(loop_us[quiet])) / in_loop_us,
+         "stop_reason": m["stop_reason"]}
     if not log.address.startswith("sim://"):
         r.update(periods=m["periods"], command_success_rate=m["command_success_rate"])
     return r
@@ -86,10 +124,12 @@ def simulated(scenario: str, duration: float, realtime: bool = False) -> dict:
     sc = load_scenario(scenario)
     robot = sc.robot
     address = f"sim://{scenario}" + ("?realtime=1" if realtime else "")
-    arm = SimulatedArm(sc.replace(plant_robot=None, friction=None, events=()),
-                       compensates_gravity=robot.gravity_loaded, address=address, realtime=realtime)
-    log = drive(arm, robot, duration=duration, protection=sc.protection.replace(strategy=1))
-    return row(arm.address, robot, log)
+
+    def arm():
+        return SimulatedArm(sc.replace(plant_robot=None, friction=None, events=()),
+                            compensates_gravity=robot.gravity_loaded, address=address, realtime=realtime)
+    log = drive(arm(), robot, duration=duration, protection=sc.protection.replace(strategy=1))
+    return row(address, robot, log, pinocchio_in_loop_us(arm(), robot))
 
 
 def _pin(cores: set) -> None:
@@ -134,13 +174,14 @@ def franka(python: str, seconds: float, pinned: bool) -> dict:
             if cores:
                 _pin(cores[1])
             out = drive(arm, robot, duration=seconds, protection=nsmo.ProtectionParams(n=7, strategy=0, tau_s=3.0))
+            in_loop = pinocchio_in_loop_us(arm, robot)           # the same arm again: connect() reconnects
         finally:
             if mine:
                 _pin(mine)
             proc.terminate()
             proc.wait(timeout=30)
     return row("franka-sim FR3 (pylibfranka)" + (", server and loop on their own cores" if cores else ""), robot,
-               out)
+               out, in_loop)
 
 
 def table(doc: dict) -> str:
@@ -149,13 +190,15 @@ def table(doc: dict) -> str:
     m = doc["machine"]
     lines = [f"Measured on {m.get('cpu') or m['processor']}, Python {m['python']} (`{doc['command']}`); medians over "
              "the periods with no flag up.", "",
-             "| arm | joints | loop µs (99th pct) | Pinocchio µs | ratio | the arm's write µs | late states |",
+             "| arm | joints | loop µs (99th pct) | Pinocchio µs: in the loop / back to back | ratio to each | "
+             "the arm's write µs | late states |",
              "|---|---|---|---|---|---|---|"]
     for r in doc["rows"]:
         late = (f"{r['periods']['late_states']} in {r['duration_s']:.0f} s ({r['periods']['missed_periods']} periods "
                 "missed)" if "periods" in r else "-")
         lines.append(f"| {r['arm']} | {r['n']} | {r['loop_us_median']:.1f} ({r['loop_us_p99']:.0f}) | "
-                     f"{r['pinocchio_us']:.2f} | {r['ratio']:.1f} | {r['write_us_median']:.1f} | {late} |")
+                     f"{r['pinocchio_in_loop_us']:.2f} / {r['pinocchio_us']:.2f} | **{r['ratio_in_loop']:.1f}** / "
+                     f"{r['ratio']:.1f} | {r['write_us_median']:.1f} | {late} |")
     return "\n".join(lines)
 
 
@@ -180,7 +223,8 @@ def main() -> int:
         rows += [franka(args.franka, args.seconds, pinned) for pinned in (False, True)]
     for r in rows:
         print(f"{r['arm']:30s} loop {r['loop_us_median']:6.1f} us (p99 {r['loop_us_p99']:6.1f}; all periods "
-              f"{r['loop_us_median_all']:6.1f}), Pinocchio calls {r['pinocchio_us']:5.2f} us: ratio {r['ratio']:5.2f}; "
+              f"{r['loop_us_median_all']:6.1f}), Pinocchio calls {r['pinocchio_in_loop_us']:5.2f} us in a paced loop, "
+              f"{r['pinocchio_us']:5.2f} us back to back: ratios {r['ratio_in_loop']:5.2f}, {r['ratio']:5.2f}; "
               f"the arm's write {r['write_us_median']:5.1f} us; {r['quiet_share']:.3f} of the periods quiet")
         if "periods" in r:
             p = r["periods"]

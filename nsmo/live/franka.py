@@ -125,8 +125,10 @@ class FrankaArm:
             raise self._fail("the command was refused", exc) from None
 
     def stop(self) -> None:
-        """End the session with ``motion_finished`` (the arm holds its pose), then ``Robot.stop()``; errors here
-        are swallowed: the arm stops itself when its session ends anyway."""
+        """End the session with ``motion_finished`` (the arm holds its pose), then ``Robot.stop()``, and close the
+        connection (libfranka's robot serves one client: a connection kept open would make the next
+        :meth:`connect`, of this arm or another in the process, wait for ever); errors here are swallowed: the arm
+        stops itself when its session ends anyway."""
         control, self._control = self._control, None
         if control is not None:
             try:
@@ -135,8 +137,10 @@ class FrankaArm:
                 control.writeOnce(last)
             except Exception:                  # noqa: BLE001 — stopping must not raise
                 pass
-        if self._robot is not None:
+        robot, self._robot, self._model = self._robot, None, None
+        if robot is not None:
             try:
-                self._robot.stop()
+                robot.stop()
             except Exception:                  # noqa: BLE001
                 pass
+            del robot                          # the last reference: pylibfranka closes the connection

@@ -2,6 +2,7 @@
 scripted pushes act, flags them within 30 ms on the robot's clock, and refuses bad input before the arm moves."""
 
 import json
+import subprocess
 import sys
 import warnings
 from pathlib import Path
@@ -190,6 +191,30 @@ def test_stop_category_0_ends_the_session_at_the_push(franka_server, fr3_urdf, t
     d = np.load(out / "drive.npz")
     end_ms = (float(d["t"][-1]) + float(d["t_start"])) * 1e3
     assert 0.0 <= end_ms - onset["step"] <= 30.0, (end_ms, onset["step"])
+
+
+def test_one_arm_drives_twice_in_one_process(franka_server, fr3_urdf):
+    """The arm's stop closes its connection: a second drive of the same FrankaArm in the same process connects and
+    runs (libfranka's robot serves one client; with the first connection kept open the second connect waits for
+    ever, and the subprocess's timeout fails the test)."""
+    server = franka_server()
+    code = f"""
+import warnings
+import nsmo
+from nsmo.live import drive, open_arm
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    robot = nsmo.load_robot({str(fr3_urdf)!r})
+arm = open_arm({server.address!r}, gravity_model=robot)
+for _ in range(2):
+    log = drive(arm, robot, duration=0.5, protection=nsmo.ProtectionParams(n=7, strategy=0, tau_s=3.0))
+    print(log.stop_reason, len(log.t))
+"""
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    runs = [line.rsplit(" ", 1) for line in proc.stdout.splitlines()]
+    assert [r[0] for r in runs] == ["end of the target"] * 2, proc.stdout
+    assert all(int(r[1]) >= 400 for r in runs), proc.stdout
 
 
 def _wall_case():

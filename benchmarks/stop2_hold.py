@@ -1,9 +1,12 @@
-"""Why stop category 2 misses 50 ms on the UR5 at 0.5 m/s (docs/reactions.md, "Stops on the UR5"; issue 22).
+"""Why stop category 2 held with the controller's own gains misses 50 ms on the UR5 at 0.5 m/s, and the hold
+stiffness that meets it (docs/reactions.md, "Stops on the UR5"; issue 22).
 
-    python benchmarks/stop2_hold.py        # printed, about 10 s
+    python benchmarks/stop2_hold.py                # printed, about 10 s
+    python benchmarks/stop2_hold.py --write-docs   # and the hold sweep (about 1 min) into docs/reactions.md
 
-For the UR5's two 0.5 m/s cases of the reaction benchmark (nsmo.sim.reactions), stop2 as the table runs it, and the
-same scenario with the plant equal to the model (same thresholds): the time from the flag to rest, when the stop's
+For the UR5's two 0.5 m/s cases of the reaction benchmark (nsmo.sim.reactions), stop2 held with the controller's
+poles (−40, −80; ``hold_poles`` none), and the same scenario with the plant equal to the model (same thresholds):
+the time from the flag to rest, when the stop's
 reference comes to rest and the fastest joint then, and how long the contact lasts after the flag. For the ball,
 over the hold while the ball still presses (from 10 ms after the stop's end): the median rate at which the ball's
 torque on the elbow changes, the elbow's position-loop stiffness M_33 k_p at the flag (k_p the controller's position
@@ -13,18 +16,27 @@ and the elbow's median speed.
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 
 from nsmo.report.metrics import REST_SPEED
 from nsmo.sim import run_scenario
-from nsmo.sim.reactions import reaction_case
+from nsmo.sim.reactions import HOLD_POLES, reaction_case
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from _results import write_sections  # noqa: E402
 
 ELBOW = 2
 
 
-def case(event: str, same_plant: bool) -> dict:
-    sc = reaction_case("ur5", event, 0.5, "stop2")
+def case(event: str, same_plant: bool, robot: str = "ur5", speed: float = 0.5, hold_poles=None) -> dict:
+    """One stop2 case's figures (module docstring); ``hold_poles`` as ``[protection]`` takes it (None: the
+    controller's)."""
+    sc = reaction_case(robot, event, speed, "stop2", hold_poles=hold_poles)
     if same_plant:
         sc = sc.replace(plant_robot=None, plant=None)
     log = run_scenario(sc, protected=True)
@@ -37,10 +49,11 @@ def case(event: str, same_plant: bool) -> dict:
     held = flag + int(np.argmax(np.abs(S["v_cmd"][flag:]).max(axis=1) == 0.0))     # the stop's reference at rest
     touching = np.flatnonzero(S["force"][flag:, 0] > 0)
     end = flag + (touching[-1] + 1 if len(touching) else 0)
-    out = {"rest_ms": (rest - flag) * dt * 1e3, "contact_after_flag_ms": (end - flag) * dt * 1e3,
+    out = {"rest_ms": (rest - flag) * dt * 1e3 if run.any() else float("inf"),
+           "contact_after_flag_ms": (end - flag) * dt * 1e3, "peak_force_N": float(S["force"][:, 0].max()),
            "held_ms": (held - flag) * dt * 1e3, "speed_at_hold": float(np.abs(S["v"][held]).max()),
            "joint_at_hold": int(np.abs(S["v"][held]).argmax())}
-    if event == "ball":                  # the hold while the ball still presses, from 10 ms after the stop's end
+    if event == "ball" and robot == "ur5":    # the hold while the ball still presses, from 10 ms after the stop's end
         M = pin.crba(sc.robot.model, sc.robot.model.createData(), S["q_hat"][flag])
         kp = abs(float(sc.controller.K[sc.robot.n + ELBOW, ELBOW]))
         w = slice(held + int(round(0.01 / dt)), end)
@@ -50,7 +63,50 @@ def case(event: str, same_plant: bool) -> dict:
     return out
 
 
+#: The hold poles the sweep tries on the UR5 (the controller's own first), and the arms it then tries the UR5's on.
+SWEEP = (None, (-60.0, -120.0), (-100.0, -200.0), (-120.0, -240.0), (-160.0, -320.0), (-200.0, -400.0))
+CASES = (("clamp", 0.25), ("clamp", 0.5), ("ball", 0.25), ("ball", 0.5))
+
+
+def sweep(holds=None) -> list[dict]:
+    """stop2 on the four cases per (robot, hold poles) of ``holds``, by default the UR5 with each hold of
+    :data:`SWEEP`, then the Panda and the paper arm with the UR5's (``nsmo.sim.reactions.HOLD_POLES``): time from the
+    flag to rest and peak contact force per case."""
+    if holds is None:
+        holds = [("ur5", poles) for poles in SWEEP] + [(r, HOLD_POLES["ur5"]) for r in ("panda", "paper_2dof")]
+    rows = [{"robot": robot, "hold_poles": poles} for robot, poles in holds]
+    for row in rows:
+        for event, speed in CASES:
+            r = case(event, False, row["robot"], speed, None if row["hold_poles"] is None else list(row["hold_poles"]))
+            row[f"{event} {speed}"] = (r["rest_ms"], r["peak_force_N"])
+    return rows
+
+
+def sweep_table(rows: list[dict]) -> str:
+    """The sweep as docs/reactions.md shows it: per robot and hold, ms from the flag to rest / peak N, per case."""
+    head = " | ".join(f"{e} {s} m/s" for e, s in CASES)
+    lines = ["Measured by `python benchmarks/stop2_hold.py --write-docs`: ms from the flag to rest / peak contact force "
+             "in N, stop2 on the reaction benchmark's cases.", "", f"| robot | hold poles, rad/s | {head} |",
+             "|---|---|" + "---|" * len(CASES)]
+    for row in rows:
+        poles = "the controller's (−40, −80)" if row["hold_poles"] is None else \
+            ", ".join(f"{p:g}".replace("-", "−") for p in row["hold_poles"])
+        cells = []
+        for e, s in CASES:
+            ms, force = row[f"{e} {s}"]
+            cell = f"{ms:.0f} / {force:.0f}"
+            cells.append(f"**{cell}**" if ms > 50 else cell)
+        name = {"ur5": "UR5", "panda": "Panda", "paper_2dof": "paper arm"}[row["robot"]]
+        lines.append(f"| {name} | {poles} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def main() -> None:
+    if "--write-docs" in sys.argv:
+        table = sweep_table(sweep())
+        print(table)
+        write_sections(ROOT / "docs" / "reactions.md", {"reactions:hold": table})
+        return
     for event in ("ball", "clamp"):
         for same in (False, True):
             r = case(event, same)

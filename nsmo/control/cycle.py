@@ -156,6 +156,8 @@ class ControlCycle:
             self.protection.safety.stiffness = np.abs(np.diag(controller_gains.K[n:, :n]))   # k_i = p₁p₂ (retract)
             self.protection.safety.damping = np.abs(np.diag(controller_gains.K[n:, n:]))     # c_i = p₁ + p₂
         self._reacting = params.reaction is not None      # a reaction of nsmo.control.safety (else none of its paths)
+        self._hold_rows = self._hold_gains(params, dt)
+        self._held = False
         self.estimate: Estimate = self.observer.estimate
         self.reference: ProtectionOutput | None = None
         self._gravity = (robot.model, robot.model.createData()) if robot.gravity_loaded else None
@@ -182,6 +184,33 @@ class ControlCycle:
         self._finish = entry_point(_kernels.cycle_finish, r0, self._ctl_buf, V, self._limit, self._ua)
         self._law = entry_point(_kernels.cycle_law, r0, self._ctl_buf, V)
         self._ref_rows = self._ctl_buf[_kernels.C_REF:_kernels.C_REF + 3, :n]   # the fused period's reference
+
+    def _hold_gains(self, params: ProtectionParams, dt: float):
+        """stop2's hold: the rows of the controller's buffer that hold K (``(A + K) dt`` for eq. 24's integral,
+        ``B⁺K`` for eq. 29), as they are and with K placed at ``params.hold_poles``; None without hold poles."""
+        if params.reaction != "stop2" or params.hold_poles is None:
+            return None
+        from ..design import place_controller, state_space
+
+        n = self.n
+        A, _, _ = state_space(n)
+        K = place_controller(n, params.hold_poles)
+        fastest = float(np.abs(params.hold_poles).max())
+        if fastest * dt > CONTROLLER_RATE_LIMIT:
+            raise DesignError(f"protection.hold_poles: the fastest, {fastest:.4g} rad/s, needs dt <= "
+                              f"{CONTROLLER_RATE_LIMIT / fastest:.4g} s, not {dt:g} s")
+        rows = self.controller.buffer[_kernels.C_P + 2 * n:_kernels.C_P + 5 * n]
+        hold = np.vstack([(A + K) * dt, K[n:]])
+        return rows.copy(), hold, rows
+
+    def _hold_stiffness(self, mode: str) -> None:
+        """The controller's gains for the protection's mode: the hold's while stop2 stops and holds (modes
+        ``"react"`` and ``"hold"``), the task's otherwise."""
+        held = mode == "react" or mode == "hold"
+        if held != self._held:
+            track, hold, rows = self._hold_rows
+            rows[:] = hold if held else track
+            self._held = held
 
     @property
     def torque_limit(self) -> np.ndarray:
@@ -239,6 +268,8 @@ class ControlCycle:
         """
         obs, prot = self.observer, self.protection
         mode = prot.mode
+        if self._hold_rows is not None:
+            self._hold_stiffness(mode)
         if self._fusable and (mode == "track" or mode == "return") and obs.initialized and prot.flagger is self._flagger:
             # The everyday period fused: the observer's sub-step, the band and (no flag up) the law in one compiled
             # call between the Pinocchio calls (nsmo.control._kernels, "the fused period"), bit for bit what the
@@ -314,6 +345,8 @@ class ControlCycle:
         """The period's torque for the reference ``ref`` (the protection's, from the observer's estimate): the law,
         the bounds or a reaction's gravity torque, the effort and rate limits."""
         prot, est = self.protection, self.estimate
+        if self._hold_rows is not None:        # the mode may have changed this period (a flag came up)
+            self._hold_stiffness(prot.mode)
         if prot.released:
             self.controller.reset()            # no integral wind-up carried out of the reaction
         ctl = self.controller

@@ -67,6 +67,11 @@ class ProtectionParams:
         retract_distance, retract_speed: How far retract moves the arm along the estimated disturbance (the
             Euclidean norm in joint space, rad; default 0.05) and at what top speed (rad/s; default 0.5, and no
             joint above its velocity limit).
+        hold_poles: The controller's poles while stop2 stops and holds the arm, rad/s: two negative numbers for
+            every joint, or a pair per joint (default: none, the controller's own). A held pose gives way to a load
+            that keeps changing at about its rate over the position gain (the product of the poles); a stiffer hold
+            gives way less and presses harder into a clamp (docs/reactions.md, "Stops on the UR5"); not in the
+            paper. Other reactions ignore it.
         admittance_mass, admittance_damping: The virtual mass (kg m²) and damping (N m s/rad) per joint of
             admittance: M Δ̈ + D Δ̇ = τ_e, τ_e what stands of τ̂_d above τ_s, |Δ̇| at most ``retract_speed``
             (default 0.2 and 5: a 40 ms lag, 0.2 rad/s per N m above the threshold).
@@ -168,6 +173,7 @@ class ProtectionParams:
     b_vmax: np.ndarray = None
     b_lag: np.ndarray = None
     stop_decel: np.ndarray = None
+    hold_poles: np.ndarray | None = None
     retract_distance: float = 0.05
     retract_speed: float = 0.5
     admittance_mass: np.ndarray = None
@@ -199,6 +205,7 @@ class ProtectionParams:
                 raise ConfigError("argument", name, getattr(self, name).tolist(), f"a positive number or {n} of them")
         for name in ("retract_distance", "retract_speed"):
             setattr(self, name, _scalar(name, getattr(self, name), "a positive number (rad or rad/s)", positive=True))
+        self._check_hold_poles()
         for name in ("b_0", "b_c", "b_v"):
             value = getattr(self, name)
             setattr(self, name, _vec(name, 0.0 if value is None else value, n, signed=True))
@@ -226,6 +233,21 @@ class ProtectionParams:
         if np.any(self.tau_cap < self.tau_s):
             raise ConfigError("argument", "tau_cap", self.tau_cap.tolist(),
                               f"ceilings at least tau_s = {self.tau_s.tolist()} (the dynamic threshold's floor)")
+
+    def _check_hold_poles(self) -> None:
+        """``hold_poles`` as an (n, 2) array of negative poles, or None."""
+        if self.hold_poles is None:
+            return
+        expected = f"two negative poles (rad/s) for every joint, or {self.n} pairs of them"
+        try:
+            poles = np.array(self.hold_poles, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError("argument", "hold_poles", self.hold_poles, expected) from None
+        if poles.shape == (2,):
+            poles = np.tile(poles, (self.n, 1))
+        if poles.shape != (self.n, 2) or not np.all(np.isfinite(poles)) or np.any(poles >= 0):
+            raise ConfigError("argument", "hold_poles", np.asarray(self.hold_poles).tolist(), expected)
+        self.hold_poles = poles
 
     def _check_choices(self) -> None:
         s = self.strategy
@@ -299,6 +321,7 @@ class ProtectionParams:
         return {k: (getattr(self, k) if k != "phi_p" or side is None else side)
                 for k in sorted(PROTECTION_KEYS)
                 if (k not in ("tau_cap", "b_vmax", "tau_c") or np.isfinite(getattr(self, k)).all())
+                and (k != "hold_poles" or self.hold_poles is not None)
                 and (k not in ("baseline_time", "baseline_hold", "rest_speed", "rest_accel", "rest_time") or self.change)
                 and (k != "resume" or self.resume is not None)}
 

@@ -11,7 +11,8 @@ Each case, on any robot:
    the largest torque it takes), as ``nsmo.sim.sizing`` sets them; the Strategies' δ, k and k_s scale with them;
 4. **event**: ``"clamp"``, a wall across the end effector's path 40 ms ahead of it at 0.96 s (10 kN/m, as the
    issue's clamping case), standing to the end; or ``"ball"``, a 0.5 kg ball (0.1 kg on an arm under 5 kg) hitting
-   a middle link head-on at 1 m/s against its motion at 1 s.
+   a middle link head-on at 1 m/s against its motion at 1 s;
+5. **stop2's hold**: the robot's :data:`HOLD_POLES` where it has them and its drives no torque-rate limit.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import pinocchio as pin
 
 from ..errors import ConfigError
 
-__all__ = ["EVENTS", "reaction_case", "case_thresholds"]
+__all__ = ["EVENTS", "HOLD_POLES", "reaction_case", "case_thresholds"]
 
 EVENTS = ("clamp", "ball")
 #: The motion's start pose and joint-space direction per bundled robot (others: mid-range, joints 2 and 3).
@@ -33,6 +34,12 @@ _MOTION = {"paper_2dof": ([0.3, 0.5], [1.0, 0.5]),
            "panda": ([0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8], [0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0])}
 _T, _DUR = 2.0, 2.5          # the quintic's duration and the run's, s
 _ARMATURE, _COULOMB = 0.05, 0.5      # the rotor inertia (kg m²) and Coulomb friction (N m) the plant has beyond the model
+#: stop2's hold per robot (``hold_poles``; others: the controller's poles, −40 and −80) on drives with no torque-rate
+#: limit: the UR5's stiff enough that its pose is at rest within 50 ms of the flag at both speeds (the ball still
+#: presses on the held arm after the stop); the others keep the controller's (with this hold the Panda comes to rest
+#: against the clamp only after 0.4 s), and so does every arm behind a rate limit (at 1000 N m/s the UR5 held this
+#: stiffly diverges after the ball). ``python benchmarks/stop2_hold.py`` measures the choice.
+HOLD_POLES = {"ur5": (-160.0, -320.0)}
 
 
 def _motion(robot, speed: float) -> tuple[np.ndarray, np.ndarray]:
@@ -113,6 +120,8 @@ def reaction_case(robot_name: str, event: str, speed: float, strategy, *, torque
     tau_s = case_thresholds(robot_name, speed)
     protection = {"strategy": strategy, "tau_s": tau_s.tolist(), "delta": np.round(3.3 * tau_s, 4).tolist(),
                   "k": np.round(0.3 / tau_s, 4).tolist(), "k_s": np.round(0.9 / tau_s, 4).tolist(), **protection}
+    if strategy == "stop2" and robot_name in HOLD_POLES and torque_rate_limit is None:
+        protection.setdefault("hold_poles", list(HOLD_POLES[robot_name]))
     if event == "clamp":
         ev = {"name": "wall", "kind": "wall", "start": _T / 2 - 0.04, "gap": round(0.04 * speed, 6),
               "stiffness": 10_000.0}

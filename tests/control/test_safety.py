@@ -22,7 +22,9 @@ def test_strategy_names_and_resume_defaults():
 @pytest.mark.parametrize("kw, key", [({"strategy": "stop3"}, "strategy"), ({"strategy": "stop0", "resume": "never"}, "resume"),
                                      ({"strategy": 2, "resume": "acknowledge"}, "resume"),
                                      ({"stop_decel": [1.0, -1.0]}, "stop_decel"), ({"retract_distance": 0.0}, "retract_distance"),
-                                     ({"admittance_damping": 0.0}, "admittance_damping")])
+                                     ({"admittance_damping": 0.0}, "admittance_damping"),
+                                     ({"hold_poles": [-10.0, 5.0]}, "hold_poles"), ({"hold_poles": [-1.0]}, "hold_poles"),
+                                     ({"hold_poles": [[-1.0, -2.0]] * 3}, "hold_poles")])
 def test_bad_reaction_parameters_are_named(kw, key):
     with pytest.raises(ConfigError) as exc:
         ProtectionParams(n=2, **kw)
@@ -118,6 +120,34 @@ def test_a_stopped_arm_does_not_resume_until_acknowledged(ur5):
     assert c.acknowledge()
     c.step(q, q, z, z)
     assert c.reference.mode in ("return", "track")
+
+
+def test_stop2_holds_with_its_own_poles_and_the_task_gets_its_gains_back(ur5):
+    """With ``hold_poles`` the controller's position and velocity gains are the hold's from the flag until the arm
+    returns to its task, where the controller's are back; a pose held with them gives way less to the same push."""
+    q = np.array([0.0, -1.2, 1.2, -1.5, -1.5, 0.0])
+    n, z = 6, np.zeros(6)
+    soft = _push(_cycle(ur5, "stop2"), q, np.r_[0.0, 40.0, 0.0, 0.0, 0.0, 0.0], 100)
+    c = _cycle(ur5, "stop2", hold_poles=[-160.0, -320.0])
+    rows = c.controller.buffer[nsmo.control._kernels.C_P + 4 * n:nsmo.control._kernels.C_P + 5 * n]   # B⁺K
+    assert np.allclose(np.diag(rows[:, :n]), -20.0 * 40.0)          # design_controller's default poles
+    _push(c, q, np.r_[0.0, 40.0, 0.0, 0.0, 0.0, 0.0], 100)
+    assert c.reference.mode in ("react", "hold")
+    assert np.allclose(np.diag(rows[:, :n]), -160.0 * 320.0) and np.allclose(np.diag(rows[:, n:]), -480.0)
+    assert abs(c.u[1] - soft.u[1]) > 1.0                    # the same push answered by another torque
+    held = c.reference.q_d.copy()
+    for _ in range(3000):                                  # the push ends, and the arm is where it is held
+        c.step(held, q, z, z)
+    assert c.acknowledge()
+    c.step(q, q, z, z)
+    assert c.reference.mode in ("return", "track")
+    assert np.allclose(np.diag(rows[:, :n]), -20.0 * 40.0) and np.allclose(np.diag(rows[:, n:]), -60.0)
+
+
+def test_hold_poles_the_period_cannot_carry_are_refused(ur5):
+    with pytest.raises(nsmo.DesignError, match="hold_poles"):
+        _cycle(ur5, "stop2", hold_poles=[-300.0, -600.0])
+    _cycle(ur5, "retract", hold_poles=[-300.0, -600.0])        # retract ignores them
 
 
 def test_retract_follows_the_isolated_contact_with_phi_p_isolated():
@@ -234,3 +264,8 @@ def test_stop2_holds_a_ur5_behind_a_1000_Nm_per_s_drive():
     runs = run_experiment(sc)
     event = scenario_metrics(sc, runs.protected, runs.unprotected, sc.protection.tau_s)["runs"]["protected"]["events"][0]
     assert event["detected"] and event["reaction"]["rest_s"] is not None and event["reaction"]["rest_s"] < 0.3
+    # held as stiffly as the UR5 is without a rate limit (nsmo.sim.reactions.HOLD_POLES), it diverges: the rate-limited
+    # cases keep the controller's poles
+    stiff = reaction_case("ur5", "ball", 0.25, "stop2", torque_rate_limit=1000.0, hold_poles=[-160.0, -320.0])
+    with pytest.raises(nsmo.NsmoError, match="physically plausible"):
+        run_experiment(stiff)

@@ -51,11 +51,27 @@ def test_no_reaction_raises_a_ball_impacts_peak_by_more_than_5_percent(fresh):
         assert fresh[("ur5", "ball", 0.5, str(s))]["peak_force_N"] <= 1.05 * base, s
 
 
-def test_stop_categories_0_and_1_reach_rest_within_50_ms_of_the_flag_on_the_ur5(fresh):
+def test_every_stop_category_reaches_rest_within_50_ms_of_the_flag_on_the_ur5(fresh):
     for event, speed in (("clamp", 0.25), ("ball", 0.5)):
-        for s in ("stop0", "stop1"):
+        for s in ("stop0", "stop1", "stop2"):
             rest = fresh[("ur5", event, speed, s)]["rest_after_flag_s"]
             assert rest is not None and rest <= 0.05, (event, s, rest)
+
+
+def test_the_hold_sweep_is_what_the_docs_say_and_stop2_on_the_ur5_rests_within_50_ms():
+    """docs/reactions.md's stop2 hold sweep is a fresh run of benchmarks/stop2_hold.py's; with the UR5's hold
+    (nsmo.sim.reactions.HOLD_POLES) every one of its four cases is at rest within 50 ms of the flag, and with the
+    controller's poles two are not."""
+    from nsmo.sim.reactions import HOLD_POLES
+
+    mod = _stop2_hold()
+    rows = mod.sweep()
+    text = (ROOT / "docs" / "reactions.md").read_text()
+    assert f"<!-- reactions:hold -->\n{mod.sweep_table(rows)}\n<!-- /reactions:hold -->" in text
+    ur5 = next(r for r in rows if r["robot"] == "ur5" and r["hold_poles"] == HOLD_POLES["ur5"])
+    assert all(ur5[f"{e} {s}"][0] <= 50.0 for e, s in mod.CASES), ur5
+    soft = next(r for r in rows if r["robot"] == "ur5" and r["hold_poles"] is None)
+    assert sum(soft[f"{e} {s}"][0] > 50.0 for e, s in mod.CASES) == 2
 
 
 def test_no_reaction_commands_beyond_the_effort_limits(fresh):
@@ -118,17 +134,22 @@ def test_bad_case_names_the_key():
         reaction_case("ur5", "clamp", -1.0, 0)
 
 
-def test_why_stop2_is_late_on_the_ur5_is_what_the_docs_say():
-    """docs/reactions.md's account of stop2 at 0.5 m/s (benchmarks/stop2_hold.py): the ball still presses well after
-    the stop's reference is at rest and the held elbow gives way at about three times the rest speed, at the rate its
-    load changes over its stiffness; with the plant equal to the model the stops are as late (111 and 67 ms)."""
+def _stop2_hold():
     import importlib.util
-
-    from nsmo.report.metrics import REST_SPEED
 
     spec = importlib.util.spec_from_file_location("stop2_hold", ROOT / "benchmarks" / "stop2_hold.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
+    return mod
+
+
+def test_why_stop2_is_late_on_the_ur5_is_what_the_docs_say():
+    """docs/reactions.md's account of stop2 at 0.5 m/s (benchmarks/stop2_hold.py): the ball still presses well after
+    the stop's reference is at rest and the held elbow gives way at about three times the rest speed, at the rate its
+    load changes over its stiffness; with the plant equal to the model the stops are as late (111 and 67 ms)."""
+    from nsmo.report.metrics import REST_SPEED
+
+    mod = _stop2_hold()
     ball = mod.case("ball", False)
     assert ball["rest_ms"] == pytest.approx(121, abs=0.5) and ball["held_ms"] == pytest.approx(21, abs=0.5)
     assert ball["contact_after_flag_ms"] == pytest.approx(85, abs=0.5)

@@ -210,6 +210,12 @@ def _cpu() -> str:
         return ""
 
 
+def machine() -> dict:
+    """The machine a wall-clock result was measured on."""
+    return {"cpu": _cpu(), "cores": os.cpu_count(), "processor": platform.processor() or platform.machine(),
+            "python": platform.python_version(), "system": platform.platform()}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--franka", metavar="PYTHON", help="franka-sim's interpreter: also run 60 s on its FR3")
@@ -231,8 +237,7 @@ def main() -> int:
             print(f"  {r['duration_s']:.1f} s: periods median {p['median_s'] * 1e3:.3f} ms, p99 {p['p99_s'] * 1e3:.3f} ms, "
                   f"{p['late_states']} late states, {p['missed_periods']} missed periods; success rate "
                   f"{r['command_success_rate']}")
-    doc = {"machine": {"cpu": _cpu(), "cores": os.cpu_count(), "processor": platform.processor() or platform.machine(),
-                       "python": platform.python_version(), "system": platform.platform()},
+    doc = {"machine": machine(),
            "command": "python benchmarks/live_loop.py" + (" --franka PYTHON" if args.franka else ""), "rows": rows}
     write_json(Path(args.out), doc)
     print(table(doc))

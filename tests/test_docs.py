@@ -49,6 +49,20 @@ def test_the_live_loop_table_is_the_committed_run():
     assert f"<!-- live:loop -->\n{live_loop.table(doc)}\n<!-- /live:loop -->" in text
 
 
+def test_the_live_tracking_lines_are_the_committed_run():
+    """docs/live.md's 30 s tracking on the franka-sim FR3 is `python benchmarks/live_tracking.py --franka PYTHON
+    --write-docs`'s (wall-clock paced: a benchmark, not re-run here), and that run tracked all 7 joints."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import live_tracking
+    finally:
+        sys.path.pop(0)
+    doc = json.loads((ROOT / "benchmarks" / "results" / "live_tracking.json").read_text())
+    assert len(doc["result"]["tracking_rms"]) == 7 and doc["result"]["trajectory_s"] == 30
+    text = (ROOT / "docs" / "live.md").read_text()
+    assert f"<!-- live:tracking -->\n{live_tracking.table(doc)}\n<!-- /live:tracking -->" in text
+
+
 def test_paper_results_tables_hold_a_fresh_run():
     """README's and docs/scenarios.md's paper-2dof tables equal `python docs/make_tables.py` output, within
     3 ms / 3 % (CPUs round floating point a little differently)."""

@@ -29,16 +29,20 @@ from .folder import atomic_folder
 __all__ = ["drive_metrics", "drive_text", "write_drive"]
 
 _ROBOT_CLOCK = "t [s] (the robot's clock)"
+#: libfranka's command success rate is the share of the last 100 commands that arrived in time: before that many
+#: were sent it counts the ones not sent yet as lost, so its statistics start after them.
+SUCCESS_WINDOW = 100
 
 
 def drive_metrics(log) -> dict:
     """The figures of a :class:`~nsmo.live.loop.DriveLog`: periods on the robot's clock (median, 99th percentile, late
     states and missed periods), the loop's own time per period and the arm's ``write`` call's, the arm's command
-    success rate, tracking RMS while
-    tracking, the flagged intervals, the reaction's actions and why the run stopped."""
+    success rate (the last, and the mean and lowest once its window of :data:`SUCCESS_WINDOW` commands has filled),
+    tracking RMS while tracking, the flagged intervals, the reaction's actions and why the run stopped."""
     dts = np.diff(log.t)
     us, ws = log.loop_s * 1e6, log.write_s * 1e6
     sr = log.success_rate[np.isfinite(log.success_rate)]
+    full = sr[SUCCESS_WINDOW:] if sr.size > SUCCESS_WINDOW else sr[-1:]
     track = log.mode == 0
     err = (log.q - log.q_d)[track]
     flagged = []
@@ -58,7 +62,8 @@ def drive_metrics(log) -> dict:
                     "missed_periods": int((log.periods - 1).sum())},
         "loop_us": {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "max": float(us.max())},
         "write_us": {"median": float(np.median(ws)), "p99": float(np.percentile(ws, 99)), "max": float(ws.max())},
-        "command_success_rate": {"last": float(sr[-1]), "min": float(sr.min())} if sr.size else None,
+        "command_success_rate": {"last": float(sr[-1]), "mean": float(full.mean()), "min": float(full.min())}
+        if sr.size else None,
         "tracking_rms": np.sqrt((err**2).mean(axis=0)).tolist() if err.size else None,
         "tau_d_hat_max_abs": np.abs(log.tau_d_hat).max(axis=0).tolist(),
         "flagged_s": float(np.count_nonzero(log.flags.any(axis=1)) * log.dt),
@@ -75,7 +80,8 @@ def drive_text(m: dict) -> str:
              f"{m['stop_reason']}",
              f"  periods: median {p['median_s'] * 1e3:.3f} ms, 99th percentile {p['p99_s'] * 1e3:.3f} ms, "
              f"{p['late_states']} late states, {p['missed_periods']} missed periods"
-             + (f"; command success rate {sr['last']:.3f} (lowest {sr['min']:.3f})" if sr else ""),
+             + (f"; command success rate {sr['mean']:.3f} on average (lowest {sr['min']:.3f}, last {sr['last']:.3f})"
+                if sr else ""),
              f"  the loop's own time per period: median {lo['median']:.0f} us, 99th percentile {lo['p99']:.0f} us; "
              f"the arm's write: median {m['write_us']['median']:.0f} us",
              "  tracking RMS " + ("-" if m["tracking_rms"] is None else str(np.round(m["tracking_rms"], 5).tolist()))

@@ -53,7 +53,7 @@ def test_hold_flags_every_push_within_30_ms_and_nothing_else(franka_server, fr3_
     starts = sorted({round(r["start"], 1) for r in flagged})
     assert all(any(abs(s - p["t"]) < 0.1 for p in pushes) for s in starts), flagged   # no flag but at the pushes
     assert max(m["tracking_rms"]) < 0.01
-    assert m["command_success_rate"]["last"] >= 0.9
+    assert m["command_success_rate"]["mean"] >= 0.9
     assert m["periods"]["median_s"] == pytest.approx(1e-3)
 
 
@@ -116,7 +116,7 @@ def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
         recorded[name] = json.loads((out / "metrics.json").read_text())
     m = recorded["excite"]
     assert max(m["tracking_rms"]) <= 0.01, m["tracking_rms"]
-    assert m["command_success_rate"]["last"] >= 0.9
+    assert m["command_success_rate"]["mean"] >= 0.9
     proc = run_nsmo("identify", tmp_path / "drive-excite" / "log.csv", "--robot", guess, "--validate",
                     tmp_path / "drive-other" / "log.csv", "--max-gap", 20, "--out", tmp_path / "id")
     assert proc.returncode == 0, proc.stderr

@@ -24,7 +24,9 @@ in benchmarks/results/live_loop.json, with the machine.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import gc
+import json
 import os
 import platform
 import subprocess
@@ -145,32 +147,52 @@ def _cores() -> tuple[set, set] | None:
     return ({cores[0]}, set(cores[1:])) if len(cores) >= 2 else None
 
 
+@contextlib.contextmanager
+def franka_server(python: str, host: str, tmp: Path, core: set | None = None, config: dict | None = None):
+    """nsmo's franka-sim launcher in franka-sim's environment on ``host`` (with the scene ``config``; on the cores
+    ``core``), its files in ``tmp``: yields its address and the FR3 URDF it serves, and stops it after."""
+    launcher = ROOT / "nsmo" / "live" / "franka_sim_server.py"
+    (tmp / "scene.json").write_text(json.dumps(config or {}))
+    log = open(tmp / "sim.log", "w")
+    proc = subprocess.Popen([python, str(launcher), "--host", host, "--config", str(tmp / "scene.json"), "--truth",
+                             str(tmp / "truth.jsonl"), "--mjcf", str(tmp / "fr3.xml")], stdout=log,
+                            stderr=subprocess.STDOUT, start_new_session=True,
+                            preexec_fn=None if core is None else (lambda: os.sched_setaffinity(0, core)))
+    try:
+        deadline = time.monotonic() + 90
+        while "Server running in background thread" not in (tmp / "sim.log").read_text():
+            if proc.poll() is not None or time.monotonic() > deadline:
+                raise SystemExit(f"franka-sim did not start: {(tmp / 'sim.log').read_text()[-2000:]}")
+            time.sleep(0.2)
+        time.sleep(0.3)
+        urdf = subprocess.run([python, "-c", "from franka_sim import FrankaSimServer as S; print(S.DEFAULT_ARM_URDF)"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+        yield f"franka://{host}", urdf
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+
+
+def finish(doc: dict, out: str, table, section: str, write_docs: bool) -> None:
+    """Write a results JSON, print its table, and with ``write_docs`` put the table into docs/live.md's section."""
+    write_json(Path(out), doc)
+    print(table(doc))
+    if write_docs:
+        write_sections(ROOT / "docs" / "live.md", {section: table(doc)})
+
+
 def franka(python: str, seconds: float, pinned: bool) -> dict:
     """60 s holding on a franka-sim FR3 (nsmo's launcher in franka-sim's environment); ``pinned``: the server on one
     core and the loop on the others, as a real-time set-up isolates the loop's core."""
-    host = "127.0.0.77"
-    launcher = ROOT / "nsmo" / "live" / "franka_sim_server.py"
-    with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
-        log = open(tmp / "sim.log", "w")
-        cores = _cores() if pinned else None
-        proc = subprocess.Popen([python, str(launcher), "--host", host, "--truth", str(tmp / "truth.jsonl"),
-                                 "--mjcf", str(tmp / "fr3.xml")], stdout=log, stderr=subprocess.STDOUT,
-                                start_new_session=True,
-                                preexec_fn=None if cores is None else (lambda: os.sched_setaffinity(0, cores[0])))
+    cores = _cores() if pinned else None
+    with tempfile.TemporaryDirectory() as tmp, \
+            franka_server(python, "127.0.0.77", Path(tmp), None if cores is None else cores[0]) as (address, urdf):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            robot = nsmo.load_robot(urdf)
+        arm = nsmo.live.open_arm(address, gravity_model=robot)
         mine = os.sched_getaffinity(0) if cores else None
         try:
-            deadline = time.monotonic() + 90
-            while "Server running in background thread" not in (tmp / "sim.log").read_text():
-                if proc.poll() is not None or time.monotonic() > deadline:
-                    raise SystemExit(f"franka-sim did not start: {(tmp / 'sim.log').read_text()[-2000:]}")
-                time.sleep(0.2)
-            urdf = subprocess.run([python, "-c", "from franka_sim import FrankaSimServer as S; print(S.DEFAULT_ARM_URDF)"],
-                                  capture_output=True, text=True, check=True).stdout.strip()
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                robot = nsmo.load_robot(urdf)
-            arm = nsmo.live.open_arm(f"franka://{host}", gravity_model=robot)
             if cores:
                 _pin(cores[1])
             out = drive(arm, robot, duration=seconds, protection=nsmo.ProtectionParams(n=7, strategy=0, tau_s=3.0))
@@ -178,8 +200,6 @@ def franka(python: str, seconds: float, pinned: bool) -> dict:
         finally:
             if mine:
                 _pin(mine)
-            proc.terminate()
-            proc.wait(timeout=30)
     return row("franka-sim FR3 (pylibfranka)" + (", server and loop on their own cores" if cores else ""), robot,
                out, in_loop)
 
@@ -239,10 +259,7 @@ def main() -> int:
                   f"{r['command_success_rate']}")
     doc = {"machine": machine(),
            "command": "python benchmarks/live_loop.py" + (" --franka PYTHON" if args.franka else ""), "rows": rows}
-    write_json(Path(args.out), doc)
-    print(table(doc))
-    if args.write_docs:
-        write_sections(ROOT / "docs" / "live.md", {"live:loop": table(doc)})
+    finish(doc, args.out, table, "live:loop", args.write_docs)
     return 0
 
 

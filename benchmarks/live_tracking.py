@@ -23,13 +23,11 @@ import json
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from _results import write_json, write_sections  # noqa: E402
-from live_loop import machine  # noqa: E402
+from live_loop import finish, franka_server, machine  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results" / "live_tracking.json"
 HOME = "0,0,0,-1.57,0,1.57,0.785"
@@ -50,35 +48,17 @@ def _nsmo(*args) -> None:
 
 
 def track(python: str, seconds: float) -> dict:
-    """Design the excitation, start the server with :data:`SCENE`, drive the trajectory; the drive's figures."""
-    host = "127.0.0.78"
-    launcher = ROOT / "nsmo" / "live" / "franka_sim_server.py"
-    with tempfile.TemporaryDirectory() as tmp:
+    """Start the server with :data:`SCENE`, design the excitation, drive the trajectory; the drive's figures."""
+    with tempfile.TemporaryDirectory() as tmp, franka_server(python, "127.0.0.78", Path(tmp), config=SCENE) as (
+            address, urdf):
         tmp = Path(tmp)
-        urdf = subprocess.run([python, "-c", "from franka_sim import FrankaSimServer as S; print(S.DEFAULT_ARM_URDF)"],
-                              capture_output=True, text=True, check=True).stdout.strip()
         guess = tmp / "fr3.urdf"
         guess.write_text(Path(urdf).read_text())
         guess.with_suffix(".toml").write_text(GUESS)
         _nsmo("excite", guess, "--duration", seconds, "--pose", HOME, "--max-excursion", 0.6, "--seed", 0,
               "--iterations", 40, "--out", tmp / "excite.csv")
-        (tmp / "scene.json").write_text(json.dumps(SCENE))
-        log = open(tmp / "sim.log", "w")
-        proc = subprocess.Popen([python, str(launcher), "--host", host, "--config", str(tmp / "scene.json"),
-                                 "--truth", str(tmp / "truth.jsonl"), "--mjcf", str(tmp / "fr3.xml")],
-                                stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-        try:
-            deadline = time.monotonic() + 90
-            while "Server running in background thread" not in (tmp / "sim.log").read_text():
-                if proc.poll() is not None or time.monotonic() > deadline:
-                    raise SystemExit(f"franka-sim did not start: {(tmp / 'sim.log').read_text()[-2000:]}")
-                time.sleep(0.2)
-            time.sleep(0.3)
-            _nsmo("drive", f"franka://{host}?latency=2", "--robot", guess, "--arm-gravity", urdf, "--trajectory",
-                  tmp / "excite.csv", "--strategy", 0, "--out", tmp / "drive", "--quiet", "--no-html")
-        finally:
-            proc.terminate()
-            proc.wait(timeout=30)
+        _nsmo("drive", f"{address}?latency=2", "--robot", guess, "--arm-gravity", urdf, "--trajectory",
+              tmp / "excite.csv", "--strategy", 0, "--out", tmp / "drive", "--quiet", "--no-html")
         m = json.loads((tmp / "drive" / "metrics.json").read_text())
     return {"trajectory_s": seconds, "duration_s": m["duration_s"], "stop_reason": m["stop_reason"],
             "tracking_rms": m["tracking_rms"], "command_success_rate": m["command_success_rate"],
@@ -110,10 +90,7 @@ def main() -> int:
     args = ap.parse_args()
     doc = {"machine": machine(), "command": "python benchmarks/live_tracking.py --franka PYTHON",
            "result": track(args.franka, args.seconds)}
-    write_json(Path(args.out), doc)
-    print(table(doc))
-    if args.write_docs:
-        write_sections(ROOT / "docs" / "live.md", {"live:tracking": table(doc)})
+    finish(doc, args.out, table, "live:tracking", args.write_docs)
     return 0
 
 

@@ -18,7 +18,7 @@ tables.
 * **tolerance**: the point check's ε (0.5, 0.7, 1 σ per sample) on 70 contacts of each committed sweep: how many
   resolve, and how often a resolved one names the right link.
 
-`tests/detect/test_isolation_results.py` keeps the docs equal to the results and the committed sweep rows equal to
+`tests/sweep/test_bundled.py` keeps the docs equal to the results and the committed sweep rows equal to
 fresh runs. Speed figures are this machine's (named in the JSON); the ratios are what carry to other machines.
 """
 

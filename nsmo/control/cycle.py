@@ -21,7 +21,7 @@ This is the object to run at 1 kHz: one call per sample, Pinocchio's ``Data`` re
 every intermediate vector in preallocated buffers, and while no flag is up the
 protection costs one compiled flag update. :func:`nsmo.sim.run_scenario` runs
 exactly this cycle, and it gives the same torques as calling the three objects'
-public methods in turn (``tests/test_cycle.py``).
+public methods in turn (``tests/control/test_cycle.py``).
 """
 
 from __future__ import annotations

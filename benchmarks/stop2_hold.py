@@ -1,17 +1,17 @@
 """Why stop category 2 held with the controller's own gains misses 50 ms on the UR5 at 0.5 m/s, and the hold
 stiffness that meets it (docs/reactions.md, "Stops on the UR5"; issue 22).
 
-    python benchmarks/stop2_hold.py                # printed, about 10 s
-    python benchmarks/stop2_hold.py --write-docs   # and the hold sweep (about 1 min) into docs/reactions.md
+    python benchmarks/stop2_hold.py                # the analysis below, printed (a few seconds)
+    python benchmarks/stop2_hold.py --write-docs   # and the hold sweep (32 runs, about 10 s), into docs/reactions.md
 
-For the UR5's two 0.5 m/s cases of the reaction benchmark (nsmo.sim.reactions), stop2 held with the controller's
+The analysis: for the UR5's two 0.5 m/s cases of the reaction benchmark (nsmo.sim.reactions), stop2 held with the controller's
 poles (−40, −80; ``hold_poles`` none), and the same scenario with the plant equal to the model (same thresholds):
 the time from the flag to rest, when the stop's
 reference comes to rest and the fastest joint then, and how long the contact lasts after the flag. For the ball,
 over the hold while the ball still presses (from 10 ms after the stop's end): the median rate at which the ball's
 torque on the elbow changes, the elbow's position-loop stiffness M_33 k_p at the flag (k_p the controller's position
 gain, the product of its poles), their ratio (a held pose gives way at about the load's rate over its stiffness)
-and the elbow's median speed.
+and the elbow's median speed. The sweep (:func:`sweep`): stop2 on the benchmark's four cases per hold.
 """
 
 from __future__ import annotations
@@ -102,11 +102,6 @@ def sweep_table(rows: list[dict]) -> str:
 
 
 def main() -> None:
-    if "--write-docs" in sys.argv:
-        table = sweep_table(sweep())
-        print(table)
-        write_sections(ROOT / "docs" / "reactions.md", {"reactions:hold": table})
-        return
     for event in ("ball", "clamp"):
         for same in (False, True):
             r = case(event, same)
@@ -119,6 +114,11 @@ def main() -> None:
                          f"{r['elbow_load_rate'] / r['elbow_stiffness']:.3f} rad/s; the elbow moves at "
                          f"{r['elbow_speed']:.3f} rad/s (median)")
             print(line)
+    if "--write-docs" in sys.argv:
+        table = sweep_table(sweep())
+        print(table)
+        write_sections(ROOT / "docs" / "reactions.md", {"reactions:hold": table})
+
 
 if __name__ == "__main__":
     main()

@@ -65,8 +65,9 @@ class SlidingModeController:
         P0 = _kernels.C_P
         self._V = V = np.zeros((P0 + 6 * n, 2 * n))
         V[P0:P0 + 2 * n] = gains.G
-        V[P0 + 2 * n:P0 + 4 * n] = (A + gains.K) * self.dt
-        V[P0 + 4 * n:P0 + 5 * n] = gains.K[n:]                      # B⁺K: the rows that reach the torque
+        self._A = A
+        self._K_rows = V[P0 + 2 * n:P0 + 5 * n]                      # (A + K) dt, then B⁺K
+        self._K_rows[:] = self.feedback_rows(gains.K)
         V[P0 + 5 * n:, :n] = gains.L1[n:]                           # B⁺L̄₁
         V[3, :n] = gains.sign30 * np.asarray(gains.rho, dtype=float)
         V[4, :n], V[5, :n] = robot.viscous, robot.coulomb
@@ -79,6 +80,17 @@ class SlidingModeController:
         self._model, self._data = robot.model, robot.model.createData()
         self._u = V[_kernels.C_U, :n]                                 # the torque of eq. (28), reused per period
         _kernels.warm_up()
+
+    def feedback_rows(self, K: np.ndarray) -> np.ndarray:
+        """The rows of the law's buffer a feedback gain K (2n × 2n, as ``place_controller`` gives it) makes: (A + K)·dt
+        for eq. (24)'s integral, then B⁺K, the rows of eq. (29) that reach the torque; for :meth:`use_feedback`."""
+        n = self.n
+        return np.vstack([(self._A + K) * self.dt, K[n:]])
+
+    def use_feedback(self, rows: np.ndarray) -> None:
+        """From now on, the feedback gain whose :meth:`feedback_rows` these are (stop category 2's stiffer hold, and
+        back: ``feedback_rows(gains.K)``); G, ρ, L̄₁ and the integral so far are kept."""
+        self._K_rows[:] = rows
 
     def reset(self) -> None:
         """Zero the integral of eq. (24) (call when a new trajectory starts)."""

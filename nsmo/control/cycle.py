@@ -54,17 +54,24 @@ ONLINE_SPACING = 0.02
 CONTROLLER_RATE_LIMIT = 0.5
 
 
+def _check_feedback(K: np.ndarray, dt: float, what: str, advice: str) -> None:
+    """Refuse a feedback gain K whose fastest pole of A + K the period cannot carry (|p|·dt above
+    :data:`CONTROLLER_RATE_LIMIT`)."""
+    from ..design import state_space
+
+    A, _, _ = state_space(K.shape[0] // 2)
+    fastest = float(np.abs(np.linalg.eigvals(A + K)).max())
+    if fastest * dt > CONTROLLER_RATE_LIMIT:
+        raise DesignError(f"{what}, {fastest:.4g} rad/s, needs dt <= {CONTROLLER_RATE_LIMIT / fastest:.4g} s, "
+                          f"not {dt:g} s: {advice}")
+
+
 def _check_period(og: ObserverGains, cg: ControllerGains, dt: float) -> None:
     """Refuse gains the period cannot carry: e.g. gains designed for 1 ms run at 1 s command 10⁶ N m."""
-    from ..design import RATE_LIMIT, state_space
+    from ..design import RATE_LIMIT
 
-    n = cg.K.shape[0] // 2
-    A, _, _ = state_space(n)
-    fastest = float(np.abs(np.linalg.eigvals(A + cg.K)).max())
-    if fastest * dt > CONTROLLER_RATE_LIMIT:
-        raise DesignError(f"the controller's fastest pole, {fastest:.4g} rad/s, needs dt <= "
-                          f"{CONTROLLER_RATE_LIMIT / fastest:.4g} s, not {dt:g} s: design the gains for this period "
-                          "(design_controller(..., poles=...) slower)")
+    _check_feedback(cg.K, dt, "the controller's fastest pole", "design the gains for this period "
+                                                                 "(design_controller(..., poles=...) slower)")
     if np.isfinite(og.bandwidth) and og.bandwidth * dt > RATE_LIMIT:
         raise DesignError(f"observer gains '{og.name}' (bandwidth {og.bandwidth:g} rad/s) need dt <= "
                           f"{RATE_LIMIT / og.bandwidth:.4g} s, not {dt:g} s: design them for this period "
@@ -186,30 +193,23 @@ class ControlCycle:
         self._ref_rows = self._ctl_buf[_kernels.C_REF:_kernels.C_REF + 3, :n]   # the fused period's reference
 
     def _hold_gains(self, params: ProtectionParams, dt: float):
-        """stop2's hold: the rows of the controller's buffer that hold K (``(A + K) dt`` for eq. 24's integral,
-        ``B⁺K`` for eq. 29), as they are and with K placed at ``params.hold_poles``; None without hold poles."""
+        """stop2's hold: the controller's :meth:`~SlidingModeController.feedback_rows` for the task's K and for K
+        placed at ``params.hold_poles``; None without hold poles."""
         if params.reaction != "stop2" or params.hold_poles is None:
             return None
-        from ..design import place_controller, state_space
+        from ..design import place_controller
 
-        n = self.n
-        A, _, _ = state_space(n)
-        K = place_controller(n, params.hold_poles)
-        fastest = float(np.abs(params.hold_poles).max())
-        if fastest * dt > CONTROLLER_RATE_LIMIT:
-            raise DesignError(f"protection.hold_poles: the fastest, {fastest:.4g} rad/s, needs dt <= "
-                              f"{CONTROLLER_RATE_LIMIT / fastest:.4g} s, not {dt:g} s")
-        rows = self.controller.buffer[_kernels.C_P + 2 * n:_kernels.C_P + 5 * n]
-        hold = np.vstack([(A + K) * dt, K[n:]])
-        return rows.copy(), hold, rows
+        K = place_controller(self.n, params.hold_poles)
+        _check_feedback(K, dt, "protection.hold_poles: the fastest", "place them slower")
+        ctl = self.controller
+        return ctl.feedback_rows(ctl.gains.K), ctl.feedback_rows(K)
 
     def _hold_stiffness(self, mode: str) -> None:
         """The controller's gains for the protection's mode: the hold's while stop2 stops and holds (modes
         ``"react"`` and ``"hold"``), the task's otherwise."""
         held = mode == "react" or mode == "hold"
         if held != self._held:
-            track, hold, rows = self._hold_rows
-            rows[:] = hold if held else track
+            self.controller.use_feedback(self._hold_rows[held])
             self._held = held
 
     @property

@@ -189,14 +189,16 @@ class ContactIsolator:
         self._R, self._o, self._J = np.zeros((m, n, 3, 3)), np.zeros((m, n, 3)), np.zeros((m, n, 6, n))
         s = self.surface
         # The candidates when joint k is the most distal that stands out: the points of links k, k+1, ...
+        # ordered by link (stable: a surface built link by link keeps its order), so that each link's candidates form
+        # one run and its best cost is one reduceat
         self._cand, self._groups = [], []
         for k in range(n):
             idx = np.flatnonzero(s.joint >= k)
+            idx = idx[np.argsort(s.joint[idx], kind="stable")]
             pj = np.ascontiguousarray(s.joint[idx])
             self._cand.append((idx, pj, np.ascontiguousarray(s.points[idx]), np.ascontiguousarray(s.normals[idx])))
             starts = np.flatnonzero(np.r_[True, pj[1:] != pj[:-1]]) if len(pj) else np.zeros(0, dtype=int)
-            # each link's candidates in one run (the surfaces are built link by link): its best cost by reduceat
-            self._groups.append((starts, pj[starts]) if len(np.unique(pj)) == len(starts) else None)
+            self._groups.append((starts, pj[starts]))
         N = len(s.joint)
         self._cost, self._mag, self._peak_mag = np.zeros(N), np.zeros(N), np.zeros(N)
         _kernels.contact_costs(self._R[0], self._J[0], np.zeros(1, dtype=s.joint.dtype), s.points[:1], s.normals[:1],
@@ -273,12 +275,8 @@ class ContactIsolator:
                       f"to '{self.robot.joint_names[k]}' feel the contact" if spread > self.resolution else
                       f"the link is ambiguous: points on {links} fit as well (their surfaces meet there)")
         link_costs = np.full(self.n, np.nan)
-        groups = self._groups[0 if self.search == "all" else k]
-        if groups is not None:
-            link_costs[groups[1]] = np.minimum.reduceat(cost, groups[0])
-        else:
-            for i in np.unique(pj):
-                link_costs[i] = cost[pj == i].min()
+        starts, links = self._groups[0 if self.search == "all" else k]
+        link_costs[links] = np.minimum.reduceat(cost, starts)
         return ContactEstimate(not reason, reason, self.surface.link_names[j], j, p_best, n_best, pts[best].copy(),
                                self.sign * f_peak * n_best, f_peak * a, residual, spread, len(use), peak, link_costs)
 

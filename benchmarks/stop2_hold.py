@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from nsmo.report.metrics import REST_SPEED
+from nsmo.report.metrics import run_metrics
+from nsmo.report.reactions import reaction_row
 from nsmo.sim import run_scenario
 from nsmo.sim.reactions import HOLD_POLES, reaction_case
 
@@ -33,27 +34,23 @@ from _results import write_sections  # noqa: E402
 ELBOW = 2
 
 
-def case(event: str, same_plant: bool, robot: str = "ur5", speed: float = 0.5, hold_poles=None) -> dict:
-    """One stop2 case's figures (module docstring); ``hold_poles`` as ``[protection]`` takes it (None: the
-    controller's)."""
-    sc = reaction_case(robot, event, speed, "stop2", hold_poles=hold_poles)
+def case(event: str, same_plant: bool) -> dict:
+    """The analysis's figures of one UR5 case at 0.5 m/s (module docstring), stop2 held with the controller's poles;
+    time to rest as the reaction benchmark's metrics count it (nsmo.report.metrics)."""
+    sc = reaction_case("ur5", event, 0.5, "stop2", hold_poles=None)
     if same_plant:
         sc = sc.replace(plant_robot=None, plant=None)
     log = run_scenario(sc, protected=True)
     S, dt = log.signals, sc.dt
+    r = run_metrics(log, sc.protection.tau_s, dt)["events"][0]["reaction"]
     flag = int(np.argmax(S["flags"].any(axis=1)))
-    slow = np.abs(S["v"][flag:]).max(axis=1) < REST_SPEED
-    hold = int(round(0.02 / dt))
-    run = np.convolve(slow, np.ones(hold, dtype=int), "valid") == hold
-    rest = flag + int(np.argmax(run))
     held = flag + int(np.argmax(np.abs(S["v_cmd"][flag:]).max(axis=1) == 0.0))     # the stop's reference at rest
     touching = np.flatnonzero(S["force"][flag:, 0] > 0)
     end = flag + (touching[-1] + 1 if len(touching) else 0)
-    out = {"rest_ms": (rest - flag) * dt * 1e3 if run.any() else float("inf"),
-           "contact_after_flag_ms": (end - flag) * dt * 1e3, "peak_force_N": float(S["force"][:, 0].max()),
+    out = {"rest_ms": (r["rest_s"] - r["flag_s"]) * 1e3, "contact_after_flag_ms": (end - flag) * dt * 1e3,
            "held_ms": (held - flag) * dt * 1e3, "speed_at_hold": float(np.abs(S["v"][held]).max()),
            "joint_at_hold": int(np.abs(S["v"][held]).argmax())}
-    if event == "ball" and robot == "ur5":    # the hold while the ball still presses, from 10 ms after the stop's end
+    if event == "ball":                       # the hold while the ball still presses, from 10 ms after the stop's end
         M = pin.crba(sc.robot.model, sc.robot.model.createData(), S["q_hat"][flag])
         kp = abs(float(sc.controller.K[sc.robot.n + ELBOW, ELBOW]))
         w = slice(held + int(round(0.01 / dt)), end)
@@ -76,9 +73,11 @@ def sweep(holds=None) -> list[dict]:
         holds = [("ur5", poles) for poles in SWEEP] + [(r, HOLD_POLES["ur5"]) for r in ("panda", "paper_2dof")]
     rows = [{"robot": robot, "hold_poles": poles} for robot, poles in holds]
     for row in rows:
-        for event, speed in CASES:
-            r = case(event, False, row["robot"], speed, None if row["hold_poles"] is None else list(row["hold_poles"]))
-            row[f"{event} {speed}"] = (r["rest_ms"], r["peak_force_N"])
+        poles = None if row["hold_poles"] is None else list(row["hold_poles"])
+        for event, speed in CASES:       # the reaction benchmark's row of the case, with this hold
+            r = reaction_row(row["robot"], event, speed, "stop2", hold_poles=poles)
+            rest = r.get("rest_after_flag_s")         # none: not at rest within the run (or it diverged)
+            row[f"{event} {speed}"] = (float("inf") if rest is None else 1e3 * rest, r["peak_force_N"])
     return rows
 
 
@@ -94,7 +93,7 @@ def sweep_table(rows: list[dict]) -> str:
         cells = []
         for e, s in CASES:
             ms, force = row[f"{e} {s}"]
-            cell = f"{ms:.0f} / {force:.0f}"
+            cell = "diverged" if force is None else f"{ms:.0f} / {force:.0f}"
             cells.append(f"**{cell}**" if ms > 50 else cell)
         name = {"ur5": "UR5", "panda": "Panda", "paper_2dof": "paper arm"}[row["robot"]]
         lines.append(f"| {name} | {poles} | " + " | ".join(cells) + " |")

@@ -15,16 +15,16 @@ REACTION_ORDER = (0, 1, 2, "stop0", "stop1", "stop2", "retract", "float", "admit
 _ROBOTS = {"paper_2dof": "paper arm", "ur5": "UR5", "panda": "Panda"}
 
 
-def reaction_row(robot: str, event: str, speed: float, strategy, torque_rate_limit=None) -> dict:
+def reaction_row(robot: str, event: str, speed: float, strategy, torque_rate_limit=None, **protection) -> dict:
     """One case run once (deterministic): robot, event, speed, reaction, peak contact force (N), time to rest after
     the flag (s, ``None`` if the arm is not at rest within the run), stopping distance of the contact point (m),
     the flag's latency, the time above :data:`~nsmo.report.metrics.FORCE_LIMIT_N`, the energy into the contact,
     and the largest torque commanded relative to the effort limits (``torque_rate_limit``: the drives', N m/s, as
-    :func:`nsmo.sim.reactions.reaction_case` takes it)."""
+    :func:`nsmo.sim.reactions.reaction_case` takes it, as it takes other ``[protection]`` keys in ``protection``)."""
     from ..sim import run_scenario
     from ..sim.reactions import reaction_case
 
-    sc = reaction_case(robot, event, speed, strategy, torque_rate_limit=torque_rate_limit)
+    sc = reaction_case(robot, event, speed, strategy, torque_rate_limit=torque_rate_limit, **protection)
     try:
         log = run_scenario(sc, protected=strategy != 0)
     except NsmoError as exc:                  # the arm thrown out of the plausible: a result, not a crash

@@ -117,6 +117,9 @@ def build_mjcf(config: dict, out: Path) -> Path:
         geom.pos, geom.size = list(ob["pos"]), list(ob["size"])
         geom.contype, geom.conaffinity = 2, 1
         geom.rgba = [0.8, 0.3, 0.2, 0.6]
+    # MuJoCo's URDF import fuses bodies without a joint into their parent: the payload would become part of link7,
+    # and the gravcomp that is to leave the payload's weight alone would find no "payload" body
+    spec.compiler.fusestatic = False
     spec.compile()
     out.write_text(spec.to_xml())
     return out
@@ -142,7 +145,10 @@ class ScriptedSim(MujocoFrankaSim):
         super().initialize_simulation()
         payload = self.config.get("payload")
         if payload and not payload.get("compensated", False):
-            self.model.body_gravcomp[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "payload")] = 0.0
+            body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "payload")
+            if body < 0:                # -1 would index the last body: link7's own weight left uncompensated
+                raise RuntimeError(f"{self.model_path}: no body 'payload' in the compiled model")
+            self.model.body_gravcomp[body] = 0.0
 
     def _read_and_publish_state(self) -> None:
         with self._snapshot:

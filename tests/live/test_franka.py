@@ -86,6 +86,41 @@ def test_bad_input_is_a_named_error_before_the_arm_moves(franka_server, fr3_urdf
     np.testing.assert_allclose(q, HOME, atol=1e-3)
 
 
+_WEIGHTS = """
+import json, sys
+import mujoco, numpy as np
+sys.path.insert(0, sys.argv[1])
+from franka_sim_server import ScriptedSim, build_mjcf
+from pathlib import Path
+sim = ScriptedSim(build_mjcf(json.loads(sys.argv[2]), Path(sys.argv[3])), json.loads(sys.argv[2]), None)
+sim.initialize_simulation()
+m, d = sim.model, sim.data
+d.qpos[:7] = [0.3, -0.5, 0.2, -2.0, 0.4, 1.8, 0.5]
+mujoco.mj_inverse(m, d)                           # at rest: the torque that holds the arm against what gravcomp leaves
+body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "payload")
+jac = np.zeros((3, m.nv))
+if body >= 0:
+    mujoco.mj_jacBodyCom(m, d, jac, None, body)
+print(json.dumps({"hold": d.qfrc_inverse[:7].tolist(), "payload": (-jac[:, :7].T @ (m.body_mass[body] * m.opt.gravity)).tolist() if body >= 0 else None}))
+"""
+
+
+def test_the_simulated_arm_carries_its_links_weight_and_not_the_payloads(franka_python, tmp_path):
+    """The launcher's FR3 compensates its own links' weight and leaves the payload's (the bring-up's load the arm was
+    not told about): the torque that holds it at rest is the payload's weight, J_cᵀ m g, and nothing of link7's.
+    (MuJoCo's URDF import fused the payload into link7, and the gravcomp meant for the payload then went to the last
+    body, link7: 2.8 N m RMS of link7's weight on joint 2 over a recorded motion, in no rigid-body model.)"""
+    launcher = Path(nsmo.live.__file__).parent
+    scene = {"payload": {"mass": 1.0, "com": [0.0, 0.0, 0.05]}}
+    out = subprocess.run([str(franka_python), "-c", _WEIGHTS, str(launcher), json.dumps(scene), str(tmp_path / "a.xml")],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    assert res["payload"] is not None
+    np.testing.assert_allclose(res["hold"], res["payload"], atol=1e-9)
+    assert abs(res["payload"][1]) > 1.0                                          # the load's weight on joint 2
+
+
 def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
     """On an FR3 whose MJCF has joint friction, damping and rotor inertia the URDF lacks and a 1 kg load on the
     flange the arm was not told about (its weight not compensated): `nsmo excite` -> `nsmo drive --trajectory`

@@ -92,4 +92,6 @@ def test_identification_figure_shows_the_nominal_model(tmp_path, figures, paper_
     labels = [line.get_label() for line in fig.axes[0].get_lines()]
     assert labels == ["measured", "nominal model (the URDF)", "identified model"]
     nominal = fig.axes[0].get_lines()[1].get_ydata()
-    np.testing.assert_allclose(nominal * 1.1, fig.axes[0].get_lines()[0].get_ydata(), rtol=1e-6, atol=1e-6)
+    # the measured torque is 1.1 × the nominal model's, both through the data's low-pass (the filter of τ and that of
+    # q, q̇, q̈ agree to 1e-4 of the torque here; the identified model is 10 % away)
+    np.testing.assert_allclose(nominal * 1.1, fig.axes[0].get_lines()[0].get_ydata(), rtol=1e-3, atol=1e-4)

@@ -62,7 +62,9 @@ def test_committed_rows_are_fresh_runs(name, index):
         if k == "wall_s":
             continue
         old = rows[k][index]
-        if isinstance(v, str):
+        if isinstance(v, str) and v.startswith("["):         # a vector (a direction): its numbers, not their digits
+            np.testing.assert_allclose(json.loads(v), json.loads(old), rtol=1e-9, atol=1e-12, err_msg=k)
+        elif isinstance(v, str):
             assert old == v, k
         else:
             np.testing.assert_allclose(v, old, rtol=1e-6, atol=1e-9, err_msg=k)

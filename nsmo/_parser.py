@@ -181,6 +181,10 @@ def _identify(sub) -> None:
     p.add_argument("--stribeck", type=float, metavar="V_S",
                    help="fit static friction above Coulomb's too, a Stribeck term exp(-(v/V_S)^2) tanh(v/v_c) "
                         "(rad/s; the whole arm only)")
+    p.add_argument("--coulomb-velocity", metavar="V_C",
+                   help="smoothing velocity v_c of the Coulomb term tanh(v/v_c) to fit with, rad/s: one, one per "
+                        "joint (comma-separated), or 'auto' (each joint's chosen from the logs); the identified "
+                        "model keeps it (default: the robot's; the whole arm only)")
     p.add_argument("--cutoff", type=float, help="low-pass cutoff of the data, Hz (default min(20, rate/10))")
     p.add_argument("--drive-gains", action="store_true",
                    help="identify the drive gains instead, from LOGS (unloaded) and --loaded logs with a known load "
@@ -346,8 +350,10 @@ def observer_options(args, robot, calibrated: dict | None = None) -> dict:
 
 def identify_options(args) -> dict:
     """``identify``'s method, payload and friction terms from the options of ``nsmo identify``."""
+    vc = args.coulomb_velocity
     return dict(method=args.method, payload=args.payload, load_friction=args.load_friction,
-                stribeck_velocity=args.stribeck)
+                stribeck_velocity=args.stribeck,
+                coulomb_velocity=vc if vc in (None, "auto") else per_joint_option(vc, "--coulomb-velocity"))
 
 
 def contact_options(args, robot) -> dict:

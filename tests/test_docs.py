@@ -9,12 +9,19 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def test_bringup_table_is_the_committed_run():
+def _benchmark(name: str):
+    """The module of ``benchmarks/NAME.py`` (imported as the scripts import each other, with benchmarks/ on the path)."""
+    import importlib
+
     sys.path.insert(0, str(ROOT / "benchmarks"))
     try:
-        import bringup
+        return importlib.import_module(name)
     finally:
         sys.path.pop(0)
+
+
+def test_bringup_table_is_the_committed_run():
+    bringup = _benchmark("bringup")
     text = (ROOT / "docs" / "bringup.md").read_text()
     for name, tab in bringup.doc_tables().items():                   # `python benchmarks/bringup.py --write-docs`
         assert f"<!-- bringup:{name} -->\n{tab}\n<!-- /bringup:{name} -->" in text, name
@@ -24,11 +31,7 @@ def test_the_fr3_reactions_table_is_the_committed_run():
     """docs/reactions.md's franka-sim FR3 table is `python benchmarks/live_reactions.py PYTHON --write-docs`'s, from
     the committed JSON (the run itself is wall-clock paced and takes minutes; tests/live/test_franka.py re-runs three
     of its reactions)."""
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import live_reactions
-    finally:
-        sys.path.pop(0)
+    live_reactions = _benchmark("live_reactions")
     rows = json.loads((ROOT / "benchmarks" / "results" / "live_reactions.json").read_text())["rows"]
     assert {r["reaction"] for r in rows} == set(live_reactions.REACTIONS)
     text = (ROOT / "docs" / "reactions.md").read_text()
@@ -38,11 +41,7 @@ def test_the_fr3_reactions_table_is_the_committed_run():
 def test_the_live_loop_table_is_the_committed_run():
     """docs/live.md's loop-cost table is `python benchmarks/live_loop.py --franka PYTHON --write-docs`'s (wall-clock
     figures: a benchmark, not re-run here), and the committed run has its FR3 rows."""
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import live_loop
-    finally:
-        sys.path.pop(0)
+    live_loop = _benchmark("live_loop")
     doc = json.loads((ROOT / "benchmarks" / "results" / "live_loop.json").read_text())
     assert sum("periods" in r for r in doc["rows"]) == 2
     text = (ROOT / "docs" / "live.md").read_text()
@@ -52,15 +51,23 @@ def test_the_live_loop_table_is_the_committed_run():
 def test_the_live_tracking_lines_are_the_committed_run():
     """docs/live.md's 30 s tracking on the franka-sim FR3 is `python benchmarks/live_tracking.py --franka PYTHON
     --write-docs`'s (wall-clock paced: a benchmark, not re-run here), and that run tracked all 7 joints."""
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import live_tracking
-    finally:
-        sys.path.pop(0)
+    live_tracking = _benchmark("live_tracking")
     doc = json.loads((ROOT / "benchmarks" / "results" / "live_tracking.json").read_text())
     assert len(doc["result"]["tracking_rms"]) == 7 and doc["result"]["trajectory_s"] == 30
     text = (ROOT / "docs" / "live.md").read_text()
     assert f"<!-- live:tracking -->\n{live_tracking.table(doc)}\n<!-- /live:tracking -->" in text
+
+
+def test_the_fr3_friction_floor_table_is_the_committed_run():
+    """docs/live.md's joint-7 floor is `python benchmarks/fr3_friction_floor.py DIR --franka PYTHON --write-docs`'s on a
+    bring-up test's recordings (not kept: a benchmark, not re-run here), and it says what the docs say: the plant's
+    own parameters in nsmo's structure miss 10 % on joint 7 only, MuJoCo's friction force in their place 1 % nowhere."""
+    fr3_friction_floor = _benchmark("fr3_friction_floor")
+    doc = json.loads((ROOT / "benchmarks" / "results" / "fr3_friction_floor.json").read_text())
+    text = (ROOT / "docs" / "live.md").read_text()
+    assert f"<!-- live:friction-floor -->\n{fr3_friction_floor.table(doc)}\n<!-- /live:friction-floor -->" in text
+    structure, mujoco = doc["plant_in_nsmo_structure"], doc["plant_with_mujoco_friction"]
+    assert structure[6] > 0.1 and max(structure[:6]) < 0.1 and max(mujoco) < 0.02
 
 
 def test_paper_results_tables_hold_a_fresh_run():
@@ -138,11 +145,7 @@ def test_logs_md_stamp_jitter_table_is_a_fresh_run():
     """docs/logs.md's jitter table equals `python benchmarks/stamp_jitter.py` now (deterministic, a few seconds):
     the jitter raises the flagged time only where the stamps are not the sampling instants, and `auto` removes it
     for periodic samples."""
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import stamp_jitter
-    finally:
-        sys.path.pop(0)
+    stamp_jitter = _benchmark("stamp_jitter")
     out = stamp_jitter.run()
     tab = stamp_jitter.table(out)
     assert f"<!-- stamp_jitter -->\n{tab}\n<!-- /stamp_jitter -->" in (ROOT / "docs" / "logs.md").read_text()
@@ -185,11 +188,7 @@ def test_benchmarks_md_tables_hold_the_committed_json_and_a_fresh_quality_run():
     """Issue 27 item 9: docs/benchmarks.md's speed block is `python benchmarks/bench_tables.py` of the committed
     bench.json (with the machine it was measured on), and its detection-quality tables equal a fresh
     `nsmo.report.bench.quality()` (deterministic; about 10 s)."""
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import bench_tables
-    finally:
-        sys.path.pop(0)
+    bench_tables = _benchmark("bench_tables")
     from nsmo.report.bench import quality
 
     doc = json.loads((ROOT / "benchmarks" / "results" / "bench.json").read_text())

@@ -30,11 +30,11 @@ def vectors_ok(a, b, c, d, n):
     return all_finite(a, b) and all_finite(c, d)
 
 
-# SlidingModeController keeps the law in one (12 + 6n, 2n) buffer V, so that its kernels take few arguments: rows
-# 0 the integral of eq. (24), 1 ŝ, 2 ς, 3 σ₃₀ρ, 4 viscous, 5 Coulomb (first n entries), 6 a = B⁺Û_κ, 7 F(q̂̇)
-# (first n), 8 this period's increment of the integral, 9 (1/ε, 1/v_c), 10 (σ's code, whether the law compensates
-# τ̂_d), 11 the torque of eq. (28) (first n), 12–14 the fused period's reference q_d, q̇_d, q̈_d (first n), then P:
-# G, (A + K)·dt, B⁺K and B⁺L̄₁ (zero-padded), 6n rows.
+# SlidingModeController keeps the law in one (15 + 6n, 2n) buffer V, so that its kernels take few arguments: rows
+# 0 the integral of eq. (24), 1 ŝ, 2 ς, 3 σ₃₀ρ, 4 viscous, 5 Coulomb (first n entries; then each joint's 1/v_c),
+# 6 a = B⁺Û_κ, 7 F(q̂̇) (first n), 8 this period's increment of the integral, 9 (1/ε), 10 (σ's code, whether the law
+# compensates τ̂_d), 11 the torque of eq. (28) (first n), 12–14 the fused period's reference q_d, q̇_d, q̈_d (first
+# n), then P: G, (A + K)·dt, B⁺K and B⁺L̄₁ (zero-padded), 6n rows.
 C_SCALARS, C_FLAGS, C_U, C_REF, C_P = 9, 10, 11, 12, 15
 
 
@@ -99,7 +99,7 @@ def smc_step(qd, vd, ad, qh, vh, y, V):
     """Eqs. (23)–(30) on the estimate: ŝ, the integral of (A + K)ς, a = B⁺Û_κ and F(q̂̇)."""
     n = qh.shape[0]
     m = 2 * n
-    inv_eps, inv_cv, kind = V[C_SCALARS, 0], V[C_SCALARS, 1], int(V[C_FLAGS, 0])
+    inv_eps, kind = V[C_SCALARS, 0], int(V[C_FLAGS, 0])
     for i in range(n):
         V[2, i] = qd[i] - qh[i]
         V[2, n + i] = vd[i] - vh[i]
@@ -123,7 +123,7 @@ def smc_step(qd, vd, ad, qh, vh, y, V):
         V[6, i] = acc
         f = V[4, i] * vh[i]
         if V[5, i] != 0.0:
-            f += V[5, i] * math.tanh(vh[i] * inv_cv)
+            f += V[5, i] * math.tanh(vh[i] * V[5, n + i])
         V[7, i] = f
 
 

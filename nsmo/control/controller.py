@@ -72,7 +72,8 @@ class SlidingModeController:
         V[3, :n] = gains.sign30 * np.asarray(gains.rho, dtype=float)
         V[4, :n], V[5, :n] = robot.viscous, robot.coulomb
         kind, inv_eps = switching_code(gains.switching, gains.boundary_layer)
-        V[_kernels.C_SCALARS, :2] = inv_eps, 1.0 / robot.coulomb_velocity
+        V[_kernels.C_SCALARS, 0] = inv_eps
+        V[5, n:] = 1.0 / robot.coulomb_velocity
         V[_kernels.C_FLAGS, :2] = kind, float(bool(gains.compensate_disturbance))
         self._a, self._fric = V[6, :n], V[7, :n]
         self._s = V[1].view()

@@ -22,26 +22,26 @@ from .._numba import njit, sigma
 #   6 g's torque argument, 7 s (of the output), 8 y of the last sample, 9 y of this one, 10 q̂, 11 q̂̇, 12 f̂_d,
 #   13 τ̂_d, 14 the guarded u, 15 the innovation gate G, 16 the gated reading, 17 the last raw reading, 18 how many
 #   rejected readings in a row each lay within G of the one before, then H (n rows);
-# X is (4 + 3n, 7n) with rows 0 x̂ (first 3n entries), 1 the next x̂, 2 the work vector [x̂; y_a; Δy; g; u_s],
-#   3 the scalars (1/v_c, 1/ε, g guard, dt, re-lock count, σ's code, sub-steps), then W (3n rows):
+# X is (5 + 3n, 7n) with rows 0 x̂ (first 3n entries), 1 the next x̂, 2 the work vector [x̂; y_a; Δy; g; u_s],
+#   3 the scalars (unused, 1/ε, g guard, dt, re-lock count, σ's code, sub-steps), 4 each joint's 1/v_c (first n
+#   entries), then W (3n rows):
 #   x⁺ = W [x̂; y_a; Δy; g; u_s];
 # I is (3, n) int64 with rows 0 consecutive rejected readings, 1 rejected readings since the start, 2 re-locks.
 V_GATE, V_OUT, V_RAW, V_CONSISTENT, V_H = 15, 16, 17, 18, 19
-X_SCALARS, X_W = 3, 4
-S_INV_CV, S_INV_EPS, S_G_GUARD, S_DT, S_RELOCK, S_KIND, S_SUB = range(7)
+X_SCALARS, X_INV_CV, X_W = 3, 4, 5
+S_INV_EPS, S_G_GUARD, S_DT, S_RELOCK, S_KIND, S_SUB = range(1, 7)
 
 
 @njit(cache=True, inline="always")
 def _smo_prepare(V, X):
     """Guarded velocity estimate V[5] and the torque argument of g: V[6] = u − F(V[5])."""
     n = V.shape[1]
-    inv_cv = X[X_SCALARS, S_INV_CV]
     for i in range(n):
         v = min(max(X[0, n + i], -V[0, i]), V[0, i])
         V[5, i] = v
         f = V[2, i] * v
         if V[3, i] != 0.0:
-            f += V[3, i] * math.tanh(v * inv_cv)
+            f += V[3, i] * math.tanh(v * X[X_INV_CV, i])
         V[6, i] = V[14, i] - f
 
 
@@ -196,7 +196,7 @@ def _finite_pair(y, u, n):
 
 # MomentumObserver: V is (9, n) with rows 0 the last reading, 1 the (filtered) velocity, 2 r,
 # 3 p(0), 4 the integral, 5 K_O, 6 viscous, 7 Coulomb, 8 f_d; L is an n x n work matrix;
-# C holds (dt, α, 1/v_c).
+# C holds (dt, α, then each joint's 1/v_c).
 
 @njit(cache=True)
 def momentum_velocity(V, y, u, C):
@@ -213,7 +213,7 @@ def momentum_velocity(V, y, u, C):
 
 @njit(cache=True)
 def momentum_drift(V, Cm, i, inv_cv):
-    """Joint i's Cᵀ(q, q̇)q̇ − F(q̇) (viscous V[6], Coulomb V[7] with 1/v_c = inv_cv) at the velocity V[1]: with u − G and
+    """Joint i's Cᵀ(q, q̇)q̇ − F(q̇) (viscous V[6], Coulomb V[7] with its 1/v_c = inv_cv) at the velocity V[1]: with u − G and
     τ_d, the rate of the generalized momentum (the momentum observer's and the Kalman filter's model)."""
     v = V[1, i]
     ctv = 0.0
@@ -240,7 +240,7 @@ def momentum_residual(V, u, Cm, G, M, L, C):
     n = V.shape[1]
     dt = C[0]
     for i in range(n):
-        V[4, i] = V[4, i] + (u[i] - G[i] + momentum_drift(V, Cm, i, C[2]) + V[2, i]) * dt
+        V[4, i] = V[4, i] + (u[i] - G[i] + momentum_drift(V, Cm, i, C[2 + i]) + V[2, i]) * dt
     for i in range(n):
         V[2, i] = V[5, i] * (momentum(M, V, i) - V[3, i] - V[4, i])
     spd_solve(M, L, V[2], V[8])
@@ -272,7 +272,7 @@ def spd_solve(M, L, b, x):
 # ---------------------------------------------------------------------------- disturbance Kalman filter
 # DisturbanceKalmanFilter: V is (9, n) with rows 0 the last reading, 1 the raw velocity (y − y_prev)/Δt, 2 τ̂_d,
 # 3 p̂, 4 and 5 the steady-state gains (p, τ) per joint, 6 viscous, 7 Coulomb, 8 f̂_d; L an n x n work matrix;
-# C holds (dt, 1/v_c).
+# C holds (dt, then each joint's 1/v_c).
 
 @njit(cache=True)
 def kalman_velocity(V, y, u, C):
@@ -293,7 +293,7 @@ def kalman_update(V, u, Cm, G, M, L, C):
     n = V.shape[1]
     dt = C[0]
     for i in range(n):
-        V[3, i] = V[3, i] + dt * (u[i] - G[i] + momentum_drift(V, Cm, i, C[1]) + V[2, i])
+        V[3, i] = V[3, i] + dt * (u[i] - G[i] + momentum_drift(V, Cm, i, C[1 + i]) + V[2, i])
     for i in range(n):
         e = momentum(M, V, i) - V[3, i]
         V[3, i] = V[3, i] + V[4, i] * e
@@ -311,6 +311,7 @@ def warm_up() -> None:
     ro.flags.writeable = False
     V, X, I = np.ones((V_H + n, n)), np.zeros((X_W + 3 * n, 7 * n)), np.zeros((3, n), dtype=np.int64)
     X[X_SCALARS, :7] = 1.0
+    X[X_INV_CV, :n] = 1.0
     smo_begin(V, X, z, z)
     for v in (z, ro):
         gate_begin(v, z, V, X, I)

@@ -101,7 +101,7 @@ class DisturbanceKalmanFilter(MomentumBase):
         self.Q = ratio * self.R
         self.gain = gain
         self._V[4], self._V[5] = gain[0], gain[1]
-        self._C = np.array([self.dt, 1.0 / robot.coulomb_velocity])
+        self._C = np.concatenate([[self.dt], 1.0 / robot.coulomb_velocity])
         self.name = f"kalman(omega={self.bandwidth:g})"
 
     def reset(self, q0) -> Estimate:

@@ -104,7 +104,7 @@ class MomentumObserver(MomentumBase):
             filter_time_constant, "filter_time_constant")
         self.filter_time_constant = Tf
         self._V[5] = K                   # rows of the buffer as documented in nsmo.estimation._kernels
-        self._C = np.array([self.dt, 1.0 - np.exp(-self.dt / Tf), 1.0 / robot.coulomb_velocity])
+        self._C = np.concatenate([[self.dt, 1.0 - np.exp(-self.dt / Tf)], 1.0 / robot.coulomb_velocity])
         self.name = f"momentum(K={K.max():g})"
 
     def reset(self, q0) -> Estimate:

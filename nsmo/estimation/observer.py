@@ -191,8 +191,8 @@ class SlidingModeObserver:
         V[K.V_GATE] = G
         V[K.V_H:] = gains.H
         self._X = X = np.zeros((K.X_W + 3 * n, 7 * n))
-        X[K.X_SCALARS, :7] = (1.0 / robot.coulomb_velocity, inv_eps, G_GUARD, self.dt, relock_steps, self._kind,
-                              self._sub)
+        X[K.X_SCALARS, 1:7] = inv_eps, G_GUARD, self.dt, relock_steps, self._kind, self._sub
+        X[K.X_INV_CV, :n] = 1.0 / robot.coulomb_velocity
         X[K.X_W:] = W
         self._I = np.zeros((3, n), dtype=np.int64)  # consecutive rejected readings; since the start: rejected, re-locks
         self._run = self._I[0]

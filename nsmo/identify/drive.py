@@ -89,7 +89,7 @@ def _rows(robot, samples, base):
     F = np.zeros((len(tau), n))                  # |τ̃| tanh(q̇/v_c): the load-dependent friction's
     joint = np.tile(np.arange(n), len(tau) // n)
     C[np.arange(len(tau)), joint] = -tau
-    F[np.arange(len(tau)), joint] = np.abs(tau) * np.tanh(v / robot.coulomb_velocity)
+    F[np.arange(len(tau)), joint] = np.abs(tau) * np.tanh(v / robot.coulomb_velocity[joint])
     return Y, Y[:, base.independent], C, F
 
 

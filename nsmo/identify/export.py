@@ -30,7 +30,7 @@ def sidecar_doc(robot, drive_gain=None) -> dict:
     doc = {"name": robot.name, "gravity": robot.gravity_vector.tolist(), "end_effector": robot.end_effector}
     if robot.locked is not None:
         doc["joints"] = list(robot.joint_names)
-    doc["coulomb_velocity"] = robot.coulomb_velocity
+    doc["coulomb_velocity"] = _per_joint_doc(robot.coulomb_velocity)
     gain = robot.drive_gain if drive_gain is None else np.asarray(drive_gain, dtype=float)
     if np.isfinite(gain).all():
         doc["drive_gain"] = gain.tolist()
@@ -41,10 +41,17 @@ def sidecar_doc(robot, drive_gain=None) -> dict:
     return doc
 
 
+def _per_joint_doc(x: np.ndarray):
+    """One number if every joint has it, else the list."""
+    return float(x[0]) if np.all(x == x[0]) else x.tolist()
+
+
 def _sidecar(robot, ident) -> dict:
     n = robot.n
     doc = sidecar_doc(robot)
     if ident.payload is None:
+        if ident.coulomb_velocity is not None:           # the v_c the fit used (perhaps chosen from the data)
+            doc["coulomb_velocity"] = _per_joint_doc(ident.coulomb_velocity)
         o = 10 * n
         doc["armature"] = ident.pi[o:o + n].tolist()
         doc["viscous"] = ident.pi[o + n:o + 2 * n].tolist()

@@ -16,7 +16,9 @@ the torques only see the base parameters :math:`\beta = P\pi`, :math:`Y\pi = Y_b
   CAD values. Solved with cvxpy (Clarabel), on the R factor of the stacked regressor.
 
 :func:`identify` fits the whole arm; with ``payload=FRAME`` only a load attached to that
-frame (its 10 parameters in the frame), the arm known.
+frame (its 10 parameters in the frame), the arm known. The Coulomb term's smoothing velocity
+:math:`v_{c,i}` of :math:`F_{c,i}\tanh(\dot q_i/v_{c,i})` is the model's unless asked to be
+chosen from the data (``coulomb_velocity="auto"``, :func:`fit_coulomb_velocity`; not in the paper).
 """
 
 from __future__ import annotations
@@ -40,9 +42,12 @@ from .regressor import (
     standard_parameters,
 )
 
-__all__ = ["METHODS", "Identification", "identify", "identify_arm", "identify_payload", "stack_samples"]
+__all__ = ["COULOMB_VELOCITIES", "METHODS", "Identification", "fit_coulomb_velocity", "identify", "identify_arm",
+           "identify_payload", "stack_samples"]
 
 METHODS = ("ols", "wls", "consistent")
+#: The smoothing velocities, rad/s, that :func:`fit_coulomb_velocity` tries for each joint.
+COULOMB_VELOCITIES = (0.001, 0.002, 0.003, 0.005, 0.01, 0.02, 0.05)
 _MIN_MASS = 1e-6
 
 
@@ -70,6 +75,7 @@ class Identification:
         stribeck, stribeck_velocity: With a Stribeck velocity v_s: the static friction above Coulomb's, ΔF_s per
             joint (N m), and v_s; ``None`` otherwise.
         beta_names: The names of ``beta`` (the base parameters fitted, then the load-dependent and Stribeck terms).
+        coulomb_velocity: Each joint's v_c the fit used (the nominal model's unless chosen; the identified robot's).
     """
 
     method: str
@@ -90,6 +96,7 @@ class Identification:
     stribeck: np.ndarray | None = None
     stribeck_velocity: float | None = None
     beta_names: tuple | None = None
+    coulomb_velocity: np.ndarray | None = None
 
 
 def stack_samples(robot, samples) -> tuple[np.ndarray, np.ndarray]:
@@ -171,7 +178,7 @@ def _weights(A, b, x, n):
 
 def identify(robot, samples, *, method: str = "consistent", payload: str | None = None,
              regularization: float = 1e-4, load_friction: bool = False,
-             stribeck_velocity: float | None = None) -> Identification:
+             stribeck_velocity: float | None = None, coulomb_velocity=None) -> Identification:
     """Identify the arm's dynamic parameters (or a payload's) from samples of (q, q̇, q̈, τ).
 
     Args:
@@ -186,6 +193,9 @@ def identify(robot, samples, *, method: str = "consistent", payload: str | None 
         stribeck_velocity: Fit static friction above Coulomb's with this Stribeck velocity, rad/s (the whole arm;
             :func:`identify_arm`).
         regularization: λ of the consistent method's pull towards the URDF.
+        coulomb_velocity: The smoothing velocity v_c of the Coulomb term to fit with (the whole arm): ``None`` (the
+            model's), one number or one per joint (rad/s), or ``"auto"``: each joint's chosen from the data
+            (:func:`fit_coulomb_velocity`). The identified robot carries it.
 
     Raises:
         IdentificationError: The data does not excite every base parameter, or the SDP fails.
@@ -194,11 +204,37 @@ def identify(robot, samples, *, method: str = "consistent", payload: str | None 
         raise InputError("method", f"expected one of {METHODS}, got {method!r}")
     samples = list(samples) if isinstance(samples, (list, tuple)) else [samples]
     if payload is not None:
-        if stribeck_velocity is not None:
-            raise InputError("stribeck_velocity", "the Stribeck term is fitted on the whole arm, not with a payload")
+        for key, value in (("stribeck_velocity", stribeck_velocity), ("coulomb_velocity", coulomb_velocity)):
+            if value is not None:
+                raise InputError(key, "fitted on the whole arm, not with a payload")
         return identify_payload(robot, samples, payload, method=method, load_friction=load_friction)
     return identify_arm(robot, samples, method=method, regularization=regularization, load_friction=load_friction,
-                        stribeck_velocity=stribeck_velocity)
+                        stribeck_velocity=stribeck_velocity, coulomb_velocity=coulomb_velocity)
+
+
+def fit_coulomb_velocity(robot, samples, candidates=COULOMB_VELOCITIES) -> np.ndarray:
+    r"""Each joint's smoothing velocity v_c,i of :math:`F_{c,i}\tanh(\dot q_i/v_{c,i})`, chosen from the data: for every
+    candidate, the weighted least-squares fit (each joint's rows by 1/σ̂ᵢ of a first fit) with every joint's Coulomb
+    column at that v_c; each joint takes the candidate that leaves its own rows the smallest RMS (its Coulomb
+    column enters no other joint's rows). Not in the paper: a joint whose friction reaches its Coulomb level within
+    a few mrad/s (a stiff gearbox, MuJoCo's ``frictionloss``) leaves, with the default 0.01 rad/s, a residual
+    F_c (1 − tanh(|q̇|/v_c)) at slow sliding that the observer reads as a disturbance."""
+    n = robot.n
+    cand = np.array([positive_scalar(c, "coulomb_velocity") for c in candidates])
+    Y, tau = stack_samples(robot, samples)
+    v = np.concatenate([s.v.reshape(-1) for s in samples])
+    rows = np.arange(len(tau))
+    col = 10 * n + 2 * n + rows % n                 # joint i's Coulomb column (regressor's layout)
+    base = base_parameters(robot)
+    rms = np.empty((len(cand), n))
+    for k, c in enumerate(cand):
+        Y[rows, col] = np.tanh(v / c)
+        Yb = Y[:, base.independent]
+        beta = np.linalg.lstsq(Yb, tau, rcond=None)[0]
+        w = _weights(Yb, tau, beta, n)
+        beta = np.linalg.lstsq(Yb * w[:, None], tau * w, rcond=None)[0]
+        rms[k] = _rms((tau - Yb @ beta).reshape(-1, n))
+    return cand[np.argmin(rms, axis=0)]
 
 
 def stribeck_columns(robot, samples, v_s: float) -> np.ndarray:
@@ -208,7 +244,7 @@ def stribeck_columns(robot, samples, v_s: float) -> np.ndarray:
     v = np.concatenate([s.v.reshape(-1) for s in samples])
     out = np.zeros((len(v), n))
     rows = np.arange(len(v))
-    out[rows, rows % n] = np.exp(-(v / v_s) ** 2) * np.tanh(v / robot.coulomb_velocity)
+    out[rows, rows % n] = np.exp(-(v / v_s) ** 2) * np.tanh(v / robot.coulomb_velocity[rows % n])
     return out
 
 
@@ -220,7 +256,7 @@ def load_friction_columns(robot, samples, tau) -> np.ndarray:
     rows = np.arange(len(tau))
     joint = rows % n
     out = np.zeros((len(tau), 2 * n))
-    sgn = np.tanh(v / robot.coulomb_velocity)
+    sgn = np.tanh(v / robot.coulomb_velocity[joint])
     out[rows, joint] = np.abs(tau) * sgn
     out[rows, n + joint] = sgn
     return out
@@ -289,9 +325,22 @@ def identify_payload(robot, samples, frame: str, *, method: str = "consistent",
                           friction if load_friction else None)
 
 
+def _fit_model(robot, samples, coulomb_velocity, notes: list):
+    """The model to fit with: the robot, or the robot with the Coulomb smoothing asked for (``"auto"``: each
+    joint's from the data, said in ``notes``)."""
+    if isinstance(coulomb_velocity, str):
+        if coulomb_velocity != "auto":
+            raise InputError("coulomb_velocity",
+                             f"expected 'auto', a number or {robot.n} numbers, got {coulomb_velocity!r}")
+        coulomb_velocity = fit_coulomb_velocity(robot, samples)
+        notes.append(f"Coulomb smoothing v_c chosen per joint from the data: {coulomb_velocity.tolist()} rad/s "
+                     f"(of {list(COULOMB_VELOCITIES)})")
+    return robot if coulomb_velocity is None else robot.modified(coulomb_velocity=coulomb_velocity)
+
+
 def identify_arm(robot, samples, *, method: str = "consistent", regularization: float = 1e-4,
                  load_friction: bool = False, offsets: bool = True,
-                 stribeck_velocity: float | None = None) -> Identification:
+                 stribeck_velocity: float | None = None, coulomb_velocity=None) -> Identification:
     """The arm's rigid-body parameters, rotor inertia, friction and torque offsets on the base parameters (OLS, WLS,
     or the physically consistent SDP of Wensing et al. 2017 with a pull of weight ``regularization`` towards the
     URDF).
@@ -301,12 +350,16 @@ def identify_arm(robot, samples, *, method: str = "consistent", regularization: 
     not in the robot model, which has no such term). The offsets τ_0 make the Coulomb friction direction-dependent
     (F_c + τ_0 forwards, F_c − τ_0 backwards); ``offsets=False`` leaves them out (symmetric friction). With a
     ``stribeck_velocity`` v_s (rad/s), static friction above Coulomb's is fitted too, the Stribeck term
-    ΔF_s,i exp(−(q̇_i/v_s)²) tanh(q̇_i/v_c), ΔF_s ≥ 0 (its levels: :attr:`Identification.stribeck`)."""
+    ΔF_s,i exp(−(q̇_i/v_s)²) tanh(q̇_i/v_c), ΔF_s ≥ 0 (its levels: :attr:`Identification.stribeck`). With a
+    ``coulomb_velocity`` (one, one per joint, or ``"auto"``: :func:`fit_coulomb_velocity`) the fit, and the
+    identified robot, take that v_c; the nominal model's error is still its own."""
     n = robot.n
+    notes = []
+    nominal, robot = robot, _fit_model(robot, samples, coulomb_velocity, notes)
     Y, tau = stack_samples(robot, samples)
     pi0 = standard_parameters(robot)
-    nominal_res = (tau - Y @ pi0).reshape(-1, n)
-    notes = []
+    Y0 = Y if robot is nominal else stack_samples(nominal, samples)[0]
+    nominal_res = (tau - Y0 @ pi0).reshape(-1, n)
     base = base_parameters(robot)
     fixed = set(base.unidentifiable) | (set() if offsets else set(range(13 * n, 14 * n)))
     independent = [i for i in base.independent if i not in fixed]
@@ -373,7 +426,8 @@ def identify_arm(robot, samples, *, method: str = "consistent", regularization: 
             notes.append(what.format(np.round(extra[key], 4).tolist()) + " (in the prediction; not part of the "
                                                                          "robot model)")
     return Identification(method, names, pi, pi0, base, beta, std, cond, _rms(nominal_res), _rms(res), ident, None,
-                          eig, notes, extra["load_friction"], extra["stribeck"], stribeck_velocity, tuple(base_names))
+                          eig, notes, extra["load_friction"], extra["stribeck"], stribeck_velocity, tuple(base_names),
+                          robot.coulomb_velocity.copy())
 
 
 def _sdp(Rk, z, pi0, keep, body_cols, nonneg, reg):

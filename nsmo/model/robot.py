@@ -72,7 +72,7 @@ class Robot:
         tau_max: Effort limits (``inf`` where the URDF gives none).
         viscous: Viscous friction coefficients F_v.
         coulomb: Coulomb friction levels F_c.
-        coulomb_velocity: Smoothing velocity v_c of the Coulomb term.
+        coulomb_velocity: Smoothing velocity v_c of each joint's Coulomb term (n,).
         drive_gain: Joint torque per unit of logged motor current (N m/A), NaN where unknown;
             logs of currents are converted with τ = torque_sign · drive_gain · current.
         torque_sign: +1 or −1 per joint: the sign from a logged torque or current to the URDF axis.
@@ -97,7 +97,7 @@ class Robot:
         armature: Any = None,
         viscous: Any = None,
         coulomb: Any = None,
-        coulomb_velocity: float = 0.01,
+        coulomb_velocity: Any = 0.01,
         drive_gain: Any = None,
         torque_sign: Any = None,
         encoder_counts: float | None = None,
@@ -132,9 +132,8 @@ class Robot:
         self.encoder_counts = None if encoder_counts is None else positive(encoder_counts, "encoder_counts", origin)
         if self.encoder_counts is not None and self.encoder_counts < 4:
             raise ConfigError(origin, "encoder_counts", encoder_counts, "at least 4 counts per revolution")
-        self.coulomb_velocity = nonneg(coulomb_velocity, "coulomb_velocity", origin)
-        if self.coulomb_velocity == 0:
-            raise ConfigError(origin, "coulomb_velocity", coulomb_velocity, "a positive number")
+        self.coulomb_velocity = per_joint(coulomb_velocity, self.joint_names, "coulomb_velocity", origin,
+                                          np.full(self.n, 0.01), positive)
         g = DEFAULT_GRAVITY if gravity is None else gravity
         try:
             g = np.array(g, dtype=float).reshape(3)
@@ -217,7 +216,7 @@ class Robot:
         armature: Any = None,
         viscous: Any = None,
         coulomb: Any = None,
-        coulomb_velocity: float | None = None,
+        coulomb_velocity: Any = None,
         drive_gain: Any = None,
         torque_sign: Any = None,
         encoder_counts: float | None = None,
@@ -238,7 +237,7 @@ class Robot:
                 joint, a list in joint order, or a ``{joint: value}`` mapping.
                 ``viscous`` and ``coulomb`` default to the URDF's ``<dynamics
                 damping/friction>``; ``armature`` to 0.
-            coulomb_velocity: Smoothing velocity of the Coulomb term (rad/s).
+            coulomb_velocity: Smoothing velocity of the Coulomb term (rad/s): one number, or one per joint.
             drive_gain, torque_sign: Per joint, for logs of motor currents: τ = torque_sign ·
                 drive_gain · current (drive_gain in N m/A: motor constant × gear ratio; sign ±1).
             encoder_counts: Counts per revolution of the joint encoders (for the observer's design).
@@ -424,12 +423,14 @@ class Robot:
         return J6[:3] - _skew(r) @ J6[3:]
 
     def modified(self, *, inertias: Sequence | None = None, armature=None, viscous=None, coulomb=None,
-                 payload: Mapping | None = None, name: str | None = None, gravity=None) -> "Robot":
+                 coulomb_velocity=None, payload: Mapping | None = None, name: str | None = None,
+                 gravity=None) -> "Robot":
         """A new Robot on a copy of this one's model, with other dynamic parameters (kinematics, limits unchanged).
 
         Args:
             inertias: One ``pinocchio.Inertia`` per body (joint order), or ``None`` to keep them.
-            armature, viscous, coulomb: Per-joint values as for :meth:`from_urdf` (default: this robot's).
+            armature, viscous, coulomb, coulomb_velocity: Per-joint values as for :meth:`from_urdf` (default: this
+                robot's).
             payload: A payload table added on top (see :meth:`from_urdf`).
             name: The new robot's name (default: this one's).
             gravity: The gravity vector (default: this one's); ``[0, 0, 0]`` is the model an arm that compensates its
@@ -445,7 +446,8 @@ class Robot:
         robot = Robot(model, name=name or self.name, joint_types=self.joint_types,
                       armature=self.armature if armature is None else armature,
                       viscous=self.viscous if viscous is None else viscous,
-                      coulomb=self.coulomb if coulomb is None else coulomb, coulomb_velocity=self.coulomb_velocity,
+                      coulomb=self.coulomb if coulomb is None else coulomb,
+                      coulomb_velocity=self.coulomb_velocity if coulomb_velocity is None else coulomb_velocity,
                       drive_gain=self.drive_gain if np.isfinite(self.drive_gain).all() else None,
                       torque_sign=self.torque_sign, encoder_counts=self.encoder_counts, payload=payload,
                       gravity=self.gravity_vector if gravity is None else gravity,

@@ -32,7 +32,7 @@ SIDECAR_KEYS: dict[str, str] = {
     "armature": "rotor inertia added to M's diagonal, kg m^2 (or kg for prismatic joints)",
     "viscous": "viscous friction coefficient F_v, N m s/rad; default: URDF <dynamics damping>",
     "coulomb": "Coulomb friction F_c, N m; default: URDF <dynamics friction>",
-    "coulomb_velocity": "velocity v_c of the tanh smoothing of Coulomb friction, rad/s; default 0.01",
+    "coulomb_velocity": "velocity v_c of the tanh smoothing of Coulomb friction, rad/s (one, or one per joint); default 0.01",
     "drive_gain": "joint torque per unit of logged motor current, N m/A (motor constant x gear ratio); for logs of currents",
     "torque_sign": "+1 or -1 per joint: sign from a logged torque or current to the URDF joint axis; default +1",
     "encoder_counts": "counts per revolution of the joint encoders (one number): the observer's design, estimate and "

@@ -31,11 +31,14 @@ def torque_predictions(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, n
     Y, tau = stack_samples(robot, samples)
     n = robot.n
     if ident.payload is None:
-        nominal, pred = Y @ ident.pi_nominal, Y @ ident.pi
+        fit = robot                                  # the model the fit used: its v_c may be chosen from the data
+        if ident.coulomb_velocity is not None and np.any(ident.coulomb_velocity != robot.coulomb_velocity):
+            fit = robot.modified(coulomb_velocity=ident.coulomb_velocity)
+        nominal, pred = Y @ ident.pi_nominal, (Y if fit is robot else stack_samples(fit, samples)[0]) @ ident.pi
         if ident.load_friction is not None:          # μ |τ| tanh(q̇/v_c), from the measured torque
-            pred = pred + load_friction_columns(robot, samples, tau)[:, :n] @ ident.load_friction
+            pred = pred + load_friction_columns(fit, samples, tau)[:, :n] @ ident.load_friction
         if ident.stribeck is not None:               # ΔF_s exp(−(q̇/v_s)²) tanh(q̇/v_c)
-            pred = pred + stribeck_columns(robot, samples, ident.stribeck_velocity) @ ident.stribeck
+            pred = pred + stribeck_columns(fit, samples, ident.stribeck_velocity) @ ident.stribeck
     else:
         from ..identify.regressor import standard_parameters
 

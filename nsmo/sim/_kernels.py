@@ -308,14 +308,15 @@ def encoder_read(state, step, bounds, out):
 
 @njit(cache=True)
 def _plant_torque(B, C, first):
-    """Stage torque B[4] = u + F_plant(vs) − F_model(vs) at the stage velocity vs = B[3]."""
-    inv_cv, inv_veps = C[1], C[2]
+    """Stage torque B[4] = u + F_plant(vs) − F_model(vs) at the stage velocity vs = B[3] (C: h, 1/v_eps, then
+    each joint's 1/v_c)."""
+    inv_veps = C[1]
     for i in range(B.shape[1]):
         vs = B[3, i]
         fp = -(B[17, i] + B[19, i] * abs(B[5, i])) * math.tanh(vs * inv_veps) - B[18, i] * vs * abs(vs)
         fm = B[7, i] * vs
         if B[8, i] != 0.0:
-            fm += B[8, i] * math.tanh(vs * inv_cv)
+            fm += B[8, i] * math.tanh(vs * C[2 + i])
         B[4, i] = B[5, i] + fp - fm
         if first:
             B[6, i] = fp
@@ -345,7 +346,8 @@ def plant_stage(B, j, a, C):
     Rows: 0 q, 1 v (state), 2 qs, 3 vs (stage state), 4 tau (stage torque), 5 u, 6 the plant
     friction at the period's start, 7 model viscous, 8 model Coulomb, 9–12 the stage velocities,
     13–16 the stage accelerations, 17 the plant friction level, 18 its drag, 19 its load coefficient,
-    20 the drives' torque limits (u is saturated there at the period's start); C = (h, 1/v_c, 1/v_eps).
+    20 the drives' torque limits (u is saturated there at the period's start); C = (h, 1/v_eps, then each joint's
+    1/v_c).
     Takes the acceleration a of stage j = 0..3 and moves to stage j + 1 (after stage 3:
     q, v += h/6 (k1 + 2k2 + 2k3 + k4) and stage 0 of the next step). Then tau = u + F_plant(vs)
     − F_model(vs): the friction the plant has beyond the model (F_plant = −level tanh(vs / v_eps))
@@ -430,13 +432,13 @@ def warm_up() -> None:
     wall_force(Rf, e3, j6, e3, z, e3, e3, 1.0, 1.0, z.copy())
     ball_contact(Rf, e3, j6, e3, e3, np.zeros(6), z, 1.0, 1.0, 1.0, 1.0, z.copy(), np.zeros(6))
     for u in (z, ro):
-        plant_start(np.zeros((21, n)), u, z, z, z, np.ones(3), z.copy())
+        plant_start(np.zeros((21, n)), u, z, z, z, np.ones(2 + n), z.copy())
     rk4_point(z, z, 1.0, z.copy())
     add_into(z.copy(), z)
     rk4_combine(z, np.zeros((4, n)), 1.0, z.copy())
     brake_step(z.copy(), z.copy(), z, z, np.ones(n), z.copy(), np.ones(n), 1e-3)
     stribeck_level(z, np.zeros((4, n)), 0.01)
-    plant_stage(np.zeros((21, n)), 0, z, np.ones(3))
+    plant_stage(np.zeros((21, n)), 0, z, np.ones(2 + n))
     state = np.zeros((2, n))
     state.flags.writeable = False
     fl, fl_ro = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)

@@ -74,7 +74,7 @@ class Plant:
         self._B = np.zeros((21, n))
         self._B[20] = robot.tau_max if torque_limit is None else np.broadcast_to(torque_limit, (n,))
         self._B[7], self._B[8] = robot.viscous, robot.coulomb
-        self._C = np.array([self.h, 1.0 / robot.coulomb_velocity, 1.0])        # (h, 1/v_c, 1/v_eps)
+        self._C = np.concatenate([[self.h, 1.0], 1.0 / robot.coulomb_velocity])     # (h, 1/v_eps, 1/v_c per joint)
         self._qs, self._vs, self._tau = (self._B[i] for i in (2, 3, 4))
         self._no_friction = np.zeros(n)
         #: The events' joint torque at the start of the last period (without the unmodelled friction).
@@ -205,7 +205,7 @@ class Plant:
         if fr is None:
             level = drag = load = self._no_friction
         else:
-            level, drag, load, C[2] = fr.level, fr.drag, fr.load, 1.0 / fr.v_eps
+            level, drag, load, C[1] = fr.level, fr.drag, fr.load, 1.0 / fr.v_eps
         if out is None:
             out = np.empty(self.robot.n)
         elif type(out) is not np.ndarray or out.dtype is not _F64 or out.shape != (self.robot.n,):

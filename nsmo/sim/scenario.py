@@ -177,7 +177,7 @@ def _check_friction_step(robot, q0, h: float, substeps: int, src: str) -> None:
         raise ConfigError(src, "substeps", substeps,
                           f"a plant step the arm's friction allows: joint '{robot.joint_names[i]}' (inertia "
                           f"{1 / Minv[i]:.3g} kg m^2 seen at q0, viscous {robot.viscous[i]:g}, Coulomb {robot.coulomb[i]:g} "
-                          f"over v_c = {robot.coulomb_velocity:g}) has a friction rate of {lam[i]:.3g} 1/s, so RK4 needs "
+                          f"over v_c = {robot.coulomb_velocity[i]:g}) has a friction rate of {lam[i]:.3g} 1/s, so RK4 needs "
                           f"dt/substeps <= {RK4_LIMIT / lam[i] * 1e3:.3g} ms: raise 'substeps' to {need}, or lower that "
                           "friction or raise coulomb_velocity in the robot's sidecar")
 

@@ -92,10 +92,11 @@ def test_controller_bad_input(paper_arm):
 def test_the_law_is_eqs_24_to_30_written_out(paper_arm, rng):
     """Two updates with random gains against eqs. (23)–(30) in NumPy: ς = x_d − x̂, ŝ = G(ς − ∫(A + K)ς) (the
     integral by the rectangle rule, ς of earlier periods), a = q̈_d + σ₃₀ρσ(ŝ_lower/ε) − (Kς)_lower − (L̄₁(y − q̂))_lower,
-    u = M(q̂)a + C(q̂, q̂̇)q̂̇ + G(q̂) + F(q̂̇); and compensate_disturbance subtracts τ̂_d."""
+    u = M(q̂)a + C(q̂, q̂̇)q̂̇ + G(q̂) + F(q̂̇) (each joint's Coulomb term with its own v_c); and compensate_disturbance
+    subtracts τ̂_d."""
     import dataclasses
 
-    robot = paper_arm.modified(viscous=[0.3, 0.2], coulomb=[0.4, 0.1])
+    robot = paper_arm.modified(viscous=[0.3, 0.2], coulomb=[0.4, 0.1], coulomb_velocity=[0.05, 0.7])
     n = 2
     A = np.block([[np.zeros((n, n)), np.eye(n)], [np.zeros((n, n)), np.zeros((n, n))]])
     R = rng.normal(size=(4, 4))

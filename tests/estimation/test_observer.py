@@ -217,6 +217,20 @@ def test_the_guards_clip_what_their_docstring_says(paper_arm):
             SlidingModeObserver(paper_arm, g, DT, **kw)
 
 
+def test_each_joint_takes_its_own_coulomb_smoothing(paper_arm):
+    """g's torque argument u − F(q̂̇) with F_c,i tanh(q̂̇_i / v_c,i), each joint's own v_c: the robot's F."""
+    from nsmo.estimation import _kernels
+
+    robot = paper_arm.modified(viscous=[0.3, 0.2], coulomb=[0.4, 0.1], coulomb_velocity=[0.05, 0.7])
+    obs = SlidingModeObserver(robot, design_observer(robot, DT), DT)
+    obs.update([0.1, 0.2], [0.0, 0.0])
+    v, u = np.array([0.03, -0.4]), np.array([1.0, -2.0])
+    obs._X[0, 2:4] = v                                              # q̂̇ (x̂ = [q̂; q̂̇; f̂_d])
+    assert _kernels.smo_begin(obs._V, obs._X, np.array([0.1, 0.2]), u)
+    np.testing.assert_allclose(obs._V[6], u - robot.friction(v), rtol=1e-14)
+    assert abs(robot.friction(v)[0] - paper_arm.modified(viscous=[0.3, 0.2], coulomb=[0.4, 0.1]).friction(v)[0]) > 0.1
+
+
 def test_kernels_guard_velocity_torque_and_g():
     """The observer kernels against the module docstring, one joint: the velocity fed to g is clipped to v_guard and
     F(v) = F_v v + F_c tanh(v/v_c) taken off the clipped u; g is clipped to ±G_GUARD; y_a = y0 + k Δy (first-order
@@ -228,7 +242,8 @@ def test_kernels_guard_velocity_torque_and_g():
     V, X = np.zeros((K.V_H + 1, 1)), np.zeros((K.X_W + 3, 7))
     V[0], V[1], V[2], V[3], V[4] = 0.5, 20.0, 2.0, 1.5, 3.0          # v_guard, u_guard, F_v, F_c, ρ
     V[K.V_H] = 2.0                                                    # H
-    X[K.X_SCALARS, :3] = [1 / 0.1, 1 / 0.01, G_GUARD]                 # 1/v_c, 1/ε, g guard
+    X[K.X_SCALARS, K.S_INV_EPS], X[K.X_SCALARS, K.S_G_GUARD] = 1 / 0.01, G_GUARD   # 1/ε, g guard
+    X[K.X_INV_CV, 0] = 1 / 0.1                                        # the joint's 1/v_c
     X[K.X_SCALARS, K.S_KIND] = 1                                      # sat
     X[0, :3] = [0.2, -4.0, 0.0]                                       # q̂̇ below −v_guard: clipped to −0.5
     assert _kernels.smo_begin(V, X, np.array([0.1]), np.array([-50.0]))

@@ -197,3 +197,37 @@ def test_load_dependent_and_stribeck_friction_are_found(ur5, rng):
     np.testing.assert_allclose(c.load_friction, mu, atol=0.02)
     with pytest.raises(nsmo.InputError, match="stribeck"):
         identify(ur5, [S], payload="tool0", stribeck_velocity=0.02)
+
+
+def test_each_joints_coulomb_smoothing_is_chosen_from_the_data(ur5, rng, tmp_path):
+    """A plant whose joints reach their Coulomb level at other speeds than the model's v_c = 0.01 rad/s (sharper on
+    three joints, smoother on two; 0.01 N m of noise): ``coulomb_velocity="auto"`` finds each joint's, the fit with
+    them leaves the noise where the model's v_c leaves 15–33 % of the nominal error, and the identified model
+    carries them into its sidecar."""
+    from nsmo.identify.data import Samples
+    from nsmo.identify.fit import fit_coulomb_velocity, stack_samples
+
+    truth = np.array([0.002, 0.02, 0.005, 0.01, 0.003, 0.05])
+    plant = ur5.modified(coulomb=[3.0, 3.0, 2.0, 1.0, 1.0, 1.0], coulomb_velocity=truth)
+    m, n = 3000, ur5.n
+    q = rng.uniform(-1, 1, (m, n))
+    v = rng.normal(0, 0.3, (m, n)) * rng.choice([0.02, 1.0], (m, n))        # many slow samples, as reversals give
+    a = rng.normal(0, 1, (m, n))
+    S = Samples(q, v, a, np.zeros((m, n)), np.arange(m) * 1e-3, "model", 20.0, 1)
+    Y, _ = stack_samples(plant, [S])
+    S.tau = (Y @ standard_parameters(plant)).reshape(m, n) + rng.normal(0, 0.01, (m, n))
+    np.testing.assert_array_equal(fit_coulomb_velocity(ur5, [S]), truth)
+    auto = identify(ur5, [S], method="consistent", coulomb_velocity="auto")
+    fixed = identify(ur5, [S], method="consistent")
+    np.testing.assert_array_equal(auto.coulomb_velocity, truth)
+    np.testing.assert_array_equal(auto.robot.coulomb_velocity, truth)
+    assert np.all(auto.rms_identified < 0.015)                               # about the noise
+    assert np.all((fixed.rms_identified / fixed.rms_nominal)[[0, 1, 2, 4, 5]] > 0.1)   # the model's v_c cannot
+    assert fixed.rms_identified[3] < 0.015 and auto.notes[0].startswith("Coulomb smoothing v_c chosen per joint")
+    np.testing.assert_allclose(auto.robot.coulomb, plant.coulomb, rtol=1e-3)
+    urdf, _ = write_model(ur5, auto, tmp_path, "ur5_identified")
+    np.testing.assert_array_equal(nsmo.load_robot(str(urdf)).coulomb_velocity, truth)
+    with pytest.raises(nsmo.InputError, match="coulomb_velocity"):
+        identify(ur5, [S], coulomb_velocity="fast")
+    with pytest.raises(nsmo.ConfigError, match="coulomb_velocity"):
+        identify(ur5, [S], coulomb_velocity=[0.01, 0.02])

@@ -124,10 +124,10 @@ def test_the_simulated_arm_carries_its_links_weight_and_not_the_payloads(franka_
 def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
     """On an FR3 whose MJCF has joint friction, damping and rotor inertia the URDF lacks and a 1 kg load on the
     flange the arm was not told about (its weight not compensated): `nsmo excite` -> `nsmo drive --trajectory`
-    (recorded) -> `nsmo identify` (checked on a second recorded motion) -> `nsmo calibrate` on a contact-free
-    recording -> `nsmo drive --hold` with the identified model and the thresholds while the forearm is pushed (flags
-    only: Strategy 1's default bounds, δ = 5 N m on every joint, do not hold this arm; see docs/live.md) -> 60 s of
-    contact-free motion and holding with them (holding without a flag; moving, at most 1.5 s flagged).
+    (recorded) -> `nsmo identify --coulomb-velocity auto` (checked on a second recorded motion) -> `nsmo calibrate`
+    on a contact-free recording -> `nsmo drive --hold` with the identified model and the thresholds while the forearm
+    is pushed (flags only: Strategy 1's default bounds, δ = 5 N m on every joint, do not hold this arm; see
+    docs/live.md) -> 60 s of contact-free motion and holding with them, not one flag.
 
     The first drive uses the URDF with a rough guess of the rotor inertia (half the truth), as a user would."""
     scene = {"joints": {"frictionloss": [0.5, 0.5, 0.4, 0.4, 0.2, 0.2, 0.15], "damping": [0.3, 0.3, 0.2, 0.2, 0.05, 0.05, 0.05],
@@ -153,13 +153,18 @@ def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
     assert max(m["tracking_rms"]) <= 0.01, m["tracking_rms"]
     assert m["command_success_rate"]["mean"] >= 0.9
     proc = run_nsmo("identify", tmp_path / "drive-excite" / "log.csv", "--robot", guess, "--validate",
-                    tmp_path / "drive-other" / "log.csv", "--max-gap", 20, "--out", tmp_path / "id")
+                    tmp_path / "drive-other" / "log.csv", "--max-gap", 20, "--coulomb-velocity", "auto",
+                    "--out", tmp_path / "id")
     assert proc.returncode == 0, proc.stderr
     report = json.loads((tmp_path / "id" / "report.json").read_text())
     nominal, ident = np.array(report["validation"]["rms_nominal"]), np.array(report["validation"]["rms_identified"])
     assert report["physically_consistent"]
-    assert np.all(ident <= 0.45 * nominal), ident / nominal                 # every joint; the loaded ones far more
-    assert np.all((ident / nominal)[[1, 3, 5]] <= 0.08), ident / nominal     # joints 2, 4, 6 carry the load
+    assert np.all((ident / nominal)[:6] <= 0.10), ident / nominal          # the issue's 10 %, joints 1-6
+    assert ident[6] <= 0.4 * nominal[6], ident / nominal                      # joint 7: docs/live.md
+    with warnings.catch_warnings():                                             # its meshes are not beside it
+        warnings.simplefilter("ignore", nsmo.MissingMeshWarning)
+        vc = nsmo.load_robot(str(tmp_path / "id" / report["files"]["urdf"])).coulomb_velocity
+    assert np.all(vc[:6] < 0.01), vc                                            # sharper than the default 0.01 rad/s
     model = tmp_path / "id" / report["files"]["urdf"]
     proc = run_nsmo("calibrate", tmp_path / "drive-other" / "log.csv", "--robot", model, "--max-gap", 20, "--static",
                     "--out", tmp_path / "thr.toml")
@@ -183,10 +188,8 @@ def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
     assert max(hold["tracking_rms"]) < 0.01
     # 60 s with nothing touching the arm, with the identified model and the thresholds (the observer they were
     # calibrated with, from their [calibrated] record): both trajectories (20 s, and the 10 s one calibrated on) and
-    # 30 s of holding, flags only. Holding: not one flag. Moving: 0-0.7 s in four runs here (joints 4, 6 or 7, at a
-    # trajectory's start or where the friction MuJoCo models as a constraint leaves an offset near the smallest
-    # thresholds, which differs from run to run), against dozens of intervals before the observer and the latency
-    # matched (1.3 s on the 10 s motion alone; docs/live.md): at most 1.5 s of the 30 s.
+    # 30 s of holding, flags only: not one flag (three runs of three here). With the default Coulomb smoothing,
+    # 0-0.7 s flagged while moving, where a joint slid slowly (docs/live.md).
     server.stop()
     server = franka_server(scene)
     quiet = []
@@ -199,9 +202,8 @@ def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
         assert proc.returncode == 0, proc.stderr + proc.stdout
         quiet.append(json.loads((out / "metrics.json").read_text()))
         assert json.loads((out / "gains.json").read_text())["observer"]["bandwidth"] == pytest.approx(110.0)
-    assert quiet[2]["flagged_intervals"] == [], quiet[2]["flagged_intervals"]
-    moving = [r for m in quiet[:2] for r in m["flagged_intervals"]]
-    assert sum(r["end"] - r["start"] for r in moving) <= 1.5, moving
+    flagged = [r for m in quiet for r in m["flagged_intervals"]]
+    assert flagged == [], flagged
     assert sum(m["duration_s"] for m in quiet) >= 60.0
 
 

@@ -147,8 +147,12 @@ def test_logs_md_stamp_jitter_table_is_a_fresh_run():
     for periodic samples."""
     stamp_jitter = _benchmark("stamp_jitter")
     out = stamp_jitter.run()
-    tab = stamp_jitter.table(out)
-    assert f"<!-- stamp_jitter -->\n{tab}\n<!-- /stamp_jitter -->" in (ROOT / "docs" / "logs.md").read_text()
+    committed = json.loads((ROOT / "benchmarks" / "results" / "stamp_jitter.json").read_text())
+    intel = json.loads((ROOT / "benchmarks" / "results" / "x86_v4" / "stamp_jitter.json").read_text())
+    assert f"<!-- stamp_jitter -->\n{stamp_jitter.table(committed)}\n<!-- /stamp_jitter -->" in (
+        ROOT / "docs" / "logs.md").read_text()
+    # a fresh run is the committed table (an AMD EPYC's) or an Intel Xeon's: flag seconds follow the CPU's last bits
+    assert stamp_jitter.table(out) in (stamp_jitter.table(committed), stamp_jitter.table(intel))
     worst = out["rows"][-1]
     assert worst["stamps_measured_flagged_s"] > 5 * out["rows"][0]["stamps_measured_flagged_s"]
     assert worst["stamps_auto_flagged_s"] == out["rows"][0]["stamps_auto_flagged_s"]
@@ -195,8 +199,11 @@ def test_benchmarks_md_tables_hold_the_committed_json_and_a_fresh_quality_run():
     text = (ROOT / "docs" / "benchmarks.md").read_text()
     assert f"<!-- bench:speed -->\n{bench_tables.speed_markdown(doc)}\n<!-- /bench:speed -->" in text
     assert "Machine of the speed figures: " in bench_tables.speed_markdown(doc)
+    assert f"<!-- bench:quality -->\n{bench_tables.quality_markdown(doc['quality'])}\n<!-- /bench:quality -->" in text
+    intel = json.loads((ROOT / "benchmarks" / "results" / "x86_v4" / "bench_quality.json").read_text())
+    # a fresh run is the committed tables (an AMD EPYC's) or an Intel Xeon's (docs/testing.md)
     fresh = bench_tables.quality_markdown(quality())
-    assert f"<!-- bench:quality -->\n{fresh}\n<!-- /bench:quality -->" in text
+    assert fresh in (bench_tables.quality_markdown(doc["quality"]), bench_tables.quality_markdown(intel))
 
 
 def test_bringup_rtde_sketch_paces_at_the_controllers_rate():
@@ -235,9 +242,10 @@ def test_the_hold_push_encoder_floor_is_a_fresh_run():
     spec = importlib.util.spec_from_file_location("hold_push", root / "benchmarks" / "hold_push.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    floor = json.loads((root / "benchmarks" / "results" / "hold_push.json").read_text())["places"][
-        "upper arm, holding"]["encoders_N"]
+    floors = [json.loads((root / "benchmarks" / "results" / sub / "hold_push.json").read_text())["places"][
+        "upper arm, holding"]["encoders_N"] for sub in (".", "x86_v4")]    # an AMD EPYC's, an Intel Xeon's
     with tempfile.TemporaryDirectory() as tmp:
         sc = load_scenario(mod.SCENARIO, model=str(identify_plant(load_scenario(mod.SCENARIO), Path(tmp))))
         place = mod.PLACES[0]
-        assert mod.moves(sc, place, floor) and not mod.moves(sc, place, floor / 1.021)
+        # the floor the committed run found, or the Intel Xeon's (the CPU's last bits move a stuck joint's breakaway)
+        assert any(mod.moves(sc, place, f) and not mod.moves(sc, place, f / 1.021) for f in floors), floors

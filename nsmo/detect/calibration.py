@@ -79,8 +79,8 @@ MIN_SIGNAL = 1e-9
 #: Chosen on ``ur5-hold-push`` (``python benchmarks/hold_push.py``, docs/bringup.md), a held UR5 whose joints stick,
 #: so that the change detector adds no false alarm to the band's over 30 held-out minutes: calibrated on 180 s, the
 #: quantile alone put τ_c on two wrist joints at a sixth of τ_s or less, and the arm, nothing touching it, rose above
-#: it for 34 s in those 30 (69 s on an Intel Xeon); a floor of a quarter still left 24 s (14 s). At rest a push on that arm changes the
-#: encoders at all only from about half the band's (a stuck joint's friction takes the rest).
+#: it for 34 s in those 30 (69 s on an Intel Xeon); a floor of a quarter still left 24 s (14 s). At rest a push on
+#: that arm changes the encoders at all only from about half the band's (a stuck joint's friction takes the rest).
 CHANGE_FLOOR = 0.5
 
 

@@ -38,7 +38,6 @@ import pinocchio as pin
 from .._checks import as_vector
 from ..errors import ConfigError, MissingMeshWarning, UnknownNameError, UrdfError
 from .sidecar import (
-    nonneg,
     payload_inertia,
     per_joint,
     positive,

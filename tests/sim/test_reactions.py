@@ -12,6 +12,9 @@ from nsmo.report.reactions import REACTION_ORDER, reaction_row, reaction_table
 
 ROOT = Path(__file__).resolve().parents[2]
 COMMITTED = json.loads((ROOT / "benchmarks" / "results" / "reactions.json").read_text())["rows"]
+#: The same rows on an Intel Xeon (NumPy's X86_V4 kernels): a closed loop's chaotic figures follow the CPU's last bits
+#: (docs/testing.md), so a fresh row must be the committed one or that machine's.
+INTEL = json.loads((ROOT / "benchmarks" / "results" / "x86_v4" / "reactions.json").read_text())["rows"]
 CASES = [("ur5", "clamp", 0.25), ("ur5", "ball", 0.5), ("panda", "clamp", 0.25), ("paper_2dof", "clamp", 0.5)]
 
 
@@ -20,16 +23,18 @@ def fresh():
     return {(r, e, s, str(x)): reaction_row(r, e, s, x) for r, e, s in CASES for x in REACTION_ORDER}
 
 
+def _same_row(row, old) -> list:
+    """The keys where ``row`` is not ``old`` (floats to 0.1 %)."""
+    return [k for k, v in row.items() if not (v == pytest.approx(old[k], rel=1e-3, abs=1e-3) if isinstance(v, float)
+                                              else v == old[k])]
+
+
 def test_fresh_rows_equal_the_committed_ones(fresh):
-    committed = {(r["robot"], r["event"], r["speed_m_s"], r["reaction"]): r for r in COMMITTED}
+    committed, intel = ({(r["robot"], r["event"], r["speed_m_s"], r["reaction"]): r for r in rows}
+                        for rows in (COMMITTED, INTEL))
     for key, row in fresh.items():
-        old = committed[key]
-        assert row.keys() == old.keys(), key
-        for k, v in row.items():
-            if isinstance(v, float):
-                assert v == pytest.approx(old[k], rel=1e-3, abs=1e-3), (key, k)
-            else:
-                assert v == old[k], (key, k)
+        assert row.keys() == committed[key].keys(), key
+        assert not _same_row(row, committed[key]) or not _same_row(row, intel[key]), (key, _same_row(row, committed[key]))
 
 
 def test_the_docs_table_is_the_committed_results():

@@ -98,11 +98,14 @@ def test_the_isolation_bound_rows_are_fresh_runs(name, index):
     assert index in committed
     sweep, meta = mod.committed_sweep(name)
     fresh = mod.contact(sweep, meta, index)
-    old = committed[index]
-    assert fresh.keys() == old.keys()
-    for k, v in fresh.items():
-        if isinstance(v, list):
-            np.testing.assert_allclose(np.array(v, dtype=float), np.array(old[k], dtype=float), rtol=1e-6, atol=1e-6,
-                                       err_msg=k)
-        else:
-            assert v == old[k], k
+    # the committed row (an AMD EPYC's) or an Intel Xeon's: a contact's costs follow the CPU's last bits (docs/testing.md)
+    intel = json.loads((RESULTS / "x86_v4" / "isolation_bound_rows.json").read_text())[name]
+    olds = [committed[index], next(r for r in intel if r["index"] == index)]
+
+    def differs(old):
+        assert fresh.keys() == old.keys()
+        return [k for k, v in fresh.items() if not (
+            np.allclose(np.array(v, dtype=float), np.array(old[k], dtype=float), rtol=1e-6, atol=1e-6, equal_nan=True)
+            if isinstance(v, list) else v == old[k])]
+
+    assert not differs(olds[0]) or not differs(olds[1]), differs(olds[0])

@@ -40,6 +40,7 @@ from .regressor import (
     pseudo_inertia,
     regressor,
     standard_parameters,
+    with_coulomb_velocity,
 )
 
 __all__ = ["COULOMB_VELOCITIES", "METHODS", "Identification", "fit_coulomb_velocity", "identify", "identify_arm",
@@ -212,24 +213,21 @@ def identify(robot, samples, *, method: str = "consistent", payload: str | None 
                         stribeck_velocity=stribeck_velocity, coulomb_velocity=coulomb_velocity)
 
 
-def fit_coulomb_velocity(robot, samples, candidates=COULOMB_VELOCITIES) -> np.ndarray:
+def fit_coulomb_velocity(robot, samples, candidates=COULOMB_VELOCITIES, stacked=None) -> np.ndarray:
     r"""Each joint's smoothing velocity v_c,i of :math:`F_{c,i}\tanh(\dot q_i/v_{c,i})`, chosen from the data: for every
     candidate, the weighted least-squares fit (each joint's rows by 1/σ̂ᵢ of a first fit) with every joint's Coulomb
     column at that v_c; each joint takes the candidate that leaves its own rows the smallest RMS (its Coulomb
     column enters no other joint's rows). Not in the paper: a joint whose friction reaches its Coulomb level within
     a few mrad/s (a stiff gearbox, MuJoCo's ``frictionloss``) leaves, with the default 0.01 rad/s, a residual
-    F_c (1 − tanh(|q̇|/v_c)) at slow sliding that the observer reads as a disturbance."""
+    F_c (1 − tanh(|q̇|/v_c)) at slow sliding that the observer reads as a disturbance. ``stacked``: the samples'
+    (Y, τ) from :func:`stack_samples`, if at hand."""
     n = robot.n
     cand = np.array([positive_scalar(c, "coulomb_velocity") for c in candidates])
-    Y, tau = stack_samples(robot, samples)
-    v = np.concatenate([s.v.reshape(-1) for s in samples])
-    rows = np.arange(len(tau))
-    col = 10 * n + 2 * n + rows % n                 # joint i's Coulomb column (regressor's layout)
+    Y, tau = stack_samples(robot, samples) if stacked is None else stacked
     base = base_parameters(robot)
     rms = np.empty((len(cand), n))
     for k, c in enumerate(cand):
-        Y[rows, col] = np.tanh(v / c)
-        Yb = Y[:, base.independent]
+        Yb = with_coulomb_velocity(Y, samples, np.full(n, c))[:, base.independent]
         beta = np.linalg.lstsq(Yb, tau, rcond=None)[0]
         w = _weights(Yb, tau, beta, n)
         beta = np.linalg.lstsq(Yb * w[:, None], tau * w, rcond=None)[0]
@@ -325,14 +323,14 @@ def identify_payload(robot, samples, frame: str, *, method: str = "consistent",
                           friction if load_friction else None)
 
 
-def _fit_model(robot, samples, coulomb_velocity, notes: list):
+def _fit_model(robot, samples, stacked, coulomb_velocity, notes: list):
     """The model to fit with: the robot, or the robot with the Coulomb smoothing asked for (``"auto"``: each
     joint's from the data, said in ``notes``)."""
     if isinstance(coulomb_velocity, str):
         if coulomb_velocity != "auto":
             raise InputError("coulomb_velocity",
                              f"expected 'auto', a number or {robot.n} numbers, got {coulomb_velocity!r}")
-        coulomb_velocity = fit_coulomb_velocity(robot, samples)
+        coulomb_velocity = fit_coulomb_velocity(robot, samples, stacked=stacked)
         notes.append(f"Coulomb smoothing v_c chosen per joint from the data: {coulomb_velocity.tolist()} rad/s "
                      f"(of {list(COULOMB_VELOCITIES)})")
     return robot if coulomb_velocity is None else robot.modified(coulomb_velocity=coulomb_velocity)
@@ -355,10 +353,10 @@ def identify_arm(robot, samples, *, method: str = "consistent", regularization: 
     identified robot, take that v_c; the nominal model's error is still its own."""
     n = robot.n
     notes = []
-    nominal, robot = robot, _fit_model(robot, samples, coulomb_velocity, notes)
-    Y, tau = stack_samples(robot, samples)
+    Y0, tau = stack_samples(robot, samples)
+    nominal, robot = robot, _fit_model(robot, samples, (Y0, tau), coulomb_velocity, notes)
+    Y = Y0 if robot is nominal else with_coulomb_velocity(Y0, samples, robot.coulomb_velocity)
     pi0 = standard_parameters(robot)
-    Y0 = Y if robot is nominal else stack_samples(nominal, samples)[0]
     nominal_res = (tau - Y0 @ pi0).reshape(-1, n)
     base = base_parameters(robot)
     fixed = set(base.unidentifiable) | (set() if offsets else set(range(13 * n, 14 * n)))

@@ -32,6 +32,7 @@ import pinocchio as pin
 import scipy.linalg as sla
 
 __all__ = ["INERTIAL", "BaseParameters", "base_parameters", "parameter_names", "pseudo_inertia", "regressor",
+           "with_coulomb_velocity",
            "standard_parameters", "stack"]
 
 #: The 10 inertial parameters of a body, in Pinocchio's order.
@@ -65,6 +66,18 @@ def regressor(robot, q, v, a, data=None) -> np.ndarray:
     Yrb = pin.computeJointTorqueRegressor(model, d, q, v, a)
     n = robot.n
     return np.hstack([Yrb, np.diag(a), np.diag(v), np.diag(np.tanh(v / robot.coulomb_velocity)), np.eye(n)])
+
+
+def with_coulomb_velocity(Y: np.ndarray, samples, coulomb_velocity) -> np.ndarray:
+    """The stacked regressor ``Y`` of ``samples`` (rows k n .. k n + n − 1 for sample k) with each joint's Coulomb
+    column at another smoothing velocity, tanh(q̇_i / v_c,i): a copy, the rigid-body columns not computed again."""
+    vc = np.asarray(coulomb_velocity, dtype=float)
+    n = vc.shape[0]
+    v = np.concatenate([s.v.reshape(-1) for s in samples])
+    rows = np.arange(len(v))
+    out = Y.copy()
+    out[rows, 12 * n + rows % n] = np.tanh(v / vc[rows % n])     # the regressor's layout: 10 n, then a, v, Coulomb
+    return out
 
 
 def stack(robot, q, v, a) -> np.ndarray:

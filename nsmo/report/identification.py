@@ -19,6 +19,7 @@ import numpy as np
 
 from ..identify.export import write_model
 from ..identify.fit import load_friction_columns, stack_samples, stribeck_columns
+from ..identify.regressor import with_coulomb_velocity
 from ._figure import LABEL, LEGEND, save, subplots
 from .folder import atomic_folder
 
@@ -34,7 +35,8 @@ def torque_predictions(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, n
         fit = robot                                  # the model the fit used: its v_c may be chosen from the data
         if ident.coulomb_velocity is not None and np.any(ident.coulomb_velocity != robot.coulomb_velocity):
             fit = robot.modified(coulomb_velocity=ident.coulomb_velocity)
-        nominal, pred = Y @ ident.pi_nominal, (Y if fit is robot else stack_samples(fit, samples)[0]) @ ident.pi
+        Yf = Y if fit is robot else with_coulomb_velocity(Y, samples, fit.coulomb_velocity)
+        nominal, pred = Y @ ident.pi_nominal, Yf @ ident.pi
         if ident.load_friction is not None:          # μ |τ| tanh(q̇/v_c), from the measured torque
             pred = pred + load_friction_columns(fit, samples, tau)[:, :n] @ ident.load_friction
         if ident.stribeck is not None:               # ΔF_s exp(−(q̇/v_s)²) tanh(q̇/v_c)

@@ -206,6 +206,7 @@ def test_each_joints_coulomb_smoothing_is_chosen_from_the_data(ur5, rng, tmp_pat
     carries them into its sidecar."""
     from nsmo.identify.data import Samples
     from nsmo.identify.fit import fit_coulomb_velocity, stack_samples
+    from nsmo.identify.regressor import with_coulomb_velocity
 
     truth = np.array([0.002, 0.02, 0.005, 0.01, 0.003, 0.05])
     plant = ur5.modified(coulomb=[3.0, 3.0, 2.0, 1.0, 1.0, 1.0], coulomb_velocity=truth)
@@ -217,6 +218,8 @@ def test_each_joints_coulomb_smoothing_is_chosen_from_the_data(ur5, rng, tmp_pat
     Y, _ = stack_samples(plant, [S])
     S.tau = (Y @ standard_parameters(plant)).reshape(m, n) + rng.normal(0, 0.01, (m, n))
     np.testing.assert_array_equal(fit_coulomb_velocity(ur5, [S]), truth)
+    Y0, _ = stack_samples(ur5, [S])                     # the Coulomb columns replaced = the plant's regressor
+    np.testing.assert_allclose(with_coulomb_velocity(Y0, [S], truth), Y, rtol=0, atol=1e-12)
     auto = identify(ur5, [S], method="consistent", coulomb_velocity="auto")
     fixed = identify(ur5, [S], method="consistent")
     np.testing.assert_array_equal(auto.coulomb_velocity, truth)

@@ -1,7 +1,8 @@
 """How far nsmo's model structure can follow the franka-sim FR3 of the bring-up test: the torque prediction error on a
 recorded motion, per joint, as a share of the guessed model's, of (a) the identified model, (b) the plant's own
-parameters in nsmo's structure (rigid bodies, rotor inertia, viscous and Coulomb friction F_c tanh(q̇/v_c)), and
-(c) the same with MuJoCo's own friction force in place of the Coulomb term.
+parameters in nsmo's structure (rigid bodies, rotor inertia, viscous and Coulomb friction F_c tanh(q̇/v_c)),
+(c) the same with MuJoCo's own friction force in place of the Coulomb term, and (d) the model identified with the
+stick–slip law F_c sat((q̇ + T_s q̈)/v_c) (``nsmo identify --stick-lead auto``; the prediction's, not the observers').
 
     pytest tests/live/test_franka.py -k bring_up --basetemp=DIR       # keeps DIR/test_the_bring_up_through_the_0
     python benchmarks/fr3_friction_floor.py DIR/test_the_bring_up_through_the_0 --franka FRANKA_PYTHON [--write-docs]
@@ -117,8 +118,11 @@ def measure(folder: Path, franka: str) -> dict:
         oracle.append(np.column_stack([np.interp(s.t, p.t, filt[:, j]) for j in range(n)]))
     mujoco_friction = rms(tau - Y @ no_coulomb - np.concatenate(oracle).reshape(-1))
     report = json.loads((folder / "id" / "report.json").read_text())
+    stick = json.loads((folder / "id-stick" / "report.json").read_text())
     return {"joints": list(guess.joint_names), "nominal_rms": nominal.tolist(),
             "identified": report["validation"]["ratio"],
+            "identified_stick_slip": stick["validation"]["ratio"],
+            "stick_lead": stick["friction"]["stick_lead"], "stick_velocity": stick["friction"]["coulomb_velocity"],
             "plant_in_nsmo_structure": (structure / nominal).tolist(),
             "plant_with_mujoco_friction": (mujoco_friction / nominal).tolist(),
             "command": "python benchmarks/fr3_friction_floor.py BRINGUP_DIR --franka FRANKA_PYTHON --write-docs"}
@@ -129,7 +133,10 @@ def table(doc: dict) -> str:
         f"joint {j + 1}" for j in range(len(doc["joints"]))) + " |"
     rows = [("the guessed model (N m)", doc["nominal_rms"], "{:.3f}"), ("the identified model", doc["identified"], "{:.3f}"),
             ("the plant's parameters, nsmo's friction", doc["plant_in_nsmo_structure"], "{:.3f}"),
-            ("the plant's parameters, MuJoCo's friction", doc["plant_with_mujoco_friction"], "{:.3f}")]
+            ("the plant's parameters, MuJoCo's friction", doc["plant_with_mujoco_friction"], "{:.3f}"),
+            ("identified with the stick-slip law", doc["identified_stick_slip"], "{:.3f}"),
+            ("its lead T_s (ms)", [1e3 * x for x in doc["stick_lead"]], "{:.1f}"),
+            ("its velocity v_c (mrad/s)", [1e3 * x for x in doc["stick_velocity"]], "{:.2f}")]
     lines = [head, "|---" * (len(doc["joints"]) + 1) + "|"]
     lines += ["| " + name + " | " + " | ".join(fmt.format(x) for x in vals) + " |" for name, vals, fmt in rows]
     return "\n".join(lines)

@@ -185,6 +185,14 @@ def _identify(sub) -> None:
                    help="smoothing velocity v_c of the Coulomb term tanh(v/v_c) to fit with, rad/s: one, one per "
                         "joint (comma-separated), or 'auto' (each joint's chosen from the logs); the identified "
                         "model keeps it (default: the robot's; the whole arm only)")
+    p.add_argument("--stick-lead", metavar="T_S",
+                   help="fit the Coulomb level with the stick-slip law sat((v + T_S a)/v_c) instead of tanh(v/v_c) "
+                        "(Karnopp; a the forward difference of the logged velocity, so in the prediction only: the "
+                        "model keeps tanh): T_S in s, one, one per joint, or 'auto'; with --coulomb-velocity auto "
+                        "both are chosen per joint (logs with velocity columns; the whole arm only)")
+    p.add_argument("--no-offsets", dest="offsets", action="store_false",
+                   help="fit no constant torque offset per joint (they are in the prediction, not in the model: "
+                        "leave them out where the logged torque has none, e.g. a commanded torque)")
     p.add_argument("--cutoff", type=float, help="low-pass cutoff of the data, Hz (default min(20, rate/10))")
     p.add_argument("--drive-gains", action="store_true",
                    help="identify the drive gains instead, from LOGS (unloaded) and --loaded logs with a known load "
@@ -350,10 +358,11 @@ def observer_options(args, robot, calibrated: dict | None = None) -> dict:
 
 def identify_options(args) -> dict:
     """``identify``'s method, payload and friction terms from the options of ``nsmo identify``."""
-    vc = args.coulomb_velocity
+    vc, ts = args.coulomb_velocity, args.stick_lead
     return dict(method=args.method, payload=args.payload, load_friction=args.load_friction,
                 stribeck_velocity=args.stribeck,
-                coulomb_velocity=vc if vc in (None, "auto") else per_joint_option(vc, "--coulomb-velocity"))
+                coulomb_velocity=vc if vc in (None, "auto") else per_joint_option(vc, "--coulomb-velocity"),
+                stick_lead=ts if ts in (None, "auto") else per_joint_option(ts, "--stick-lead"), offsets=args.offsets)
 
 
 def contact_options(args, robot) -> dict:

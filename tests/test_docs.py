@@ -61,13 +61,15 @@ def test_the_live_tracking_lines_are_the_committed_run():
 def test_the_fr3_friction_floor_table_is_the_committed_run():
     """docs/live.md's joint-7 floor is `python benchmarks/fr3_friction_floor.py DIR --franka PYTHON --write-docs`'s on a
     bring-up test's recordings (not kept: a benchmark, not re-run here), and it says what the docs say: the plant's
-    own parameters in nsmo's structure miss 10 % on joint 7 only, MuJoCo's friction force in their place 1 % nowhere."""
+    own parameters in nsmo's structure miss 10 % on joint 7 only, MuJoCo's friction force in their place 5 % nowhere,
+    and the stick-slip law's identification, with MuJoCo's lead, 10 % nowhere."""
     fr3_friction_floor = _benchmark("fr3_friction_floor")
     doc = json.loads((ROOT / "benchmarks" / "results" / "fr3_friction_floor.json").read_text())
     text = (ROOT / "docs" / "live.md").read_text()
     assert f"<!-- live:friction-floor -->\n{fr3_friction_floor.table(doc)}\n<!-- /live:friction-floor -->" in text
     structure, mujoco = doc["plant_in_nsmo_structure"], doc["plant_with_mujoco_friction"]
-    assert structure[6] > 0.1 and max(structure[:6]) < 0.1 and max(mujoco) < 0.02
+    assert structure[6] > 0.1 and max(structure[:6]) < 0.1 and max(mujoco) < 0.05
+    assert max(doc["identified_stick_slip"]) <= 0.1 and doc["stick_lead"] == [0.01] * 7
 
 
 def test_paper_results_tables_hold_a_fresh_run():

@@ -6,6 +6,9 @@ filtered motion stay in phase; q̇ and q̈ are central differences of the filter
 filtered logged velocity when the log has one). The first and last few filter time
 constants are cut off (filtfilt's edge transients), then the samples are decimated to about
 ten times the cutoff: the regressor's rows gain nothing from more, and the fit is faster.
+The samples keep the logged velocity at the log's own rate, unfiltered, and the filter's
+settings, so that a term nonlinear in the motion (the stick–slip law of
+:mod:`nsmo.identify.friction`) can be evaluated before the filter, as the torque it explains was.
 """
 
 from __future__ import annotations
@@ -22,7 +25,11 @@ __all__ = ["Samples", "samples_from_log"]
 
 @dataclass
 class Samples:
-    """Identification samples of one log: arrays (m, n), the source and the processing applied."""
+    """Identification samples of one log: arrays (m, n), the source and the processing applied.
+
+    ``v_log`` is the log's own velocity at its ``rate`` (unfiltered; ``None`` when the log has none), ``window`` the
+    slice of the log's rows the samples are, and ``order`` the filter's: :func:`resample` filters and picks any
+    signal at the log's rate as ``q``, ``v`` and ``tau`` were."""
 
     q: np.ndarray
     v: np.ndarray
@@ -32,9 +39,19 @@ class Samples:
     source: str
     cutoff_hz: float
     step: int
+    v_log: np.ndarray | None = None
+    rate: float | None = None
+    window: slice | None = None
+    order: int = 4
 
     def __len__(self) -> int:
         return self.q.shape[0]
+
+    def resample(self, x: np.ndarray) -> np.ndarray:
+        """A signal at the log's rate, (len(log), n), filtered and picked as the samples were: (len(self), n)."""
+        if self.rate is None or self.window is None:
+            raise LogError(self.source, "these samples keep no log-rate data (made without samples_from_log)")
+        return lowpass(x, self.rate, self.cutoff_hz, self.order)[self.window]
 
 
 def samples_from_log(log, *, cutoff: float | None = None, order: int = 4, decimate: int | None = None) -> Samples:
@@ -64,4 +81,5 @@ def samples_from_log(log, *, cutoff: float | None = None, order: int = 4, decima
     tau = lowpass(log.tau, fs, fc, order)
     k = max(1, int(fs // (10 * fc))) if decimate is None else int(decimate)
     sel = slice(trim, len(log) - trim, k)
-    return Samples(q[sel], v[sel], acc[sel], tau[sel], log.t[sel], log.source, fc, k)
+    return Samples(q[sel], v[sel], acc[sel], tau[sel], log.t[sel], log.source, fc, k,
+                   None if log.v is None else np.asarray(log.v, dtype=float), fs, sel, order)

@@ -19,6 +19,10 @@ the torques only see the base parameters :math:`\beta = P\pi`, :math:`Y\pi = Y_b
 frame (its 10 parameters in the frame), the arm known. The Coulomb term's smoothing velocity
 :math:`v_{c,i}` of :math:`F_{c,i}\tanh(\dot q_i/v_{c,i})` is the model's unless asked to be
 chosen from the data (``coulomb_velocity="auto"``, :func:`fit_coulomb_velocity`; not in the paper).
+With ``stick_lead`` the Coulomb level is fitted with the stick–slip law
+:math:`F_{c,i}\,\mathrm{sat}((\dot q_i + T_{s,i}\ddot q_i)/v_{c,i})` instead (Karnopp 1985;
+:mod:`nsmo.identify.regressor`), its lead and velocity given or chosen from the data
+(:func:`fit_stick_slip`); the identified robot model keeps :math:`F_{c,i}\tanh(\dot q_i/v_{c,i})`.
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg as sla
 
-from .._checks import positive_scalar
+from .._checks import per_joint, positive_scalar
 from ..errors import IdentificationError, InputError, NsmoError
 from .regressor import (
     INERTIAL,
@@ -41,14 +45,20 @@ from .regressor import (
     regressor,
     standard_parameters,
     with_coulomb_velocity,
+    with_stick_slip,
 )
 
-__all__ = ["COULOMB_VELOCITIES", "METHODS", "Identification", "fit_coulomb_velocity", "identify", "identify_arm",
-           "identify_payload", "stack_samples"]
+__all__ = ["COULOMB_VELOCITIES", "METHODS", "STICK_LEADS", "STICK_VELOCITIES", "Identification", "fit_coulomb_velocity",
+           "fit_stick_slip", "identify", "identify_arm", "identify_payload", "stack_samples"]
 
 METHODS = ("ols", "wls", "consistent")
 #: The smoothing velocities, rad/s, that :func:`fit_coulomb_velocity` tries for each joint.
 COULOMB_VELOCITIES = (0.001, 0.002, 0.003, 0.005, 0.01, 0.02, 0.05)
+#: The stick–slip law's leads T_s, s, that :func:`fit_stick_slip` tries for each joint (0: a saturated linear law).
+STICK_LEADS = (0.0, 0.0025, 0.005, 0.0075, 0.01, 0.015, 0.02)
+#: Its velocities v_c, rad/s: 1 mrad/s to 44 mrad/s in steps of 1.25 (the law's fit is sharper in v_c than tanh's:
+#: on the franka-sim FR3, joint 7 leaves 0.05 of the guessed model's error at 7.5 mrad/s, 0.25 at 4 or 12).
+STICK_VELOCITIES = tuple(round(0.001 * 1.25 ** k, 7) for k in range(18))
 _MIN_MASS = 1e-6
 
 
@@ -77,6 +87,8 @@ class Identification:
             joint (N m), and v_s; ``None`` otherwise.
         beta_names: The names of ``beta`` (the base parameters fitted, then the load-dependent and Stribeck terms).
         coulomb_velocity: Each joint's v_c the fit used (the nominal model's unless chosen; the identified robot's).
+        stick_lead: With the stick–slip law: each joint's lead T_s, s (the law in the prediction, not in the robot
+            model); ``None`` otherwise.
     """
 
     method: str
@@ -98,6 +110,7 @@ class Identification:
     stribeck_velocity: float | None = None
     beta_names: tuple | None = None
     coulomb_velocity: np.ndarray | None = None
+    stick_lead: np.ndarray | None = None
 
 
 def stack_samples(robot, samples) -> tuple[np.ndarray, np.ndarray]:
@@ -179,7 +192,8 @@ def _weights(A, b, x, n):
 
 def identify(robot, samples, *, method: str = "consistent", payload: str | None = None,
              regularization: float = 1e-4, load_friction: bool = False,
-             stribeck_velocity: float | None = None, coulomb_velocity=None) -> Identification:
+             stribeck_velocity: float | None = None, coulomb_velocity=None, stick_lead=None,
+             offsets: bool = True) -> Identification:
     """Identify the arm's dynamic parameters (or a payload's) from samples of (q, q̇, q̈, τ).
 
     Args:
@@ -197,6 +211,12 @@ def identify(robot, samples, *, method: str = "consistent", payload: str | None 
         coulomb_velocity: The smoothing velocity v_c of the Coulomb term to fit with (the whole arm): ``None`` (the
             model's), one number or one per joint (rad/s), or ``"auto"``: each joint's chosen from the data
             (:func:`fit_coulomb_velocity`). The identified robot carries it.
+        stick_lead: Fit the Coulomb level with the stick–slip law sat((q̇ + T_s q̈)/v_c) (the whole arm; module
+            docstring): its lead T_s, s, one or one per joint, or ``"auto"``; with ``coulomb_velocity="auto"`` both
+            are chosen per joint from the data (:func:`fit_stick_slip`). Needs logs with a velocity column.
+        offsets: Fit a constant torque offset per joint (the whole arm). They are in the prediction, not in the robot
+            model: where the torque has no offset, leave them out (``False``), or the fit may trade one against
+            the mass moments that the robot model keeps without it (docs/live.md).
 
     Raises:
         IdentificationError: The data does not excite every base parameter, or the SDP fails.
@@ -205,34 +225,72 @@ def identify(robot, samples, *, method: str = "consistent", payload: str | None 
         raise InputError("method", f"expected one of {METHODS}, got {method!r}")
     samples = list(samples) if isinstance(samples, (list, tuple)) else [samples]
     if payload is not None:
-        for key, value in (("stribeck_velocity", stribeck_velocity), ("coulomb_velocity", coulomb_velocity)):
+        for key, value in (("stribeck_velocity", stribeck_velocity), ("coulomb_velocity", coulomb_velocity),
+                           ("stick_lead", stick_lead), ("offsets", None if offsets else False)):
             if value is not None:
                 raise InputError(key, "fitted on the whole arm, not with a payload")
         return identify_payload(robot, samples, payload, method=method, load_friction=load_friction)
     return identify_arm(robot, samples, method=method, regularization=regularization, load_friction=load_friction,
-                        stribeck_velocity=stribeck_velocity, coulomb_velocity=coulomb_velocity)
+                        stribeck_velocity=stribeck_velocity, coulomb_velocity=coulomb_velocity, stick_lead=stick_lead,
+                        offsets=offsets)
 
 
-def fit_coulomb_velocity(robot, samples, candidates=COULOMB_VELOCITIES, stacked=None) -> np.ndarray:
+def _best_per_joint(Y, tau, robot, candidates, regressor_of, offsets: bool) -> np.ndarray:
+    """For every candidate, the weighted least-squares fit (each joint's rows by 1/σ̂ᵢ of a first fit) on the base
+    columns of the regressor ``regressor_of(candidate)`` (the offsets' only with ``offsets``); the index of the
+    candidate that leaves each joint's rows the smallest RMS (n,)."""
+    n = robot.n
+    cols = [i for i in base_parameters(robot).independent if offsets or i < 13 * n]
+    rms = np.empty((len(candidates), n))
+    for k, c in enumerate(candidates):
+        Yb = regressor_of(c)[:, cols]
+        beta = np.linalg.lstsq(Yb, tau, rcond=None)[0]
+        w = _weights(Yb, tau, beta, n)
+        beta = np.linalg.lstsq(Yb * w[:, None], tau * w, rcond=None)[0]
+        rms[k] = _rms((tau - Yb @ beta).reshape(-1, n))
+    return np.argmin(rms, axis=0)
+
+
+def fit_coulomb_velocity(robot, samples, candidates=COULOMB_VELOCITIES, stacked=None, offsets: bool = True) -> np.ndarray:
     r"""Each joint's smoothing velocity v_c,i of :math:`F_{c,i}\tanh(\dot q_i/v_{c,i})`, chosen from the data: for every
     candidate, the weighted least-squares fit (each joint's rows by 1/σ̂ᵢ of a first fit) with every joint's Coulomb
     column at that v_c; each joint takes the candidate that leaves its own rows the smallest RMS (its Coulomb
     column enters no other joint's rows). Not in the paper: a joint whose friction reaches its Coulomb level within
     a few mrad/s (a stiff gearbox, MuJoCo's ``frictionloss``) leaves, with the default 0.01 rad/s, a residual
     F_c (1 − tanh(|q̇|/v_c)) at slow sliding that the observer reads as a disturbance. ``stacked``: the samples'
-    (Y, τ) from :func:`stack_samples`, if at hand."""
+    (Y, τ) from :func:`stack_samples`, if at hand; ``offsets``: fit the torque offsets too."""
     n = robot.n
     cand = np.array([positive_scalar(c, "coulomb_velocity") for c in candidates])
     Y, tau = stack_samples(robot, samples) if stacked is None else stacked
-    base = base_parameters(robot)
-    rms = np.empty((len(cand), n))
-    for k, c in enumerate(cand):
-        Yb = with_coulomb_velocity(Y, samples, np.full(n, c))[:, base.independent]
-        beta = np.linalg.lstsq(Yb, tau, rcond=None)[0]
-        w = _weights(Yb, tau, beta, n)
-        beta = np.linalg.lstsq(Yb * w[:, None], tau * w, rcond=None)[0]
-        rms[k] = _rms((tau - Yb @ beta).reshape(-1, n))
-    return cand[np.argmin(rms, axis=0)]
+    return cand[_best_per_joint(Y, tau, robot, cand, lambda c: with_coulomb_velocity(Y, samples, np.full(n, c)), offsets)]
+
+
+def fit_stick_slip(robot, samples, velocities=STICK_VELOCITIES, leads=STICK_LEADS, stacked=None,
+                   offsets: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    r"""Each joint's velocity v_c,i and lead T_s,i of the stick–slip law
+    :math:`F_{c,i}\,\mathrm{sat}((\dot q_i + T_{s,i}\ddot q_i)/v_{c,i})` (Karnopp 1985;
+    :func:`nsmo.identify.regressor.stick_slip`), chosen from the data as :func:`fit_coulomb_velocity` chooses v_c: the
+    weighted fit for every pair of the grid ``velocities`` × ``leads``, each joint taking the pair that leaves its
+    own rows the smallest RMS. An entry of either may be one value for every joint or one per joint (a given v_c or
+    T_s: a grid of one); ``offsets`` as for :func:`fit_coulomb_velocity`. Not in the paper. Returns (v_c, T_s), each
+    (n,)."""
+    n = robot.n
+    vcs = [_stick_values(v, n, "coulomb_velocity", positive=True) for v in velocities]
+    lds = [_stick_values(t, n, "stick_lead") for t in leads]
+    pairs = [(v, t) for t in lds for v in vcs]
+    Y, tau = stack_samples(robot, samples) if stacked is None else stacked
+    best = _best_per_joint(Y, tau, robot, pairs, lambda p: with_stick_slip(Y, samples, *p), offsets)
+    j = np.arange(n)
+    return (np.array([pairs[k][0][i] for k, i in zip(best, j)]), np.array([pairs[k][1][i] for k, i in zip(best, j)]))
+
+
+def _stick_values(value, n: int, name: str, positive: bool = False) -> np.ndarray:
+    """One number for every joint, or n: finite, ≥ 0 (> 0 if ``positive``); else :class:`InputError`."""
+    arr = per_joint(value, n)
+    if arr is None or not np.isfinite(arr).all() or (arr <= 0 if positive else arr < 0).any():
+        raise InputError(name, f"expected one or {n} finite {'positive' if positive else 'non-negative'} numbers "
+                               f"(s for a lead, rad/s for a velocity), got {value!r}")
+    return arr
 
 
 def stribeck_columns(robot, samples, v_s: float) -> np.ndarray:
@@ -323,22 +381,40 @@ def identify_payload(robot, samples, frame: str, *, method: str = "consistent",
                           friction if load_friction else None)
 
 
-def _fit_model(robot, samples, stacked, coulomb_velocity, notes: list):
-    """The model to fit with: the robot, or the robot with the Coulomb smoothing asked for (``"auto"``: each
-    joint's from the data, said in ``notes``)."""
-    if isinstance(coulomb_velocity, str):
-        if coulomb_velocity != "auto":
-            raise InputError("coulomb_velocity",
-                             f"expected 'auto', a number or {robot.n} numbers, got {coulomb_velocity!r}")
-        coulomb_velocity = fit_coulomb_velocity(robot, samples, stacked=stacked)
-        notes.append(f"Coulomb smoothing v_c chosen per joint from the data: {coulomb_velocity.tolist()} rad/s "
-                     f"(of {list(COULOMB_VELOCITIES)})")
-    return robot if coulomb_velocity is None else robot.modified(coulomb_velocity=coulomb_velocity)
+def _auto(value, name: str, n: int) -> bool:
+    """Whether ``value`` asks for the data to choose (``"auto"``); another string is refused."""
+    if isinstance(value, str):
+        if value != "auto":
+            raise InputError(name, f"expected 'auto', a number or {n} numbers, got {value!r}")
+        return True
+    return False
+
+
+def _fit_model(robot, samples, stacked, coulomb_velocity, stick_lead, offsets: bool, notes: list):
+    """The model to fit with and the stick–slip law's lead (``None``: the tanh law): the robot, or the robot with the
+    Coulomb velocity asked for, and the lead asked for (``"auto"``: each joint's from the data, said in ``notes``)."""
+    auto_v, auto_t = _auto(coulomb_velocity, "coulomb_velocity", robot.n), _auto(stick_lead, "stick_lead", robot.n)
+    if stick_lead is None:
+        if auto_v:
+            coulomb_velocity = fit_coulomb_velocity(robot, samples, stacked=stacked, offsets=offsets)
+            notes.append(f"Coulomb smoothing v_c chosen per joint from the data: {coulomb_velocity.tolist()} rad/s "
+                         f"(of {list(COULOMB_VELOCITIES)})")
+        return (robot if coulomb_velocity is None else robot.modified(coulomb_velocity=coulomb_velocity)), None
+    vcs = STICK_VELOCITIES if auto_v else [robot.coulomb_velocity if coulomb_velocity is None else coulomb_velocity]
+    leads = STICK_LEADS if auto_t else [stick_lead]
+    vc, lead = fit_stick_slip(robot, samples, vcs, leads, stacked, offsets)
+    chosen = " and ".join(w for w, a in (("v_c", auto_v), ("T_s", auto_t)) if a)
+    notes.append(f"Coulomb friction fitted with the stick-slip law F_c sat((v + T_s a)/v_c) (in the prediction; the "
+                 f"robot model keeps F_c tanh(v/v_c)): v_c {np.round(vc, 5).tolist()} rad/s, T_s "
+                 f"{np.round(lead, 5).tolist()} s" + (f" ({chosen} chosen per joint from the data)" if chosen else "")
+                 + "; for the observers identify with the tanh law (no --stick-lead): its parameters are the best in "
+                   "the model they evaluate (docs/live.md)")
+    return robot.modified(coulomb_velocity=vc), lead
 
 
 def identify_arm(robot, samples, *, method: str = "consistent", regularization: float = 1e-4,
                  load_friction: bool = False, offsets: bool = True,
-                 stribeck_velocity: float | None = None, coulomb_velocity=None) -> Identification:
+                 stribeck_velocity: float | None = None, coulomb_velocity=None, stick_lead=None) -> Identification:
     """The arm's rigid-body parameters, rotor inertia, friction and torque offsets on the base parameters (OLS, WLS,
     or the physically consistent SDP of Wensing et al. 2017 with a pull of weight ``regularization`` towards the
     URDF).
@@ -350,12 +426,17 @@ def identify_arm(robot, samples, *, method: str = "consistent", regularization: 
     ``stribeck_velocity`` v_s (rad/s), static friction above Coulomb's is fitted too, the Stribeck term
     ΔF_s,i exp(−(q̇_i/v_s)²) tanh(q̇_i/v_c), ΔF_s ≥ 0 (its levels: :attr:`Identification.stribeck`). With a
     ``coulomb_velocity`` (one, one per joint, or ``"auto"``: :func:`fit_coulomb_velocity`) the fit, and the
-    identified robot, take that v_c; the nominal model's error is still its own."""
+    identified robot, take that v_c; the nominal model's error is still its own. With a ``stick_lead`` the Coulomb
+    columns follow the stick–slip law (:func:`fit_stick_slip`; :attr:`Identification.stick_lead`)."""
     n = robot.n
     notes = []
     Y0, tau = stack_samples(robot, samples)
-    nominal, robot = robot, _fit_model(robot, samples, (Y0, tau), coulomb_velocity, notes)
-    Y = Y0 if robot is nominal else with_coulomb_velocity(Y0, samples, robot.coulomb_velocity)
+    nominal = robot
+    robot, lead = _fit_model(robot, samples, (Y0, tau), coulomb_velocity, stick_lead, offsets, notes)
+    if lead is not None:
+        Y = with_stick_slip(Y0, samples, robot.coulomb_velocity, lead)
+    else:
+        Y = Y0 if robot is nominal else with_coulomb_velocity(Y0, samples, robot.coulomb_velocity)
     pi0 = standard_parameters(robot)
     nominal_res = (tau - Y0 @ pi0).reshape(-1, n)
     base = base_parameters(robot)
@@ -425,7 +506,7 @@ def identify_arm(robot, samples, *, method: str = "consistent", regularization: 
                                                                          "robot model)")
     return Identification(method, names, pi, pi0, base, beta, std, cond, _rms(nominal_res), _rms(res), ident, None,
                           eig, notes, extra["load_friction"], extra["stribeck"], stribeck_velocity, tuple(base_names),
-                          robot.coulomb_velocity.copy())
+                          robot.coulomb_velocity.copy(), lead)
 
 
 def _sdp(Rk, z, pi0, keep, body_cols, nonneg, reg):

@@ -21,6 +21,16 @@ Not every standard parameter changes the torques: the base parameters (Gautier 1
 the combinations that do. :func:`base_parameters` finds them numerically, by QR with
 column pivoting of a regressor stacked over random states, and says which standard
 parameters each one combines and which no motion can identify.
+
+For identification only, the Coulomb column can follow a stick–slip law instead
+(:func:`with_stick_slip`): :math:`F_{c,i}\,\mathrm{sat}((\dot q_i + T_{s,i}\ddot q_i)/v_{c,i})`, a regularized
+form of Karnopp's law (D. Karnopp, "Computer simulation of stick-slip friction in mechanical dynamic systems",
+ASME J. Dyn. Syst. Meas. Control 107, 1985; not in the paper). Inside the stick band the friction is the torque
+that keeps the joint from accelerating, linear in q̇ and q̈; outside it, ±F_c. The acceleration is the forward
+difference of the logged velocity, the acceleration the torque of that instant produced: the law is implicit, as
+stiction is, so it can predict a recorded motion but a causal observer cannot evaluate it at the same step (the
+robot model keeps tanh(q̇/v_c)). MuJoCo's ``frictionloss`` with its default ``solref``/``solimp`` is this law with
+T_s = 0.0095 s and v_c = F_c/(945 M_eff), M_eff = 1/(M⁻¹)_ii (docs/live.md).
 """
 
 from __future__ import annotations
@@ -31,9 +41,10 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg as sla
 
+from ..errors import LogError
+
 __all__ = ["INERTIAL", "BaseParameters", "base_parameters", "parameter_names", "pseudo_inertia", "regressor",
-           "with_coulomb_velocity",
-           "standard_parameters", "stack"]
+           "standard_parameters", "stack", "stick_slip", "with_coulomb_velocity", "with_stick_slip"]
 
 #: The 10 inertial parameters of a body, in Pinocchio's order.
 INERTIAL = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
@@ -77,6 +88,41 @@ def with_coulomb_velocity(Y: np.ndarray, samples, coulomb_velocity) -> np.ndarra
     rows = np.arange(len(v))
     out = Y.copy()
     out[rows, 12 * n + rows % n] = np.tanh(v / vc[rows % n])     # the regressor's layout: 10 n, then a, v, Coulomb
+    return out
+
+
+def stick_slip(samples, coulomb_velocity, lead) -> np.ndarray:
+    r"""sat((q̇_i + T_{s,i} q̈_i)/v_{c,i}) of every sample, in the stacked rows' layout (rows,): evaluated on the logged
+    velocity at the log's rate and its forward difference, then filtered and picked as the samples' torque was
+    (the law is nonlinear in the motion: its value at the filtered motion is not the filtered law). ``lead`` T_s and
+    ``coulomb_velocity`` v_c per joint (n,).
+
+    Raises:
+        LogError: Samples of a log without a velocity column (the law needs the logged velocity, not a difference
+            of encoder counts twice over).
+    """
+    out = []
+    for s in samples:
+        if s.v_log is None:
+            raise LogError(s.source, "the stick-slip friction law needs the log's velocity columns (v.<joint>); "
+                                     "this log has none: fit the tanh law (no --stick-lead)")
+        dt = 1.0 / s.rate
+        acc = np.empty_like(s.v_log)
+        acc[:-1] = np.diff(s.v_log, axis=0) / dt
+        acc[-1] = acc[-2]
+        out.append(s.resample(np.clip((s.v_log + lead * acc) / coulomb_velocity, -1.0, 1.0)).reshape(-1))
+    return np.concatenate(out)
+
+
+def with_stick_slip(Y: np.ndarray, samples, coulomb_velocity, lead) -> np.ndarray:
+    """The stacked regressor ``Y`` of ``samples`` with each joint's Coulomb column following the stick–slip law
+    (:func:`stick_slip`, module docstring) with lead T_s,i and velocity v_c,i: a copy."""
+    vc = np.asarray(coulomb_velocity, dtype=float)
+    n = vc.shape[0]
+    col = stick_slip(samples, vc, np.asarray(lead, dtype=float))
+    rows = np.arange(len(col))
+    out = Y.copy()
+    out[rows, 12 * n + rows % n] = col
     return out
 
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..identify.export import write_model
 from ..identify.fit import load_friction_columns, stack_samples, stribeck_columns
-from ..identify.regressor import with_coulomb_velocity
+from ..identify.regressor import with_coulomb_velocity, with_stick_slip
 from ._figure import LABEL, LEGEND, save, subplots
 from .folder import atomic_folder
 
@@ -27,16 +27,27 @@ __all__ = ["excitation_file", "excitation_text", "identification_report", "predi
            "write_identification"]
 
 
-def torque_predictions(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The measured torque, the nominal model's and the identified model's on ``samples``, each (T, n)."""
+def torque_predictions(robot, ident, samples, *, robot_model: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The measured torque, the nominal model's and the identified model's on ``samples``, each (T, n): the
+    identified prediction with every term fitted (the stick–slip law if it was, torque offsets, load-dependent and
+    Stribeck friction), or with ``robot_model`` only what the identified robot model has, what nsmo's observers and
+    controller compute (F_c tanh(q̇/v_c), no offsets)."""
     Y, tau = stack_samples(robot, samples)
     n = robot.n
     if ident.payload is None:
         fit = robot                                  # the model the fit used: its v_c may be chosen from the data
         if ident.coulomb_velocity is not None and np.any(ident.coulomb_velocity != robot.coulomb_velocity):
             fit = robot.modified(coulomb_velocity=ident.coulomb_velocity)
-        Yf = Y if fit is robot else with_coulomb_velocity(Y, samples, fit.coulomb_velocity)
-        nominal, pred = Y @ ident.pi_nominal, Yf @ ident.pi
+        if ident.stick_lead is not None and not robot_model:
+            Yf = with_stick_slip(Y, samples, fit.coulomb_velocity, ident.stick_lead)
+        else:
+            Yf = Y if fit is robot else with_coulomb_velocity(Y, samples, fit.coulomb_velocity)
+        pi = ident.pi
+        if robot_model:
+            pi = pi.copy()
+            pi[13 * n:] = 0.0                        # the offsets: in the prediction, not in the model
+            return tau.reshape(-1, n), (Y @ ident.pi_nominal).reshape(-1, n), (Yf @ pi).reshape(-1, n)
+        nominal, pred = Y @ ident.pi_nominal, Yf @ pi
         if ident.load_friction is not None:          # μ |τ| tanh(q̇/v_c), from the measured torque
             pred = pred + load_friction_columns(fit, samples, tau)[:, :n] @ ident.load_friction
         if ident.stribeck is not None:               # ΔF_s exp(−(q̇/v_s)²) tanh(q̇/v_c)
@@ -49,9 +60,11 @@ def torque_predictions(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, n
     return tau.reshape(-1, n), nominal.reshape(-1, n), pred.reshape(-1, n)
 
 
-def prediction_rms(robot, ident, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(nominal RMS, identified RMS) per joint on ``samples``, and the measured and identified torques."""
-    meas, nominal, pred = torque_predictions(robot, ident, samples)
+def prediction_rms(robot, ident, samples, *, robot_model: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                                               np.ndarray]:
+    """(nominal RMS, identified RMS) per joint on ``samples``, and the measured and identified torques
+    (``robot_model``: :func:`torque_predictions`)."""
+    meas, nominal, pred = torque_predictions(robot, ident, samples, robot_model=robot_model)
 
     def rms(x):
         return np.sqrt(((meas - x) ** 2).mean(axis=0))
@@ -67,10 +80,17 @@ def identification_report(robot, ident, samples, validation=None) -> dict:
                               "cutoff_hz": samples[0].cutoff_hz, "decimation": samples[0].step,
                               "rms_nominal": nom_i.tolist(), "rms_identified": id_i.tolist()},
            "condition_number": ident.condition_number}
+    if ident.payload is None and ident.coulomb_velocity is not None:
+        out["friction"] = {"law": "tanh" if ident.stick_lead is None else "stick-slip",
+                           "coulomb_velocity": ident.coulomb_velocity.tolist(),
+                           "stick_lead": None if ident.stick_lead is None else ident.stick_lead.tolist()}
     if validation:
         nom_v, id_v, _, _ = prediction_rms(robot, ident, validation)
         out["validation"] = {"logs": [s.source for s in validation], "rms_nominal": nom_v.tolist(),
                              "rms_identified": id_v.tolist(), "ratio": (id_v / np.maximum(nom_v, 1e-300)).tolist()}
+        if ident.payload is None:                    # what the observers compute: the robot model alone
+            _, id_m, _, _ = prediction_rms(robot, ident, validation, robot_model=True)
+            out["validation"]["ratio_robot_model"] = (id_m / np.maximum(nom_v, 1e-300)).tolist()
     if ident.base is not None:
         base = ident.base
         combos = dict(zip((ident.names[i] for i in base.independent), base.combinations()))
@@ -102,6 +122,9 @@ def report_table(report: dict, ident=None, out=None) -> str:
         if val:
             row += f" {val['rms_nominal'][i]:14.4f} {val['rms_identified'][i]:17.4f} {val['ratio'][i]:6.3f}"
         lines.append(row)
+    if val and "ratio_robot_model" in val:
+        lines.append("ratio of the identified robot model alone (F_c tanh(v/v_c), no offsets or extra terms: what "
+                     "the observers compute): " + ", ".join(f"{r:.3f}" for r in val["ratio_robot_model"]))
     lines.append(f"condition number of the base regressor (unit columns): {report['condition_number']:.4g}; "
                  f"physically consistent: {report['physically_consistent']}")
     if ident is not None and ident.payload is not None:

@@ -67,3 +67,20 @@ def _three_joint_urdf(lower2: float, upper2: float) -> str:
     return ('<robot name="arm3"><link name="base"/>' + link("l1") + link("l2") + link("l3")
             + joint("j1", "base", "l1", -3, 3) + joint("j2", "l1", "l2", lower2, upper2) + joint("j3", "l2", "l3", -3, 3)
             + "</robot>")
+
+
+def test_identify_refuses_a_bad_stick_lead_and_a_log_without_velocities(tmp_path, capsys):
+    """`--stick-lead` takes 'auto' or non-negative seconds, and needs the logs' velocity columns: each refusal names
+    what was wrong, exits 2 and writes nothing."""
+    from nsmo.cli import main
+    from nsmo.io import write_csv
+
+    t = np.arange(3000) * 1e-3
+    q = np.column_stack([0.5 * np.sin(2 * t), 0.3 * np.sin(3 * t + 1)])
+    write_csv(JointLog(t, q, ("joint1", "joint2"), tau=np.cos(q)), tmp_path / "no_v.csv")
+    base = ["identify", str(tmp_path / "no_v.csv"), "--robot", "paper_2dof", "--out", str(tmp_path / "id")]
+    for lead, said in (("fast", "--stick-lead 'fast'"), ("-0.01", "stick_lead"), ("0.01,0.02,0.03", "stick_lead"),
+                       ("0.01", "velocity columns")):
+        assert main(base + ["--stick-lead", lead]) == 2
+        assert said in capsys.readouterr().err, lead
+        assert not (tmp_path / "id").exists()

@@ -234,3 +234,65 @@ def test_each_joints_coulomb_smoothing_is_chosen_from_the_data(ur5, rng, tmp_pat
         identify(ur5, [S], coulomb_velocity="fast")
     with pytest.raises(nsmo.ConfigError, match="coulomb_velocity"):
         identify(ur5, [S], coulomb_velocity=[0.01, 0.02])
+
+
+def _stick_slip_log(robot, lead, vc, Fc, rng, duration=12.0, rate=1000.0, noise=0.01):
+    """A log of smooth multi-sine motion (four sines per joint) of a plant whose Coulomb friction follows the
+    stick–slip law F_c sat((q̇ + T_s q̈)/v_c), q̈ the forward difference of the logged velocity (as MuJoCo's
+    frictionloss; nsmo.identify.regressor), its rigid bodies, rotor inertia and viscous friction the model's."""
+    from nsmo.io import JointLog
+
+    n = robot.n
+    t = np.arange(int(duration * rate)) / rate
+    w, A, ph = rng.uniform(0.9, 3.8, (4, n)), rng.uniform(0.1, 0.3, (4, n)), rng.uniform(0, 2 * np.pi, (4, n))
+    arg = w[:, None, :] * t[None, :, None] + ph[:, None, :]
+    q = np.array([0.3, -1.2, 1.3, -1.5, -1.4, 0.2]) + (A[:, None] * np.sin(arg)).sum(0)
+    v = (A[:, None] * w[:, None] * np.cos(arg)).sum(0)
+    a = -(A[:, None] * w[:, None] ** 2 * np.sin(arg)).sum(0)
+    rigid = robot.modified(coulomb=0.0)
+    tau = np.array([rigid.inverse_dynamics(q[k], v[k], a[k]) for k in range(len(t))])
+    a_log = np.vstack([np.diff(v, axis=0) * rate, np.zeros((1, n))])
+    a_log[-1] = a_log[-2]
+    tau += Fc * np.clip((v + lead * a_log) / vc, -1.0, 1.0) + rng.normal(0, noise, tau.shape)
+    return JointLog(t, q, robot.joint_names, tau=tau, v=v, source="stick-slip plant")
+
+
+def test_each_joints_stick_slip_friction_is_found_from_a_log(ur5, rng, tmp_path):
+    """A plant whose friction sticks (F_c sat((q̇ + T_s q̈)/v_c), another lead T_s and velocity v_c on every joint,
+    0.01 N m of noise): ``stick_lead="auto"`` with ``coulomb_velocity="auto"`` finds each joint's pair on the grid
+    and predicts the torque to the noise, where the best tanh law leaves 2-18 % of the nominal error; the identified
+    robot model keeps tanh(q̇/v_c) with the found v_c, and the report gives both ratios. A log without velocity
+    columns, a bad lead or a payload fit with it is refused by name."""
+    import dataclasses
+
+    from nsmo.identify.fit import STICK_VELOCITIES
+    from nsmo.report.identification import write_identification
+
+    lead = np.array([0.01, 0.005, 0.0, 0.015, 0.0025, 0.01])
+    vc = np.array(STICK_VELOCITIES)[[8, 3, 5, 10, 6, 12]]
+    Fc = np.array([3.0, 3.0, 2.0, 1.0, 1.0, 1.0])
+    S = samples_from_log(_stick_slip_log(ur5, lead, vc, Fc, rng))
+    stick = identify(ur5, [S], coulomb_velocity="auto", stick_lead="auto", offsets=False)
+    np.testing.assert_array_equal(stick.stick_lead, lead)
+    np.testing.assert_array_equal(stick.coulomb_velocity, vc)
+    np.testing.assert_array_equal(stick.robot.coulomb_velocity, vc)
+    np.testing.assert_allclose(stick.robot.coulomb, Fc, rtol=0.01)
+    assert np.all(stick.rms_identified < 0.01), stick.rms_identified            # about the noise
+    tanh = identify(ur5, [S], method="wls", coulomb_velocity="auto", offsets=False)
+    ratio = tanh.rms_identified / tanh.rms_nominal
+    assert np.all(ratio > 0.02) and np.all(tanh.rms_identified > 5 * stick.rms_identified), ratio
+    fixed = identify(ur5, [S], coulomb_velocity=vc, stick_lead=lead, offsets=False)   # given: no search, same fit
+    np.testing.assert_allclose(fixed.pi, stick.pi, rtol=0, atol=1e-9)
+    report = write_identification(ur5, stick, [S], tmp_path / "id", validation=[S])
+    assert report["friction"] == {"law": "stick-slip", "coulomb_velocity": vc.tolist(), "stick_lead": lead.tolist()}
+    np.testing.assert_allclose(report["validation"]["ratio"], stick.rms_identified / stick.rms_nominal, rtol=1e-9)
+    assert np.all(np.array(report["validation"]["ratio_robot_model"]) > 2 * np.array(report["validation"]["ratio"]))
+    assert nsmo.load_robot(str(tmp_path / "id" / report["files"]["urdf"])).coulomb_velocity.tolist() == vc.tolist()
+    no_v = samples_from_log(dataclasses.replace(_stick_slip_log(ur5, lead, vc, Fc, rng, duration=4.0), v=None))
+    with pytest.raises(nsmo.LogError, match=r"stick-slip plant.*velocity columns"):
+        identify(ur5, [no_v], method="wls", stick_lead=0.01)
+    for bad in ("fast", -0.01, [0.01] * 2, np.nan):
+        with pytest.raises(nsmo.InputError, match="stick_lead"):
+            identify(ur5, [S], method="wls", stick_lead=bad)
+    with pytest.raises(nsmo.InputError, match="stick_lead"):
+        identify(ur5, [S], payload="tool0", stick_lead=0.01)

@@ -124,7 +124,8 @@ def test_the_simulated_arm_carries_its_links_weight_and_not_the_payloads(franka_
 def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
     """On an FR3 whose MJCF has joint friction, damping and rotor inertia the URDF lacks and a 1 kg load on the
     flange the arm was not told about (its weight not compensated): `nsmo excite` -> `nsmo drive --trajectory`
-    (recorded) -> `nsmo identify --coulomb-velocity auto` (checked on a second recorded motion) -> `nsmo calibrate`
+    (recorded) -> `nsmo identify --coulomb-velocity auto` (checked on a second recorded motion; and with
+    `--stick-lead auto`, the friction law the observers cannot use, for the prediction) -> `nsmo calibrate`
     on a contact-free recording -> `nsmo drive --hold` with the identified model and the thresholds while the forearm
     is pushed (flags only: Strategy 1's default bounds, δ = 5 N m on every joint, do not hold this arm; see
     docs/live.md) -> 60 s of contact-free motion and holding with them, not one flag.
@@ -161,6 +162,17 @@ def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
     assert report["physically_consistent"]
     assert np.all((ident / nominal)[:6] <= 0.10), ident / nominal          # the issue's 10 %, joints 1-6
     assert ident[6] <= 0.4 * nominal[6], ident / nominal                      # joint 7: docs/live.md
+    alone = np.array(report["validation"]["ratio_robot_model"])               # without the offsets: what observers use
+    assert np.all(alone[:6] <= 0.10) and alone[6] <= 0.4, alone
+    # the stick-slip law (Karnopp's; MuJoCo's frictionloss has its form) predicts joint 7 too: the issue's 10 % on
+    # every joint, with the lead of MuJoCo's default solref, 1/105 s, to the grid's 2.5 ms (docs/live.md)
+    proc = run_nsmo("identify", tmp_path / "drive-excite" / "log.csv", "--robot", guess, "--validate",
+                    tmp_path / "drive-other" / "log.csv", "--max-gap", 20, "--coulomb-velocity", "auto",
+                    "--stick-lead", "auto", "--no-offsets", "--out", tmp_path / "id-stick")
+    assert proc.returncode == 0, proc.stderr
+    stick = json.loads((tmp_path / "id-stick" / "report.json").read_text())["validation"]
+    assert np.all(np.array(stick["ratio"]) <= 0.10), stick["ratio"]
+    assert json.loads((tmp_path / "id-stick" / "report.json").read_text())["friction"]["stick_lead"] == [0.01] * 7
     with warnings.catch_warnings():                                             # its meshes are not beside it
         warnings.simplefilter("ignore", nsmo.MissingMeshWarning)
         vc = nsmo.load_robot(str(tmp_path / "id" / report["files"]["urdf"])).coulomb_velocity

@@ -7,8 +7,8 @@ filtered logged velocity when the log has one). The first and last few filter ti
 constants are cut off (filtfilt's edge transients), then the samples are decimated to about
 ten times the cutoff: the regressor's rows gain nothing from more, and the fit is faster.
 The samples keep the logged velocity at the log's own rate, unfiltered, and the filter's
-settings, so that a term nonlinear in the motion (the stick–slip law of
-:mod:`nsmo.identify.friction`) can be evaluated before the filter, as the torque it explains was.
+settings, so that a term nonlinear in the motion (the stick–slip law,
+:func:`nsmo.identify.regressor.stick_slip`) can be evaluated before the filter, as the torque it explains was.
 """
 
 from __future__ import annotations

@@ -22,6 +22,7 @@ import json
 import subprocess
 import sys
 import tempfile
+import tomllib
 import warnings
 from pathlib import Path
 
@@ -119,10 +120,18 @@ def measure(folder: Path, franka: str) -> dict:
     mujoco_friction = rms(tau - Y @ no_coulomb - np.concatenate(oracle).reshape(-1))
     report = json.loads((folder / "id" / "report.json").read_text())
     stick = json.loads((folder / "id-stick" / "report.json").read_text())
+    plant_joint = {"coulomb": P["frictionloss"], "viscous": P["damping"], "armature": P["armature"]}
+
+    def found(fit):                      # each identified joint parameter over the plant's
+        files = json.loads((folder / fit / "report.json").read_text())["files"]
+        side = tomllib.loads((folder / fit / files["sidecar"]).read_text())
+        return {k: (np.array(side[k]) / np.array(v)).tolist() for k, v in plant_joint.items()}
+
     return {"joints": list(guess.joint_names), "nominal_rms": nominal.tolist(),
             "identified": report["validation"]["ratio"],
             "identified_stick_slip": stick["validation"]["ratio"],
             "stick_lead": stick["friction"]["stick_lead"], "stick_velocity": stick["friction"]["coulomb_velocity"],
+            "over_plant": {"tanh": found("id"), "stick_slip": found("id-stick")},
             "plant_in_nsmo_structure": (structure / nominal).tolist(),
             "plant_with_mujoco_friction": (mujoco_friction / nominal).tolist(),
             "command": "python benchmarks/fr3_friction_floor.py BRINGUP_DIR --franka FRANKA_PYTHON --write-docs"}
@@ -137,6 +146,9 @@ def table(doc: dict) -> str:
             ("identified with the stick-slip law", doc["identified_stick_slip"], "{:.3f}"),
             ("its lead T_s (ms)", [1e3 * x for x in doc["stick_lead"]], "{:.1f}"),
             ("its velocity v_c (mrad/s)", [1e3 * x for x in doc["stick_velocity"]], "{:.2f}")]
+    names = {"coulomb": "Coulomb level", "viscous": "viscous friction", "armature": "rotor inertia"}
+    rows += [(f"{names[k]}, identified / the plant's: {fit.replace('_', '-')}", doc["over_plant"][fit][k], "{:.2f}")
+             for k in names for fit in ("tanh", "stick_slip")]
     lines = [head, "|---" * (len(doc["joints"]) + 1) + "|"]
     lines += ["| " + name + " | " + " | ".join(fmt.format(x) for x in vals) + " |" for name, vals, fmt in rows]
     return "\n".join(lines)

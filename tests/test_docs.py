@@ -4,6 +4,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -62,7 +63,8 @@ def test_the_fr3_friction_floor_table_is_the_committed_run():
     """docs/live.md's joint-7 floor is `python benchmarks/fr3_friction_floor.py DIR --franka PYTHON --write-docs`'s on a
     bring-up test's recordings (not kept: a benchmark, not re-run here), and it says what the docs say: the plant's
     own parameters in nsmo's structure miss 10 % on joint 7 only, MuJoCo's friction force in their place 5 % nowhere,
-    and the stick-slip law's identification, with MuJoCo's lead, 10 % nowhere."""
+    and the stick-slip law's identification, with MuJoCo's lead, 10 % nowhere, its friction and rotor inertia as
+    docs/live.md says."""
     fr3_friction_floor = _benchmark("fr3_friction_floor")
     doc = json.loads((ROOT / "benchmarks" / "results" / "fr3_friction_floor.json").read_text())
     text = (ROOT / "docs" / "live.md").read_text()
@@ -70,6 +72,9 @@ def test_the_fr3_friction_floor_table_is_the_committed_run():
     structure, mujoco = doc["plant_in_nsmo_structure"], doc["plant_with_mujoco_friction"]
     assert structure[6] > 0.1 and max(structure[:6]) < 0.1 and max(mujoco) < 0.05
     assert max(doc["identified_stick_slip"]) <= 0.1 and doc["stick_lead"] == [0.01] * 7
+    found = doc["over_plant"]["stick_slip"]                # its Coulomb levels to 1 %, joints 3-7 to 18 %
+    assert np.allclose(found["coulomb"], 1.0, atol=0.01)
+    assert np.allclose(found["viscous"][2:], 1.0, atol=0.18) and np.allclose(found["armature"][2:], 1.0, atol=0.18)
 
 
 def test_paper_results_tables_hold_a_fresh_run():
@@ -163,8 +168,6 @@ def test_logs_md_stamp_jitter_table_is_a_fresh_run():
 def test_the_dynamic_bands_ceiling_is_what_the_docs_say():
     """Issue 27 item 9: "capped at the static threshold" did not hold where τ_0 is above it (a centred band's
     floor); the docs now say τ_cap = max(static, τ_0), which is what calibrate writes."""
-    import numpy as np
-
     from nsmo.detect.calibration import Calibration
 
     fields = {f: np.zeros(2) for f in Calibration.__dataclass_fields__ if f not in ("duration", "notes")}

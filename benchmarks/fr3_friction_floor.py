@@ -140,7 +140,7 @@ def measure(folder: Path, franka: str) -> dict:
 def table(doc: dict) -> str:
     head = "| validation motion, share of the guessed model's RMS error | " + " | ".join(
         f"joint {j + 1}" for j in range(len(doc["joints"]))) + " |"
-    rows = [("the guessed model (N m)", doc["nominal_rms"], "{:.3f}"), ("the identified model", doc["identified"], "{:.3f}"),
+    rows = [("the guessed model (N m)", doc["nominal_rms"], "{:.3f}"), ("identified with tanh (the observers' model)", doc["identified"], "{:.3f}"),
             ("the plant's parameters, nsmo's friction", doc["plant_in_nsmo_structure"], "{:.3f}"),
             ("the plant's parameters, MuJoCo's friction", doc["plant_with_mujoco_friction"], "{:.3f}"),
             ("identified with the stick-slip law", doc["identified_stick_slip"], "{:.3f}"),

@@ -27,10 +27,9 @@ For identification only, the Coulomb column can follow a stick–slip law instea
 form of Karnopp's law (D. Karnopp, "Computer simulation of stick-slip friction in mechanical dynamic systems",
 ASME J. Dyn. Syst. Meas. Control 107, 1985; not in the paper). Inside the stick band the friction is linear in q̇
 and q̈, a stiff damper that brings a reversing joint to rest within about T_s, as sticking holds it; outside it,
-±F_c. The acceleration is the forward
-difference of the logged velocity, the acceleration the torque of that instant produced: the law is implicit, as
-stiction is, so it can predict a recorded motion but a causal observer cannot evaluate it at the same step (the
-robot model keeps tanh(q̇/v_c)). MuJoCo's ``frictionloss`` with its default ``solref``/``solimp`` is this law with
+±F_c. The acceleration is the forward difference of the logged velocity, the acceleration the torque of that
+instant produced: the law is implicit, as stiction is, so it can predict a recorded motion but a causal observer
+cannot evaluate it at the same step (the robot model keeps tanh(q̇/v_c)). MuJoCo's ``frictionloss`` with its default ``solref``/``solimp`` is this law with
 T_s = 0.0095 s and v_c = F_c/(945 M_eff), M_eff = 1/(M⁻¹)_ii (docs/live.md).
 """
 

@@ -260,7 +260,7 @@ def _stick_slip_log(robot, lead, vc, Fc, rng, duration=12.0, rate=1000.0, noise=
 def test_each_joints_stick_slip_friction_is_found_from_a_log(ur5, rng, tmp_path):
     """A plant whose friction sticks (F_c sat((q̇ + T_s q̈)/v_c), another lead T_s and velocity v_c on every joint,
     0.01 N m of noise): ``stick_lead="auto"`` with ``coulomb_velocity="auto"`` finds each joint's pair on the grid
-    and predicts the torque to the noise, where the best tanh law leaves 2-18 % of the nominal error; the identified
+    and predicts the torque to the noise, where the best tanh law leaves 4-17 % of the nominal error; the identified
     robot model keeps tanh(q̇/v_c) with the found v_c, and the report gives both ratios. A log without velocity
     columns, a bad lead or a payload fit with it is refused by name."""
     import dataclasses

@@ -170,9 +170,9 @@ def test_the_bring_up_through_the_wire(franka_server, fr3_urdf, tmp_path):
                     tmp_path / "drive-other" / "log.csv", "--max-gap", 20, "--coulomb-velocity", "auto",
                     "--stick-lead", "auto", "--no-offsets", "--out", tmp_path / "id-stick")
     assert proc.returncode == 0, proc.stderr
-    stick = json.loads((tmp_path / "id-stick" / "report.json").read_text())["validation"]
-    assert np.all(np.array(stick["ratio"]) <= 0.10), stick["ratio"]
-    assert json.loads((tmp_path / "id-stick" / "report.json").read_text())["friction"]["stick_lead"] == [0.01] * 7
+    stick = json.loads((tmp_path / "id-stick" / "report.json").read_text())
+    assert np.all(np.array(stick["validation"]["ratio"]) <= 0.10), stick["validation"]["ratio"]
+    assert stick["friction"]["stick_lead"] == [0.01] * 7, stick["friction"]
     with warnings.catch_warnings():                                             # its meshes are not beside it
         warnings.simplefilter("ignore", nsmo.MissingMeshWarning)
         vc = nsmo.load_robot(str(tmp_path / "id" / report["files"]["urdf"])).coulomb_velocity

@@ -1,8 +1,9 @@
 """How far nsmo's model structure can follow the franka-sim FR3 of the bring-up test: the torque prediction error on a
-recorded motion, per joint, as a share of the guessed model's, of (a) the identified model, (b) the plant's own
-parameters in nsmo's structure (rigid bodies, rotor inertia, viscous and Coulomb friction F_c tanh(q̇/v_c)),
-(c) the same with MuJoCo's own friction force in place of the Coulomb term, and (d) the model identified with the
-stick–slip law F_c sat((q̇ + T_s q̈)/v_c) (``nsmo identify --stick-lead auto``; the prediction's, not the observers').
+recorded motion, per joint, as a share of the guessed model's, of (a) the model identified with tanh(q̇/v_c) (the
+observers'), (b) the plant's own parameters in nsmo's structure (rigid bodies, rotor inertia, viscous and Coulomb
+friction F_c tanh(q̇/v_c)), (c) the same with MuJoCo's own friction force in place of the Coulomb term, and (d) the
+model identified with the stick–slip law F_c sat((q̇ + T_s q̈)/v_c) (``nsmo identify --stick-lead auto``; the
+prediction's, not the observers'), with each fit's friction and rotor inertia over the plant's.
 
     pytest tests/live/test_franka.py -k bring_up --basetemp=DIR       # keeps DIR/test_the_bring_up_through_the_0
     python benchmarks/fr3_friction_floor.py DIR/test_the_bring_up_through_the_0 --franka FRANKA_PYTHON [--write-docs]
@@ -140,7 +141,8 @@ def measure(folder: Path, franka: str) -> dict:
 def table(doc: dict) -> str:
     head = "| validation motion, share of the guessed model's RMS error | " + " | ".join(
         f"joint {j + 1}" for j in range(len(doc["joints"]))) + " |"
-    rows = [("the guessed model (N m)", doc["nominal_rms"], "{:.3f}"), ("identified with tanh (the observers' model)", doc["identified"], "{:.3f}"),
+    rows = [("the guessed model (N m)", doc["nominal_rms"], "{:.3f}"),
+            ("identified with tanh (the observers' model)", doc["identified"], "{:.3f}"),
             ("the plant's parameters, nsmo's friction", doc["plant_in_nsmo_structure"], "{:.3f}"),
             ("the plant's parameters, MuJoCo's friction", doc["plant_with_mujoco_friction"], "{:.3f}"),
             ("identified with the stick-slip law", doc["identified_stick_slip"], "{:.3f}"),

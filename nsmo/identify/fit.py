@@ -286,7 +286,7 @@ def fit_stick_slip(robot, samples, velocities=STICK_VELOCITIES, leads=STICK_LEAD
 
 def _stick_values(value, n: int, name: str, positive: bool = False) -> np.ndarray:
     """One number for every joint, or n: finite, ≥ 0 (> 0 if ``positive``); else :class:`InputError`."""
-    arr = per_joint(value, n)
+    arr = per_joint(value, n)                              # None: not numbers, or another count
     if arr is None or not np.isfinite(arr).all() or (arr <= 0 if positive else arr < 0).any():
         raise InputError(name, f"expected one or {n} finite {'positive' if positive else 'non-negative'} numbers "
                                f"(s for a lead, rad/s for a velocity), got {value!r}")

@@ -83,11 +83,15 @@ def with_coulomb_velocity(Y: np.ndarray, samples, coulomb_velocity) -> np.ndarra
     """The stacked regressor ``Y`` of ``samples`` (rows k n .. k n + n − 1 for sample k) with each joint's Coulomb
     column at another smoothing velocity, tanh(q̇_i / v_c,i): a copy, the rigid-body columns not computed again."""
     vc = np.asarray(coulomb_velocity, dtype=float)
-    n = vc.shape[0]
     v = np.concatenate([s.v.reshape(-1) for s in samples])
-    rows = np.arange(len(v))
+    return _with_coulomb_column(Y, np.tanh(v / vc[np.arange(len(v)) % vc.shape[0]]), vc.shape[0])
+
+
+def _with_coulomb_column(Y: np.ndarray, col: np.ndarray, n: int) -> np.ndarray:
+    """A copy of the stacked ``Y`` whose Coulomb columns hold ``col`` (rows,): row r's in joint r mod n's column."""
+    rows = np.arange(len(col))
     out = Y.copy()
-    out[rows, 12 * n + rows % n] = np.tanh(v / vc[rows % n])     # the regressor's layout: 10 n, then a, v, Coulomb
+    out[rows, 12 * n + rows % n] = col                     # the regressor's layout: 10 n, then a, v, Coulomb
     return out
 
 
@@ -118,12 +122,7 @@ def with_stick_slip(Y: np.ndarray, samples, coulomb_velocity, lead) -> np.ndarra
     """The stacked regressor ``Y`` of ``samples`` with each joint's Coulomb column following the stick–slip law
     (:func:`stick_slip`, module docstring) with lead T_s,i and velocity v_c,i: a copy."""
     vc = np.asarray(coulomb_velocity, dtype=float)
-    n = vc.shape[0]
-    col = stick_slip(samples, vc, np.asarray(lead, dtype=float))
-    rows = np.arange(len(col))
-    out = Y.copy()
-    out[rows, 12 * n + rows % n] = col
-    return out
+    return _with_coulomb_column(Y, stick_slip(samples, vc, np.asarray(lead, dtype=float)), vc.shape[0])
 
 
 def stack(robot, q, v, a) -> np.ndarray:
